@@ -1,0 +1,29 @@
+# A command to one pan-tilt-zoom head, spoken alike by the simulator and by every driver.
+#
+# Units follow REP 103: angles in radians, rates in rad/s, pan positive counter-clockwise seen
+# from above, tilt positive up, both relative to the head's mount (pan 0 = mount heading,
+# tilt 0 = horizontal). Zoom is the optical magnification factor (1 = widest, up to ~30).
+# Every receiver clamps targets and rates to its configured mechanical limits and rejects
+# non-finite numbers with an error; nothing drives a head past its limits.
+
+uint8 MODE_VELOCITY = 0      # move at pan_rate/tilt_rate/zoom_rate for `duration` s, then stop
+uint8 MODE_ABSOLUTE = 1      # go to (pan, tilt, zoom); rates cap the slew (0 = head maximum)
+uint8 MODE_RELATIVE = 2      # move by (pan, tilt) rad and by `zoom` magnification (0 = unchanged)
+uint8 MODE_STOP = 3          # stop all axes now
+uint8 MODE_PRESET_GOTO = 4   # recall preset `preset`
+uint8 MODE_PRESET_SET = 5    # store the current position as preset `preset`
+uint8 MODE_PRESET_CLEAR = 6  # forget preset `preset`
+
+std_msgs/Header header       # stamp: when the command was issued; frame_id unused
+uint8 mode
+
+float64 pan                  # rad: absolute target, or delta in MODE_RELATIVE
+float64 tilt                 # rad: absolute target, or delta in MODE_RELATIVE
+float64 zoom                 # magnification: absolute target (0 = keep current), or delta
+
+float64 pan_rate             # rad/s, signed in MODE_VELOCITY; speed cap otherwise (0 = max)
+float64 tilt_rate            # rad/s, signed in MODE_VELOCITY; speed cap otherwise (0 = max)
+float64 zoom_rate            # fraction of the head's zoom speed, -1 (wide) .. +1 (tele)
+
+float64 duration             # s, MODE_VELOCITY only: > 0; the head stops when it elapses (deadman)
+uint16 preset                # preset number for the MODE_PRESET_* modes (1..255 on Pelco-D)

@@ -1,0 +1,1 @@
+"""Hardware drivers: Pelco-D codec and serial transport, device emulator, ONVIF PTZ backend, pelco_driver_node and onvif_driver_node."""
