@@ -12,6 +12,9 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="$ROOT/.venv"
 cd "$ROOT"
+# Two bootstraps at once (two shells, parallel test runs) would corrupt .venv and build/.
+exec 9>"$ROOT/.bootstrap.lock"
+flock 9
 log() { printf '[bootstrap] %s\n' "$*" >&2; }
 
 ROS_SYSTEM=""

@@ -1,0 +1,61 @@
+"""Shared fixtures: every test gets its own ROS_DOMAIN_ID and localhost-only discovery;
+processes started with ``launch`` are always reaped, and their logs are printed on failure."""
+from __future__ import annotations
+
+import os
+
+import pytest
+
+import harness
+
+
+@pytest.fixture
+def ros_domain(monkeypatch) -> int:
+    domain = harness.next_domain_id()
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    monkeypatch.setenv('PYTHONUNBUFFERED', '1')
+    return domain
+
+
+@pytest.fixture
+def ros(ros_domain):
+    helper = harness.RosHelper(ros_domain)
+    yield helper
+    helper.close()
+
+
+@pytest.fixture
+def launch(ros_domain, tmp_path, request):
+    """``launch(package, executable, params=..., namespace=..., remaps=..., name=...)`` starts an
+    installed executable; ``launch.cmd([...], name=...)`` starts any command. All are stopped
+    (SIGINT, then SIGTERM, then SIGKILL) at teardown."""
+    procs: list[harness.Proc] = []
+
+    def start_exe(package, exe, params=None, namespace=None, remaps=None, name=None,
+                  node_name=None, args=()):
+        cmd = [harness.executable(package, exe), *args,
+               *harness.ros_args(params, namespace, remaps, node_name)]
+        return start_cmd(cmd, name=name or f'{exe}{len(procs)}')
+
+    def start_cmd(cmd, name):
+        proc = harness.start(cmd, name, tmp_path, dict(os.environ))
+        procs.append(proc)
+        return proc
+
+    start_exe.cmd = start_cmd
+    start_exe.procs = procs
+    yield start_exe
+    for proc in reversed(procs):
+        proc.stop()
+    failed = getattr(request.node, 'rep_call', None)
+    if failed is not None and failed.failed:
+        for proc in procs:
+            print(f'----- log of {proc.name} (exit {proc.popen.returncode}) -----\n{proc.log()[-4000:]}')
+
+
+@pytest.hookimpl(hookwrapper=True, tryfirst=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    rep = outcome.get_result()
+    setattr(item, 'rep_' + rep.when, rep)

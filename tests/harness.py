@@ -1,0 +1,202 @@
+"""Test harness for PTZ-HRL: isolated ROS domains, installed executables as reaped subprocesses,
+and waiting for topics with timeouts.
+
+Everything here is used through the fixtures in ``conftest.py``::
+
+    def test_something(ros, launch):
+        proc = launch('ptz_sim_node', 'sim_node', params={'scenario': '...'})
+        msg = ros.wait_for_message(PtzState, '/cam0/ptz/state', timeout=10.0)
+"""
+from __future__ import annotations
+
+import itertools
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+INSTALL = ROOT / 'install'
+
+# Domain ids 1..100 keep clear of 0 (the default everybody else uses) and stay inside the
+# range whose ports Fast DDS computes without overflow on Linux.
+_domain_ids = itertools.cycle(random.Random(os.getpid()).sample(range(1, 101), 100))
+
+
+def next_domain_id() -> int:
+    return next(_domain_ids)
+
+
+def executable(package: str, name: str) -> Path:
+    path = INSTALL / package / 'lib' / package / name
+    if not path.exists():
+        raise FileNotFoundError(f'{path} is not installed; run scripts/bootstrap.sh')
+    return path
+
+
+def ros_args(params: dict | None = None, namespace: str | None = None,
+             remaps: dict | None = None, node_name: str | None = None) -> list[str]:
+    """Command-line ``--ros-args`` for parameters, namespace, remappings and node name."""
+    args = ['--ros-args']
+    for key, value in (params or {}).items():
+        args += ['-p', f'{key}:={_param_text(value)}']
+    if namespace:
+        args += ['-r', f'__ns:={namespace}']
+    if node_name:
+        args += ['-r', f'__node:={node_name}']
+    for src, dst in (remaps or {}).items():
+        args += ['-r', f'{src}:={dst}']
+    return args
+
+
+def _param_text(value) -> str:
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, (list, tuple)):
+        return '[' + ','.join(_param_text(v) for v in value) + ']'
+    if isinstance(value, str):
+        return value if value else "''"
+    return repr(value)
+
+
+@dataclass
+class Proc:
+    """A started subprocess with its log file; ``stop()`` always reaps it."""
+    name: str
+    popen: subprocess.Popen
+    log_path: Path
+    _log: object = field(repr=False, default=None)
+
+    def alive(self) -> bool:
+        return self.popen.poll() is None
+
+    def log(self) -> str:
+        try:
+            return self.log_path.read_text(errors='replace')
+        except FileNotFoundError:
+            return ''
+
+    def wait_for_log(self, text: str, timeout: float = 10.0) -> bool:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if text in self.log():
+                return True
+            if not self.alive():
+                return text in self.log()
+            time.sleep(0.05)
+        return False
+
+    def send_signal(self, sig: int) -> None:
+        if self.alive():
+            os.killpg(self.popen.pid, sig)
+
+    def kill(self) -> None:
+        """SIGKILL the whole process group, as an unplugged machine would die."""
+        self.send_signal(signal.SIGKILL)
+        self.popen.wait(timeout=10)
+
+    def stop(self, timeout: float = 5.0) -> int | None:
+        """SIGINT (a Ctrl-C), then SIGTERM, then SIGKILL; returns the exit code."""
+        for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 3.0), (signal.SIGKILL, 5.0)):
+            if not self.alive():
+                break
+            try:
+                os.killpg(self.popen.pid, sig)
+            except ProcessLookupError:
+                break
+            try:
+                self.popen.wait(timeout=wait)
+            except subprocess.TimeoutExpired:
+                continue
+        if self._log:
+            self._log.close()
+            self._log = None
+        return self.popen.poll()
+
+
+def start(cmd: list[str], name: str, log_dir: Path, env: dict) -> Proc:
+    log_path = log_dir / f'{name}.log'
+    log = open(log_path, 'w')
+    popen = subprocess.Popen([str(c) for c in cmd], stdout=log, stderr=subprocess.STDOUT,
+                             stdin=subprocess.DEVNULL, env=env, cwd=str(ROOT),
+                             start_new_session=True)
+    return Proc(name=name, popen=popen, log_path=log_path, _log=log)
+
+
+def python_tool(script: str) -> list[str]:
+    """Command that runs ``tests/tools/<script>`` with the workspace's interpreter."""
+    return [sys.executable, str(ROOT / 'tests' / 'tools' / script)]
+
+
+class RosHelper:
+    """An rclpy context and node of the test process, bound to the test's ROS domain."""
+
+    def __init__(self, domain_id: int):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        self._rclpy = rclpy
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node(f'pytest_{os.getpid()}', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin_for(self, seconds: float) -> None:
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=min(0.05, max(0.0, deadline - time.monotonic())))
+
+    def spin_until(self, predicate, timeout: float) -> bool:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.05)
+        return bool(predicate())
+
+    def collect(self, msg_type, topic: str, qos=10) -> list:
+        """Subscribe now; the returned list fills while the helper spins."""
+        received: list = []
+        self.node.create_subscription(msg_type, topic, received.append, qos)
+        return received
+
+    def wait_for_message(self, msg_type, topic: str, timeout: float = 10.0,
+                         predicate=None, qos=10):
+        """The first message on ``topic`` that satisfies ``predicate``; AssertionError on timeout."""
+        got: list = []
+
+        def on_msg(msg):
+            if not got and (predicate is None or predicate(msg)):
+                got.append(msg)
+        sub = self.node.create_subscription(msg_type, topic, on_msg, qos)
+        try:
+            if not self.spin_until(lambda: bool(got), timeout):
+                raise AssertionError(f'no matching {msg_type.__name__} on {topic} within {timeout} s')
+            return got[0]
+        finally:
+            self.node.destroy_subscription(sub)
+
+    def wait_for_subscribers(self, publisher, count: int = 1, timeout: float = 10.0) -> None:
+        if not self.spin_until(lambda: publisher.get_subscription_count() >= count, timeout):
+            raise AssertionError(f'{publisher.topic_name}: no subscriber within {timeout} s')
+
+    def call(self, srv_type, name: str, request, timeout: float = 10.0):
+        client = self.node.create_client(srv_type, name)
+        try:
+            if not client.wait_for_service(timeout_sec=timeout):
+                raise AssertionError(f'service {name} not available within {timeout} s')
+            future = client.call_async(request)
+            if not self.spin_until(future.done, timeout):
+                raise AssertionError(f'service {name} did not answer within {timeout} s')
+            return future.result()
+        finally:
+            self.node.destroy_client(client)
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self._rclpy.try_shutdown(context=self.context)
