@@ -1,0 +1,113 @@
+"""The LEA's hybrid action (paper section 3.2): a = (type, duration), and what it asks of the head.
+
+Types follow LeaStatus.ACTION_*. Durations come from a fixed grid, so the policy is a plain DQN
+over types x durations (``ActionSpace``). Each action becomes one velocity-with-duration command:
+pan/tilt at a fraction of the head's top rate, zoom at a fraction of its zoom speed, then stop.
+Pan and tilt rates shrink with the field of view ("proportional speed", as PTZ heads do), so a
+0.2 s tap at 30x moves the picture about as much as at 1x: without it a 10 deg/s head would throw
+a 2 deg-wide tele view five frames away per second.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntEnum
+
+from .view_geometry import HeadView
+
+
+class ActionType(IntEnum):
+    STAY = 0
+    UP = 1
+    DOWN = 2
+    LEFT = 3
+    RIGHT = 4
+    ZOOM_IN = 5
+    ZOOM_OUT = 6
+
+
+NUM_TYPES = len(ActionType)
+
+# (pan, tilt, zoom) direction of each type. Pan + is counter-clockwise seen from above, i.e.
+# the picture moves right when the head turns left; tilt + is up; zoom + is tele.
+DIRECTIONS = {
+    ActionType.STAY: (0, 0, 0),
+    ActionType.UP: (0, 1, 0),
+    ActionType.DOWN: (0, -1, 0),
+    ActionType.LEFT: (1, 0, 0),
+    ActionType.RIGHT: (-1, 0, 0),
+    ActionType.ZOOM_IN: (0, 0, 1),
+    ActionType.ZOOM_OUT: (0, 0, -1),
+}
+
+
+@dataclass(frozen=True)
+class LeaAction:
+    type: ActionType
+    duration: float              # s
+
+    def __post_init__(self):
+        if not (math.isfinite(self.duration) and self.duration > 0):
+            raise ValueError(f'action duration must be a positive number of seconds, got {self.duration}')
+
+
+@dataclass(frozen=True)
+class ActionConfig:
+    durations: tuple[float, ...] = (0.2, 0.5, 1.0, 2.0)  # s, the duration grid
+    reference_hfov: float = 0.5          # rad (~29 deg): at or above this fov pan/tilt run at top speed
+    min_rate_fraction: float = 0.02      # floor of the proportional pan/tilt speed
+    zoom_rate_fraction: float = 1.0      # fraction of the head's zoom speed for zoom actions
+
+    def validate(self) -> None:
+        if not self.durations or any(not (math.isfinite(d) and d > 0) for d in self.durations):
+            raise ValueError(f'action durations must be positive seconds, got {self.durations}')
+        if list(self.durations) != sorted(set(self.durations)):
+            raise ValueError(f'action durations must be strictly increasing, got {self.durations}')
+        if not 0 < self.reference_hfov < math.pi:
+            raise ValueError(f'reference_hfov must be in (0, pi), got {self.reference_hfov}')
+        if not 0 < self.min_rate_fraction <= 1 or not 0 < self.zoom_rate_fraction <= 1:
+            raise ValueError('min_rate_fraction and zoom_rate_fraction must be in (0, 1]')
+
+
+@dataclass(frozen=True)
+class VelocityRequest:
+    """A head command in fractions of the head's top rates (the sim env's low-level action)."""
+    pan_fraction: float          # -1..1 of max_pan_rate
+    tilt_fraction: float         # -1..1 of max_tilt_rate
+    zoom_fraction: float         # -1..1 of the zoom speed
+    duration: float              # s
+
+    def rates(self, head: HeadView) -> tuple[float, float, float]:
+        """(pan_rate rad/s, tilt_rate rad/s, zoom_rate fraction) for a PtzCommand."""
+        return (self.pan_fraction * head.max_pan_rate, self.tilt_fraction * head.max_tilt_rate,
+                self.zoom_fraction)
+
+
+class ActionSpace:
+    """Index <-> (type, duration). STAY is one action per duration like the others: waiting
+    lets motion blur settle and lets a moving target come back to the centre."""
+
+    def __init__(self, cfg: ActionConfig = ActionConfig()):
+        cfg.validate()
+        self.cfg = cfg
+        self.durations = tuple(float(d) for d in cfg.durations)
+        self.n = NUM_TYPES * len(self.durations)
+
+    def action(self, index: int) -> LeaAction:
+        if not 0 <= int(index) < self.n:
+            raise ValueError(f'action index {index} outside 0..{self.n - 1}')
+        t, d = divmod(int(index), len(self.durations))
+        return LeaAction(ActionType(t), self.durations[d])
+
+    def index(self, action: LeaAction) -> int:
+        return int(action.type) * len(self.durations) + self.nearest_duration_index(action.duration)
+
+    def nearest_duration_index(self, duration: float) -> int:
+        return min(range(len(self.durations)), key=lambda i: abs(self.durations[i] - duration))
+
+    def velocity(self, action: LeaAction, hfov: float) -> VelocityRequest:
+        dp, dt, dz = DIRECTIONS[ActionType(action.type)]
+        speed = min(1.0, max(self.cfg.min_rate_fraction, hfov / self.cfg.reference_hfov))
+        return VelocityRequest(pan_fraction=dp * speed, tilt_fraction=dt * speed,
+                               zoom_fraction=dz * self.cfg.zoom_rate_fraction,
+                               duration=action.duration)

@@ -1,0 +1,106 @@
+"""The feature comparator: which detection in view is the assigned target?
+
+It scores every detection by appearance (cosine similarity of features, the paper's comparator)
+and by position (angle between the detection's world ray and where the target is expected:
+the assignment's bearing/elevation at first, then wherever the LEA last saw it). World angles do
+not change when the head pans or zooms, so the same score tracks the target through the LEA's
+own moves. Either cue may be missing (no feature from a GPA that has none; no bearing in
+standalone mode); the score then rests on the other.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .detection import NO_ID, Detection
+from .features import similarity
+from .view_geometry import angle_between
+
+
+@dataclass(frozen=True)
+class ComparatorConfig:
+    appearance_weight: float = 0.6   # share of the appearance term when both cues exist
+    position_sigma: float = 0.08     # rad: angular error at which the position term is e^-1/2
+    position_gate: float = 0.35      # rad: from an assignment's bearing, further is never the target
+    track_gate: float = 0.08         # rad: from where it was last seen (the LEA follows it)
+    min_appearance: float = 0.5      # cosine below this rejects a candidate outright
+    track_bonus: float = 0.15        # added for the same track id as last time (continuity)
+    class_must_match: bool = True    # a vehicle is never taken for a person
+
+    def validate(self) -> None:
+        if not 0.0 <= self.appearance_weight <= 1.0:
+            raise ValueError(f'appearance_weight must be in [0, 1], got {self.appearance_weight}')
+        if min(self.position_sigma, self.position_gate, self.track_gate) <= 0:
+            raise ValueError('position_sigma, position_gate and track_gate must be > 0')
+
+
+@dataclass(frozen=True)
+class TargetQuery:
+    """What is known of the target being looked for."""
+    feature: np.ndarray | None = None   # L2-normalised appearance, None/empty if unknown
+    bearing: float = math.nan           # rad, world direction from this camera's mount
+    elevation: float = math.nan
+    class_name: str = ''                # '' = any
+    track_id: int = NO_ID               # local track it was last matched to
+    tracking: bool = False              # bearing is where it was last seen, not the assignment's
+    truth_id: int = NO_ID               # simulator id; used only for scoring in evaluation
+
+    @property
+    def has_feature(self) -> bool:
+        return self.feature is not None and np.asarray(self.feature).size > 0
+
+    @property
+    def has_position(self) -> bool:
+        return math.isfinite(self.bearing) and math.isfinite(self.elevation)
+
+
+@dataclass(frozen=True)
+class Match:
+    detection: Detection
+    score: float
+    appearance: float        # cosine similarity (nan when not used)
+    angle: float             # rad from the expected direction (nan when not used)
+
+
+class FeatureComparator:
+    def __init__(self, cfg: ComparatorConfig = ComparatorConfig()):
+        cfg.validate()
+        self.cfg = cfg
+
+    def score(self, query: TargetQuery, det: Detection) -> Match | None:
+        c = self.cfg
+        if c.class_must_match and query.class_name and det.class_name != query.class_name:
+            return None
+        use_app = query.has_feature and det.feature is not None and np.asarray(det.feature).size > 0
+        use_pos = query.has_position and math.isfinite(det.bearing) and math.isfinite(det.elevation)
+        app = similarity(query.feature, det.feature) if use_app else math.nan
+        ang = angle_between(query.bearing, query.elevation, det.bearing, det.elevation) \
+            if use_pos else math.nan
+        if use_app and app < c.min_appearance:
+            return None
+        if use_pos and ang > (c.track_gate if query.tracking else c.position_gate):
+            return None
+        pos_term = math.exp(-0.5 * (ang / c.position_sigma) ** 2) if use_pos else math.nan
+        if use_app and use_pos:
+            s = c.appearance_weight * app + (1 - c.appearance_weight) * pos_term
+        elif use_app:
+            s = app
+        elif use_pos:
+            s = pos_term
+        else:
+            s = 0.5  # nothing to tell candidates apart: any detection of the right class
+        if query.track_id != NO_ID and det.track_id == query.track_id:
+            s += c.track_bonus
+        return Match(detection=det, score=s, appearance=app, angle=ang)
+
+    def find(self, query: TargetQuery, detections: list[Detection]) -> Match | None:
+        """The best-scoring detection that passes the gates (class, appearance, angle), or None
+        when the target is not in view."""
+        best = None
+        for det in detections:
+            m = self.score(query, det)
+            if m is not None and (best is None or m.score > best.score):
+                best = m
+        return best

@@ -1,0 +1,107 @@
+"""LEA policies over the state of eq. 1: the trained Q-network (``qnet.QPolicy``) and the two
+baselines it is measured against, a hand-written rule controller and a no-op."""
+from __future__ import annotations
+
+import abc
+import math
+from dataclasses import dataclass
+
+from .action import ActionSpace, ActionType, LeaAction
+from .state import LeaState
+
+
+class Policy(abc.ABC):
+    name = 'base'
+
+    def reset(self) -> None:
+        """Called at the start of every task."""
+
+    @abc.abstractmethod
+    def act(self, state: LeaState) -> LeaAction:
+        ...
+
+
+class NoopPolicy(Policy):
+    """Never moves: what the fixed camera would see. Waits ``duration`` s per step."""
+    name = 'noop'
+
+    def __init__(self, duration: float = 1.0):
+        self.duration = duration
+
+    def act(self, state: LeaState) -> LeaAction:
+        return LeaAction(ActionType.STAY, self.duration)
+
+
+@dataclass(frozen=True)
+class HeadModel:
+    """What the rule controller assumes about the head (defaults: the paper's tables 6-7)."""
+    zoom_limits: tuple[float, float] = (1.0, 30.0)
+    zoom_time: float = 3.5               # s, zoom_min -> zoom_max at full zoom speed (log scale)
+    hfov_wide: float = math.radians(60)  # rad at zoom_min
+    max_pan_rate: float = math.radians(10)   # rad/s
+    max_tilt_rate: float = math.radians(10)
+    aspect: float = 16 / 9               # image width / height
+
+    def zoom(self, zoom_fraction: float) -> float:
+        lo, hi = self.zoom_limits
+        return lo * (hi / lo) ** zoom_fraction
+
+    def hfov(self, zoom_fraction: float) -> float:
+        z = self.zoom(zoom_fraction)
+        return 2 * math.atan(math.tan(self.hfov_wide / 2) * self.zoom_limits[0] / z)
+
+
+@dataclass(frozen=True)
+class RuleConfig:
+    center_tolerance: float = 0.08   # |offset| (fraction of the frame) that counts as centred
+    target_size: float = 0.12        # sqrt(area): the box is "large enough" from here ...
+    max_size: float = 0.3            # ... and too large beyond this (close-up penalty)
+    done_confidence: float = 0.9     # zooming stops once the detector is this sure
+
+
+class RulePolicy(Policy):
+    """Centre, then zoom until the box is large enough: the textbook PTZ controller.
+
+    Each step fixes the worst-centred axis first (with the duration that would cancel the offset
+    at the head's proportional speed), and only when centred zooms in, for the duration that
+    should grow the box to target_size (then on, while the detector is still unsure, in short
+    taps up to max_size). A truncated box zooms out. Durations are the grid's nearest not above
+    the computed one, so it never overshoots on purpose.
+    """
+    name = 'rule'
+
+    def __init__(self, space: ActionSpace, head: HeadModel = HeadModel(),
+                 cfg: RuleConfig = RuleConfig()):
+        self.space, self.head, self.cfg = space, head, cfg
+
+    def _duration(self, seconds: float) -> float:
+        fits = [d for d in self.space.durations if d <= seconds]
+        return fits[-1] if fits else self.space.durations[0]
+
+    def act(self, s: LeaState) -> LeaAction:
+        c, h = self.cfg, self.head
+        if not s.visible:
+            return LeaAction(ActionType.ZOOM_OUT, self._duration(1.0))
+        if s.truncated and s.zoom_fraction > 0 and math.sqrt(s.area_target) > c.target_size:
+            return LeaAction(ActionType.ZOOM_OUT, self.space.durations[0])
+        hfov = h.hfov(s.zoom_fraction)
+        vfov = 2 * math.atan(math.tan(hfov / 2) / h.aspect)
+        speed = min(1.0, max(self.space.cfg.min_rate_fraction, hfov / self.space.cfg.reference_hfov))
+        # Frame fractions per second that panning / tilting shifts the picture by.
+        x_rate = speed * h.max_pan_rate / hfov
+        y_rate = speed * h.max_tilt_rate / vfov
+        if max(abs(s.x_offset), abs(s.y_offset)) > c.center_tolerance:
+            if abs(s.x_offset) >= abs(s.y_offset):
+                kind = ActionType.RIGHT if s.x_offset > 0 else ActionType.LEFT
+                return LeaAction(kind, self._duration(abs(s.x_offset) / x_rate))
+            kind = ActionType.DOWN if s.y_offset > 0 else ActionType.UP
+            return LeaAction(kind, self._duration(abs(s.y_offset) / y_rate))
+        size = math.sqrt(max(s.area_target, 1e-12))
+        if s.zoom_fraction < 1.0 and s.c_target < c.done_confidence:
+            if size < c.target_size:
+                seconds = math.log(c.target_size / size) / math.log(
+                    h.zoom_limits[1] / h.zoom_limits[0]) * h.zoom_time
+                return LeaAction(ActionType.ZOOM_IN, self._duration(seconds))
+            if size < c.max_size:
+                return LeaAction(ActionType.ZOOM_IN, self.space.durations[0])
+        return LeaAction(ActionType.STAY, self.space.durations[0])

@@ -1,0 +1,98 @@
+"""The trained LEA: a Q-network over (type x duration) actions and the policy that uses it.
+
+Weights files are torch ``state_dict``s saved together with the action grid and the network
+shape they were trained for, so a file that does not fit the running configuration is refused
+with a message instead of driving the head with a mismatched action table.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from .action import ActionConfig, ActionSpace, LeaAction
+from .policy import Policy
+from .state import NETWORK_INPUT_DIM, LeaState
+
+WEIGHTS_DIR = Path(__file__).resolve().parent / 'weights'
+DEFAULT_WEIGHTS = WEIGHTS_DIR / 'lea_dqn.pt'
+
+
+class WeightsError(ValueError):
+    pass
+
+
+class QNetwork(nn.Module):
+    """Dueling MLP: Q(s, a) = V(s) + A(s, a) - mean_a A(s, a)."""
+
+    def __init__(self, n_inputs: int, n_actions: int, hidden: int = 128):
+        super().__init__()
+        self.body = nn.Sequential(nn.Linear(n_inputs, hidden), nn.ReLU(),
+                                  nn.Linear(hidden, hidden), nn.ReLU())
+        self.value = nn.Linear(hidden, 1)
+        self.advantage = nn.Linear(hidden, n_actions)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        h = self.body(x)
+        a = self.advantage(h)
+        return self.value(h) + a - a.mean(-1, keepdim=True)
+
+
+def save_weights(path, net: QNetwork, action_cfg: ActionConfig, hidden: int, meta: dict) -> None:
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    torch.save({'state_dict': net.state_dict(), 'durations': list(action_cfg.durations),
+                'reference_hfov': action_cfg.reference_hfov, 'hidden': hidden,
+                'n_inputs': NETWORK_INPUT_DIM, 'meta': meta}, str(path))
+
+
+def load_weights(path) -> tuple[QNetwork, dict]:
+    path = str(path)
+    if not path:
+        raise WeightsError('no LEA weights path given')
+    if not os.path.isfile(path):
+        raise WeightsError(f'LEA weights file {path!r} does not exist')
+    try:
+        blob = torch.load(path, map_location='cpu', weights_only=True)
+    except Exception as exc:
+        raise WeightsError(f'cannot read LEA weights {path!r}: {str(exc).strip()[:200]}') from None
+    if not isinstance(blob, dict) or 'state_dict' not in blob:
+        raise WeightsError(f'{path!r} is not an LEA weights file (no state_dict)')
+    if blob.get('n_inputs') != NETWORK_INPUT_DIM:
+        raise WeightsError(f'{path!r} was trained on {blob.get("n_inputs")} state inputs, this '
+                           f'LEA builds {NETWORK_INPUT_DIM}')
+    n_actions = blob['state_dict']['advantage.weight'].shape[0]
+    net = QNetwork(NETWORK_INPUT_DIM, n_actions, int(blob['hidden']))
+    net.load_state_dict(blob['state_dict'])
+    net.eval()
+    return net, blob
+
+
+class QPolicy(Policy):
+    """Greedy in the learned Q-values."""
+    name = 'trained'
+
+    def __init__(self, net: QNetwork, space: ActionSpace):
+        if net.advantage.out_features != space.n:
+            raise WeightsError(f'Q-network has {net.advantage.out_features} actions, the action '
+                               f'space {space.n}')
+        self.net, self.space = net, space
+
+    @staticmethod
+    def from_file(path=DEFAULT_WEIGHTS, space: ActionSpace | None = None) -> 'QPolicy':
+        net, blob = load_weights(path)
+        cfg = ActionConfig(durations=tuple(blob['durations']), reference_hfov=blob['reference_hfov'])
+        if space is not None and tuple(space.durations) != tuple(cfg.durations):
+            raise WeightsError(f'{path} was trained with durations {cfg.durations}, the LEA is '
+                               f'configured with {space.durations}')
+        return QPolicy(net, space or ActionSpace(cfg))
+
+    def q_values(self, x: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            return self.net(torch.as_tensor(x, dtype=torch.float32)).numpy()
+
+    def act(self, state: LeaState) -> LeaAction:
+        x = state.network_input(self.space.durations[-1])
+        return self.space.action(int(np.argmax(self.q_values(x[None])[0])))

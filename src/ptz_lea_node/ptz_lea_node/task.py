@@ -1,0 +1,168 @@
+r"""The life of one LEA task (LeaStatus.STATE_*):
+
+    IDLE --assignment--> ENHANCING            target already in view
+                     \-> SLEWING -> SEARCHING -> ENHANCING -> DONE   confidence >= done_confidence
+                                        |           |
+                                        v           +-> SEARCHING   out of view for lost_after frames
+                                      LOST          +-> FAILED      max_steps actions spent
+    (search_steps spent without finding it)
+
+Out of view with a bearing (the paper's figures 10-11: an idle camera sent to a neighbour's
+target), the LEA first slews to that bearing, then searches, then enhances. Without a bearing it
+searches where it is. DONE, LOST and FAILED hold until the next assignment.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+import numpy as np
+
+from .detection import NO_ID
+
+
+class TaskState(IntEnum):
+    IDLE = 0
+    SLEWING = 1
+    SEARCHING = 2
+    ENHANCING = 3
+    DONE = 4
+    LOST = 5
+    FAILED = 6
+
+
+TERMINAL = frozenset({TaskState.DONE, TaskState.LOST, TaskState.FAILED})
+ACTIVE = frozenset({TaskState.SLEWING, TaskState.SEARCHING, TaskState.ENHANCING})
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """One assignment to this camera (an Assignment message, ROS-free)."""
+    target_id: int                       # global target id; NO_ID in standalone mode
+    decision_step: int = 0
+    feature: np.ndarray | None = None    # appearance feature from the GPA, None if unknown
+    bearing: float = math.nan            # rad, world yaw from this mount to the target
+    elevation: float = math.nan          # rad
+    locked: bool = False                 # the GPA repeats an earlier task of this camera
+    class_name: str = ''
+    truth_id: int = NO_ID                # evaluation only: the simulator id it refers to
+
+    @property
+    def has_bearing(self) -> bool:
+        return math.isfinite(self.bearing) and math.isfinite(self.elevation)
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    done_confidence: float = 0.9     # the paper's VERA threshold
+    max_steps: int = 40              # actions per task (all phases) before FAILED
+    search_steps: int = 8            # search actions before LOST
+    lost_after: int = 3              # consecutive frames without the target before re-searching
+    max_slew_steps: int = 6          # slew commands without reaching the bearing before searching
+
+    def validate(self) -> None:
+        if not 0.0 < self.done_confidence <= 1.0:
+            raise ValueError(f'done_confidence must be in (0, 1], got {self.done_confidence}')
+        for name in ('max_steps', 'search_steps', 'lost_after', 'max_slew_steps'):
+            if getattr(self, name) < 1:
+                raise ValueError(f'{name} must be >= 1, got {getattr(self, name)}')
+
+
+@dataclass
+class Task:
+    spec: TaskSpec
+    state: TaskState
+    start_confidence: float = 0.0
+    confidence: float = 0.0
+    best_confidence: float = 0.0
+    steps: int = 0
+    search_count: int = 0
+    slew_count: int = 0
+    misses: int = 0
+    seen_ever: bool = False
+    message: str = ''
+    history: list = field(default_factory=list)
+
+
+class TaskMachine:
+    def __init__(self, cfg: TaskConfig = TaskConfig()):
+        cfg.validate()
+        self.cfg = cfg
+        self.task: Task | None = None
+
+    @property
+    def state(self) -> TaskState:
+        return TaskState.IDLE if self.task is None else self.task.state
+
+    def clear(self) -> None:
+        self.task = None
+
+    def start(self, spec: TaskSpec, seen: bool, confidence: float) -> Task:
+        conf = confidence if seen else 0.0
+        if seen:
+            state, msg = TaskState.ENHANCING, 'target in view'
+        elif spec.has_bearing:
+            state, msg = TaskState.SLEWING, 'target out of view: slewing to its bearing'
+        else:
+            state, msg = TaskState.SEARCHING, 'target out of view and no bearing: searching here'
+        self.task = Task(spec=spec, state=state, start_confidence=conf, confidence=conf,
+                         best_confidence=conf, seen_ever=seen, message=msg)
+        self._check_done()
+        return self.task
+
+    def _set(self, state: TaskState, message: str) -> None:
+        self.task.state = state
+        self.task.message = message
+        self.task.history.append((self.task.steps, state))
+
+    def _check_done(self) -> bool:
+        t = self.task
+        if t.confidence >= self.cfg.done_confidence:
+            self._set(TaskState.DONE, f'confidence {t.confidence:.3f} >= {self.cfg.done_confidence}')
+            return True
+        return False
+
+    def observe(self, seen: bool, confidence: float = 0.0, slew_reached: bool = False) -> TaskState:
+        """Fold in one frame's perception: was the target found, how confident, is the head at
+        the bearing it was sent to."""
+        t = self.task
+        if t is None or t.state not in ACTIVE:
+            return self.state
+        t.confidence = confidence if seen else 0.0
+        if seen:
+            t.best_confidence = max(t.best_confidence, confidence)
+            t.misses = 0
+            if not t.seen_ever:
+                t.seen_ever = True
+            if self._check_done():
+                return t.state
+            if t.state != TaskState.ENHANCING:
+                self._set(TaskState.ENHANCING, 'target found')
+        elif t.state == TaskState.ENHANCING:
+            t.misses += 1
+            if t.misses >= self.cfg.lost_after:
+                t.search_count = 0
+                self._set(TaskState.SEARCHING, f'target out of view for {t.misses} frames: searching')
+        elif t.state == TaskState.SLEWING:
+            if slew_reached or t.slew_count >= self.cfg.max_slew_steps:
+                self._set(TaskState.SEARCHING, 'at the bearing: searching' if slew_reached
+                          else 'slew did not reach the bearing: searching')
+        elif t.state == TaskState.SEARCHING and t.search_count >= self.cfg.search_steps:
+            self._set(TaskState.LOST, f'not found in {t.search_count} search steps')
+            return t.state
+        if t.steps >= self.cfg.max_steps and t.state in ACTIVE:
+            self._set(TaskState.FAILED, f'step budget of {self.cfg.max_steps} spent, best confidence '
+                                        f'{t.best_confidence:.3f}')
+        return t.state
+
+    def acted(self) -> None:
+        """Count one command issued for the task."""
+        t = self.task
+        if t is None or t.state not in ACTIVE:
+            return
+        t.steps += 1
+        if t.state == TaskState.SEARCHING:
+            t.search_count += 1
+        elif t.state == TaskState.SLEWING:
+            t.slew_count += 1

@@ -1,0 +1,157 @@
+"""The task state machine (slew first, then search, then enhance; done / lost / failed), the rule
+and no-op controllers, and the executor's commands on synthetic frames."""
+import math
+
+import pytest
+
+from ptz_lea_node.action import ActionConfig, ActionSpace, ActionType
+from ptz_lea_node.detection import Detection
+from ptz_lea_node.executor import MODE_ABSOLUTE, MODE_VELOCITY, ExecutorConfig, LocalExecutor
+from ptz_lea_node.policy import NoopPolicy, RulePolicy
+from ptz_lea_node.state import Observation, StateBuilder
+from ptz_lea_node.task import TaskConfig, TaskMachine, TaskSpec, TaskState
+from ptz_lea_node.view_geometry import HeadView, annotate_rays, project
+
+DEG = math.pi / 180
+
+
+def test_in_view_goes_straight_to_enhancing_then_done():
+    m = TaskMachine(TaskConfig(max_steps=5))
+    m.start(TaskSpec(target_id=1), seen=True, confidence=0.5)
+    assert m.state == TaskState.ENHANCING
+    m.acted()
+    assert m.observe(True, 0.7) == TaskState.ENHANCING
+    m.acted()
+    assert m.observe(True, 0.91) == TaskState.DONE
+    t = m.task
+    assert (t.start_confidence, t.best_confidence, t.steps) == (0.5, 0.91, 2)
+    m.acted()  # terminal: nothing counts any more
+    assert m.observe(True, 0.5) == TaskState.DONE and m.task.steps == 2
+
+
+def test_already_confident_is_done_at_once():
+    m = TaskMachine()
+    m.start(TaskSpec(target_id=1), seen=True, confidence=0.95)
+    assert m.state == TaskState.DONE and m.task.steps == 0
+
+
+def test_out_of_view_slews_first_then_searches_then_enhances():
+    m = TaskMachine()
+    m.start(TaskSpec(target_id=1, bearing=1.0, elevation=-0.05), seen=False, confidence=0)
+    assert m.state == TaskState.SLEWING
+    m.acted()
+    assert m.observe(False, slew_reached=False) == TaskState.SLEWING
+    m.acted()
+    assert m.observe(False, slew_reached=True) == TaskState.SEARCHING
+    m.acted()
+    assert m.observe(True, 0.4) == TaskState.ENHANCING
+    states = [s for _, s in m.task.history]
+    assert states == [TaskState.SEARCHING, TaskState.ENHANCING]
+
+
+def test_no_bearing_searches_here_and_gets_lost():
+    m = TaskMachine(TaskConfig(search_steps=3))
+    m.start(TaskSpec(target_id=1), seen=False, confidence=0)
+    assert m.state == TaskState.SEARCHING
+    for _ in range(3):
+        assert m.observe(False) == TaskState.SEARCHING
+        m.acted()
+    assert m.observe(False) == TaskState.LOST
+
+
+def test_losing_sight_re_searches_and_budget_fails():
+    m = TaskMachine(TaskConfig(lost_after=2, max_steps=4, search_steps=10))
+    m.start(TaskSpec(target_id=1), seen=True, confidence=0.5)
+    m.acted()
+    assert m.observe(False) == TaskState.ENHANCING      # one miss is forgiven
+    m.acted()
+    assert m.observe(False) == TaskState.SEARCHING
+    m.acted()
+    assert m.observe(True, 0.6) == TaskState.ENHANCING
+    m.acted()
+    assert m.observe(True, 0.7) == TaskState.FAILED
+    assert 'step budget' in m.task.message
+    with pytest.raises(ValueError, match='max_steps'):
+        TaskMachine(TaskConfig(max_steps=0))
+
+
+SPACE = ActionSpace(ActionConfig())
+
+
+def state(x=0.0, y=0.0, area=1e-4, c=0.5, visible=True, truncated=False, zf=0.0):
+    return StateBuilder().build(Observation(visible, x, y, area, c, truncated, zf))
+
+
+def test_rule_centres_then_zooms():
+    rule = RulePolicy(SPACE)
+    assert rule.act(state(x=0.3)).type == ActionType.RIGHT
+    assert rule.act(state(x=-0.3)).type == ActionType.LEFT
+    assert rule.act(state(y=0.3)).type == ActionType.DOWN
+    assert rule.act(state(y=-0.3, x=0.1)).type == ActionType.UP
+    a = rule.act(state(area=1e-4))
+    assert a.type == ActionType.ZOOM_IN and a.duration >= 1.0   # tiny box: a long zoom
+    assert rule.act(state(area=0.012)).duration == SPACE.durations[0]   # near size: a tap
+    assert rule.act(state(area=0.2)).type == ActionType.STAY
+    assert rule.act(state(c=0.95)).type == ActionType.STAY
+    assert rule.act(state(visible=False)).type == ActionType.ZOOM_OUT
+    assert rule.act(state(area=0.05, truncated=True, zf=0.5)).type == ActionType.ZOOM_OUT
+    # A larger offset at the wide end takes a longer pan than a small one.
+    assert rule.act(state(x=0.3)).duration > rule.act(state(x=0.1)).duration
+    assert NoopPolicy().act(state()).type == ActionType.STAY
+
+
+def make_head(pan=0.0, tilt=0.0, zoom=1.0, moving=False):
+    t = math.tan(30 * DEG) / zoom
+    return HeadView(pan=pan, tilt=tilt, zoom=zoom, hfov=2 * math.atan(t),
+                    vfov=2 * math.atan(t * 9 / 16), mount_yaw=0.0, mount_position=(0, 0, 6),
+                    pan_limits=(-175 * DEG, 175 * DEG), tilt_limits=(-35 * DEG, 35 * DEG),
+                    zoom_limits=(1.0, 30.0), moving=moving)
+
+
+def frame(head, bearing, elevation, conf, truth=5, size_px=20):
+    """A detection of a target at (bearing, elevation) seen from ``head``, or [] if outside."""
+    x, y = project(head, bearing, elevation)
+    if x is None or abs(x) > 0.5 or abs(y) > 0.5:
+        return []
+    d = Detection('person', conf, cx=(x + 0.5) * 640, cy=(y + 0.5) * 360, width=size_px / 3,
+                  height=size_px, image_width=640, image_height=360, truth_id=truth)
+    return annotate_rays(head, [d])
+
+
+def test_executor_slews_searches_and_enhances():
+    ex = LocalExecutor(RulePolicy(SPACE), SPACE)
+    h = make_head(pan=0.0)
+    spec = TaskSpec(target_id=3, bearing=1.2, elevation=-0.05, truth_id=5)
+    assert ex.assign(spec, [], h).state == TaskState.SLEWING
+    cmd, st = ex.step([], h)
+    assert cmd.mode == MODE_ABSOLUTE and cmd.pan == pytest.approx(1.2) and cmd.zoom == 1.0
+    assert st.state == TaskState.SLEWING and st.steps == 1
+    # Arrived at the bearing (the target sits 0.18 rad left of it): found and enhanced at once.
+    h = make_head(pan=1.2)
+    cmd, st = ex.step(frame(h, 1.38, -0.05, 0.4), h)
+    assert st.state == TaskState.ENHANCING and st.truth_id == 5
+    assert cmd.mode == MODE_VELOCITY and cmd.pan_rate > 0   # target left of centre: pan left
+    assert st.confidence == pytest.approx(0.4)
+    cmd, st = ex.step(frame(h, 1.38, -0.05, 0.93), h)
+    assert st.state == TaskState.DONE and cmd is None and st.best_confidence == pytest.approx(0.93)
+
+
+def test_executor_searches_when_the_bearing_view_is_empty():
+    ex = LocalExecutor(RulePolicy(SPACE), SPACE, ExecutorConfig())
+    h = make_head(pan=0.5)
+    ex.assign(TaskSpec(target_id=3, bearing=0.5, elevation=0.0), [], h)
+    cmd, st = ex.step([], h)          # already pointing there: straight to searching
+    assert st.state == TaskState.SEARCHING and cmd.mode == MODE_ABSOLUTE
+    cmd, st = ex.step([], h)
+    assert cmd.pan != pytest.approx(0.5)   # the pattern moves away from the bearing
+    for _ in range(20):
+        cmd, st = ex.step([], h)
+    assert st.state in (TaskState.LOST, TaskState.FAILED)
+    assert ex.step([], h)[0] is None
+
+
+def test_executor_idle_without_task():
+    ex = LocalExecutor(NoopPolicy(), SPACE)
+    st = ex.assign(None, [], make_head())
+    assert st.state == TaskState.IDLE
+    assert ex.step([], make_head()) == (None, ex.status())
