@@ -1,0 +1,88 @@
+"""The detector-confidence model: what score a detector like YOLOX would give a target, as a pure
+vectorised function of how the target appears in the image.
+
+    conf = c_max * size * close * centre * truncation * occlusion * blur * haze
+
+- size: logistic in log pixel height, ``1 / (1 + (h50 / h)^k)``; a hard target (difficulty 1)
+  needs ``1 + difficulty_scale`` times the pixels of an easy one for the same score.
+- close: a box taller than ``close_start`` of the frame loses up to ``close_drop`` (detectors are
+  trained on whole objects with context, not frame-filling crops).
+- centre: ``1 - centre_weight * ((2 x_off)^2 + (2 y_off)^2)``; lens fall-off and distortion make
+  edge views worse, and it gives the agent a reason to centre.
+- truncation: ``inside^trunc_power`` of the fraction of the box area inside the image.
+- occlusion: ``(1 - occluded)^occlusion_power`` of the fraction of the target hidden.
+- blur: ``1 / (1 + (blur_px / (blur_half * h))^2)``: the smear during the exposure relative to
+  the target's size (head slew, zoom, target motion).
+- haze: ``exp(-(1 - visibility) * distance / haze_range)``: contrast lost in the air, which no
+  zoom gives back.
+
+Frame noise is Gaussian in logit space (``noise_sigma``), so noisy scores stay in (0, 1) and are
+tight near the extremes; a detection whose noisy score is below ``detect_threshold`` is missed.
+The calibration (``ConfidenceParams`` defaults) and plots are in the package README.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ConfidenceParams:
+    c_max: float = 0.985            # score of a perfectly framed, easy, still, clear target
+    h50_px: float = 15.0            # sensor px (of 1080) of box height where the size term is 0.5
+    size_slope: float = 1.2         # k: steepness of the size term in log pixel height
+    difficulty_scale: float = 0.6   # a difficulty-1 target needs (1 + this) x the pixels
+    close_start: float = 0.75       # box height / image height beyond which the close penalty starts
+    close_drop: float = 0.5         # penalty at a box as tall as the image
+    centre_weight: float = 0.08     # centring loss at the middle of an image edge
+    trunc_power: float = 2.0        # exponent on the fraction of the box inside the image
+    occlusion_power: float = 1.5    # exponent on the visible fraction of the target
+    exposure: float = 0.02          # s, exposure time that turns image speed into blur
+    blur_half: float = 0.25         # blur / box height at which the blur term is 0.5
+    haze_range: float = 200.0       # m, e-folding distance of contrast at visibility 0
+    noise_sigma: float = 0.12       # frame noise, standard deviation in logit space
+    detect_threshold: float = 0.25  # noisy scores below this are missed detections
+    box_noise: float = 0.02         # box centre and size noise, fraction of box size
+    done_confidence: float = 0.9    # the paper's VERA threshold (used by env termination)
+
+
+DEFAULT_PARAMS = ConfidenceParams()
+_clip = getattr(np, '_core', np).umath.clip   # the ufunc, without np.clip's wrapper overhead
+
+
+def size_term(h_px, difficulty, p: ConfidenceParams = DEFAULT_PARAMS):
+    h50 = p.h50_px * (1.0 + p.difficulty_scale * np.asarray(difficulty))
+    h = np.maximum(np.asarray(h_px, dtype=np.float64), 1e-6)
+    return 1.0 / (1.0 + (h50 / h) ** p.size_slope)
+
+
+def expected_confidence(h_px, frac_h, x_off, y_off, inside, occluded, blur_px, distance,
+                        visibility, difficulty, p: ConfidenceParams = DEFAULT_PARAMS):
+    """Noise-free detector confidence; all arguments broadcast.
+
+    h_px: full box height in sensor pixels; frac_h: full box height / image height;
+    x_off, y_off: visible box centre offset from the image centre, fraction of width/height;
+    inside: fraction of the box area inside the image (0 = out of view, score 0);
+    occluded: fraction of the target hidden by occluders; blur_px: smear during the exposure
+    in sensor pixels; distance: m; visibility: 0..1; difficulty: 0..1."""
+    h = np.maximum(np.asarray(h_px, dtype=np.float64), 1e-6)
+    size = size_term(h, difficulty, p)
+    close = 1.0 - p.close_drop * _clip((np.asarray(frac_h) - p.close_start) * (1.0 / (1.0 - p.close_start)), 0.0, 1.0)
+    x_off, y_off = np.asarray(x_off), np.asarray(y_off)
+    centre = _clip(1.0 - (4.0 * p.centre_weight) * (x_off * x_off + y_off * y_off), 0.0, 1.0)
+    trunc = _clip(np.asarray(inside, dtype=np.float64), 0.0, 1.0) ** p.trunc_power
+    occ = _clip(1.0 - np.asarray(occluded, dtype=np.float64), 0.0, 1.0) ** p.occlusion_power
+    b = np.asarray(blur_px) / (p.blur_half * h)
+    blur = 1.0 / (1.0 + b * b)
+    conf = (p.c_max * size) * close * centre * trunc * occ * blur
+    if np.any(np.asarray(visibility) < 1.0):
+        conf = conf * np.exp(-(1.0 - np.asarray(visibility)) * np.asarray(distance) / p.haze_range)
+    return _clip(conf, 0.0, 1.0)
+
+
+def noisy_confidence(expected, normal, p: ConfidenceParams = DEFAULT_PARAMS):
+    """One frame's score: ``expected`` perturbed by standard-normal draws ``normal`` in logit space."""
+    e = np.clip(np.asarray(expected, dtype=np.float64), 1e-9, 1 - 1e-9)
+    z = np.log(e / (1.0 - e)) + p.noise_sigma * np.asarray(normal)
+    return np.where(np.asarray(expected) > 0, 1.0 / (1.0 + np.exp(-z)), 0.0)

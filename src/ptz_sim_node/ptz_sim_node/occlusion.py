@@ -1,0 +1,123 @@
+"""Line-of-sight occlusion by trees, rocks (vertical cylinders) and buildings (oriented boxes).
+
+The occluded fraction of a target seen from a camera is the share of 9 sample points on the
+target's silhouette (3 heights x 3 lateral offsets, across the line of sight) whose segment to
+the camera passes through an occluder below its top. Occlusion depends only on where the
+camera's optical centre and the target are, not on pan/tilt/zoom, so a world with static
+targets computes it once per reset. Targets do not occlude each other (documented limitation).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from .scenario import OccluderSpec
+
+_HEIGHTS = np.array([0.15, 0.5, 0.85])
+_LATERAL = np.array([-0.8, 0.0, 0.8])   # fraction of the half extent across the line of sight
+
+
+@dataclass
+class OccluderArrays:
+    """K occluders per world, arrays (..., K); padding entries have height -1 and never block."""
+    center: np.ndarray      # (..., K, 2)
+    height: np.ndarray
+    is_box: np.ndarray      # bool
+    radius: np.ndarray      # cylinders
+    half: np.ndarray        # (..., K, 2) box half length, half width
+    yaw: np.ndarray
+
+    @staticmethod
+    def from_specs(occs: Sequence[OccluderSpec], pad_to: int = 0) -> 'OccluderArrays':
+        k = max(len(occs), pad_to)
+        a = OccluderArrays(center=np.zeros((k, 2)), height=-np.ones(k), is_box=np.zeros(k, bool),
+                           radius=np.zeros(k), half=np.zeros((k, 2)), yaw=np.zeros(k))
+        for i, o in enumerate(occs):
+            a.center[i] = o.position
+            a.height[i] = o.height
+            a.is_box[i] = o.kind == 'building'
+            a.radius[i] = o.radius
+            a.half[i] = (o.size[0] / 2, o.size[1] / 2)
+            a.yaw[i] = o.yaw
+        return a
+
+    @staticmethod
+    def stack(items: Sequence['OccluderArrays']) -> 'OccluderArrays':
+        return OccluderArrays(**{k: np.stack([getattr(a, k) for a in items])
+                                 for k in OccluderArrays.__dataclass_fields__})
+
+    @property
+    def count(self) -> int:
+        return int(self.height.shape[-1])
+
+
+def sample_points(cam_pos, xy, heading, size):
+    """Silhouette sample points of every target as seen from every camera: (..., C, T, 9, 3)."""
+    rel = xy[..., None, :, :] - cam_pos[..., :, None, :2]                   # (..., C, T, 2)
+    dist = np.maximum(np.linalg.norm(rel, axis=-1, keepdims=True), 1e-6)
+    perp = np.stack([-rel[..., 1], rel[..., 0]], -1) / dist                 # across the line of sight
+    ch, sh = np.cos(heading)[..., None, :], np.sin(heading)[..., None, :]
+    along = np.abs(perp[..., 0] * ch + perp[..., 1] * sh)
+    across = np.abs(-perp[..., 0] * sh + perp[..., 1] * ch)
+    half = 0.5 * (size[..., None, :, 0] * along + size[..., None, :, 1] * across)   # (..., C, T)
+    lat = half[..., None] * np.repeat(_LATERAL, 3)                          # (..., C, T, 9)
+    z = size[..., None, :, 2, None] * np.tile(_HEIGHTS, 3)
+    px = xy[..., None, :, None, 0] + perp[..., None, 0] * lat
+    py = xy[..., None, :, None, 1] + perp[..., None, 1] * lat
+    return np.stack([px, py, np.broadcast_to(z, px.shape)], -1)
+
+
+def occluded_fraction(cam_pos: np.ndarray, xy: np.ndarray, heading: np.ndarray, size: np.ndarray,
+                      occ: OccluderArrays) -> np.ndarray:
+    """Fraction (0..1) of each target hidden from each camera, (..., C, T)."""
+    lead = np.broadcast_shapes(cam_pos.shape[:-2], xy.shape[:-2])
+    c, t = cam_pos.shape[-2], xy.shape[-2]
+    if occ.count == 0 or not np.any(occ.height > 0):
+        return np.zeros(lead + (c, t))
+    pts = sample_points(cam_pos, xy, heading, size)                         # (..., C, T, S, 3)
+    a = cam_pos[..., :, None, None, None, :]                                # (..., C, 1, 1, 1, 3)
+    b = pts[..., None, :]                                                   # (..., C, T, S, 1, 3)
+    ex = lambda arr: arr[..., None, None, None, :]                          # (..., 1, 1, 1, K)
+    ox, oy = ex(occ.center[..., 0]), ex(occ.center[..., 1])
+    cy, sy = np.cos(ex(occ.yaw)), np.sin(ex(occ.yaw))
+    # Segment in each occluder's own frame (boxes are rotated by yaw; cylinders do not care).
+    ax, ay = a[..., 0] - ox, a[..., 1] - oy
+    bx, by = b[..., 0] - ox, b[..., 1] - oy
+    axr, ayr = ax * cy + ay * sy, -ax * sy + ay * cy
+    bxr, byr = bx * cy + by * sy, -bx * sy + by * cy
+    dx, dy = bxr - axr, byr - ayr
+    # Cylinder: solve |a + t d| = r.
+    r = ex(occ.radius)
+    qa = dx * dx + dy * dy
+    qb = 2 * (axr * dx + ayr * dy)
+    qc = axr * axr + ayr * ayr - r * r
+    disc = qb * qb - 4 * qa * qc
+    sq = np.sqrt(np.maximum(disc, 0.0))
+    qa_s = np.maximum(qa, 1e-12)
+    c0, c1 = (-qb - sq) / (2 * qa_s), (-qb + sq) / (2 * qa_s)
+    c_hit = disc > 0
+    # Box: slab test on both axes.
+    hx, hy = ex(occ.half[..., 0]), ex(occ.half[..., 1])
+    with np.errstate(divide='ignore', invalid='ignore'):
+        tx0, tx1 = (-hx - axr) / dx, (hx - axr) / dx
+        ty0, ty1 = (-hy - ayr) / dy, (hy - ayr) / dy
+    big = 1e18
+    par_x = np.abs(dx) < 1e-12
+    par_y = np.abs(dy) < 1e-12
+    inx = np.abs(axr) <= hx
+    iny = np.abs(ayr) <= hy
+    lx = np.where(par_x, np.where(inx, -big, big), np.minimum(tx0, tx1))
+    ux = np.where(par_x, np.where(inx, big, -big), np.maximum(tx0, tx1))
+    ly = np.where(par_y, np.where(iny, -big, big), np.minimum(ty0, ty1))
+    uy = np.where(par_y, np.where(iny, big, -big), np.maximum(ty0, ty1))
+    b0, b1 = np.maximum(lx, ly), np.minimum(ux, uy)
+    is_box = ex(occ.is_box)
+    t0 = np.clip(np.where(is_box, b0, c0), 0.0, 1.0)
+    t1 = np.clip(np.where(is_box, b1, c1), 0.0, 1.0)
+    hit = np.where(is_box, True, c_hit) & (t1 > t0)
+    az, bz = a[..., 2], b[..., 2]
+    zmin = np.minimum(az + t0 * (bz - az), az + t1 * (bz - az))
+    blocked = np.any(hit & (zmin <= ex(occ.height)), axis=-1)                # (..., C, T, S)
+    return blocked.mean(axis=-1)

@@ -1,0 +1,117 @@
+"""What every camera sees of every target right now: boxes, framing, blur and expected
+confidence, as (..., C, T) arrays. One function shared by the single World and BatchSim, so
+the two can only disagree by a bug the agreement test would catch."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import confidence as conf_model
+from .geometry import NEAR, CameraArrays, TargetArrays
+from .head import HeadArrays
+
+
+@dataclass
+class View:
+    """Per (camera, target) pair, in sensor pixels of each camera (origin top-left)."""
+    u0: np.ndarray          # visible (clipped) box, px
+    u1: np.ndarray
+    v0: np.ndarray
+    v1: np.ndarray
+    full_h: np.ndarray      # px, unclipped box height
+    inside: np.ndarray      # fraction of the box area inside the image
+    in_view: np.ndarray     # bool: in front of the camera and partly inside the image
+    truncated: np.ndarray   # bool: the box is cut by the image border
+    x_off: np.ndarray       # visible box centre, (cx - W/2) / W
+    y_off: np.ndarray
+    area: np.ndarray        # visible box area / image area
+    distance: np.ndarray    # m, optical centre to target centre
+    blur_px: np.ndarray     # smear during the exposure, px
+    occluded: np.ndarray    # fraction hidden by occluders
+    expected: np.ndarray    # noise-free confidence (0 out of view)
+
+
+_clip = getattr(np, '_core', np).umath.clip   # the ufunc: np.clip's Python wrapper costs more than the work
+
+
+def compute_view(cam: CameraArrays, head: HeadArrays, tgt: TargetArrays, corners: np.ndarray,
+                 xy: np.ndarray, vel: np.ndarray, occluded: np.ndarray, visibility,
+                 params: conf_model.ConfidenceParams) -> View:
+    """``corners`` are the targets' box corners (``geometry.target_corners``, (..., T, 8, 3));
+    everything else is the current state. Written with plain elementwise numpy because the
+    single world calls it once per step on tiny arrays, where per-call overhead dominates."""
+    pos = head.pos
+    yaw = cam.mount_yaw + pos[..., 0]
+    tilt = pos[..., 1]
+    cy, sy, ct, st = [a[..., :, None, None] for a in (np.cos(yaw), np.sin(yaw), np.cos(tilt), np.sin(tilt))]
+    W, H = cam.sensor_w[..., :, None], cam.sensor_h[..., :, None]
+    fpx = 0.5 * cam.sensor_w / np.exp(cam.log_tan_wide + cam.log_tan_slope * (pos[..., 2] - cam.lo[..., 2]))
+    cp = cam.position[..., :, None, None, :]                                # (..., C, 1, 1, 3)
+    dx = corners[..., None, :, :, 0] - cp[..., 0]                            # (..., C, T, 8)
+    dy = corners[..., None, :, :, 1] - cp[..., 1]
+    dz = corners[..., None, :, :, 2] - cp[..., 2]
+    # Optical frame: right = (sy, -cy, 0), down = (st cy, st sy, -ct), forward = (ct cy, ct sy, st).
+    horiz = cy * dx + sy * dy
+    xc = sy * dx - cy * dy
+    yc = st * horiz - ct * dz
+    zc = ct * horiz + st * dz
+    front = (zc > NEAR).all(axis=-1)
+    zinv = 1.0 / np.maximum(zc, NEAR)
+    f = fpx[..., :, None, None]
+    u = xc * zinv * f
+    v = yc * zinv * f
+    u0 = u.min(axis=-1) + 0.5 * W
+    u1 = u.max(axis=-1) + 0.5 * W
+    v0 = v.min(axis=-1) + 0.5 * H
+    v1 = v.max(axis=-1) + 0.5 * H
+    full_h = v1 - v0
+    cu0, cu1 = _clip(u0, 0.0, W), _clip(u1, 0.0, W)
+    cv0, cv1 = _clip(v0, 0.0, H), _clip(v1, 0.0, H)
+    vis_area = (cu1 - cu0) * (cv1 - cv0)
+    in_view = front & (vis_area > 0)
+    inside = np.where(in_view, vis_area / np.maximum((u1 - u0) * full_h, 1e-9), 0.0)
+    truncated = in_view & (inside < 1.0 - 1e-9)
+    x_off = np.where(in_view, 0.5 * (cu0 + cu1) / W - 0.5, 0.0)
+    y_off = np.where(in_view, 0.5 * (cv0 + cv1) / H - 0.5, 0.0)
+    area = np.where(in_view, vis_area / (W * H), 0.0)
+
+    rx = xy[..., None, :, 0] - cam.position[..., :, None, 0]                # (..., C, T)
+    ry = xy[..., None, :, 1] - cam.position[..., :, None, 1]
+    g2 = rx * rx + ry * ry
+    distance = np.sqrt(g2 + (cam.position[..., :, None, 2] - 0.5 * tgt.size[..., None, :, 2]) ** 2)
+    rates = head.current
+    if rates.any() or vel.any():
+        # Image speed of the target: the head's rotation against the target's own bearing rate,
+        # plus the radial smear of a zoom change.
+        bearing_rate = (rx * vel[..., None, :, 1] - ry * vel[..., None, :, 0]) / np.maximum(g2, 1e-6)
+        fx = fpx[..., :, None]
+        ux = fx * (rates[..., :, None, 0] - bearing_rate)
+        uy = fx * rates[..., :, None, 1]
+        radial = np.abs(rates[..., :, None, 2]) * (0.5 * full_h + np.hypot(x_off * W, y_off * H))
+        blur_px = params.exposure * (np.hypot(ux, uy) + radial)
+    else:
+        blur_px = np.zeros_like(distance)
+
+    expected = conf_model.expected_confidence(
+        full_h, full_h / H, x_off, y_off, inside, occluded, blur_px, distance,
+        visibility, tgt.difficulty[..., None, :], params)
+    expected = np.where(in_view, expected, 0.0)
+    return View(u0=cu0, u1=cu1, v0=cv0, v1=cv1, full_h=full_h, inside=inside, in_view=in_view,
+                truncated=truncated, x_off=x_off, y_off=y_off, area=area, distance=distance,
+                blur_px=blur_px, occluded=occluded, expected=expected)
+
+
+def move_targets(xy: np.ndarray, vel: np.ndarray, heading: np.ndarray, bounds: np.ndarray, dt) -> None:
+    """Straight-line motion with specular bounces off the world bounds, in place.
+    ``bounds`` (..., 4) = xmin, ymin, xmax, ymax; ``dt`` scalar or broadcastable to (..., T, 2)."""
+    xy += vel * dt
+    lo, hi = bounds[..., None, 0:2], bounds[..., None, 2:4]
+    below, above = xy < lo, xy > hi
+    bounced = below | above
+    if np.any(bounced):
+        xy[...] = np.where(below, 2 * lo - xy, np.where(above, 2 * hi - xy, xy))
+        xy[...] = np.clip(xy, lo, hi)
+        vel[...] = np.where(bounced, -vel, vel)
+        moving = np.any(bounced, axis=-1)
+        heading[...] = np.where(moving, np.arctan2(vel[..., 1], vel[..., 0]), heading)

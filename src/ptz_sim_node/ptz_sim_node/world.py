@@ -1,0 +1,346 @@
+"""One simulated world: PTZ heads on poles, targets, occluders, and what a detector would report.
+
+``World`` is what sim_node, the single- and multi-camera envs and every test drive. It holds the
+heads and targets as small numpy arrays (cameras x axes, targets) and evaluates all
+camera-target pairs at once through :func:`view.compute_view`, the same code BatchSim runs over
+many worlds. Frame noise is drawn once per ``advance`` for every pair, so what a caller asks
+for (and in which order) never changes the random stream: equal seed and equal commands give
+equal results.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from . import confidence as conf_model
+from .geometry import (CameraArrays, TargetArrays, basis, focal_px, fovs, pixel_rays,
+                       project_points, target_corners)
+from .head import CommandError, HeadArrays, HeadCommand, advance as advance_heads, apply_command
+from .occlusion import OccluderArrays, occluded_fraction
+from .scenario import Scenario
+from .view import View, compute_view, move_targets
+
+__all__ = ['World', 'HeadCommand', 'CommandError', 'HeadState', 'SimDetection', 'TruthTarget',
+           'Truth', 'Metrics']
+
+MAX_SUBSTEP = 0.5   # s; target bounces are resolved at this granularity inside one advance()
+
+
+@dataclass(frozen=True)
+class HeadState:
+    """Measured state of one head (units as PtzState)."""
+    pan: float              # rad
+    tilt: float             # rad
+    zoom: float             # magnification
+    pan_rate: float         # rad/s, signed
+    tilt_rate: float        # rad/s
+    zoom_rate: float        # fraction of full zoom speed, + = tele
+    hfov: float             # rad
+    vfov: float             # rad
+    moving: bool
+
+
+@dataclass(frozen=True)
+class SimDetection:
+    """One modelled detection in one camera image (pixels of the camera's ``image_size``)."""
+    truth_id: int
+    class_name: str
+    confidence: float           # noisy detector score
+    cx: float                   # px, box centre
+    cy: float
+    width: float                # px
+    height: float
+    truncated: bool             # box cut by the image border
+    image_width: int
+    image_height: int
+    x_offset: float             # (cx - W/2) / W
+    y_offset: float             # (cy - H/2) / H
+    area_ratio: float           # width * height / (W * H)
+    expected_confidence: float  # noise-free score of this frame
+    occluded: float             # fraction of the target hidden
+
+
+@dataclass(frozen=True)
+class TruthTarget:
+    id: int
+    class_name: str
+    position: tuple[float, float]     # m, world frame
+    heading: float                    # rad
+    speed: float                      # m/s
+    size: tuple[float, float, float]  # m, length, width, height
+    difficulty: float
+    visible_in: tuple[str, ...]       # cameras that can detect it now (in view, score >= threshold)
+    confidence: tuple[float, ...]     # expected confidence per camera
+    best_confidence: float            # best expected confidence any camera reached since reset
+    enhanced: bool                    # best_confidence >= done_confidence
+
+
+@dataclass(frozen=True)
+class Truth:
+    step: int
+    time: float
+    scenario: str
+    camera_ids: tuple[str, ...]
+    targets: tuple[TruthTarget, ...]
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """Live ACR/VERA since the last reset (paper section 4.3), counted at every advance."""
+    step: int
+    num_targets: int
+    num_covered: int
+    num_enhanced: int
+    coverage: float
+    acr: float
+    vera: float
+    mean_confidence: float    # mean over covered targets of their best current camera score
+
+
+class World:
+    """A scenario brought to life. ``reset(seed)`` restores the initial state; ``command`` starts
+    head motion, ``advance(dt)`` moves time on, the rest observes."""
+
+    def __init__(self, scenario: Scenario, seed: int | None = None,
+                 params: conf_model.ConfidenceParams = conf_model.DEFAULT_PARAMS):
+        self.scenario = scenario
+        self.params = params
+        self.camera_ids = tuple(c.id for c in scenario.cameras)
+        self.target_ids = tuple(t.id for t in scenario.targets)
+        self.num_cameras = len(scenario.cameras)
+        self.num_targets = len(scenario.targets)
+        self.cam = CameraArrays.from_specs(scenario.cameras)
+        self.tgt = TargetArrays.from_specs(scenario.targets)
+        self.occ = OccluderArrays.from_specs(scenario.occluders)
+        self.bounds = np.asarray(scenario.bounds, dtype=np.float64)
+        self.image_sizes = [c.image_size for c in scenario.cameras]
+        self._moving = bool(np.any(self.tgt.speed > 0))
+        self._index = {cid: i for i, cid in enumerate(self.camera_ids)}
+        self.rng = np.random.default_rng(seed)
+        self.reset(seed)
+
+    # ------------------------------------------------------------------ state
+
+    def reset(self, seed: int | None = None) -> None:
+        """Initial state of the scenario. A seed restarts the noise stream; None continues it."""
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+        s = self.scenario
+        self.head = HeadArrays.at([[c.pan, c.tilt, math.log(c.zoom)] for c in s.cameras])
+        self.presets: list[dict] = [dict() for _ in s.cameras]
+        self.xy = np.asarray([t.position for t in s.targets], dtype=np.float64).reshape(-1, 2)
+        self.heading = np.asarray([t.heading for t in s.targets], dtype=np.float64)
+        self.vel = self.tgt.speed[:, None] * np.stack([np.cos(self.heading), np.sin(self.heading)], -1)
+        self.time = 0.0
+        self.step_count = 0
+        self._corners = None
+        self._occluded = self._compute_occlusion()
+        self.best = np.zeros(self.num_targets)
+        self._coverage_sum = 0.0
+        self._draw_noise()
+        self._view = None
+        self._account()
+
+    def camera_index(self, camera: int | str) -> int:
+        if isinstance(camera, str):
+            if camera not in self._index:
+                raise KeyError(f'unknown camera {camera!r} (have {list(self.camera_ids)})')
+            return self._index[camera]
+        if not 0 <= camera < self.num_cameras:
+            raise IndexError(f'camera index {camera} out of range 0..{self.num_cameras - 1}')
+        return int(camera)
+
+    def command(self, cam_index: int, cmd: HeadCommand) -> None:
+        """Start ``cmd`` on a head. Raises CommandError (head unchanged) for invalid commands."""
+        c = self.camera_index(cam_index)
+        apply_command(self.head, c, cmd, self.cam.lo, self.cam.hi, self.cam.max_rate, self.presets[c])
+        if cmd.mode == HeadCommand.STOP:
+            self._view = None
+
+    def advance(self, dt: float) -> None:
+        """Move time on by ``dt`` s: heads slew/zoom exactly, targets move, a new frame of noise."""
+        if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt >= 0):
+            raise ValueError(f'dt: must be a finite number >= 0 (got {dt!r})')
+        if self._moving:
+            n = max(1, math.ceil(dt / MAX_SUBSTEP - 1e-9))
+            for _ in range(n):
+                move_targets(self.xy, self.vel, self.heading, self.bounds, dt / n)
+            self._corners = None
+            self._occluded = self._compute_occlusion()
+        advance_heads(self.head, self.cam.lo, self.cam.hi, dt)
+        self.time += dt
+        self.step_count += 1
+        self._draw_noise()
+        self._view = None
+        self._account()
+
+    def set_target_state(self, target_id: int, position=None, heading=None, speed=None) -> None:
+        """Move or re-aim a target (tests, scripted scenes); the world keeps simulating it."""
+        i = self.target_ids.index(target_id)
+        if position is not None:
+            self.xy[i] = position
+        if heading is not None:
+            self.heading[i] = heading
+        sp = float(np.hypot(*self.vel[i])) if speed is None else float(speed)
+        self.vel[i] = sp * np.array([math.cos(self.heading[i]), math.sin(self.heading[i])])
+        self._moving = bool(np.any(np.hypot(self.vel[:, 0], self.vel[:, 1]) > 0))
+        self._corners = None
+        self._occluded = self._compute_occlusion()
+        self._view = None
+
+    def _compute_occlusion(self) -> np.ndarray:
+        return occluded_fraction(self.cam.position, self.xy, self.heading, self.tgt.size, self.occ)
+
+    def _draw_noise(self) -> None:
+        # [score, cx, cy, width, height] per pair, one block per frame.
+        self._noise = self.rng.standard_normal((self.num_cameras, self.num_targets, 5))
+
+    def _account(self) -> None:
+        v = self.view()
+        self.best = np.maximum(self.best, v.expected.max(axis=0) if self.num_cameras else 0)
+        self._coverage_sum += self._coverage(v)
+
+    def _visible(self, v: View) -> np.ndarray:
+        return v.in_view & (v.expected >= self.params.detect_threshold)
+
+    def _coverage(self, v: View) -> float:
+        return float(self._visible(v).any(axis=0).mean()) if self.num_targets else 1.0
+
+    # ------------------------------------------------------------------ observation
+
+    def view(self) -> View:
+        """All camera x target pairs now (cached until the next advance/command)."""
+        if self._view is None:
+            if self._corners is None:
+                self._corners = target_corners(self.xy, self.heading, self.tgt.size)
+            self._view = compute_view(self.cam, self.head, self.tgt, self._corners, self.xy, self.vel,
+                                      self._occluded, self.scenario.visibility, self.params)
+        return self._view
+
+    def head_state(self, cam_index: int) -> HeadState:
+        c = self.camera_index(cam_index)
+        pos, cur = self.head.pos[c], self.head.current[c]
+        hfov, vfov = fovs(self.cam, self.head.pos[:, 2])
+        return HeadState(pan=float(pos[0]), tilt=float(pos[1]), zoom=float(math.exp(pos[2])),
+                         pan_rate=float(cur[0]), tilt_rate=float(cur[1]),
+                         zoom_rate=float(cur[2] / self.cam.max_rate[c, 2]),
+                         hfov=float(hfov[c]), vfov=float(vfov[c]), moving=bool(np.any(cur != 0)))
+
+    def expected_confidence(self, cam_index: int) -> np.ndarray:
+        """Noise-free confidence of every target (scenario order) in this camera; 0 out of view."""
+        return self.view().expected[self.camera_index(cam_index)].copy()
+
+    def detections(self, cam_index: int) -> list[SimDetection]:
+        """This frame's modelled detections: noisy scores and boxes, misses below the threshold."""
+        c = self.camera_index(cam_index)
+        v, p = self.view(), self.params
+        n = self._noise[c]
+        score = conf_model.noisy_confidence(v.expected[c], n[:, 0], p)
+        hit = np.flatnonzero(v.in_view[c] & (score >= p.detect_threshold))
+        if hit.size == 0:
+            return []
+        iw, ih = self.image_sizes[c]
+        sx = iw / self.cam.sensor_w[c]
+        sy = ih / self.cam.sensor_h[c]
+        u0, u1, v0, v1 = v.u0[c, hit], v.u1[c, hit], v.v0[c, hit], v.v1[c, hit]
+        bw, bh = (u1 - u0), (v1 - v0)
+        cx = 0.5 * (u0 + u1) + p.box_noise * bw * n[hit, 1]
+        cy = 0.5 * (v0 + v1) + p.box_noise * bh * n[hit, 2]
+        bw = bw * np.exp(p.box_noise * n[hit, 3])
+        bh = bh * np.exp(p.box_noise * n[hit, 4])
+        # Keep the noisy box inside the image, as a detector's boxes are.
+        x0 = np.clip((cx - bw / 2) * sx, 0, iw)
+        x1 = np.clip((cx + bw / 2) * sx, 0, iw)
+        y0 = np.clip((cy - bh / 2) * sy, 0, ih)
+        y1 = np.clip((cy + bh / 2) * sy, 0, ih)
+        out = []
+        targets = self.scenario.targets
+        for k, i in enumerate(hit.tolist()):
+            w_, h_ = float(x1[k] - x0[k]), float(y1[k] - y0[k])
+            cxk, cyk = float(x0[k] + x1[k]) / 2, float(y0[k] + y1[k]) / 2
+            out.append(SimDetection(
+                truth_id=targets[i].id, class_name=targets[i].class_name,
+                confidence=float(score[i]), cx=cxk, cy=cyk, width=w_, height=h_,
+                truncated=bool(v.truncated[c, i]), image_width=iw, image_height=ih,
+                x_offset=cxk / iw - 0.5, y_offset=cyk / ih - 0.5, area_ratio=w_ * h_ / (iw * ih),
+                expected_confidence=float(v.expected[c, i]), occluded=float(v.occluded[c, i])))
+        return out
+
+    def visible_matrix(self) -> np.ndarray:
+        """(C, T) bool: camera can detect target now (in view, expected score >= threshold)."""
+        return self._visible(self.view())
+
+    def truth(self) -> Truth:
+        v = self.view()
+        vis = self._visible(v)
+        done = self.params.done_confidence
+        targets = []
+        for i, t in enumerate(self.scenario.targets):
+            sp = float(np.hypot(*self.vel[i]))
+            targets.append(TruthTarget(
+                id=t.id, class_name=t.class_name, position=(float(self.xy[i, 0]), float(self.xy[i, 1])),
+                heading=float(self.heading[i]), speed=sp, size=tuple(t.size), difficulty=t.difficulty,
+                visible_in=tuple(self.camera_ids[c] for c in np.flatnonzero(vis[:, i])),
+                confidence=tuple(float(x) for x in v.expected[:, i]),
+                best_confidence=float(self.best[i]), enhanced=bool(self.best[i] >= done)))
+        return Truth(step=self.step_count, time=self.time, scenario=self.scenario.name,
+                     camera_ids=self.camera_ids, targets=tuple(targets))
+
+    def metrics(self) -> Metrics:
+        v = self.view()
+        vis = self._visible(v)
+        covered = vis.any(axis=0)
+        n = self.num_targets
+        enhanced = int(np.sum(self.best >= self.params.done_confidence))
+        score = np.where(vis, v.expected, 0.0).max(axis=0) if n else np.zeros(0)
+        return Metrics(step=self.step_count, num_targets=n, num_covered=int(covered.sum()),
+                       num_enhanced=enhanced, coverage=float(covered.mean()) if n else 1.0,
+                       acr=self._coverage_sum / (self.step_count + 1),
+                       vera=enhanced / n if n else 1.0,
+                       mean_confidence=float(score[covered].mean()) if covered.any() else 0.0)
+
+    # ------------------------------------------------------------------ geometry helpers
+
+    def _optics(self, c: int, image_size):
+        iw, ih = image_size or self.image_sizes[c]
+        pos = self.head.pos[c]
+        axes = basis(self.cam.mount_yaw[c] + pos[0], pos[1])
+        f = float(focal_px(self.cam, self.head.pos[:, 2], None)[c]) * iw / self.cam.sensor_w[c]
+        return axes, f, iw, ih
+
+    def project(self, cam_index: int, points, image_size: tuple[int, int] | None = None):
+        """World points (..., 3) -> (u, v, in_front) pixels of the camera's image (or ``image_size``)."""
+        c = self.camera_index(cam_index)
+        axes, f, iw, ih = self._optics(c, image_size)
+        return project_points(points, self.cam.position[c], axes, f, iw, ih)
+
+    def pixel_ray(self, cam_index: int, u, v, image_size: tuple[int, int] | None = None):
+        """(bearing, elevation, ground_point, hits_ground) of the ray through pixel (u, v): world
+        yaw and elevation in rad, the ground point (x, y, 0) where the ray meets z = 0 (NaN if not)."""
+        c = self.camera_index(cam_index)
+        axes, f, iw, ih = self._optics(c, image_size)
+        return pixel_rays(u, v, self.cam.position[c], axes, f, iw, ih)
+
+    def bearing_to(self, cam_index: int, point) -> tuple[float, float]:
+        """World (bearing, elevation) in rad from a camera's optical centre to a world point."""
+        c = self.camera_index(cam_index)
+        p = np.asarray(point, dtype=np.float64)
+        if p.shape[-1] == 2:
+            p = np.append(p, 0.0)
+        d = p - self.cam.position[c]
+        return float(math.atan2(d[1], d[0])), float(math.atan2(d[2], math.hypot(d[0], d[1])))
+
+    def target_center(self, target_id: int) -> np.ndarray:
+        """(x, y, z) of a target's box centre now."""
+        i = self.target_ids.index(target_id)
+        return np.array([self.xy[i, 0], self.xy[i, 1], 0.5 * self.tgt.size[i, 2]])
+
+    def pan_tilt_towards(self, cam_index: int, point) -> tuple[float, float]:
+        """Head (pan, tilt) that puts a world point on the optical axis (not clamped to limits)."""
+        c = self.camera_index(cam_index)
+        b, e = self.bearing_to(c, point)
+        pan = float(np.pi - np.mod(np.pi - (b - self.cam.mount_yaw[c]), 2 * np.pi))
+        return pan, e
