@@ -93,22 +93,35 @@ class HeadArrays:
         return HeadArrays(**{f.name: getattr(self, f.name).copy() for f in fields(self)})
 
 
+_clip = getattr(np, '_core', np).umath.clip
+
+
 def advance(h: HeadArrays, lo: np.ndarray, hi: np.ndarray, dt) -> None:
-    """Integrate all axes by ``dt`` seconds in place (``dt`` scalar or broadcastable to (..., 1, 1))."""
-    vel = h.mode == AXIS_VELOCITY
-    go = h.mode == AXIS_GOTO
-    t_act = np.where(vel, np.minimum(h.remaining, dt), 0.0)
-    p_vel = np.clip(h.pos + h.rate * t_act, lo, hi)
+    """Integrate all axes by ``dt`` seconds in place (``dt`` scalar or broadcastable to (..., 1, 1)).
+
+    Relies on ``remaining`` being 0 on every axis that is not in AXIS_VELOCITY."""
+    mode = h.mode
+    if not mode.any():
+        h.current[...] = 0.0
+        return
+    rate = h.rate
+    vel = mode == AXIS_VELOCITY
+    t_act = np.minimum(h.remaining, dt)
+    p_new = _clip(h.pos + rate * t_act, lo, hi)
     rem = h.remaining - t_act
-    pinned = ((p_vel >= hi) & (h.rate > 0)) | ((p_vel <= lo) & (h.rate < 0))
-    vel_on = vel & (rem > 1e-9) & ~pinned
-    d = h.target - h.pos
-    reach = h.rate * dt
-    p_go = h.pos + np.clip(d, -reach, reach)
-    go_on = go & (np.abs(h.target - p_go) > 1e-12)
-    h.current = np.where(vel_on, h.rate, np.where(go_on, np.sign(d) * h.rate, 0.0))
-    h.pos = np.where(vel, p_vel, np.where(go, p_go, h.pos))
-    h.mode = np.where(vel_on, AXIS_VELOCITY, np.where(go_on, AXIS_GOTO, AXIS_IDLE)).astype(np.int8)
+    vel_on = vel & (rem > 1e-9) & (((rate > 0) & (p_new < hi)) | ((rate < 0) & (p_new > lo)))
+    current = np.where(vel_on, rate, 0.0)
+    go = mode == AXIS_GOTO
+    new_mode = np.where(vel_on, AXIS_VELOCITY, AXIS_IDLE).astype(np.int8)
+    if go.any():
+        d = h.target - h.pos
+        reach = rate * dt
+        p_go = h.pos + _clip(d, -reach, reach)
+        go_on = go & (np.abs(h.target - p_go) > 1e-12)
+        p_new = np.where(go, p_go, p_new)
+        current = np.where(go_on, np.sign(d) * rate, current)
+        new_mode[go_on] = AXIS_GOTO
+    h.pos, h.current, h.mode = p_new, current, new_mode
     h.remaining = np.where(vel_on, rem, 0.0)
 
 
@@ -147,12 +160,11 @@ def apply_command(h: HeadArrays, c: int, cmd: HeadCommand, lo: np.ndarray, hi: n
     if m == HeadCommand.PRESET_GOTO and cmd.preset not in presets:
         raise CommandError(f'preset: {cmd.preset} is not set on this head')
     if m == HeadCommand.VELOCITY:
-        rates = np.array([cmd.pan_rate, cmd.tilt_rate, cmd.zoom_rate * mx[2]])
-        rates = np.clip(rates, -mx, mx)
-        moving = rates != 0
-        h.mode[c] = np.where(moving, AXIS_VELOCITY, AXIS_IDLE)
+        rates = [min(max(float(r), -float(x)), float(x))
+                 for r, x in zip((cmd.pan_rate, cmd.tilt_rate, cmd.zoom_rate * mx[2]), mx)]
+        h.mode[c] = [AXIS_VELOCITY if r != 0 else AXIS_IDLE for r in rates]
         h.rate[c] = rates
-        h.remaining[c] = np.where(moving, float(cmd.duration), 0.0)
+        h.remaining[c] = [float(cmd.duration) if r != 0 else 0.0 for r in rates]
         return
     if m == HeadCommand.STOP:
         h.mode[c] = AXIS_IDLE

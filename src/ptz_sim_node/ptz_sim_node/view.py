@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import confidence as conf_model
-from .geometry import NEAR, CameraArrays, TargetArrays
+from .geometry import NEAR, CameraArrays, TargetArrays, target_corners
 from .head import HeadArrays
 
 
@@ -35,11 +35,35 @@ class View:
 _clip = getattr(np, '_core', np).umath.clip   # the ufunc: np.clip's Python wrapper costs more than the work
 
 
-def compute_view(cam: CameraArrays, head: HeadArrays, tgt: TargetArrays, corners: np.ndarray,
-                 xy: np.ndarray, vel: np.ndarray, occluded: np.ndarray, visibility,
+@dataclass
+class PairGeometry:
+    """Camera-to-target offsets that change only when targets move (cached between steps)."""
+    dx: np.ndarray          # (..., C, T, 8) box corners minus the optical centre, m
+    dy: np.ndarray
+    dz: np.ndarray
+    rx: np.ndarray          # (..., C, T) target footprint centre minus the pole, m
+    ry: np.ndarray
+    g2: np.ndarray          # squared ground distance
+    distance: np.ndarray    # m, optical centre to the target's centre
+
+
+def pair_geometry(cam: CameraArrays, tgt: TargetArrays, xy: np.ndarray, heading: np.ndarray) -> PairGeometry:
+    corners = target_corners(xy, heading, tgt.size)                         # (..., T, 8, 3)
+    cp = cam.position[..., :, None, None, :]                                # (..., C, 1, 1, 3)
+    rx = xy[..., None, :, 0] - cam.position[..., :, None, 0]
+    ry = xy[..., None, :, 1] - cam.position[..., :, None, 1]
+    g2 = rx * rx + ry * ry
+    dz_c = cam.position[..., :, None, 2] - 0.5 * tgt.size[..., None, :, 2]
+    return PairGeometry(dx=corners[..., None, :, :, 0] - cp[..., 0],
+                        dy=corners[..., None, :, :, 1] - cp[..., 1],
+                        dz=corners[..., None, :, :, 2] - cp[..., 2],
+                        rx=rx, ry=ry, g2=g2, distance=np.sqrt(g2 + dz_c * dz_c))
+
+
+def compute_view(cam: CameraArrays, head: HeadArrays, tgt: TargetArrays, geo: PairGeometry,
+                 vel: np.ndarray, occluded: np.ndarray, visibility,
                  params: conf_model.ConfidenceParams) -> View:
-    """``corners`` are the targets' box corners (``geometry.target_corners``, (..., T, 8, 3));
-    everything else is the current state. Written with plain elementwise numpy because the
+    """Everything about the current frame. Written with plain elementwise numpy because the
     single world calls it once per step on tiny arrays, where per-call overhead dominates."""
     pos = head.pos
     yaw = cam.mount_yaw + pos[..., 0]
@@ -47,16 +71,13 @@ def compute_view(cam: CameraArrays, head: HeadArrays, tgt: TargetArrays, corners
     cy, sy, ct, st = [a[..., :, None, None] for a in (np.cos(yaw), np.sin(yaw), np.cos(tilt), np.sin(tilt))]
     W, H = cam.sensor_w[..., :, None], cam.sensor_h[..., :, None]
     fpx = 0.5 * cam.sensor_w / np.exp(cam.log_tan_wide + cam.log_tan_slope * (pos[..., 2] - cam.lo[..., 2]))
-    cp = cam.position[..., :, None, None, :]                                # (..., C, 1, 1, 3)
-    dx = corners[..., None, :, :, 0] - cp[..., 0]                            # (..., C, T, 8)
-    dy = corners[..., None, :, :, 1] - cp[..., 1]
-    dz = corners[..., None, :, :, 2] - cp[..., 2]
+    dx, dy, dz = geo.dx, geo.dy, geo.dz
     # Optical frame: right = (sy, -cy, 0), down = (st cy, st sy, -ct), forward = (ct cy, ct sy, st).
     horiz = cy * dx + sy * dy
     xc = sy * dx - cy * dy
     yc = st * horiz - ct * dz
     zc = ct * horiz + st * dz
-    front = (zc > NEAR).all(axis=-1)
+    front = zc.min(axis=-1) > NEAR
     zinv = 1.0 / np.maximum(zc, NEAR)
     f = fpx[..., :, None, None]
     u = xc * zinv * f
@@ -76,10 +97,7 @@ def compute_view(cam: CameraArrays, head: HeadArrays, tgt: TargetArrays, corners
     y_off = np.where(in_view, 0.5 * (cv0 + cv1) / H - 0.5, 0.0)
     area = np.where(in_view, vis_area / (W * H), 0.0)
 
-    rx = xy[..., None, :, 0] - cam.position[..., :, None, 0]                # (..., C, T)
-    ry = xy[..., None, :, 1] - cam.position[..., :, None, 1]
-    g2 = rx * rx + ry * ry
-    distance = np.sqrt(g2 + (cam.position[..., :, None, 2] - 0.5 * tgt.size[..., None, :, 2]) ** 2)
+    rx, ry, g2, distance = geo.rx, geo.ry, geo.g2, geo.distance
     rates = head.current
     if rates.any() or vel.any():
         # Image speed of the target: the head's rotation against the target's own bearing rate,

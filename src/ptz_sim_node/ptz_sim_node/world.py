@@ -16,12 +16,12 @@ from typing import Sequence
 import numpy as np
 
 from . import confidence as conf_model
-from .geometry import (CameraArrays, TargetArrays, basis, focal_px, fovs, pixel_rays,
-                       project_points, target_corners)
+from .geometry import (CameraArrays, TargetArrays, basis, focal_px, pixel_rays,
+                       project_points)
 from .head import CommandError, HeadArrays, HeadCommand, advance as advance_heads, apply_command
 from .occlusion import OccluderArrays, occluded_fraction
 from .scenario import Scenario
-from .view import View, compute_view, move_targets
+from .view import View, compute_view, move_targets, pair_geometry
 
 __all__ = ['World', 'HeadCommand', 'CommandError', 'HeadState', 'SimDetection', 'TruthTarget',
            'Truth', 'Metrics']
@@ -136,7 +136,7 @@ class World:
         self.vel = self.tgt.speed[:, None] * np.stack([np.cos(self.heading), np.sin(self.heading)], -1)
         self.time = 0.0
         self.step_count = 0
-        self._corners = None
+        self._geo = None
         self._occluded = self._compute_occlusion()
         self.best = np.zeros(self.num_targets)
         self._coverage_sum = 0.0
@@ -168,7 +168,7 @@ class World:
             n = max(1, math.ceil(dt / MAX_SUBSTEP - 1e-9))
             for _ in range(n):
                 move_targets(self.xy, self.vel, self.heading, self.bounds, dt / n)
-            self._corners = None
+            self._geo = None
             self._occluded = self._compute_occlusion()
         advance_heads(self.head, self.cam.lo, self.cam.hi, dt)
         self.time += dt
@@ -187,7 +187,7 @@ class World:
         sp = float(np.hypot(*self.vel[i])) if speed is None else float(speed)
         self.vel[i] = sp * np.array([math.cos(self.heading[i]), math.sin(self.heading[i])])
         self._moving = bool(np.any(np.hypot(self.vel[:, 0], self.vel[:, 1]) > 0))
-        self._corners = None
+        self._geo = None
         self._occluded = self._compute_occlusion()
         self._view = None
 
@@ -214,20 +214,22 @@ class World:
     def view(self) -> View:
         """All camera x target pairs now (cached until the next advance/command)."""
         if self._view is None:
-            if self._corners is None:
-                self._corners = target_corners(self.xy, self.heading, self.tgt.size)
-            self._view = compute_view(self.cam, self.head, self.tgt, self._corners, self.xy, self.vel,
+            if self._geo is None:
+                self._geo = pair_geometry(self.cam, self.tgt, self.xy, self.heading)
+            self._view = compute_view(self.cam, self.head, self.tgt, self._geo, self.vel,
                                       self._occluded, self.scenario.visibility, self.params)
         return self._view
 
     def head_state(self, cam_index: int) -> HeadState:
         c = self.camera_index(cam_index)
-        pos, cur = self.head.pos[c], self.head.current[c]
-        hfov, vfov = fovs(self.cam, self.head.pos[:, 2])
-        return HeadState(pan=float(pos[0]), tilt=float(pos[1]), zoom=float(math.exp(pos[2])),
-                         pan_rate=float(cur[0]), tilt_rate=float(cur[1]),
-                         zoom_rate=float(cur[2] / self.cam.max_rate[c, 2]),
-                         hfov=float(hfov[c]), vfov=float(vfov[c]), moving=bool(np.any(cur != 0)))
+        pan, tilt, lz = self.head.pos[c].tolist()
+        cur = self.head.current[c].tolist()
+        th = math.exp(self.cam.log_tan_wide[c] + self.cam.log_tan_slope[c] * (lz - self.cam.lo[c, 2]))
+        aspect = self.cam.sensor_h[c] / self.cam.sensor_w[c]
+        return HeadState(pan=pan, tilt=tilt, zoom=math.exp(lz), pan_rate=cur[0], tilt_rate=cur[1],
+                         zoom_rate=cur[2] / float(self.cam.max_rate[c, 2]),
+                         hfov=2 * math.atan(th), vfov=2 * math.atan(th * aspect),
+                         moving=any(x != 0 for x in cur))
 
     def expected_confidence(self, cam_index: int) -> np.ndarray:
         """Noise-free confidence of every target (scenario order) in this camera; 0 out of view."""

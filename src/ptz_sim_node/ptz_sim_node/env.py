@@ -1,0 +1,393 @@
+"""Gymnasium environments on the simulated world.
+
+``SingleCameraEnv`` is the LEA's training ground: one camera, one *focus* target (the task the
+GPA would assign), a low-level action ``Box(4)`` = (pan rate, tilt rate, zoom rate as fractions
+of the head's maximum in [-1, 1], duration s in [d_min, d_max]) executed as a
+velocity-with-duration PtzCommand. The world advances by the duration and the observation is
+the detector's view of the focus target at the end (the head has stopped by then, as a real
+head would after its deadman time).
+
+Observation (float32, ``OBS_FIELDS`` order):
+    visible        1 if the focus target is detected in this frame, else 0
+    x_offset       (cx - W/2) / W of its box, [-0.5, 0.5] (0 when not visible)
+    y_offset       (cy - H/2) / H
+    area_ratio     box area / image area, [0, 1]
+    confidence     noisy detector score, [0, 1] (0 when not visible)
+    truncated      1 if the box touches the image border
+    pan            head pan / pi, [-1, 1]
+    tilt           head tilt / (pi/2), [-1, 1]
+    zoom           (ln zoom - ln zoom_min) / (ln zoom_max - ln zoom_min), [0, 1]
+    x_trend        x_offset change since the last step (0 unless visible in both)
+    y_trend        y_offset change
+    bearing_error  wrap(world bearing to the target - optical-axis yaw) / pi, [-1, 1]: what the
+                   GPA's assignment bearing tells the LEA, also when the target is out of view
+    elevation_error (elevation to the target - tilt) / (pi/2), [-1, 1]
+
+``MultiCameraEnv`` is the GPA-level env: all cameras at once, per-camera actions (or
+HeadCommands), per-camera detections in ``info``.
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable, Sequence
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from . import confidence as conf_model
+from .head import HeadCommand
+from .scenario import Scenario, generate
+from .suites import SIZES
+from .world import SimDetection, World
+
+OBS_FIELDS = ('visible', 'x_offset', 'y_offset', 'area_ratio', 'confidence', 'truncated', 'pan',
+              'tilt', 'zoom', 'x_trend', 'y_trend', 'bearing_error', 'elevation_error')
+OBS_INDEX = {name: i for i, name in enumerate(OBS_FIELDS)}
+_LOW = np.array([0, -0.5, -0.5, 0, 0, 0, -1, -1, 0, -1, -1, -1, -1], dtype=np.float32)
+_HIGH = np.array([1, 0.5, 0.5, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1], dtype=np.float32)
+
+_clip = getattr(np, '_core', np).umath.clip
+RewardFn = Callable[[dict, dict, np.ndarray], float]
+
+
+def default_reward(prev: dict, info: dict, action: np.ndarray) -> float:
+    """Confidence gain, a bonus for finishing, a small step cost, a penalty for losing the target:
+    ``(c - c_prev) + 1[success] - 0.02 - 0.1 * 1[not visible]``. The LEA supplies its own."""
+    r = info['confidence'] - prev['confidence'] - 0.02
+    if info['success']:
+        r += 1.0
+    if not info['visible']:
+        r -= 0.1
+    return float(r)
+
+
+class _Scenarios:
+    """Where scenarios come from: a suite name (drawn fresh by index), one scenario, or a list."""
+
+    def __init__(self, source, suite_seed: int):
+        if isinstance(source, str):
+            if source not in SIZES:
+                raise ValueError(f'scenarios: {source!r} is not a suite ({list(SIZES)})')
+            self.suite, self.n, self.items = source, SIZES[source], None
+        elif isinstance(source, Scenario):
+            self.suite, self.n, self.items = None, 1, [source]
+        else:
+            self.items = list(source)
+            if not self.items or not all(isinstance(s, Scenario) for s in self.items):
+                raise ValueError('scenarios: must be a suite name, a Scenario or a non-empty list of them')
+            self.suite, self.n = None, len(self.items)
+        self.suite_seed = suite_seed
+        self._cache: dict[int, Scenario] = {}
+
+    def get(self, i: int) -> Scenario:
+        if self.items is not None:
+            return self.items[i]
+        if i not in self._cache:
+            self._cache[i] = generate(self.suite, self.suite_seed, i)
+        return self._cache[i]
+
+    def all(self):
+        return [self.get(i) for i in range(self.n)]
+
+
+class SingleCameraEnv(gym.Env):
+    """One camera enhancing one focus target. See the module docstring for spaces and fields.
+
+    reset(options=...) keys: ``scenario`` (a Scenario or an index), ``camera`` (index or id),
+    ``focus`` ("in_view": a target the camera detects below done_confidence - the default;
+    "out_of_view": one outside this camera's view that the head can turn to; "any"),
+    ``focus_id`` (a specific target id)."""
+
+    metadata = {'render_modes': ['rgb_array'], 'render_fps': 5}
+
+    def __init__(self, scenarios='base', suite_seed: int = 0, camera=None,
+                 reward_fn: RewardFn | None = None, max_steps: int = 30,
+                 duration_range: tuple[float, float] = (0.2, 2.0), focus: str = 'in_view',
+                 done_confidence: float = 0.9, terminate_on: str = 'observed',
+                 params: conf_model.ConfidenceParams = conf_model.DEFAULT_PARAMS,
+                 render_mode: str | None = None, render_size: tuple[int, int] = (640, 360)):
+        if terminate_on not in ('observed', 'expected'):
+            raise ValueError(f'terminate_on: {terminate_on!r} must be "observed" or "expected"')
+        if focus not in ('in_view', 'out_of_view', 'any'):
+            raise ValueError(f'focus: {focus!r} must be "in_view", "out_of_view" or "any"')
+        if not 0 < duration_range[0] < duration_range[1]:
+            raise ValueError(f'duration_range: {duration_range} must be 0 < d_min < d_max')
+        if render_mode not in (None, 'rgb_array'):
+            raise ValueError(f'render_mode: {render_mode!r} (only "rgb_array")')
+        self.source = _Scenarios(scenarios, suite_seed)
+        self.camera = camera
+        self.reward_fn = reward_fn or default_reward
+        self.max_steps = int(max_steps)
+        self.d_min, self.d_max = map(float, duration_range)
+        self.focus_mode = focus
+        self.done_confidence = float(done_confidence)
+        self.terminate_on = terminate_on
+        self.params = params
+        self.render_mode = render_mode
+        self.render_size = render_size
+        self.action_space = spaces.Box(np.array([-1, -1, -1, self.d_min], dtype=np.float32),
+                                       np.array([1, 1, 1, self.d_max], dtype=np.float32), dtype=np.float32)
+        self.observation_space = spaces.Box(_LOW, _HIGH, dtype=np.float32)
+        self.world: World | None = None
+        self.cam = 0
+        self.focus_id = -1
+
+    # ------------------------------------------------------------------ gymnasium API
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        focus = options.get('focus', self.focus_mode)
+        for attempt in range(50):
+            scen = options.get('scenario')
+            if isinstance(scen, Scenario):
+                scenario = scen
+            else:
+                idx = int(scen) if scen is not None else int(self.np_random.integers(self.source.n))
+                scenario = self.source.get(idx)
+            world = World(scenario, seed=int(self.np_random.integers(2 ** 31)), params=self.params)
+            choice = self._choose(world, options.get('camera', self.camera), focus, options.get('focus_id'))
+            if choice is not None:
+                break
+            if isinstance(scen, Scenario) or scen is not None or options.get('focus_id') is not None:
+                raise ValueError(f'reset: no {focus} focus target in scenario {scenario.name} '
+                                 f'for camera {options.get("camera", self.camera)}')
+        else:
+            raise RuntimeError(f'reset: no scenario offered a {focus} focus target in 50 draws')
+        self.world, (self.cam, self.focus_id) = world, choice
+        self.steps = 0
+        self._prev_xy = None
+        obs, info = self._observe()
+        self._last_info = info
+        return obs, info
+
+    def step(self, action):
+        if self.world is None:
+            raise RuntimeError('step() before reset()')
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.shape != (4,) or not np.all(np.isfinite(a)):
+            raise ValueError(f'action: must be 4 finite numbers (pan, tilt, zoom rate fractions, duration); got {action!r}')
+        a = _clip(a, self.action_space.low, self.action_space.high)
+        w, c = self.world, self.cam
+        duration = float(a[3])
+        w.command(c, HeadCommand.velocity(pan_rate=float(a[0] * w.cam.max_rate[c, 0]),
+                                          tilt_rate=float(a[1] * w.cam.max_rate[c, 1]),
+                                          zoom_rate=float(a[2]), duration=duration))
+        w.advance(duration)
+        self.steps += 1
+        obs, info = self._observe()
+        reward = float(self.reward_fn(self._last_info, info, a))
+        self._last_info = info
+        terminated = bool(info['success'])
+        truncated = bool(not terminated and self.steps >= self.max_steps)
+        return obs, reward, terminated, truncated, info
+
+    def render(self):
+        if self.render_mode != 'rgb_array' or self.world is None:
+            return None
+        from .render import render
+        return render(self.world, self.cam, *self.render_size)
+
+    # ------------------------------------------------------------------ internals
+
+    def _choose(self, world: World, camera, focus: str, focus_id):
+        vis = world.visible_matrix()
+        exp = world.view().expected
+        cams = [world.camera_index(camera)] if camera is not None else list(range(world.num_cameras))
+        if focus_id is not None:
+            if focus_id not in world.target_ids:
+                raise ValueError(f'focus_id: {focus_id} is not a target of {world.scenario.name}')
+            t = world.target_ids.index(focus_id)
+            pairs = [(c, t) for c in cams]
+            if focus == 'in_view':
+                pairs = [(c, t) for c, t in pairs if vis[c, t]] or pairs
+        elif focus == 'in_view':
+            pairs = [(c, t) for c in cams for t in range(world.num_targets)
+                     if vis[c, t] and exp[c, t] < self.done_confidence]
+        elif focus == 'out_of_view':
+            pairs = [(c, t) for c in cams for t in range(world.num_targets)
+                     if not world.view().in_view[c, t] and self._reachable(world, c, t)]
+        else:
+            pairs = [(c, t) for c in cams for t in range(world.num_targets)]
+        if not pairs:
+            return None
+        c, t = pairs[int(self.np_random.integers(len(pairs)))]
+        return c, world.target_ids[t]
+
+    @staticmethod
+    def _reachable(world: World, c: int, t: int) -> bool:
+        pan, tilt = world.pan_tilt_towards(c, world.target_center(world.target_ids[t]))
+        lo, hi = world.cam.lo[c], world.cam.hi[c]
+        return bool(lo[0] <= pan <= hi[0] and lo[1] <= tilt <= hi[1])
+
+    def _observe(self):
+        w, c = self.world, self.cam
+        dets = w.detections(c)
+        det = next((d for d in dets if d.truth_id == self.focus_id), None)
+        hs = w.head_state(c)
+        ti = w.target_ids.index(self.focus_id)
+        bearing, elevation = w.bearing_to(c, w.target_center(self.focus_id))
+        axis_yaw = float(w.cam.mount_yaw[c]) + hs.pan
+        lo, hi = w.cam.lo[c], w.cam.hi[c]
+        obs = np.zeros(len(OBS_FIELDS), dtype=np.float32)
+        if det is not None:
+            obs[0:6] = (1.0, det.x_offset, det.y_offset, det.area_ratio, det.confidence, float(det.truncated))
+            if self._prev_xy is not None:
+                obs[9] = det.x_offset - self._prev_xy[0]
+                obs[10] = det.y_offset - self._prev_xy[1]
+            self._prev_xy = (det.x_offset, det.y_offset)
+        else:
+            self._prev_xy = None
+        obs[6] = hs.pan / math.pi
+        obs[7] = hs.tilt / (math.pi / 2)
+        obs[8] = (math.log(hs.zoom) - lo[2]) / max(hi[2] - lo[2], 1e-9)
+        obs[11] = (math.remainder(bearing - axis_yaw, 2 * math.pi)) / math.pi
+        obs[12] = (elevation - hs.tilt) / (math.pi / 2)
+        _clip(obs, _LOW, _HIGH, out=obs)
+        expected = float(w.view().expected[c, ti])
+        conf = det.confidence if det is not None else 0.0
+        score = conf if self.terminate_on == 'observed' else expected
+        info = {
+            'scenario': w.scenario.name, 'camera_index': c, 'camera_id': w.camera_ids[c],
+            'focus_id': self.focus_id, 'detections': dets, 'focus_detection': det,
+            'visible': det is not None, 'confidence': conf, 'expected_confidence': expected,
+            'focus_bearing': bearing, 'focus_elevation': elevation, 'head': hs,
+            'steps': self.steps, 'success': bool(score >= self.done_confidence),
+        }
+        return obs, info
+
+
+class MultiCameraEnv(gym.Env):
+    """All cameras of a scenario at once, for the GPA and for joint evaluation.
+
+    Observation (Dict, arrays padded to ``max_targets``, scenario target order):
+        heads       (C, 3)  pan / pi, tilt / (pi/2), normalised ln zoom
+        detected    (C, T)  1 where the camera detects the target this frame
+        confidence  (C, T)  noisy detector score (0 where not detected)
+        offsets     (C, T, 2) box centre offsets
+        area        (C, T)  box area ratio
+        target_mask (T,)    1 for real targets, 0 for padding
+    Action: Box(C, 4), one low-level action per camera (as SingleCameraEnv), or - outside the
+    gymnasium checker - a list of HeadCommand / None (keep) per camera with ``command_dt``.
+    The world advances by the longest duration. Reward: the paper's eq. 10 with lambda 0.5,
+    ``0.5 * coverage + 0.5 * mean best score of the covered targets``; terminated when every
+    target was enhanced (>= done_confidence), truncated after ``max_steps``."""
+
+    metadata = {'render_modes': ['rgb_array'], 'render_fps': 5}
+
+    def __init__(self, scenarios='base', suite_seed: int = 0, max_steps: int = 10,
+                 duration_range: tuple[float, float] = (0.2, 2.0), command_dt: float = 1.0,
+                 reward_fn: Callable[[World, dict], float] | None = None,
+                 params: conf_model.ConfidenceParams = conf_model.DEFAULT_PARAMS,
+                 render_mode: str | None = None, render_size: tuple[int, int] = (320, 180)):
+        self.source = _Scenarios(scenarios, suite_seed)
+        items = self.source.all() if self.source.n <= 200 else [self.source.get(0)]
+        ncams = {len(s.cameras) for s in items}
+        if len(ncams) != 1:
+            raise ValueError(f'scenarios: all must have the same camera count (got {sorted(ncams)}); '
+                             'use one MultiCameraEnv per layout')
+        self.C = ncams.pop()
+        self.T = max(len(s.targets) for s in items)
+        self.max_steps = int(max_steps)
+        self.d_min, self.d_max = map(float, duration_range)
+        self.command_dt = float(command_dt)
+        self.reward_fn = reward_fn
+        self.params = params
+        self.render_mode = render_mode
+        self.render_size = render_size
+        C, T = self.C, self.T
+        self.action_space = spaces.Box(np.tile(np.array([-1, -1, -1, self.d_min], np.float32), (C, 1)),
+                                       np.tile(np.array([1, 1, 1, self.d_max], np.float32), (C, 1)),
+                                       dtype=np.float32)
+        self.observation_space = spaces.Dict({
+            'heads': spaces.Box(np.tile(np.array([-1, -1, 0], np.float32), (C, 1)),
+                                np.ones((C, 3), np.float32), dtype=np.float32),
+            'detected': spaces.Box(0, 1, (C, T), np.float32),
+            'confidence': spaces.Box(0, 1, (C, T), np.float32),
+            'offsets': spaces.Box(-0.5, 0.5, (C, T, 2), np.float32),
+            'area': spaces.Box(0, 1, (C, T), np.float32),
+            'target_mask': spaces.Box(0, 1, (T,), np.float32),
+        })
+        self.world: World | None = None
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        scen = options.get('scenario')
+        if isinstance(scen, Scenario):
+            if len(scen.cameras) != self.C or len(scen.targets) > self.T:
+                raise ValueError(f'scenario {scen.name}: needs {self.C} cameras and <= {self.T} targets')
+            scenario = scen
+        else:
+            idx = int(scen) if scen is not None else int(self.np_random.integers(self.source.n))
+            scenario = self.source.get(idx)
+        self.world = World(scenario, seed=int(self.np_random.integers(2 ** 31)), params=self.params)
+        self.steps = 0
+        return self._observe()
+
+    def step(self, action):
+        if self.world is None:
+            raise RuntimeError('step() before reset()')
+        w = self.world
+        if isinstance(action, (list, tuple)) and any(isinstance(a, HeadCommand) or a is None for a in action):
+            if len(action) != self.C:
+                raise ValueError(f'action: need {self.C} commands (HeadCommand or None), got {len(action)}')
+            for c, cmd in enumerate(action):
+                if cmd is not None:
+                    w.command(c, cmd)
+            dt = self.command_dt
+        else:
+            a = np.asarray(action, dtype=np.float64)
+            if a.shape != (self.C, 4) or not np.all(np.isfinite(a)):
+                raise ValueError(f'action: must be a finite ({self.C}, 4) array, got shape {a.shape}')
+            a = np.clip(a, self.action_space.low, self.action_space.high)
+            for c in range(self.C):
+                w.command(c, HeadCommand.velocity(pan_rate=float(a[c, 0] * w.cam.max_rate[c, 0]),
+                                                  tilt_rate=float(a[c, 1] * w.cam.max_rate[c, 1]),
+                                                  zoom_rate=float(a[c, 2]), duration=float(a[c, 3])))
+            dt = float(a[:, 3].max())
+        w.advance(dt)
+        self.steps += 1
+        obs, info = self._observe()
+        m = info['metrics']
+        reward = float(self.reward_fn(w, info) if self.reward_fn else 0.5 * m.coverage + 0.5 * m.mean_confidence)
+        terminated = bool(m.num_enhanced == m.num_targets)
+        truncated = bool(not terminated and self.steps >= self.max_steps)
+        return obs, reward, terminated, truncated, info
+
+    def render(self):
+        if self.render_mode != 'rgb_array' or self.world is None:
+            return None
+        from .render import render
+        tiles = [render(self.world, c, *self.render_size) for c in range(self.C)]
+        return np.concatenate(tiles, axis=1)
+
+    def _observe(self):
+        w, C, T = self.world, self.C, self.T
+        heads = np.zeros((C, 3), np.float32)
+        detected = np.zeros((C, T), np.float32)
+        conf = np.zeros((C, T), np.float32)
+        offsets = np.zeros((C, T, 2), np.float32)
+        area = np.zeros((C, T), np.float32)
+        dets_all: list[list[SimDetection]] = []
+        for c in range(C):
+            hs = w.head_state(c)
+            lo, hi = w.cam.lo[c], w.cam.hi[c]
+            heads[c] = (hs.pan / math.pi, hs.tilt / (math.pi / 2),
+                        (math.log(hs.zoom) - lo[2]) / max(hi[2] - lo[2], 1e-9))
+            dets = w.detections(c)
+            dets_all.append(dets)
+            for d in dets:
+                t = w.target_ids.index(d.truth_id)
+                detected[c, t] = 1.0
+                conf[c, t] = d.confidence
+                offsets[c, t] = (d.x_offset, d.y_offset)
+                area[c, t] = d.area_ratio
+        mask = np.zeros(T, np.float32)
+        mask[:w.num_targets] = 1.0
+        obs = {'heads': np.clip(heads, self.observation_space['heads'].low, 1.0), 'detected': detected,
+               'confidence': conf, 'offsets': np.clip(offsets, -0.5, 0.5), 'area': area, 'target_mask': mask}
+        info = {'scenario': w.scenario.name, 'camera_ids': w.camera_ids, 'target_ids': w.target_ids,
+                'detections': dets_all, 'metrics': w.metrics(), 'steps': self.steps}
+        return obs, info
