@@ -151,24 +151,27 @@ def project_boxes(corners: np.ndarray, cam_pos: np.ndarray, axes: np.ndarray, f_
     return (sw(u.min(-2)), sw(u.max(-2)), sw(v.min(-2)), sw(v.max(-2)), sw(front), sw(depth))
 
 
-def project_points(points: np.ndarray, cam_pos: np.ndarray, axes: np.ndarray, f_px, width, height):
-    """World points (P, 3) -> pixel (u, v, in_front) in one camera's image (arrays of shape (P,))."""
+def project_points(points: np.ndarray, cam_pos: np.ndarray, axes: np.ndarray, f_px, width, height,
+                   fy_px=None):
+    """World points (..., 3) -> pixel (u, v, in_front) in one camera's image. ``fy_px`` (default
+    ``f_px``) differs only for an image whose aspect ratio is not the sensor's."""
+    fy_px = f_px if fy_px is None else fy_px
     rel = np.asarray(points, dtype=np.float64) - cam_pos
     q = rel @ axes.T
     z = q[..., 2]
     front = z > 1e-6
     zs = np.where(front, z, np.nan)
-    return 0.5 * width + f_px * q[..., 0] / zs, 0.5 * height + f_px * q[..., 1] / zs, front
+    return 0.5 * width + f_px * q[..., 0] / zs, 0.5 * height + fy_px * q[..., 1] / zs, front
 
 
-def pixel_rays(u, v, cam_pos: np.ndarray, axes: np.ndarray, f_px, width, height):
+def pixel_rays(u, v, cam_pos: np.ndarray, axes: np.ndarray, f_px, width, height, fy_px=None):
     """Rays through pixels (u, v) of one camera: (bearing, elevation, ground_xyz, hits_ground).
 
     bearing is world yaw (rad, counter-clockwise from +x), elevation positive up; the ground
     point is where the ray meets z = 0 (NaN where the ray points at or above the horizon)."""
     u, v = np.asarray(u, dtype=np.float64), np.asarray(v, dtype=np.float64)
     xn = (u - 0.5 * width) / f_px
-    yn = (v - 0.5 * height) / f_px
+    yn = (v - 0.5 * height) / (f_px if fy_px is None else fy_px)
     d = axes[2] + xn[..., None] * axes[0] + yn[..., None] * axes[1]
     bearing = np.arctan2(d[..., 1], d[..., 0])
     elevation = np.arctan2(d[..., 2], np.hypot(d[..., 0], d[..., 1]))

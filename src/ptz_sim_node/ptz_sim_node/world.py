@@ -306,25 +306,30 @@ class World:
 
     # ------------------------------------------------------------------ geometry helpers
 
-    def _optics(self, c: int, image_size):
+    def optics(self, cam_index: int, image_size: tuple[int, int] | None = None):
+        """(axes, fx, fy, width, height) of a camera now: optical-frame axes (rows right, down,
+        forward in world coordinates) and focal lengths in pixels of an image of ``image_size``
+        (default: the camera's topic image size). Boxes and renderings scale the sensor image
+        to that size, so fx != fy only when the aspect ratios differ."""
+        c = self.camera_index(cam_index)
         iw, ih = image_size or self.image_sizes[c]
         pos = self.head.pos[c]
         axes = basis(self.cam.mount_yaw[c] + pos[0], pos[1])
-        f = float(focal_px(self.cam, self.head.pos[:, 2], None)[c]) * iw / self.cam.sensor_w[c]
-        return axes, f, iw, ih
+        f = float(focal_px(self.cam, self.head.pos[:, 2], None)[c])
+        return axes, f * iw / self.cam.sensor_w[c], f * ih / self.cam.sensor_h[c], iw, ih
 
     def project(self, cam_index: int, points, image_size: tuple[int, int] | None = None):
         """World points (..., 3) -> (u, v, in_front) pixels of the camera's image (or ``image_size``)."""
         c = self.camera_index(cam_index)
-        axes, f, iw, ih = self._optics(c, image_size)
-        return project_points(points, self.cam.position[c], axes, f, iw, ih)
+        axes, fx, fy, iw, ih = self.optics(c, image_size)
+        return project_points(points, self.cam.position[c], axes, fx, iw, ih, fy)
 
     def pixel_ray(self, cam_index: int, u, v, image_size: tuple[int, int] | None = None):
         """(bearing, elevation, ground_point, hits_ground) of the ray through pixel (u, v): world
         yaw and elevation in rad, the ground point (x, y, 0) where the ray meets z = 0 (NaN if not)."""
         c = self.camera_index(cam_index)
-        axes, f, iw, ih = self._optics(c, image_size)
-        return pixel_rays(u, v, self.cam.position[c], axes, f, iw, ih)
+        axes, fx, fy, iw, ih = self.optics(c, image_size)
+        return pixel_rays(u, v, self.cam.position[c], axes, fx, iw, ih, fy)
 
     def bearing_to(self, cam_index: int, point) -> tuple[float, float]:
         """World (bearing, elevation) in rad from a camera's optical centre to a world point."""

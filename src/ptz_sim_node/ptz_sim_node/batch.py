@@ -1,0 +1,174 @@
+"""Many worlds stepped at once in numpy arrays, for training and evaluation.
+
+``BatchSim`` holds N worlds of C cameras and up to T targets (worlds with fewer targets are
+padded and masked) and runs the very same kinematics (:func:`head.advance`), view and
+confidence code (:func:`view.compute_view`) as :class:`world.World`, with no Python loop over
+worlds; ``tests/sim/test_batch.py`` checks that the two agree. Commands are arrays: velocity
+(rate fractions and durations per camera) or absolute targets. Frame noise is drawn when
+``observe()`` is called, one block per call.
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from . import confidence as conf_model
+from .geometry import CameraArrays, TargetArrays
+from .head import AXIS_GOTO, AXIS_IDLE, AXIS_VELOCITY, HeadArrays, advance as advance_heads
+from .occlusion import OccluderArrays, occluded_fraction
+from .scenario import Scenario
+from .view import View, compute_view, move_targets, pair_geometry
+
+_clip = getattr(np, '_core', np).umath.clip
+
+
+class BatchSim:
+    def __init__(self, scenarios: Sequence[Scenario], seed: int | None = None,
+                 params: conf_model.ConfidenceParams = conf_model.DEFAULT_PARAMS):
+        scenarios = list(scenarios)
+        if not scenarios:
+            raise ValueError('scenarios: need at least one')
+        ncam = {len(s.cameras) for s in scenarios}
+        if len(ncam) != 1:
+            raise ValueError(f'scenarios: all must have the same number of cameras (got {sorted(ncam)})')
+        self.scenarios = scenarios
+        self.params = params
+        self.N, self.C = len(scenarios), ncam.pop()
+        self.T = max(1, max(len(s.targets) for s in scenarios))
+        self.cam = CameraArrays.stack([CameraArrays.from_specs(s.cameras) for s in scenarios])
+        N, T = self.N, self.T
+        self.mask = np.zeros((N, T), dtype=bool)
+        size = np.ones((N, T, 3))
+        diff = np.zeros((N, T))
+        speed = np.zeros((N, T))
+        veh = np.zeros((N, T), dtype=bool)
+        self._xy0 = np.zeros((N, T, 2))
+        self._heading0 = np.zeros((N, T))
+        for n, s in enumerate(scenarios):
+            k = len(s.targets)
+            self.mask[n, :k] = True
+            if k:
+                ta = TargetArrays.from_specs(s.targets)
+                size[n, :k], diff[n, :k], speed[n, :k], veh[n, :k] = ta.size, ta.difficulty, ta.speed, ta.is_vehicle
+                self._xy0[n, :k] = [t.position for t in s.targets]
+                self._heading0[n, :k] = [t.heading for t in s.targets]
+            # Padding targets sit on the first pole's foot, behind every camera's near plane.
+            self._xy0[n, k:] = s.cameras[0].position
+        self.tgt = TargetArrays(size=size, difficulty=diff, speed=speed, is_vehicle=veh)
+        kmax = max(len(s.occluders) for s in scenarios)
+        self.occ = OccluderArrays.stack([OccluderArrays.from_specs(s.occluders, pad_to=kmax) for s in scenarios])
+        self.bounds = np.asarray([s.bounds for s in scenarios], dtype=np.float64)
+        self.visibility = np.asarray([s.visibility for s in scenarios], dtype=np.float64)[:, None, None]
+        self._head0 = np.asarray([[[c.pan, c.tilt, math.log(c.zoom)] for c in s.cameras] for s in scenarios])
+        self._moving = bool(np.any(speed > 0))
+        self.rng = np.random.default_rng(seed)
+        self.reset(seed)
+
+    # ------------------------------------------------------------------ state
+
+    def reset(self, seed: int | None = None) -> None:
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+        self.head = HeadArrays.at(self._head0)
+        self.xy = self._xy0.copy()
+        self.heading = self._heading0.copy()
+        self.vel = self.tgt.speed[..., None] * np.stack([np.cos(self.heading), np.sin(self.heading)], -1)
+        self.time = np.zeros(self.N)
+        self.steps = 0
+        self._geo = pair_geometry(self.cam, self.tgt, self.xy, self.heading)
+        self._occluded = occluded_fraction(self.cam.position, self.xy, self.heading, self.tgt.size, self.occ)
+        self._view = None
+
+    def command_velocity(self, rates: np.ndarray, durations) -> None:
+        """Velocity-with-duration on every head: ``rates`` (N, C, 3) fractions of the head's
+        maximum pan/tilt/zoom speed in [-1, 1], ``durations`` (N, C) s (or a scalar)."""
+        r = _clip(np.asarray(rates, dtype=np.float64), -1.0, 1.0) * self.cam.max_rate
+        d = np.broadcast_to(np.asarray(durations, dtype=np.float64), (self.N, self.C))
+        if not np.all(d > 0):
+            raise ValueError('durations: must be > 0 s')
+        moving = r != 0
+        self.head.mode = np.where(moving, AXIS_VELOCITY, AXIS_IDLE).astype(np.int8)
+        self.head.rate = r
+        self.head.remaining = np.where(moving, d[..., None], 0.0)
+        self._view = None
+
+    def command_absolute(self, pan, tilt, zoom) -> None:
+        """Slew every head to (pan, tilt, zoom) (N, C) at full speed, clamped to its limits."""
+        target = np.stack(np.broadcast_arrays(np.asarray(pan, float), np.asarray(tilt, float),
+                                              np.log(np.asarray(zoom, float))), -1)
+        target = _clip(np.broadcast_to(target, (self.N, self.C, 3)), self.cam.lo, self.cam.hi)
+        self.head.mode = np.full((self.N, self.C, 3), AXIS_GOTO, dtype=np.int8)
+        self.head.rate = self.cam.max_rate.copy()
+        self.head.target = target.copy()
+        self.head.remaining = np.zeros((self.N, self.C, 3))
+        self._view = None
+
+    def stop(self) -> None:
+        self.head.mode[...] = AXIS_IDLE
+        self.head.remaining[...] = 0.0
+        self.head.current[...] = 0.0
+        self._view = None
+
+    def advance(self, dt) -> None:
+        """Move every world on by ``dt`` s (scalar, or (N,) per world)."""
+        dt = np.asarray(dt, dtype=np.float64)
+        if dt.ndim not in (0, 1) or (dt.ndim == 1 and dt.shape[0] != self.N) or not np.all(dt >= 0):
+            raise ValueError(f'dt: must be a scalar or ({self.N},) array of seconds >= 0')
+        dth = dt if dt.ndim == 0 else dt[:, None, None]
+        if self._moving:
+            n = max(1, int(math.ceil(float(dt.max()) / 0.5 - 1e-9)))
+            for _ in range(n):
+                move_targets(self.xy, self.vel, self.heading, self.bounds, dth / n)
+            self._geo = pair_geometry(self.cam, self.tgt, self.xy, self.heading)
+            self._occluded = occluded_fraction(self.cam.position, self.xy, self.heading, self.tgt.size, self.occ)
+        advance_heads(self.head, self.cam.lo, self.cam.hi, dth)
+        self.time = self.time + dt
+        self.steps += 1
+        self._view = None
+
+    def step(self, actions: np.ndarray) -> dict:
+        """One low-level action per camera, (N, C, 4) = (pan, tilt, zoom rate fractions, duration);
+        each world advances by its longest duration. Returns ``observe()``."""
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != (self.N, self.C, 4):
+            raise ValueError(f'actions: shape must be ({self.N}, {self.C}, 4), got {a.shape}')
+        self.command_velocity(a[..., :3], a[..., 3])
+        self.advance(a[..., 3].max(axis=1))
+        return self.observe()
+
+    # ------------------------------------------------------------------ observation
+
+    def view(self) -> View:
+        if self._view is None:
+            v = compute_view(self.cam, self.head, self.tgt, self._geo, self.vel, self._occluded,
+                             self.visibility, self.params)
+            m = self.mask[:, None, :]
+            v.in_view &= m
+            v.expected = np.where(m, v.expected, 0.0)
+            self._view = v
+        return self._view
+
+    def expected_confidence(self) -> np.ndarray:
+        """(N, C, T) noise-free confidence, 0 out of view and for padding."""
+        return self.view().expected
+
+    def head_positions(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(pan, tilt, zoom), each (N, C)."""
+        p = self.head.pos
+        return p[..., 0].copy(), p[..., 1].copy(), np.exp(p[..., 2])
+
+    def observe(self) -> dict:
+        """One noisy frame for every camera of every world, arrays (N, C, T): ``detected`` (bool),
+        ``confidence`` (noisy, 0 if missed), ``expected``, ``x_offset``, ``y_offset``,
+        ``area_ratio``, ``truncated``, plus ``pan``, ``tilt``, ``zoom`` (N, C)."""
+        v, p = self.view(), self.params
+        normal = self.rng.standard_normal(v.expected.shape)
+        score = conf_model.noisy_confidence(v.expected, normal, p)
+        detected = v.in_view & (score >= p.detect_threshold)
+        pan, tilt, zoom = self.head_positions()
+        return {'detected': detected, 'confidence': np.where(detected, score, 0.0),
+                'expected': v.expected, 'x_offset': np.where(detected, v.x_off, 0.0),
+                'y_offset': np.where(detected, v.y_off, 0.0), 'area_ratio': np.where(detected, v.area, 0.0),
+                'truncated': detected & v.truncated, 'pan': pan, 'tilt': tilt, 'zoom': zoom}
