@@ -5,6 +5,7 @@ import math
 import pytest
 
 from ptz_lea_node.action import ActionConfig, ActionSpace, ActionType
+from ptz_lea_node.comparator import ComparatorConfig
 from ptz_lea_node.detection import Detection
 from ptz_lea_node.executor import MODE_ABSOLUTE, MODE_VELOCITY, ExecutorConfig, LocalExecutor
 from ptz_lea_node.policy import NoopPolicy, RulePolicy
@@ -119,7 +120,9 @@ def frame(head, bearing, elevation, conf, truth=5, size_px=20):
 
 
 def test_executor_slews_searches_and_enhances():
-    ex = LocalExecutor(RulePolicy(SPACE), SPACE)
+    # A GPA bearing that is 0.18 rad off needs a wider acquisition gate than the default.
+    cfg = ExecutorConfig(comparator=ComparatorConfig(position_gate=0.3))
+    ex = LocalExecutor(RulePolicy(SPACE), SPACE, cfg)
     h = make_head(pan=0.0)
     spec = TaskSpec(target_id=3, bearing=1.2, elevation=-0.05, truth_id=5)
     assert ex.assign(spec, [], h).state == TaskState.SLEWING

@@ -22,9 +22,12 @@ from .view_geometry import angle_between
 @dataclass(frozen=True)
 class ComparatorConfig:
     appearance_weight: float = 0.6   # share of the appearance term when both cues exist
-    position_sigma: float = 0.08     # rad: angular error at which the position term is e^-1/2
-    position_gate: float = 0.35      # rad: from an assignment's bearing, further is never the target
-    track_gate: float = 0.08         # rad: from where it was last seen (the LEA follows it)
+    position_sigma: float = 0.02     # rad: angular error at which the position term is e^-1/2
+    position_gate: float = 0.06      # rad: from an assignment's bearing, further is never the target
+    track_gate: float = 0.02         # rad: from where it was last seen (the LEA follows it) ...
+    track_gate_fov: float = 0.05     # ... plus this fraction of the current hfov (moving targets)
+    range_gate: float = 0.4          # |ln(range / assigned distance)| above this is not the target
+    range_sigma: float = 0.15        # ln-range error at which the range term is e^-1/2
     min_appearance: float = 0.5      # cosine below this rejects a candidate outright
     track_bonus: float = 0.15        # added for the same track id as last time (continuity)
     class_must_match: bool = True    # a vehicle is never taken for a person
@@ -45,6 +48,8 @@ class TargetQuery:
     class_name: str = ''                # '' = any
     track_id: int = NO_ID               # local track it was last matched to
     tracking: bool = False              # bearing is where it was last seen, not the assignment's
+    distance: float = math.nan          # m, from the mount (assignment), nan if unknown
+    origin: tuple[float, float, float] | None = None   # m, the mount, to range ground points
     truth_id: int = NO_ID               # simulator id; used only for scoring in evaluation
 
     @property
@@ -69,7 +74,9 @@ class FeatureComparator:
         cfg.validate()
         self.cfg = cfg
 
-    def score(self, query: TargetQuery, det: Detection) -> Match | None:
+    def score(self, query: TargetQuery, det: Detection, hfov: float = 0.0) -> Match | None:
+        """``hfov``: the current field of view, which scales the tracking gate (a target that
+        moves shifts by more of the picture at tele)."""
         c = self.cfg
         if c.class_must_match and query.class_name and det.class_name != query.class_name:
             return None
@@ -80,9 +87,20 @@ class FeatureComparator:
             if use_pos else math.nan
         if use_app and app < c.min_appearance:
             return None
-        if use_pos and ang > (c.track_gate if query.tracking else c.position_gate):
+        gate = c.track_gate + c.track_gate_fov * hfov if query.tracking else c.position_gate
+        if use_pos and ang > gate:
             return None
         pos_term = math.exp(-0.5 * (ang / c.position_sigma) ** 2) if use_pos else math.nan
+        # Range from the foot point tells apart targets on one bearing at different distances;
+        # it only helps to acquire (while tracking, the last seen direction is better).
+        if (not query.tracking and math.isfinite(query.distance) and query.origin is not None
+                and det.ground is not None):
+            rng = math.dist(det.ground[:2], query.origin[:2])
+            err = abs(math.log(max(rng, 1e-3) / max(query.distance, 1e-3)))
+            if err > c.range_gate:
+                return None
+            if use_pos:
+                pos_term *= math.exp(-0.5 * (err / c.range_sigma) ** 2)
         if use_app and use_pos:
             s = c.appearance_weight * app + (1 - c.appearance_weight) * pos_term
         elif use_app:
@@ -95,12 +113,13 @@ class FeatureComparator:
             s += c.track_bonus
         return Match(detection=det, score=s, appearance=app, angle=ang)
 
-    def find(self, query: TargetQuery, detections: list[Detection]) -> Match | None:
-        """The best-scoring detection that passes the gates (class, appearance, angle), or None
-        when the target is not in view."""
+    def find(self, query: TargetQuery, detections: list[Detection],
+             hfov: float = 0.0) -> Match | None:
+        """The best-scoring detection that passes the gates (class, appearance, angle, range),
+        or None when the target is not in view."""
         best = None
         for det in detections:
-            m = self.score(query, det)
+            m = self.score(query, det, hfov)
             if m is not None and (best is None or m.score > best.score):
                 best = m
         return best

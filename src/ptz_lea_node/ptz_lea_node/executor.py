@@ -46,7 +46,10 @@ class HeadRequest:
 class ExecutorConfig:
     task: TaskConfig = field(default_factory=TaskConfig)
     comparator: ComparatorConfig = field(default_factory=ComparatorConfig)
-    search_zoom: float = 0.0         # magnification while slewing and searching; 0 = widest
+    search_zoom: float = 0.0         # magnification while slewing/searching; 0 = from distance
+    search_object_height: float = 1.5    # m, assumed target height for the search zoom
+    search_frame_fraction: float = 0.05  # the target should span this much of the frame height
+    search_min_hfov: float = math.radians(12)  # rad, never search narrower (bearing errors)
     slew_tolerance: float = 0.15     # fraction of the hfov: pointing error that counts as arrived
     # Search pattern around the expected bearing: (pan, tilt) offsets in fractions of the
     # search view's hfov / vfov; the first is the bearing itself.
@@ -117,28 +120,28 @@ class LocalExecutor:
             return self.status('no task')
         self.query = TargetQuery(feature=spec.feature, bearing=spec.bearing,
                                  elevation=spec.elevation, class_name=spec.class_name,
+                                 distance=spec.distance, origin=head.mount_position,
                                  truth_id=spec.truth_id)
-        self.match = self.comparator.find(self.query, detections)
+        self.match = self.comparator.find(self.query, detections, head.hfov)
         if self.match is not None:
-            self._follow(self.match)
+            self._follow(self.match, head)
         self.machine.start(spec, self.match is not None,
                            self.match.detection.confidence if self.match else 0.0)
         return self.status()
 
-    def _follow(self, m: Match) -> None:
+    def _follow(self, m: Match, head: HeadView) -> None:
         d = m.detection
-        self.query = TargetQuery(feature=self.query.feature, bearing=d.bearing,
-                                 elevation=d.elevation, class_name=self.query.class_name,
-                                 track_id=d.track_id, tracking=True, truth_id=self.query.truth_id)
+        self.query = dataclasses.replace(self.query, bearing=d.bearing, elevation=d.elevation,
+                                         track_id=d.track_id, tracking=True)
 
     # ---- one decision -------------------------------------------------------------------
     def step(self, detections: list[Detection], head: HeadView) -> tuple[HeadRequest | None, Status]:
         """Perceive the frame, update the task, and return the next command (None = hold)."""
         if self.machine.task is None or self.state not in ACTIVE:
             return None, self.status()
-        self.match = self.comparator.find(self.query, detections)
+        self.match = self.comparator.find(self.query, detections, head.hfov)
         if self.match is not None:
-            self._follow(self.match)
+            self._follow(self.match, head)
         seen = self.match is not None
         conf = self.match.detection.confidence if seen else 0.0
         reached = self.state == TaskState.SLEWING and self._pointing_at_target(head)
@@ -158,11 +161,24 @@ class LocalExecutor:
         return cmd, self.status()
 
     def _search_view(self, head: HeadView) -> tuple[float, float, float]:
-        """(zoom, hfov, vfov) used for slewing and searching."""
-        zoom = self.cfg.search_zoom or head.zoom_limits[0]
-        zoom = min(max(zoom, head.zoom_limits[0]), head.zoom_limits[1])
-        t = math.tan(head.hfov / 2) * head.zoom / zoom
+        """(zoom, hfov, vfov) used for slewing and searching: the widest view unless the
+        assignment says how far the target is, then just enough zoom for the detector to see it
+        (a far target is below the detection threshold at 1x), but no narrower than
+        search_min_hfov so that the bearing's error stays inside the picture."""
+        c = self.cfg
+        # tan(fov/2) * zoom is the optics' constant (pinhole with optical zoom).
+        k = math.tan(head.hfov / 2) * head.zoom
         aspect = math.tan(head.vfov / 2) / math.tan(head.hfov / 2)
+        zoom = c.search_zoom
+        spec = self.spec
+        if not zoom:
+            zoom = head.zoom_limits[0]
+            if spec is not None and math.isfinite(spec.distance) and spec.distance > 0:
+                vfov = (c.search_object_height / spec.distance) / c.search_frame_fraction
+                zoom = k * aspect / math.tan(vfov / 2)
+            zoom = min(zoom, k / math.tan(c.search_min_hfov / 2))
+        zoom = min(max(zoom, head.zoom_limits[0]), head.zoom_limits[1])
+        t = k / zoom
         return zoom, 2 * math.atan(t), 2 * math.atan(t * aspect)
 
     def _pointing_at_target(self, head: HeadView) -> bool:

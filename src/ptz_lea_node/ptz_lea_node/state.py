@@ -22,6 +22,9 @@ from .action import NUM_TYPES, ActionType, LeaAction
 STATE_NAMES = ('x_offset', 'y_offset', 'area_target', 'c_target', 'a_prev', 'd_prev',
                'x_trend', 'y_trend')
 NETWORK_INPUT_DIM = 1 + 2 + 1 + 1 + NUM_TYPES + 1 + 2 + 1 + 1
+# Bounds of network_input: offsets x2, trends x10 (a trend is a difference of two offsets).
+NETWORK_INPUT_LOW = np.array([0, -1, -1, 0, 0] + [0] * NUM_TYPES + [0, -10, -10, 0, 0], np.float32)
+NETWORK_INPUT_HIGH = np.array([1, 1, 1, 1, 1] + [1] * NUM_TYPES + [1, 10, 10, 1, 1], np.float32)
 
 
 @dataclass(frozen=True)
@@ -79,7 +82,7 @@ class LeaState:
             [float(self.visible), 2 * self.x_offset, 2 * self.y_offset,
              math.sqrt(max(self.area_target, 0.0)), self.c_target],
             onehot,
-            [self.d_prev / max_duration, 10 * self.x_trend, 10 * self.y_trend,
+            [min(self.d_prev / max_duration, 1.0), 10 * self.x_trend, 10 * self.y_trend,
              float(self.truncated), self.zoom_fraction]]).astype(np.float32)
 
 

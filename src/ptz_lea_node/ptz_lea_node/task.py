@@ -44,6 +44,7 @@ class TaskSpec:
     feature: np.ndarray | None = None    # appearance feature from the GPA, None if unknown
     bearing: float = math.nan            # rad, world yaw from this mount to the target
     elevation: float = math.nan          # rad
+    distance: float = math.nan           # m, mount to target (from the GPA's fused position)
     locked: bool = False                 # the GPA repeats an earlier task of this camera
     class_name: str = ''
     truth_id: int = NO_ID                # evaluation only: the simulator id it refers to

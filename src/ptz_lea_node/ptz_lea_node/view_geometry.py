@@ -123,10 +123,18 @@ def project(head: HeadView, bearing: float, elevation: float):
 
 
 def annotate_rays(head: HeadView, detections):
-    """Detections with bearing, elevation and ground point filled from the head pose."""
+    """Detections with bearing and elevation of the ray through the box centre, and the ground
+    point of the ray through the middle of the box's bottom edge: a standing target's foot, the
+    one pixel that lies on the ground plane (the centre ray would hit the ground behind it).
+    A box cut by the bottom border of the image has no reliable foot and gets no ground point."""
     out = []
     for det in detections:
         ray = pixel_ray(head, det.cx, det.cy, det.image_width, det.image_height)
         b, e = ray_angles(ray)
-        out.append(det.with_(bearing=b, elevation=e, ground=ground_point(head, ray)))
+        bottom = det.cy + det.height / 2
+        foot = None
+        if bottom < det.image_height - 1.0:
+            foot = ground_point(head, pixel_ray(head, det.cx, bottom, det.image_width,
+                                                det.image_height))
+        out.append(det.with_(bearing=b, elevation=e, ground=foot))
     return out

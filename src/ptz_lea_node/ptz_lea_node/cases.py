@@ -1,0 +1,113 @@
+"""Seeded single-camera LEA cases drawn from the simulator's base suite.
+
+A case is one camera of a base-suite scenario (the other cameras removed, every target kept, so
+other targets in view are distractors) and one focus target the LEA is assigned:
+
+- ``in_view``: the focus starts in the camera's wide view with a noise-free confidence in
+  [min_confidence, done_confidence) - "a target starts in view below 0.9";
+- ``out_of_view``: the focus is outside the starting view (typically a neighbour camera's
+  target, the paper's figures 10-11), within ``max_distance`` and the pan limits; the LEA gets
+  its bearing and distance as the GPA would send them.
+
+The assignment's bearing/elevation are the true ones plus Gaussian noise (``bearing_noise``),
+standing in for the error of a fused GPA position. Cases are drawn in a fixed order from
+(seed, suite index, camera), so case k of a seed never changes; training uses other seeds
+than evaluation.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ptz_sim_node.scenario import Scenario
+from ptz_sim_node.suites import SIZES, generate
+from ptz_sim_node.world import World
+
+KINDS = ('in_view', 'out_of_view')
+
+
+@dataclass(frozen=True)
+class LeaCase:
+    kind: str
+    scenario: Scenario          # single camera (index 0)
+    target_id: int
+    bearing: float              # rad, as assigned (true + noise)
+    elevation: float            # rad
+    distance: float             # m, camera to target, as assigned
+    start_expected: float       # noise-free confidence at reset (0 out of view)
+    world_seed: int             # noise stream of the episode
+    source: str                 # which suite scenario / camera it came from
+
+
+@dataclass(frozen=True)
+class CaseConfig:
+    min_confidence: float = 0.25     # the sim's detection threshold: below it the target is unseen
+    done_confidence: float = 0.9
+    max_distance: float = 250.0      # m, out_of_view targets further than this are not assigned
+    bearing_noise: float = math.radians(1.0)    # rad, std of the assigned bearing's error
+    elevation_noise: float = math.radians(0.3)  # rad
+    suite: str = 'base'
+
+
+def single_camera(scenario: Scenario, cam: int) -> Scenario:
+    return dataclasses.replace(scenario, cameras=(scenario.cameras[cam],),
+                               name=f'{scenario.name}-{scenario.cameras[cam].id}')
+
+
+def make_cases(kind: str, count: int, seed: int, cfg: CaseConfig = CaseConfig()) -> list[LeaCase]:
+    """``count`` cases of ``kind`` from suite seed ``seed`` (and the following seeds if one suite
+    has too few eligible targets)."""
+    if kind not in KINDS:
+        raise ValueError(f'case kind {kind!r} is not one of {KINDS}')
+    if count < 1:
+        raise ValueError(f'case count must be >= 1, got {count}')
+    out: list[LeaCase] = []
+    suite_seed = seed
+    while len(out) < count:
+        rng = np.random.default_rng([seed, suite_seed, 7 + KINDS.index(kind)])
+        for index in range(SIZES[cfg.suite]):
+            full = generate(cfg.suite, suite_seed, index)
+            for cam in range(len(full.cameras)):
+                case = _draw(kind, full, cam, rng, cfg, f'{full.name}/{full.cameras[cam].id}')
+                if case is not None:
+                    out.append(case)
+                    if len(out) == count:
+                        return out
+        suite_seed += 1000
+    return out
+
+
+def _draw(kind, full: Scenario, cam: int, rng, cfg: CaseConfig, source: str) -> LeaCase | None:
+    sc = single_camera(full, cam)
+    world_seed = int(rng.integers(2 ** 31))
+    world = World(sc, seed=world_seed)
+    expected = world.expected_confidence(0)
+    in_view = world.view().in_view[0]
+    spec = sc.cameras[0]
+    eligible = []
+    for i, t in enumerate(sc.targets):
+        if kind == 'in_view':
+            ok = in_view[i] and cfg.min_confidence <= expected[i] < cfg.done_confidence
+        else:
+            b, _ = world.bearing_to(0, world.target_center(t.id))
+            pan = math.remainder(b - spec.mount_yaw, 2 * math.pi)
+            dist = float(np.linalg.norm(world.target_center(t.id) - world.cam.position[0]))
+            ok = (not in_view[i] and dist <= cfg.max_distance
+                  and spec.pan_limits[0] <= pan <= spec.pan_limits[1])
+        if ok:
+            eligible.append(i)
+    # Draw the noise whether or not the camera has a case, so later cases do not shift.
+    pick = int(rng.integers(1 << 30))
+    nb, ne = rng.standard_normal(2)
+    if not eligible:
+        return None
+    i = eligible[pick % len(eligible)]
+    tid = sc.targets[i].id
+    b, e = world.bearing_to(0, world.target_center(tid))
+    dist = float(np.linalg.norm(world.target_center(tid) - world.cam.position[0]))
+    return LeaCase(kind=kind, scenario=sc, target_id=tid, bearing=b + cfg.bearing_noise * nb,
+                   elevation=e + cfg.elevation_noise * ne, distance=dist,
+                   start_expected=float(expected[i]), world_seed=world_seed, source=source)
