@@ -15,7 +15,7 @@ from typing import Sequence
 import numpy as np
 
 from . import confidence as conf_model
-from .geometry import CameraArrays, TargetArrays
+from .geometry import CameraArrays, TargetArrays, wrap_angle
 from .head import AXIS_GOTO, AXIS_IDLE, AXIS_VELOCITY, HeadArrays, advance as advance_heads
 from .occlusion import OccluderArrays, occluded_fraction
 from .scenario import Scenario
@@ -95,8 +95,9 @@ class BatchSim:
         self._view = None
 
     def command_absolute(self, pan, tilt, zoom) -> None:
-        """Slew every head to (pan, tilt, zoom) (N, C) at full speed, clamped to its limits."""
-        target = np.stack(np.broadcast_arrays(np.asarray(pan, float), np.asarray(tilt, float),
+        """Slew every head to (pan, tilt, zoom) (N, C) at full speed; pan is wrapped into
+        (-pi, pi] and everything clamped to the limits, as World does."""
+        target = np.stack(np.broadcast_arrays(wrap_angle(pan), np.asarray(tilt, float),
                                               np.log(np.asarray(zoom, float))), -1)
         target = _clip(np.broadcast_to(target, (self.N, self.C, 3)), self.cam.lo, self.cam.hi)
         self.head.mode = np.full((self.N, self.C, 3), AXIS_GOTO, dtype=np.int8)

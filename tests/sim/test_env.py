@@ -1,0 +1,97 @@
+"""Gymnasium envs: the checker passes, focus options work, termination/truncation, reward_fn."""
+import math
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from ptz_sim_node.env import OBS_INDEX, MultiCameraEnv, SingleCameraEnv
+from ptz_sim_node.head import HeadCommand
+from ptz_sim_node.scenario import generate
+from simtools import one_camera, person
+
+
+@pytest.mark.filterwarnings('ignore::UserWarning')
+def test_gymnasium_env_checker():
+    check_env(SingleCameraEnv('base'), skip_render_check=True)
+    check_env(SingleCameraEnv('complex', render_mode='rgb_array', render_size=(160, 90)))
+    check_env(MultiCameraEnv('base'), skip_render_check=True)
+
+
+def test_default_focus_is_in_view_and_below_done():
+    env = SingleCameraEnv('base')
+    for seed in range(20):
+        obs, info = env.reset(seed=seed)
+        assert obs[OBS_INDEX['visible']] in (0.0, 1.0)
+        assert 0 < info['expected_confidence'] < 0.9
+        assert env.observation_space.contains(obs)
+
+
+def test_out_of_view_focus_carries_its_bearing():
+    env = SingleCameraEnv('base', focus='out_of_view')
+    obs, info = env.reset(seed=1)
+    assert obs[OBS_INDEX['visible']] == 0.0 and info['expected_confidence'] == 0.0
+    w, c = env.world, env.cam
+    axis = w.cam.mount_yaw[c] + w.head_state(c).pan
+    assert obs[OBS_INDEX['bearing_error']] * math.pi == pytest.approx(
+        math.remainder(info['focus_bearing'] - axis, 2 * math.pi), abs=1e-5)
+
+
+def test_specific_focus_and_camera():
+    s = generate('base', 0, 140)
+    env = SingleCameraEnv([s])
+    obs, info = env.reset(seed=0, options={'camera': 'cam1', 'focus_id': s.targets[2].id, 'focus': 'any'})
+    assert info['camera_id'] == 'cam1' and info['focus_id'] == s.targets[2].id
+    with pytest.raises(ValueError, match='focus_id: 99'):
+        env.reset(seed=0, options={'focus_id': 99})
+
+
+def test_action_is_a_velocity_command_with_duration():
+    env = SingleCameraEnv([one_camera([person(0, 120.0, 5.0)])], duration_range=(0.2, 2.0))
+    env.reset(seed=0)
+    pan0 = env.world.head_state(0).pan
+    env.step(np.array([0.5, 0.0, 0.0, 1.5], np.float32))
+    st = env.world.head_state(0)
+    assert st.pan == pytest.approx(pan0 + 0.5 * math.radians(10) * 1.5, abs=1e-6)
+    assert env.world.time == pytest.approx(1.5) and not st.moving
+    env.step(np.array([0.0, 0.0, 0.0, 9.0], np.float32))         # duration clipped to d_max
+    assert env.world.time == pytest.approx(3.5)
+    with pytest.raises(ValueError, match='action: must be 4 finite numbers'):
+        env.step(np.array([np.nan, 0, 0, 1.0]))
+
+
+def test_success_terminates_and_budget_truncates():
+    calls = []
+
+    def reward(prev, info, action):
+        calls.append((prev['confidence'], info['confidence']))
+        return 42.0
+    env = SingleCameraEnv([one_camera([person(0, 100.0, 0.0, difficulty=0.0)], tilt=-0.05)],
+                          reward_fn=reward, max_steps=3, terminate_on='expected')
+    env.reset(seed=0)
+    # A rule that centres and zooms reaches the done threshold.
+    w = env.world
+    pan, tilt = w.pan_tilt_towards(0, w.target_center(0))
+    w.command(0, HeadCommand.absolute(pan, tilt, 1.0))
+    w.advance(5.0)
+    _, r, term, trunc, info = env.step(np.array([0, 0, 1.0, 1.5], np.float32))
+    assert r == 42.0 and calls and term and info['success'] and not trunc
+    assert info['expected_confidence'] >= 0.9
+    env.reset(seed=0)
+    for k in range(3):
+        _, _, term, trunc, _ = env.step(np.array([0, 0, -1.0, 0.2], np.float32))
+    assert not term and trunc
+
+
+def test_multi_camera_env_commands_and_metrics():
+    env = MultiCameraEnv('base', max_steps=2)
+    obs, info = env.reset(seed=0, options={'scenario': 120})
+    assert obs['confidence'].shape == (3, 4) and obs['target_mask'].sum() == 4
+    assert info['metrics'].num_targets == 4
+    obs, r, term, trunc, info = env.step([HeadCommand.velocity(pan_rate=0.1, duration=1.0), None, None])
+    assert env.world.head_state(0).pan == pytest.approx(generate('base', 0, 120).cameras[0].pan + 0.1)
+    assert 0 <= r <= 1 and len(info['detections']) == 3
+    _, _, _, trunc, _ = env.step(np.tile(np.array([0, 0, 0, 0.5], np.float32), (3, 1)))
+    assert trunc
+    with pytest.raises(ValueError, match='same camera count'):
+        MultiCameraEnv([generate('base', 0, 0), generate('scale', 0, 0)])
