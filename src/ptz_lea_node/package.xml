@@ -15,6 +15,10 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-torch</exec_depend>
+  <!-- training and evaluation run on the simulator's core (lea_node itself does not import it) -->
+  <exec_depend>ptz_sim_node</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

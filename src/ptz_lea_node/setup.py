@@ -12,15 +12,21 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml', 'README.md']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/doc', glob('doc/*')),
     ],
+    package_data={package_name: ['weights/*.pt']},
+    include_package_data=True,
     install_requires=['setuptools'],
-    zip_safe=True,
+    zip_safe=False,
     maintainer='PTZ-HRL developers',
     maintainer_email='dev@ptz-hrl.invalid',
     description='Local Executor Agent: detector backends, appearance features, the (action type, duration) policy and its training, and lea_node.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'lea_node = ptz_lea_node.lea_node:main',
+            'train_lea = ptz_lea_node.train:main',
+            'eval_lea = ptz_lea_node.evaluate:main',
         ],
     },
 )

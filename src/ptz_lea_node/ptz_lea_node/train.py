@@ -259,7 +259,7 @@ def train(args: Args) -> dict:
                     for tp, qp in zip(target.parameters(), q.parameters()):
                         tp.data.copy_(args.tau * qp.data + (1.0 - args.tau) * tp.data)
             if it % 50 == 0:
-                log['losses'].append((step, round(float(loss), 5)))
+                log['losses'].append((step, round(loss.item(), 5)))
         bar.update(args.num_envs)
         if step + args.num_envs >= next_eval or it == n_iters - 1:
             next_eval += args.eval_every
@@ -276,8 +276,7 @@ def train(args: Args) -> dict:
                 save_weights(out / 'lea_dqn.pt', q, env_cfg.action, args.hidden,
                              {**meta, 'validation': v, 'step': v['step']})
             recent = log['episodes']['success'][-200:]
-            if args.progress:
-                tqdm.write(json.dumps(v))
+            tqdm.write(json.dumps(v), file=sys.stderr)
             bar.set_postfix(eps=f'{eps:.2f}', val_success=f'{v["success_rate"]:.2f}',
                             val_steps=f'{v["mean_steps"]:.2f}',
                             train_success=f'{np.mean(recent) if recent else 0:.2f}')

@@ -1,0 +1,44 @@
+# lea_node parameters (ros2 run ptz_lea_node lea_node --ros-args -r __ns:=/cam0
+#   --params-file install/ptz_lea_node/share/ptz_lea_node/config/lea_node.yaml).
+# Every value here is the default; units are REP 103 (rad, s).
+/**:
+  ros__parameters:
+    camera_id: ''              # camera whose Assignment rows this LEA takes; '' = the namespace (cam0)
+
+    # --- detector -----------------------------------------------------------------------
+    detector_backend: sim      # sim: the simulator's modelled detections (sim/detections)
+                               # onnx: a YOLOv8 / YOLOX ONNX model on image_raw (onnxruntime, CPU)
+                               # hog: OpenCV's built-in HOG people detector on image_raw
+    score_threshold: 0.25      # detections below this confidence are dropped
+    onnx_weights: ''           # path to the .onnx file (onnx backend; required there)
+    onnx_format: yolov8        # yolov8 (1, 4+C, N) | yolox (decoded (1, N, 5+C)) | yolox_raw (grid outputs)
+    onnx_input_size: [640, 640]  # [height, width] the model was exported with (multiples of 32)
+    nms_iou: 0.45              # onnx: IoU above which the lower-scored box of a class is dropped
+    hog_hit_threshold: 0.0     # hog: SVM margin a window needs
+
+    # --- policy and task ----------------------------------------------------------------
+    policy: trained            # trained (the shipped double-DQN) | rule (centre, then zoom) | noop
+    policy_weights: ''         # '' = ptz_lea_node/weights/lea_dqn.pt inside the package
+    durations: [0.2, 0.5, 1.0, 2.0]  # s, the action-duration grid (must match the weights)
+    done_confidence: 0.9       # the task is DONE when its target reaches this (the paper's VERA threshold)
+    max_steps: 40              # actions per task before FAILED
+    search_steps: 8            # search moves around the bearing before LOST
+    lost_after: 3              # frames without the target while enhancing before searching again
+    rule_zoom_time: 3.5        # s, the rule policy's assumed zoom_min -> zoom_max time
+
+    # --- finding the target (feature comparator) ---------------------------------------
+    position_gate: 0.06        # rad: a detection further than this from the assigned bearing is not it
+    appearance_weight: 0.6     # share of appearance (vs position) in the match score
+    min_appearance: 0.5        # cosine similarity below which a detection is never the target
+    feature_dim: 128           # appearance feature length published in detections (0 = native 68)
+
+    # --- timing -------------------------------------------------------------------------
+    settle_time: 0.2           # s after a velocity command ends before the next decision
+    slew_timeout: 45.0         # s an absolute move may take before the LEA decides anyway
+    sync_timeout: 0.3          # s to wait for the image that goes with a sim detection frame
+    status_rate: 2.0           # Hz of lea/status heartbeats (also published on every decision)
+
+    # --- standalone mode (no GPA) -------------------------------------------------------
+    standalone: true           # enhance the lowest-confidence target in view when no GPA is heard
+    standalone_timeout: 5.0    # s without any /gpa/assignments before standalone mode starts
+    standalone_hold: 2.0       # s an enhanced view is held before returning to the home view

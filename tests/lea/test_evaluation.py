@@ -1,0 +1,50 @@
+"""Cases are seeded and reproducible; the executor runs episodes on the simulator's World and the
+evaluation scores the right target only; eval_lea's command line rejects bad arguments."""
+import json
+import subprocess
+
+import pytest
+
+from harness import executable
+from ptz_lea_node.action import ActionConfig, ActionSpace
+from ptz_lea_node.cases import make_cases
+from ptz_lea_node.evaluate import make_policy, run_episode, summarise
+
+
+def test_cases_are_seeded_and_match_their_kind():
+    a = make_cases('in_view', 12, seed=3)
+    b = make_cases('in_view', 12, seed=3)
+    assert [(c.source, c.target_id, c.bearing) for c in a] == [(c.source, c.target_id, c.bearing) for c in b]
+    assert all(0.25 <= c.start_expected < 0.9 and len(c.scenario.cameras) == 1 for c in a)
+    out = make_cases('out_of_view', 5, seed=3)
+    assert all(c.start_expected == 0.0 and c.distance <= 250 for c in out)
+    assert make_cases('in_view', 3, seed=4)[0].source != a[0].source or \
+        make_cases('in_view', 3, seed=4)[0].bearing != a[0].bearing
+    with pytest.raises(ValueError, match='kind'):
+        make_cases('sideways', 3, seed=0)
+
+
+def test_rule_beats_noop_and_out_of_view_slews_first():
+    space = ActionSpace(ActionConfig())
+    cases = make_cases('in_view', 10, seed=7)
+    rule = summarise([run_episode(c, make_policy('rule', space), space) for c in cases])
+    noop = summarise([run_episode(c, make_policy('noop', space), space) for c in cases])
+    assert rule['success_rate'] >= 0.8 > noop['success_rate']
+    assert rule['mean_confidence_gain'] > noop['mean_confidence_gain'] + 0.1
+    ep = run_episode(make_cases('out_of_view', 1, seed=7)[0], make_policy('rule', space), space)
+    assert ep.states[0] in ('SEARCHING', 'ENHANCING', 'DONE') and ep.start_confidence == 0.0
+    assert ep.steps >= 1
+
+
+def test_eval_lea_command_line():
+    exe = str(executable('ptz_lea_node', 'eval_lea'))
+    out = subprocess.run([exe, '--cases', '3', '--policies', 'rule', '--kinds', 'in_view'],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    res = json.loads(out.stdout)
+    assert res['results']['in_view']['rule']['episodes'] == 3
+    bad = subprocess.run([exe, '--policies', 'magic'], capture_output=True, text=True, timeout=60)
+    assert bad.returncode != 0 and 'unknown policy' in bad.stderr
+    bad = subprocess.run([exe, '--policies', 'trained', '--weights', '/nonexistent.pt',
+                          '--cases', '1'], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and 'does not exist' in bad.stderr and 'Traceback' not in bad.stderr

@@ -1,0 +1,52 @@
+"""train_lea runs end to end for a few hundred steps: weights, JSON log and curve are written,
+and the weights load into the policy the node uses."""
+import json
+import subprocess
+
+import pytest
+
+from harness import executable
+from ptz_lea_node.action import ActionConfig, ActionSpace
+from ptz_lea_node.qnet import QPolicy, WeightsError
+from ptz_lea_node.state import NETWORK_INPUT_DIM
+
+
+@pytest.mark.slow
+def test_train_lea_smoke(tmp_path):
+    out = tmp_path / 'run'
+    cmd = [str(executable('ptz_lea_node', 'train_lea')), '--total-timesteps', '400',
+           '--num-envs', '4', '--learning-starts', '100', '--batch-size', '32',
+           '--eval-every', '200', '--eval-cases', '4', '--suite-seeds', '7',
+           '--out-dir', str(out), '--seed', '3', '--progress', 'false',
+           '--weights-out', str(tmp_path / 'copy.pt')]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
+    assert res.returncode == 0, res.stderr[-3000:]
+    summary = json.loads(res.stdout)
+    assert summary['wall_s'] > 0
+    log = json.loads((out / 'training_log.json').read_text())
+    assert log['args']['seed'] == 3 and log['args']['total_timesteps'] == 400
+    assert len(log['validation']) == 2 and log['validation'][-1]['step'] == 400
+    assert len(log['episodes']['return']) > 0
+    assert (out / 'training_curve.png').stat().st_size > 5000
+    for weights in (out / 'lea_dqn.pt', out / 'lea_dqn_last.pt', tmp_path / 'copy.pt'):
+        policy = QPolicy.from_file(weights, ActionSpace(ActionConfig()))
+        assert policy.q_values(__import__('numpy').zeros((1, NETWORK_INPUT_DIM), 'float32')).shape == (1, 28)
+    with pytest.raises(WeightsError, match='durations'):
+        QPolicy.from_file(out / 'lea_dqn.pt', ActionSpace(ActionConfig(durations=(0.5, 1.0))))
+
+
+def test_train_lea_rejects_bad_arguments():
+    exe = str(executable('ptz_lea_node', 'train_lea'))
+    res = subprocess.run([exe, '--suite-seeds', '0'], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2 and 'suite-seeds' in res.stderr
+    res = subprocess.run([exe, '--gamma', '1.5'], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2 and 'gamma' in res.stderr
+
+
+def test_weights_errors(tmp_path):
+    with pytest.raises(WeightsError, match='does not exist'):
+        QPolicy.from_file(tmp_path / 'none.pt')
+    junk = tmp_path / 'junk.pt'
+    junk.write_bytes(b'nope')
+    with pytest.raises(WeightsError, match='cannot read'):
+        QPolicy.from_file(junk)
