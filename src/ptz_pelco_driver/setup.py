@@ -21,6 +21,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'pelco_driver_node = ptz_pelco_driver.pelco_driver_node:main',
+            'pelco_emulator = ptz_pelco_driver.pelco_emulator:main',
         ],
     },
 )

@@ -323,7 +323,7 @@ class PelcoController:
         """A link that comes back gets a stop; a link that goes drops all motion state."""
         self._zoom_speed_sent = None
         if connected:
-            self.last_event = 'link restored: stop sent'
+            self.last_event = 'link up: stop sent'
             return [self._stop()]
         self._motion = None
         self._targets.clear()

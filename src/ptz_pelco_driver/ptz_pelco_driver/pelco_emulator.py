@@ -285,6 +285,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument('--max-speed', type=float, default=10.0, help='deg/s at speed byte 0x3F')
     p.add_argument('--pan', type=float, default=0.0, help='start pan, degrees (head frame)')
     p.add_argument('--tilt', type=float, default=0.0, help='start tilt, degrees')
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if '--ros-args' in argv:    # started by a ROS launcher: not ours to parse
+        argv = argv[:argv.index('--ros-args')]
     return p.parse_args(argv)
 
 

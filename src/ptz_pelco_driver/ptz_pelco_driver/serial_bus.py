@@ -27,12 +27,19 @@ from __future__ import annotations
 import collections
 import os
 import select
+import sys
 import threading
 import time
+import traceback
 from dataclasses import dataclass, field
 from typing import Callable
 
 from . import pelco_d as pd
+
+
+STAT_NAMES = ('opened', 'reconnects', 'link_errors', 'frames_sent', 'bytes_sent', 'bytes_received',
+              'queries', 'replies', 'timeouts', 'echoes', 'acks', 'stray_replies', 'foreign_frames',
+              'superseded', 'cancelled', 'dropped_offline')
 
 
 @dataclass(frozen=True)
@@ -94,7 +101,15 @@ class Ticket:
         self.outcome = outcome
         self.done.set()
         for cb in self.callbacks:
-            cb(self)
+            _guarded(cb, self)
+
+
+def _guarded(fn, *args) -> None:
+    """Run an owner's callback; its failure must not take the bus worker down with it."""
+    try:
+        fn(*args)
+    except Exception:
+        traceback.print_exc(file=sys.stderr)
 
 
 def _open_serial(cfg: BusConfig):
@@ -139,7 +154,7 @@ class PelcoBus:
         self._awaiting: Ticket | None = None
         self.connected = False
         self.link_message = f'{cfg.port}: not opened yet'
-        self.stats = collections.Counter()
+        self.stats = collections.Counter({name: 0 for name in STAT_NAMES})
 
     # ---- owner side ------------------------------------------------------------------
     def start(self) -> 'PelcoBus':
@@ -308,7 +323,7 @@ class PelcoBus:
         self.connected = connected
         self.link_message = message
         if self._on_link is not None:
-            self._on_link(connected, message)
+            _guarded(self._on_link, connected, message)
 
     def _link_lost(self, err: Exception) -> None:
         self.stats['link_errors'] += 1

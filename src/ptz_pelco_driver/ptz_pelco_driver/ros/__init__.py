@@ -1,0 +1,1 @@
+"""ROS boundary helpers shared by the driver nodes: message conversions and parameter plumbing."""

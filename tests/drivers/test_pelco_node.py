@@ -1,0 +1,198 @@
+"""pelco_driver_node against the pelco_emulator executable on a pseudo-terminal: commands over
+topics move the emulated head, its position comes back on ptz/state, limits hold, a killed
+commander leaves the head stopped within 1 s, shutdown stops it, unplug gives FAULT."""
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from ptz_interfaces.msg import PtzCommand, PtzState
+from sensor_msgs.msg import JointState
+
+import harness
+
+pytestmark = pytest.mark.slow
+
+D = math.radians
+TOOLS = Path(__file__).resolve().parent / 'tools'
+LIMITS = dict(pan_min=D(-20.0), pan_max=D(20.0), tilt_min=D(-10.0), tilt_max=D(15.0))
+
+
+def read_status(path):
+    try:
+        return json.loads(Path(path).read_text())
+    except (FileNotFoundError, json.JSONDecodeError):
+        return None
+
+
+def head(path, address='1'):
+    st = read_status(path)
+    return None if st is None else st['heads'][address]
+
+
+def wait_status(path, pred, timeout):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        st = read_status(path)
+        if st is not None and pred(st):
+            return st
+        time.sleep(0.01)
+    raise AssertionError(f'emulator status never matched; last: {read_status(path)}')
+
+
+@pytest.fixture
+def rig(launch, tmp_path):
+    link, status = tmp_path / 'ttyPELCO', tmp_path / 'emu.json'
+
+    def start_emulator(name='emulator', extra=()):
+        proc = launch.cmd([harness.executable('ptz_pelco_driver', 'pelco_emulator'),
+                           '--link', link, '--status', status, '--baud', '9600', *extra], name=name)
+        assert proc.wait_for_log('pelco_emulator: heads', 10.0), proc.log()
+        return proc
+
+    def start_driver(**params):
+        p = dict(port=str(link), baudrate=9600, poll_rate=10.0, **LIMITS)
+        p.update(params)
+        proc = launch('ptz_pelco_driver', 'pelco_driver_node', params=p, namespace='/cam0')
+        return proc
+
+    return start_emulator, start_driver, status
+
+
+def cmd(mode, **kw):
+    msg = PtzCommand()
+    msg.mode = mode
+    for k, v in kw.items():
+        setattr(msg, k, v)
+    return msg
+
+
+def ok_state(ros, timeout=15.0, predicate=lambda m: True):
+    return ros.wait_for_message(PtzState, '/cam0/ptz/state', timeout,
+                                predicate=lambda m: m.status == PtzState.STATUS_OK and predicate(m))
+
+
+def test_command_moves_head_and_position_comes_back(ros, rig):
+    start_emulator, start_driver, status = rig
+    start_emulator()
+    start_driver()
+    first = ok_state(ros)
+    assert first.camera_id == 'cam0' and first.header.frame_id == 'cam0_base'
+    assert first.pan_max == pytest.approx(D(20)) and first.zoom == pytest.approx(1.0)
+    assert first.hfov == pytest.approx(D(60), rel=1e-3)
+    pub = ros.node.create_publisher(PtzCommand, '/cam0/ptz/cmd', 10)
+    ros.wait_for_subscribers(pub)
+    end = time.monotonic() + 1.0
+    while time.monotonic() < end:            # a commander re-sending at 10 Hz
+        pub.publish(cmd(PtzCommand.MODE_VELOCITY, pan_rate=D(8), tilt_rate=D(-3), duration=0.3))
+        ros.spin_for(0.1)
+    pub.publish(cmd(PtzCommand.MODE_STOP))
+    h = wait_status(status, lambda st: not st['heads']['1']['moving'], 3.0)['heads']['1']
+    assert h['pan_deg'] == pytest.approx(-8.0, abs=1.5)     # + pan is counter-clockwise: "left"
+    assert h['tilt_deg'] == pytest.approx(-3.0, abs=0.8)
+    st = ok_state(ros, predicate=lambda m: abs(m.pan - D(-h['pan_deg'])) < D(0.05) and not m.moving)
+    assert st.tilt == pytest.approx(D(h['tilt_deg']), abs=D(0.05))
+    js = ros.wait_for_message(JointState, '/cam0/joint_states', 5.0)
+    assert list(js.name) == ['cam0_pan', 'cam0_tilt'] and js.position[0] == pytest.approx(st.pan, abs=D(0.05))
+
+
+def test_limits_hold_for_absolute_and_velocity_commands(ros, rig):
+    start_emulator, start_driver, status = rig
+    start_emulator()
+    start_driver()
+    ok_state(ros)
+    pub = ros.node.create_publisher(PtzCommand, '/cam0/ptz/cmd', 10)
+    ros.wait_for_subscribers(pub)
+    pub.publish(cmd(PtzCommand.MODE_ABSOLUTE, pan=D(90.0), tilt=D(-60.0), zoom=50.0))
+    st = ok_state(ros, timeout=10.0, predicate=lambda m: abs(m.pan - D(20)) < D(0.05)
+                  and abs(m.tilt - D(-10)) < D(0.05) and not m.moving)
+    assert st.zoom == pytest.approx(30.0, abs=0.05)
+    h = head(status)
+    assert h['pan_deg'] == pytest.approx(-20.0, abs=0.01) and h['tilt_deg'] == pytest.approx(-10.0, abs=0.01)
+    # now jog up (and further left, into the pan limit it sits at) at the maximum rate for 3 s:
+    # tilt must stop at +15 deg, not at the head's own +35, and pan must not move at all
+    worst = -math.inf
+    end = time.monotonic() + 3.0
+    while time.monotonic() < end:
+        pub.publish(cmd(PtzCommand.MODE_VELOCITY, tilt_rate=1.0, pan_rate=1.0, duration=0.5))
+        ros.spin_for(0.1)
+        worst = max(worst, head(status)['tilt_deg'])
+    h = wait_status(status, lambda s: not s['heads']['1']['moving'], 2.0)['heads']['1']
+    assert 13.0 < h['tilt_deg'] <= 15.0 and max(worst, h['tilt_deg']) <= 15.0
+    assert h['pan_deg'] == pytest.approx(-20.0, abs=0.01)   # REP 103 pan +20 deg is head -20
+
+
+@pytest.mark.parametrize('repeat_hz,duration', [(0.0, 30.0), (10.0, 0.3)],
+                         ids=['one-long-command', 'repeated-short-commands'])
+def test_killed_commander_leaves_the_head_stopped_within_1s(ros, rig, launch, repeat_hz, duration):
+    start_emulator, start_driver, status = rig
+    start_emulator()
+    start_driver(command_timeout=0.5)
+    ok_state(ros)
+    commander = launch.cmd([sys.executable, TOOLS / 'commander.py', '/cam0/ptz/cmd', str(D(10)),
+                            str(duration), str(repeat_hz)], name='commander')
+    assert commander.wait_for_log('SENT', 15.0), commander.log()
+    wait_status(status, lambda s: s['heads']['1']['moving'], 3.0)
+    time.sleep(0.35)                 # moving for a while, mid-way between re-sends
+    assert head(status)['moving']
+    t_kill = time.monotonic()
+    commander.kill()
+    st = wait_status(status, lambda s: not s['heads']['1']['moving'] and s['time'] > t_kill, 3.0)
+    stopped_after = st['time'] - t_kill
+    print(f'head stopped {stopped_after:.3f} s after SIGKILL of the commander')
+    assert stopped_after < 1.0
+    time.sleep(0.5)
+    assert not head(status)['moving']
+
+
+def test_shutdown_sends_stop(ros, rig):
+    start_emulator, start_driver, status = rig
+    start_emulator()
+    driver = start_driver(command_timeout=5.0)
+    ok_state(ros)
+    pub = ros.node.create_publisher(PtzCommand, '/cam0/ptz/cmd', 10)
+    ros.wait_for_subscribers(pub)
+    pub.publish(cmd(PtzCommand.MODE_VELOCITY, pan_rate=D(-5), duration=20.0))
+    wait_status(status, lambda s: s['heads']['1']['moving'], 3.0)
+    t0 = time.monotonic()
+    assert driver.stop() == 0, driver.log()
+    st = wait_status(status, lambda s: not s['heads']['1']['moving'], 2.0)
+    assert st['time'] - t0 < 1.0               # long before the 5 s command timeout
+    assert 'stop sent to 1 head(s) on shutdown' in driver.log()
+
+
+def test_unplugged_port_reports_fault_and_recovers(ros, rig):
+    start_emulator, start_driver, status = rig
+    emulator = start_emulator()
+    start_driver(reconnect_min=0.1, reconnect_max=0.3)
+    ok_state(ros)
+    emulator.kill()                  # the pty vanishes like a pulled USB adapter
+    fault = ros.wait_for_message(PtzState, '/cam0/ptz/state', 10.0,
+                                 predicate=lambda m: m.status == PtzState.STATUS_FAULT)
+    assert 'ttyPELCO' in fault.status_message
+    start_emulator(name='emulator2', extra=['--pan', '-5'])
+    st = ok_state(ros, predicate=lambda m: abs(m.pan - D(5)) < D(0.05))
+    assert st.status_message == ''
+
+
+def test_unanswered_queries_give_stale(ros, rig):
+    start_emulator, start_driver, status = rig
+    start_emulator()
+    start_driver(address=7, stale_timeout=0.5)        # nobody answers at address 7
+    st = ros.wait_for_message(PtzState, '/cam0/ptz/state', 15.0,
+                              predicate=lambda m: m.status == PtzState.STATUS_STALE)
+    assert 'no pan/tilt/zoom reply within 0.50 s' in st.status_message
+
+
+def test_bad_parameters_exit_with_a_clear_message(launch, rig):
+    _, start_driver, _ = rig
+    bad = start_driver(pan_min=1.0, pan_max=0.5)
+    bad.popen.wait(timeout=15)
+    assert bad.popen.returncode == 2
+    assert 'pan_min (1.0) must be < pan_max (0.5)' in bad.log()
+    assert 'Traceback' not in bad.log()
+    bad = start_driver(baudrate='fast')
+    bad.popen.wait(timeout=15)
+    assert bad.popen.returncode == 2 and 'parameter baudrate: expected int' in bad.log()
