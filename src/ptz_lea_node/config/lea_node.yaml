@@ -29,7 +29,7 @@
     # --- finding the target (feature comparator) ---------------------------------------
     position_gate: 0.06        # rad: a detection further than this from the assigned bearing is not it
     appearance_weight: 0.6     # share of appearance (vs position) in the match score
-    min_appearance: 0.5        # cosine similarity below which a detection is never the target
+    min_appearance: 0.35       # cosine to the assignment's feature below which a detection is not the target
     feature_dim: 128           # appearance feature length published in detections (0 = native 68)
 
     # --- timing -------------------------------------------------------------------------

@@ -10,7 +10,10 @@ other targets in view are distractors) and one focus target the LEA is assigned:
   its bearing and distance as the GPA would send them.
 
 The assignment's bearing/elevation are the true ones plus Gaussian noise (``bearing_noise``),
-standing in for the error of a fused GPA position. Cases are drawn in a fixed order from
+standing in for the error of a fused GPA position. Its appearance feature is what the GPA would
+hold: the feature of the target's crop in the rendered starting view of a camera of the full
+scenario that sees it (this camera for in_view, a neighbour for out_of_view; none if no camera
+sees it). Cases are drawn in a fixed order from
 (seed, suite index, camera), so case k of a seed never changes; training uses other seeds
 than evaluation.
 """
@@ -40,6 +43,7 @@ class LeaCase:
     start_expected: float       # noise-free confidence at reset (0 out of view)
     world_seed: int             # noise stream of the episode
     source: str                 # which suite scenario / camera it came from
+    feature: np.ndarray | None = None   # the assignment's appearance feature
 
 
 @dataclass(frozen=True)
@@ -50,6 +54,7 @@ class CaseConfig:
     bearing_noise: float = math.radians(1.0)    # rad, std of the assigned bearing's error
     elevation_noise: float = math.radians(0.3)  # rad
     suite: str = 'base'
+    features: bool = True            # give assignments an appearance feature (rendered crop)
 
 
 def single_camera(scenario: Scenario, cam: int) -> Scenario:
@@ -108,6 +113,28 @@ def _draw(kind, full: Scenario, cam: int, rng, cfg: CaseConfig, source: str) -> 
     tid = sc.targets[i].id
     b, e = world.bearing_to(0, world.target_center(tid))
     dist = float(np.linalg.norm(world.target_center(tid) - world.cam.position[0]))
+    feature = assignment_feature(full, cam if kind == 'in_view' else None, tid, world_seed) \
+        if cfg.features else None
     return LeaCase(kind=kind, scenario=sc, target_id=tid, bearing=b + cfg.bearing_noise * nb,
                    elevation=e + cfg.elevation_noise * ne, distance=dist,
-                   start_expected=float(expected[i]), world_seed=world_seed, source=source)
+                   start_expected=float(expected[i]), world_seed=world_seed, source=source,
+                   feature=feature)
+
+
+def assignment_feature(full: Scenario, cam: int | None, target_id: int, seed: int):
+    """Feature of the target's box in the starting view of camera ``cam`` of the full scenario
+    (None: the first camera that detects it), or None when no camera sees it."""
+    from ptz_sim_node.render import render
+
+    from .features import FeatureExtractor
+    world = World(full, seed=seed)
+    cams = [cam] if cam is not None else range(len(full.cameras))
+    for c in cams:
+        det = next((d for d in world.detections(c) if d.truth_id == target_id), None)
+        if det is None:
+            continue
+        w, h = full.cameras[c].image_size
+        img = np.ascontiguousarray(render(world, c, w, h)[:, :, ::-1])  # RGB -> BGR
+        return FeatureExtractor().extract(img, (det.cx - det.width / 2, det.cy - det.height / 2,
+                                                det.cx + det.width / 2, det.cy + det.height / 2))
+    return None

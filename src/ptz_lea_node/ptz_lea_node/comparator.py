@@ -2,7 +2,9 @@
 
 It scores every detection by appearance (cosine similarity of features, the paper's comparator)
 and by position (angle between the detection's world ray and where the target is expected:
-the assignment's bearing/elevation at first, then wherever the LEA last saw it). World angles do
+the assignment's bearing/elevation at first, then wherever the LEA last saw it), and, while
+acquiring, by range (the detection's foot point against the assignment's distance). Once found,
+the LEA follows the target with its own latest feature and direction. World angles do
 not change when the head pans or zooms, so the same score tracks the target through the LEA's
 own moves. Either cue may be missing (no feature from a GPA that has none; no bearing in
 standalone mode); the score then rests on the other.
@@ -28,7 +30,10 @@ class ComparatorConfig:
     track_gate_fov: float = 0.05     # ... plus this fraction of the current hfov (moving targets)
     range_gate: float = 0.4          # |ln(range / assigned distance)| above this is not the target
     range_sigma: float = 0.15        # ln-range error at which the range term is e^-1/2
-    min_appearance: float = 0.5      # cosine below this rejects a candidate outright
+    min_appearance: float = 0.35     # cosine to the assignment's feature below this rejects
+    track_min_appearance: float = 0.5   # cosine to the LEA's own last view below this rejects
+    strong_appearance: float = 0.8   # cosine from which appearance alone may widen the gate ...
+    appearance_gate: float = 0.2     # ... to this many rad around the assignment's bearing
     track_bonus: float = 0.15        # added for the same track id as last time (continuity)
     class_must_match: bool = True    # a vehicle is never taken for a person
 
@@ -85,9 +90,17 @@ class FeatureComparator:
         app = similarity(query.feature, det.feature) if use_app else math.nan
         ang = angle_between(query.bearing, query.elevation, det.bearing, det.elevation) \
             if use_pos else math.nan
-        if use_app and app < c.min_appearance:
+        # The GPA's feature may come from a distant neighbour's few pixels; once the LEA follows
+        # the target it compares with its own last view, which must match more closely.
+        if use_app and app < (c.track_min_appearance if query.tracking else c.min_appearance):
             return None
-        gate = c.track_gate + c.track_gate_fov * hfov if query.tracking else c.position_gate
+        if query.tracking:
+            gate = c.track_gate + c.track_gate_fov * hfov
+        elif use_app and app >= c.strong_appearance:
+            # A clear appearance match outweighs a GPA bearing that is a few degrees off.
+            gate = max(c.position_gate, c.appearance_gate)
+        else:
+            gate = c.position_gate
         if use_pos and ang > gate:
             return None
         pos_term = math.exp(-0.5 * (ang / c.position_sigma) ** 2) if use_pos else math.nan

@@ -3,9 +3,11 @@
     eval_lea --cases 200 --seed 0 --policies trained,rule,noop [--weights PATH] [--out FILE]
 
 Every policy runs inside the same LocalExecutor (comparator, task state machine, slew/search)
-that lea_node runs, on the simulator's World through ``sim_adapter``; no feature vectors are
-rendered here, so the comparator finds the target by position (assigned bearing, then where it
-was last seen). A case succeeds when the task reports DONE on the assigned target (the matched
+that lea_node runs, on the simulator's World through ``sim_adapter``. Each decision frame is
+rendered (the sim's renderer, at the published image size) and the detections get appearance
+features from it, as lea_node gets them from image_raw; assignments carry the feature a GPA
+would hold (``cases``). ``--no-features`` makes the comparator rely on position alone.
+A case succeeds when the task reports DONE on the assigned target (the matched
 detection's ground-truth id is the case's target): DONE on a distractor counts as a failure.
 """
 from __future__ import annotations
@@ -25,6 +27,7 @@ from . import sim_adapter as sa
 from .action import ActionConfig, ActionSpace
 from .cases import KINDS, CaseConfig, LeaCase, make_cases
 from .executor import ExecutorConfig, LocalExecutor
+from .features import FeatureExtractor
 from .policy import HeadModel, NoopPolicy, Policy, RulePolicy
 from .task import TaskConfig, TaskSpec, TaskState
 
@@ -58,13 +61,15 @@ def make_policy(name: str, space: ActionSpace, weights: str | None = None) -> Po
 
 
 def run_episode(case: LeaCase, policy: Policy, space: ActionSpace,
-                cfg: ExecutorConfig = ExecutorConfig()) -> EpisodeResult:
+                cfg: ExecutorConfig = ExecutorConfig(), features: bool = True) -> EpisodeResult:
     world = World(case.scenario, seed=case.world_seed)
     ex = LocalExecutor(policy, space, cfg)
+    fx = FeatureExtractor() if features else None
     head = sa.head_view(world, 0)
-    dets = sa.detections(world, 0, head)
+    dets = sa.detections(world, 0, head, fx)
     spec = TaskSpec(target_id=case.target_id, bearing=case.bearing, elevation=case.elevation,
-                    distance=case.distance, truth_id=case.target_id)
+                    distance=case.distance, truth_id=case.target_id,
+                    feature=case.feature if features else None)
     ex.assign(spec, dets, head)
     t = 0.0
     status = ex.status()
@@ -75,7 +80,7 @@ def run_episode(case: LeaCase, policy: Policy, space: ActionSpace,
             break
         t += sa.execute(world, 0, cmd)
         head = sa.head_view(world, 0)
-        dets = sa.detections(world, 0, head)
+        dets = sa.detections(world, 0, head, fx)
     else:
         raise RuntimeError(f'{case.source}: task did not terminate')
     task = ex.machine.task
@@ -110,18 +115,20 @@ def summarise(results: list[EpisodeResult]) -> dict:
 
 
 def evaluate(policies, kinds, count: int, seed: int, weights: str | None = None,
-             task_cfg: TaskConfig = TaskConfig(), details: bool = False) -> dict:
+             task_cfg: TaskConfig = TaskConfig(), details: bool = False,
+             features: bool = True) -> dict:
     space = ActionSpace(ActionConfig())
     cfg = ExecutorConfig(task=task_cfg)
     out = {'seed': seed, 'cases': count, 'max_steps': task_cfg.max_steps,
-           'done_confidence': task_cfg.done_confidence, 'results': {}}
+           'done_confidence': task_cfg.done_confidence, 'features': features, 'results': {}}
     for kind in kinds:
-        cases = make_cases(kind, count, seed, CaseConfig(done_confidence=task_cfg.done_confidence))
+        cases = make_cases(kind, count, seed, CaseConfig(done_confidence=task_cfg.done_confidence,
+                                                         features=features))
         out['results'][kind] = {}
         for name in policies:
             policy = make_policy(name, space, weights)
             t0 = time.perf_counter()
-            res = [run_episode(c, policy, space, cfg) for c in cases]
+            res = [run_episode(c, policy, space, cfg, features) for c in cases]
             summary = summarise(res)
             summary['wall_s'] = round(time.perf_counter() - t0, 2)
             if details:
@@ -139,6 +146,8 @@ def main(argv=None) -> int:
     ap.add_argument('--weights', default=None, help='trained weights (default: the shipped ones)')
     ap.add_argument('--max-steps', type=int, default=TaskConfig().max_steps)
     ap.add_argument('--details', action='store_true', help='include every episode')
+    ap.add_argument('--no-features', action='store_true',
+                    help='no rendering: the comparator matches by position only')
     ap.add_argument('--out', default=None, help='also write the JSON here')
     a = ap.parse_args(argv)
     policies = [p for p in a.policies.split(',') if p]
@@ -153,7 +162,7 @@ def main(argv=None) -> int:
         ap.error('--cases must be >= 1')
     try:
         res = evaluate(policies, kinds, a.cases, a.seed, a.weights,
-                       TaskConfig(max_steps=a.max_steps), a.details)
+                       TaskConfig(max_steps=a.max_steps), a.details, not a.no_features)
     except (ValueError, OSError) as exc:
         print(f'eval_lea: error: {exc}', file=sys.stderr)
         return 2

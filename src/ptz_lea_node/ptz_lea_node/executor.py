@@ -131,8 +131,9 @@ class LocalExecutor:
 
     def _follow(self, m: Match, head: HeadView) -> None:
         d = m.detection
+        feature = d.feature if d.feature is not None else self.query.feature
         self.query = dataclasses.replace(self.query, bearing=d.bearing, elevation=d.elevation,
-                                         track_id=d.track_id, tracking=True)
+                                         track_id=d.track_id, tracking=True, feature=feature)
 
     # ---- one decision -------------------------------------------------------------------
     def step(self, detections: list[Detection], head: HeadView) -> tuple[HeadRequest | None, Status]:

@@ -31,6 +31,11 @@ class LeaEnvConfig:
     max_steps: int = 40          # decisions per episode (the task's step budget)
     lost_after: int = 3          # consecutive missed frames that end the episode
     miss_wait: float = 0.2       # s, the executor's wait on a missed frame
+    # Starts: with this probability an episode begins after 1..random_start_actions random
+    # actions (target still seen, still below done), so the policy also learns states that an
+    # acquisition after a slew leaves it in (zoomed, off-centre), not only the wide first view.
+    random_start_probability: float = 0.5
+    random_start_actions: int = 3
 
 
 def _no_reward(prev, info, action) -> float:
@@ -72,11 +77,22 @@ class LeaEnv(gym.Env):
         super().reset(seed=seed)
         # Keep drawing until the first frame detects the focus: the LEA starts on a seen target.
         sim_seed = None if seed is None else int(seed)
+        rng = self.np_random
         for _ in range(20):
             obs, info = self.sim.reset(seed=sim_seed, options=options)
             sim_seed = None
-            if info['focus_detection'] is not None:
-                break
+            if info['focus_detection'] is None:
+                continue
+            if rng.random() < self.cfg.random_start_probability:
+                for _ in range(int(rng.integers(1, self.cfg.random_start_actions + 1))):
+                    a = self.space.action(int(rng.integers(self.space.n)))
+                    v = self.space.velocity(a, self.sim.world.head_state(self.sim.cam).hfov)
+                    obs, info = self._sim_step(v.pan_fraction, v.tilt_fraction, v.zoom_fraction,
+                                               v.duration)
+                det = info['focus_detection']
+                if det is None or det.confidence >= self.cfg.reward.done_confidence:
+                    continue
+            break
         self.builder.reset()
         self.steps = 0
         self.obs = self._observation(obs, info)

@@ -67,7 +67,7 @@ class LeaNodeConfig:
     lost_after: int = 3                # missed frames while enhancing before searching again
     position_gate: float = 0.06        # rad, acquisition gate around the assigned bearing
     appearance_weight: float = 0.6     # comparator: appearance vs position
-    min_appearance: float = 0.5        # comparator: cosine below this is never the target
+    min_appearance: float = 0.35       # comparator: cosine to the assigned feature below this rejects
     feature_dim: int = 128             # appearance feature length (0 = native)
     settle_time: float = 0.2           # s after a velocity command's end before deciding again
     slew_timeout: float = 45.0         # s an absolute move may take

@@ -7,11 +7,13 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from ptz_sim_node.head import HeadCommand
 from ptz_sim_node.world import World
 
 from .detection import Detection
 from .executor import MODE_ABSOLUTE, MODE_STOP, MODE_VELOCITY, HeadRequest
+from .features import FeatureExtractor
 from .view_geometry import HeadView, annotate_rays
 
 SLEW_STEP = 0.5        # s: absolute moves are advanced in chunks of this until the head stops
@@ -29,15 +31,24 @@ def head_view(world: World, cam: int) -> HeadView:
                     max_tilt_rate=spec.max_tilt_rate, moving=hs.moving)
 
 
-def detections(world: World, cam: int, head: HeadView | None = None) -> list[Detection]:
-    """This frame's modelled detections as LEA detections with world rays. No track ids: the
-    ground-truth id is kept for scoring only, the LEA has to follow its target by position."""
+def detections(world: World, cam: int, head: HeadView | None = None,
+               features: FeatureExtractor | None = None) -> list[Detection]:
+    """This frame's modelled detections as LEA detections with world rays, and with appearance
+    features from the rendered frame when ``features`` is given (as lea_node computes them from
+    image_raw). No track ids: the ground-truth id is kept for scoring only, the LEA has to follow
+    its target by appearance and position."""
     head = head or head_view(world, cam)
     dets = [Detection(class_name=d.class_name, confidence=d.confidence, cx=d.cx, cy=d.cy,
                       width=d.width, height=d.height, image_width=d.image_width,
                       image_height=d.image_height, truncated=d.truncated, truth_id=d.truth_id)
             for d in world.detections(cam)]
-    return annotate_rays(head, dets)
+    dets = annotate_rays(head, dets)
+    if features is not None and dets:
+        from ptz_sim_node.render import render
+        w, h = world.image_sizes[cam]
+        img = np.ascontiguousarray(render(world, cam, w, h)[:, :, ::-1])  # RGB -> BGR
+        dets = features.annotate(img, dets)
+    return dets
 
 
 def to_sim_command(req: HeadRequest) -> HeadCommand:
