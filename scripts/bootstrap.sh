@@ -49,7 +49,18 @@ if [[ -n "${PTZ_FORCE:-}" || ! -f "$venv_stamp" || "$(cat "$venv_stamp")" != "$w
     "$PY" -m venv "$VENV"
   fi
   reqs=(-r scripts/requirements.txt)
-  [[ -z "$ROS_SYSTEM" ]] && reqs+=(-r scripts/requirements-ros-wheels.txt)
+  if [[ -z "$ROS_SYSTEM" ]]; then
+    reqs+=(-r scripts/requirements-ros-wheels.txt)
+  else
+    # The system's rclpy and message extensions are compiled against the system numpy; a newer
+    # numpy in the venv would shadow it and break them, so the venv keeps the system's version.
+    sys_np="$("$PY" -c 'import numpy; print(numpy.__version__)' 2>/dev/null || true)"
+    if [[ -n "$sys_np" ]]; then
+      grep -v '^numpy==' scripts/requirements.txt > "$VENV/requirements-system-ros.txt"
+      echo "numpy==$sys_np" > "$VENV/constraints-system-ros.txt"
+      reqs=(-r "$VENV/requirements-system-ros.txt" -c "$VENV/constraints-system-ros.txt")
+    fi
+  fi
   # One resolver run for everything, so a transitive dependency cannot lift setuptools past 80.
   "$VENV/bin/python" -m pip install -q --disable-pip-version-check "${reqs[@]}" 2>&1 \
     | grep -v "^WARNING: Location" >&2 || true
