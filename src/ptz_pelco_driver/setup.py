@@ -23,6 +23,8 @@ setup(
         'console_scripts': [
             'pelco_driver_node = ptz_pelco_driver.pelco_driver_node:main',
             'pelco_emulator = ptz_pelco_driver.pelco_emulator:main',
+            'onvif_driver_node = ptz_pelco_driver.onvif_driver_node:main',
+            'onvif_emulator = ptz_pelco_driver.onvif_emulator:main',
         ],
     },
 )

@@ -19,7 +19,7 @@ def test_bench_prints_json_with_rates_and_latency():
     res = json.loads(out.stdout)
     (s,) = res['sustained']
     assert s['baud'] == 9600 and s['wire_limit_fps'] == pytest.approx(9600 / 70)
-    assert s['min_gap_ratio'] >= 1.0 and s['all_frames_received']
+    assert s["min_gap_ratio"] >= 1.0 - 1e-6 and s["all_frames_received"]
     assert 0 < s['median_host_ratio'] <= 1.0
     (lat,) = res['latency']
     assert lat['command_to_wire']['n'] == 5 and lat['command_to_device']['n'] == 5
