@@ -32,17 +32,26 @@ class Sim:
         return resp
 
     def reset(self, seed):
-        assert self.ros.call(ResetSim, '/sim/reset', ResetSim.Request(seed=seed), timeout=20.0).success
-        self._sync(0)
+        # Discovery may still be matching our subscriptions when the first reset publishes, and in
+        # lock-step nothing is published again by itself: repeat the (idempotent) reset until the
+        # whole publication has arrived.
+        for _ in range(10):
+            assert self.ros.call(ResetSim, '/sim/reset', ResetSim.Request(seed=seed), timeout=20.0).success
+            if self._complete(0, timeout=2.0):
+                return
+        raise AssertionError('the publication after /sim/reset never arrived complete')
+
+    def _complete(self, step, timeout):
+        topics = (self.states, self.dets, self.infos, self.joints, self.metrics)
+
+        def done():
+            return (self.truth and self.truth[-1].step == step and all(topics)
+                    and all(t[-1].header.stamp == self.truth[-1].header.stamp for t in topics))
+        return self.ros.spin_until(done, timeout)
 
     def _sync(self, step):
         # Everything of a tick is published before the service answers; wait until it is all here.
-        def done():
-            return (self.truth and self.truth[-1].step == step and self.states and self.dets
-                    and self.states[-1].header.stamp == self.truth[-1].header.stamp
-                    and self.dets[-1].header.stamp == self.truth[-1].header.stamp
-                    and self.infos[-1].header.stamp == self.truth[-1].header.stamp)
-        assert self.ros.spin_until(done, 10.0), f'no complete publication of step {step}'
+        assert self._complete(step, 10.0), f'no complete publication of step {step}'
 
     def send(self, **fields):
         self.ros.wait_for_subscribers(self.cmd)

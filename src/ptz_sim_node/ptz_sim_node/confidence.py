@@ -67,17 +67,26 @@ def expected_confidence(h_px, frac_h, x_off, y_off, inside, occluded, blur_px, d
     occluded: fraction of the target hidden by occluders; blur_px: smear during the exposure
     in sensor pixels; distance: m; visibility: 0..1; difficulty: 0..1."""
     h = np.maximum(np.asarray(h_px, dtype=np.float64), 1e-6)
-    size = size_term(h, difficulty, p)
-    close = 1.0 - p.close_drop * _clip((np.asarray(frac_h) - p.close_start) * (1.0 / (1.0 - p.close_start)), 0.0, 1.0)
+    conf = p.c_max * size_term(h, difficulty, p)
+    # Each factor is exactly 1 in the common case (clear air, nothing occluded, still head);
+    # skipping it then is an exact shortcut, not an approximation.
+    frac_h = np.asarray(frac_h)
+    if frac_h.size and frac_h.max() > p.close_start:
+        conf = conf * (1.0 - p.close_drop * _clip((frac_h - p.close_start) * (1.0 / (1.0 - p.close_start)), 0.0, 1.0))
     x_off, y_off = np.asarray(x_off), np.asarray(y_off)
-    centre = _clip(1.0 - (4.0 * p.centre_weight) * (x_off * x_off + y_off * y_off), 0.0, 1.0)
-    trunc = _clip(np.asarray(inside, dtype=np.float64), 0.0, 1.0) ** p.trunc_power
-    occ = _clip(1.0 - np.asarray(occluded, dtype=np.float64), 0.0, 1.0) ** p.occlusion_power
-    b = np.asarray(blur_px) / (p.blur_half * h)
-    blur = 1.0 / (1.0 + b * b)
-    conf = (p.c_max * size) * close * centre * trunc * occ * blur
-    if np.any(np.asarray(visibility) < 1.0):
-        conf = conf * np.exp(-(1.0 - np.asarray(visibility)) * np.asarray(distance) / p.haze_range)
+    conf = conf * _clip(1.0 - (4.0 * p.centre_weight) * (x_off * x_off + y_off * y_off), 0.0, 1.0)
+    inside = _clip(np.asarray(inside, dtype=np.float64), 0.0, 1.0)
+    conf = conf * (inside * inside if p.trunc_power == 2.0 else inside ** p.trunc_power)
+    occluded = np.asarray(occluded, dtype=np.float64)
+    if occluded.any():
+        conf = conf * _clip(1.0 - occluded, 0.0, 1.0) ** p.occlusion_power
+    blur_px = np.asarray(blur_px)
+    if blur_px.any():
+        b = blur_px / (p.blur_half * h)
+        conf = conf / (1.0 + b * b)
+    visibility = np.asarray(visibility)
+    if np.any(visibility < 1.0):
+        conf = conf * np.exp(-(1.0 - visibility) * np.asarray(distance) / p.haze_range)
     return _clip(conf, 0.0, 1.0)
 
 

@@ -125,7 +125,7 @@ def _full_box(world: World, c: int, i: int):
     world.view()
     g = world._geo
     axes, f, _, sw, sh = world.optics(c, (int(world.cam.sensor_w[c]), int(world.cam.sensor_h[c])))
-    q = np.stack([g.dx[c, i], g.dy[c, i], g.dz[c, i]], -1) @ axes.T       # (8, 3) optical frame
+    q = (g.corners[:, 8 * i:8 * i + 8].T - world.cam.position[c]) @ axes.T   # (8, 3) optical frame
     z = np.maximum(q[:, 2], 0.2)
     u = f * q[:, 0] / z + 0.5 * sw
     v = f * q[:, 1] / z + 0.5 * sh

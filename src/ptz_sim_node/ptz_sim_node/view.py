@@ -38,9 +38,7 @@ _clip = getattr(np, '_core', np).umath.clip   # the ufunc: np.clip's Python wrap
 @dataclass
 class PairGeometry:
     """Camera-to-target offsets that change only when targets move (cached between steps)."""
-    dx: np.ndarray          # (..., C, T, 8) box corners minus the optical centre, m
-    dy: np.ndarray
-    dz: np.ndarray
+    corners: np.ndarray     # (..., 3, T * 8) world box corners (x, y, z rows), target-major, m
     rx: np.ndarray          # (..., C, T) target footprint centre minus the pole, m
     ry: np.ndarray
     g2: np.ndarray          # squared ground distance
@@ -49,15 +47,12 @@ class PairGeometry:
 
 def pair_geometry(cam: CameraArrays, tgt: TargetArrays, xy: np.ndarray, heading: np.ndarray) -> PairGeometry:
     corners = target_corners(xy, heading, tgt.size)                         # (..., T, 8, 3)
-    cp = cam.position[..., :, None, None, :]                                # (..., C, 1, 1, 3)
     rx = xy[..., None, :, 0] - cam.position[..., :, None, 0]
     ry = xy[..., None, :, 1] - cam.position[..., :, None, 1]
     g2 = rx * rx + ry * ry
     dz_c = cam.position[..., :, None, 2] - 0.5 * tgt.size[..., None, :, 2]
-    return PairGeometry(dx=corners[..., None, :, :, 0] - cp[..., 0],
-                        dy=corners[..., None, :, :, 1] - cp[..., 1],
-                        dz=corners[..., None, :, :, 2] - cp[..., 2],
-                        rx=rx, ry=ry, g2=g2, distance=np.sqrt(g2 + dz_c * dz_c))
+    flat = corners.reshape(*corners.shape[:-3], -1, 3)
+    return PairGeometry(corners=np.ascontiguousarray(np.swapaxes(flat, -1, -2)), rx=rx, ry=ry, g2=g2, distance=np.sqrt(g2 + dz_c * dz_c))
 
 
 def compute_view(cam: CameraArrays, head: HeadArrays, tgt: TargetArrays, geo: PairGeometry,
@@ -68,34 +63,39 @@ def compute_view(cam: CameraArrays, head: HeadArrays, tgt: TargetArrays, geo: Pa
     pos = head.pos
     yaw = cam.mount_yaw + pos[..., 0]
     tilt = pos[..., 1]
-    cy, sy, ct, st = [a[..., :, None, None] for a in (np.cos(yaw), np.sin(yaw), np.cos(tilt), np.sin(tilt))]
-    W, H = cam.sensor_w[..., :, None], cam.sensor_h[..., :, None]
+    cy, sy, ct, st = np.cos(yaw), np.sin(yaw), np.cos(tilt), np.sin(tilt)
+    size = np.stack([cam.sensor_w, cam.sensor_h], -1)[..., None]            # (..., C, 2, 1) px
+    W, H = size[..., 0, :], size[..., 1, :]
     fpx = 0.5 * cam.sensor_w / np.exp(cam.log_tan_wide + cam.log_tan_slope * (pos[..., 2] - cam.lo[..., 2]))
-    dx, dy, dz = geo.dx, geo.dy, geo.dz
-    # Optical frame: right = (sy, -cy, 0), down = (st cy, st sy, -ct), forward = (ct cy, ct sy, st).
-    horiz = cy * dx + sy * dy
-    xc = sy * dx - cy * dy
-    yc = st * horiz - ct * dz
-    zc = ct * horiz + st * dz
-    front = zc.min(axis=-1) > NEAR
-    zinv = 1.0 / np.maximum(zc, NEAR)
-    f = fpx[..., :, None, None]
-    u = xc * zinv * f
-    v = yc * zinv * f
-    u0 = u.min(axis=-1) + 0.5 * W
-    u1 = u.max(axis=-1) + 0.5 * W
-    v0 = v.min(axis=-1) + 0.5 * H
-    v1 = v.max(axis=-1) + 0.5 * H
-    full_h = v1 - v0
-    cu0, cu1 = _clip(u0, 0.0, W), _clip(u1, 0.0, W)
-    cv0, cv1 = _clip(v0, 0.0, H), _clip(v1, 0.0, H)
-    vis_area = (cu1 - cu0) * (cv1 - cv0)
+    # Optical-frame axes as rows: right = (sy, -cy, 0), down = (st cy, st sy, -ct),
+    # forward = (ct cy, ct sy, st); one matmul then projects every corner into every camera.
+    lead, ncam = yaw.shape[:-1], yaw.shape[-1]
+    rot = np.empty(lead + (ncam, 3, 3))
+    rot[..., 0, 0], rot[..., 0, 1], rot[..., 0, 2] = sy, -cy, 0.0
+    rot[..., 1, 0], rot[..., 1, 1], rot[..., 1, 2] = st * cy, st * sy, -ct
+    rot[..., 2, 0], rot[..., 2, 1], rot[..., 2, 2] = ct * cy, ct * sy, st
+    off = (rot @ cam.position[..., :, :, None])                             # (..., C, 3, 1)
+    rot = rot.reshape(lead + (ncam * 3, 3))
+    q = (rot @ geo.corners).reshape(lead + (ncam, 3, -1)) - off             # (..., C, 3, T*8)
+    q = q.reshape(lead + (ncam, 3, -1, 8))                                  # (..., C, 3, T, 8)
+    zc = q[..., 2, :, :]
+    front = zc.min(axis=-1) > NEAR                                          # (..., C, T)
+    # u and v together: (..., C, 2, T, 8) -> box min/max (..., C, 2, T), px from the top-left.
+    uv = q[..., 0:2, :, :] * (fpx[..., :, None, None, None] / np.maximum(zc, NEAR)[..., None, :, :])
+    lo = uv.min(axis=-1) + 0.5 * size
+    hi = uv.max(axis=-1) + 0.5 * size
+    clo, chi = _clip(lo, 0.0, size), _clip(hi, 0.0, size)
+    ext = chi - clo
+    vis_area = ext[..., 0, :] * ext[..., 1, :]
+    full = hi - lo
+    full_h = full[..., 1, :]
     in_view = front & (vis_area > 0)
-    inside = np.where(in_view, vis_area / np.maximum((u1 - u0) * full_h, 1e-9), 0.0)
+    inside = np.where(in_view, vis_area / np.maximum(full[..., 0, :] * full_h, 1e-9), 0.0)
     truncated = in_view & (inside < 1.0 - 1e-9)
-    x_off = np.where(in_view, 0.5 * (cu0 + cu1) / W - 0.5, 0.0)
-    y_off = np.where(in_view, 0.5 * (cv0 + cv1) / H - 0.5, 0.0)
+    off_xy = np.where(in_view[..., None, :], 0.5 * (clo + chi) / size - 0.5, 0.0)
+    x_off, y_off = off_xy[..., 0, :], off_xy[..., 1, :]
     area = np.where(in_view, vis_area / (W * H), 0.0)
+    cu0, cv0, cu1, cv1 = clo[..., 0, :], clo[..., 1, :], chi[..., 0, :], chi[..., 1, :]
 
     rx, ry, g2, distance = geo.rx, geo.ry, geo.g2, geo.distance
     rates = head.current
