@@ -78,14 +78,14 @@ def expected_confidence(h_px, frac_h, x_off, y_off, inside, occluded, blur_px, d
     inside = _clip(np.asarray(inside, dtype=np.float64), 0.0, 1.0)
     conf = conf * (inside * inside if p.trunc_power == 2.0 else inside ** p.trunc_power)
     occluded = np.asarray(occluded, dtype=np.float64)
-    if occluded.any():
+    if np.count_nonzero(occluded):
         conf = conf * _clip(1.0 - occluded, 0.0, 1.0) ** p.occlusion_power
     blur_px = np.asarray(blur_px)
-    if blur_px.any():
+    if np.count_nonzero(blur_px):
         b = blur_px / (p.blur_half * h)
         conf = conf / (1.0 + b * b)
     visibility = np.asarray(visibility)
-    if np.any(visibility < 1.0):
+    if visibility.min() < 1.0:
         conf = conf * np.exp(-(1.0 - visibility) * np.asarray(distance) / p.haze_range)
     return _clip(conf, 0.0, 1.0)
 

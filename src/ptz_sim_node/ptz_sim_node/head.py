@@ -101,7 +101,7 @@ def advance(h: HeadArrays, lo: np.ndarray, hi: np.ndarray, dt) -> None:
 
     Relies on ``remaining`` being 0 on every axis that is not in AXIS_VELOCITY."""
     mode = h.mode
-    if not mode.any():
+    if not np.count_nonzero(mode):      # count_nonzero: far cheaper than .any() on tiny arrays
         h.current[...] = 0.0
         return
     rate = h.rate
@@ -113,7 +113,7 @@ def advance(h: HeadArrays, lo: np.ndarray, hi: np.ndarray, dt) -> None:
     current = np.where(vel_on, rate, 0.0)
     go = mode == AXIS_GOTO
     new_mode = np.where(vel_on, AXIS_VELOCITY, AXIS_IDLE).astype(np.int8)
-    if go.any():
+    if np.count_nonzero(go):
         d = h.target - h.pos
         reach = rate * dt
         p_go = h.pos + _clip(d, -reach, reach)
@@ -131,7 +131,11 @@ def validate_command(cmd: HeadCommand) -> None:
         raise CommandError(f'mode: {cmd.mode!r} is not a PtzCommand mode (0..6)')
     for name in ('pan', 'tilt', 'zoom', 'pan_rate', 'tilt_rate', 'zoom_rate', 'duration'):
         v = getattr(cmd, name)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        try:
+            ok = math.isfinite(v) and v is not True and v is not False
+        except TypeError:
+            ok = False
+        if not ok:
             raise CommandError(f'{name}: must be a finite number (got {v!r})')
     m = cmd.mode
     if m == HeadCommand.VELOCITY and not cmd.duration > 0:

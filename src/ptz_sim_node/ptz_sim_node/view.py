@@ -39,6 +39,7 @@ _clip = getattr(np, '_core', np).umath.clip   # the ufunc: np.clip's Python wrap
 class PairGeometry:
     """Camera-to-target offsets that change only when targets move (cached between steps)."""
     corners: np.ndarray     # (..., 3, T * 8) world box corners (x, y, z rows), target-major, m
+    size: np.ndarray        # (..., C, 2, 1) sensor width, height, px
     rx: np.ndarray          # (..., C, T) target footprint centre minus the pole, m
     ry: np.ndarray
     g2: np.ndarray          # squared ground distance
@@ -52,7 +53,8 @@ def pair_geometry(cam: CameraArrays, tgt: TargetArrays, xy: np.ndarray, heading:
     g2 = rx * rx + ry * ry
     dz_c = cam.position[..., :, None, 2] - 0.5 * tgt.size[..., None, :, 2]
     flat = corners.reshape(*corners.shape[:-3], -1, 3)
-    return PairGeometry(corners=np.ascontiguousarray(np.swapaxes(flat, -1, -2)), rx=rx, ry=ry, g2=g2, distance=np.sqrt(g2 + dz_c * dz_c))
+    return PairGeometry(corners=np.ascontiguousarray(np.swapaxes(flat, -1, -2)),
+                        size=np.stack([cam.sensor_w, cam.sensor_h], -1)[..., None], rx=rx, ry=ry, g2=g2, distance=np.sqrt(g2 + dz_c * dz_c))
 
 
 def compute_view(cam: CameraArrays, head: HeadArrays, tgt: TargetArrays, geo: PairGeometry,
@@ -64,7 +66,7 @@ def compute_view(cam: CameraArrays, head: HeadArrays, tgt: TargetArrays, geo: Pa
     yaw = cam.mount_yaw + pos[..., 0]
     tilt = pos[..., 1]
     cy, sy, ct, st = np.cos(yaw), np.sin(yaw), np.cos(tilt), np.sin(tilt)
-    size = np.stack([cam.sensor_w, cam.sensor_h], -1)[..., None]            # (..., C, 2, 1) px
+    size = geo.size
     W, H = size[..., 0, :], size[..., 1, :]
     fpx = 0.5 * cam.sensor_w / np.exp(cam.log_tan_wide + cam.log_tan_slope * (pos[..., 2] - cam.lo[..., 2]))
     # Optical-frame axes as rows: right = (sy, -cy, 0), down = (st cy, st sy, -ct),
@@ -99,7 +101,7 @@ def compute_view(cam: CameraArrays, head: HeadArrays, tgt: TargetArrays, geo: Pa
 
     rx, ry, g2, distance = geo.rx, geo.ry, geo.g2, geo.distance
     rates = head.current
-    if rates.any() or vel.any():
+    if np.count_nonzero(rates) or np.count_nonzero(vel):
         # Image speed of the target: the head's rotation against the target's own bearing rate,
         # plus the radial smear of a zoom change.
         bearing_rate = (rx * vel[..., None, :, 1] - ry * vel[..., None, :, 0]) / np.maximum(g2, 1e-6)

@@ -207,7 +207,9 @@ class World:
         return v.in_view & (v.expected >= self.params.detect_threshold)
 
     def _coverage(self, v: View) -> float:
-        return float(self._visible(v).any(axis=0).mean()) if self.num_targets else 1.0
+        if not self.num_targets:
+            return 1.0
+        return np.count_nonzero(self._visible(v).any(axis=0)) / self.num_targets
 
     # ------------------------------------------------------------------ observation
 
