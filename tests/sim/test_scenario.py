@@ -32,6 +32,20 @@ def test_shipped_scenario_files_load(tmp_path):
         assert load_scenario(str(f)) == s
 
 
+def test_readme_example_loads():
+    import re
+    text = (ROOT / 'src' / 'ptz_sim_node' / 'README.md').read_text()
+    s = load_scenario(re.search(r'```yaml\n(.*?)```', text, re.S).group(1))
+    assert [t.id for t in s.targets] == [0, 1] and len(s.occluders) == 2
+
+
+def test_resolve_shipped_names():
+    assert resolve('demo').name == 'demo_three_cameras'
+    assert resolve('single_camera.yaml').name == 'single_camera'
+    with pytest.raises(ScenarioError, match="^scenario: 'nope' is not a shipped scenario"):
+        resolve('nope')
+
+
 def _mutate(path, value):
     d = base_dict()
     node = d

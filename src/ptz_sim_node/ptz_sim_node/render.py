@@ -241,3 +241,36 @@ def _blur(img, world: World, c: int, fx: float):
     ky = int(round(world.params.exposure * uy))
     if kx >= 2 or ky >= 2:
         cv2.blur(img, (max(1, kx), max(1, ky)), dst=img)
+
+
+def main(argv=None) -> None:
+    """``python -m ptz_sim_node.render --scenario demo --out views.png``: every camera's view of a
+    scenario at reset, side by side, plus each camera zoomed on its best-seen target."""
+    import argparse
+
+    from .head import HeadCommand
+    from .scenario import resolve
+    ap = argparse.ArgumentParser(description=main.__doc__)
+    ap.add_argument('--scenario', default='demo', help='shipped name, YAML path or suite:<name>:<seed>:<index>')
+    ap.add_argument('--out', required=True)
+    ap.add_argument('--size', default='480x270')
+    args = ap.parse_args(argv)
+    w_px, h_px = (int(x) for x in args.size.split('x'))
+    world = World(resolve(args.scenario), seed=0)
+    top = [render(world, c, w_px, h_px) for c in range(world.num_cameras)]
+    exp = world.view().expected
+    for c in range(world.num_cameras):
+        if exp[c].max() > 0:
+            tid = world.target_ids[int(exp[c].argmax())]
+            pan, tilt = world.pan_tilt_towards(c, world.target_center(tid))
+            d = float(np.linalg.norm(world.target_center(tid) - world.cam.position[c]))
+            world.command(c, HeadCommand.absolute(pan, tilt, min(30.0, max(1.0, d / 12.0))))
+    world.advance(30.0)
+    bottom = [render(world, c, w_px, h_px) for c in range(world.num_cameras)]
+    sheet = np.concatenate([np.concatenate(top, 1), np.concatenate(bottom, 1)], 0)
+    cv2.imwrite(args.out, cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
+    print(args.out)
+
+
+if __name__ == '__main__':
+    main()

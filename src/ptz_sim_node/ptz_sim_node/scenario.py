@@ -396,8 +396,34 @@ def suite(name: str, seed: int = 0) -> list[Scenario]:
     return suites.suite(name, seed)
 
 
+def shipped_dir() -> Path:
+    """Directory of the shipped scenario files: share/ptz_sim_node/scenarios of the install space
+    this module runs from, else the source tree's scenarios/ (running from src/)."""
+    here = Path(__file__).resolve()
+    candidates = [here.parents[1] / 'scenarios']
+    if len(here.parents) > 4:
+        candidates.insert(0, here.parents[4] / 'share' / 'ptz_sim_node' / 'scenarios')
+    for d in candidates:
+        if d.is_dir():
+            return d
+    return candidates[-1]
+
+
+def shipped_names() -> list[str]:
+    return sorted(p.stem for p in shipped_dir().glob('*.yaml'))
+
+
 def resolve(spec: str) -> Scenario:
-    """A scenario from ``suite:<name>:<seed>:<index>`` or a YAML file path / YAML text."""
+    """A scenario from a shipped name (``demo``), ``suite:<name>:<seed>:<index>``, a YAML file
+    path or YAML text."""
+    if spec and '/' not in spec and '\n' not in spec and not spec.startswith('suite:'):
+        name = spec[:-5] if spec.endswith('.yaml') else spec
+        shipped = shipped_dir() / f'{name}.yaml'
+        if shipped.exists():
+            return load_scenario(shipped)
+        if not spec.endswith(('.yaml', '.yml')) and ':' not in spec:
+            raise ScenarioError(f'scenario: {spec!r} is not a shipped scenario ({", ".join(shipped_names())}), '
+                                'a .yaml path or suite:<name>:<seed>:<index>')
     if spec.startswith('suite:'):
         parts = spec.split(':')
         if len(parts) != 4 or parts[1] not in SUITES:

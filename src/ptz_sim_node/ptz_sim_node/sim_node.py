@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import sys
 from dataclasses import dataclass
-from pathlib import Path
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -94,30 +93,6 @@ def read_config(node: Node) -> SimNodeConfig:
     return SimNodeConfig(**values)
 
 
-def load_named(spec: str) -> Scenario:
-    """A scenario from a shipped name, a YAML path, YAML text or suite:<name>:<seed>:<index>."""
-    if spec and '/' not in spec and '\n' not in spec and not spec.startswith('suite:'):
-        name = spec[:-5] if spec.endswith('.yaml') else spec
-        shipped = _shipped_dir() / f'{name}.yaml'
-        if shipped.exists():
-            return load_scenario(shipped)
-        if not spec.endswith(('.yaml', '.yml')):
-            known = sorted(p.stem for p in _shipped_dir().glob('*.yaml'))
-            raise ScenarioError(f'scenario: {spec!r} is not a shipped scenario ({", ".join(known)}), '
-                                'a .yaml path or suite:<name>:<seed>:<index>')
-    return resolve(spec)
-
-
-def _shipped_dir() -> Path:
-    """share/ptz_sim_node/scenarios of the install space this module runs from, else the
-    source tree's scenarios/ (running from src/ during development)."""
-    here = Path(__file__).resolve()
-    for d in (here.parents[4] / 'share' / 'ptz_sim_node' / 'scenarios', here.parents[1] / 'scenarios'):
-        if d.is_dir():
-            return d
-    return here.parents[1] / 'scenarios'
-
-
 class SimNode(Node):
     def __init__(self):
         super().__init__('sim_node')
@@ -132,7 +107,7 @@ class SimNode(Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', self.reliable)
         self.rejected = 0
         self.world: World | None = None
-        self._install(load_named(self.cfg.scenario), self.cfg.seed)
+        self._install(resolve(self.cfg.scenario), self.cfg.seed)
         self.create_service(LoadScenario, '/sim/load_scenario', self._on_load)
         self.create_service(ResetSim, '/sim/reset', self._on_reset)
         self.create_service(StepSim, '/sim/step', self._on_step)
@@ -238,7 +213,7 @@ class SimNode(Node):
             if req.path and req.yaml_text:
                 raise ScenarioError('request: give path or yaml_text, not both')
             if req.path:
-                scenario = load_named(req.path)
+                scenario = resolve(req.path)
             elif req.yaml_text:
                 scenario = load_scenario(req.yaml_text)
             else:
