@@ -70,7 +70,6 @@ class _Motion:
     deadline: float = 0.0
     last_command: float = 0.0
     last_sent: float = 0.0
-    since: dict = field(default_factory=dict)
 
     @property
     def any(self) -> bool:
@@ -171,10 +170,6 @@ class OnvifController:
         res = Result()
         if abs(cmd.pan_rate) > lim.max_pan_rate or abs(cmd.tilt_rate) > lim.max_tilt_rate:
             res.notes.append('rate clamped to the head maximum')
-        prev = self._motion
-        for axis, value in (('pan', m.pan_rate), ('tilt', m.tilt_rate), ('zoom', m.zoom_fraction)):
-            same = prev is not None and getattr(prev, f'{axis}_rate' if axis != 'zoom' else 'zoom_fraction') == value
-            m.since[axis] = prev.since[axis] if same else now
         blocked = self._guard(m, now)
         if blocked:
             res.notes.append(f'{", ".join(blocked)} at the configured limit')
@@ -195,7 +190,8 @@ class OnvifController:
                 continue
             r = self._fresh(axis, now)
             if r is not None:
-                p = r[0] + rate * (max(0.0, now - max(r[1], m.since[axis])) + self.cfg.limit_lookahead)
+                # moving at ``rate`` since the reading, whatever we asked in between
+                p = r[0] + rate * (max(0.0, now - r[1]) + self.cfg.limit_lookahead)
             if r is None or (rate > 0 and p >= hi) or (rate < 0 and p <= lo):
                 setattr(m, f'{axis}_rate', 0.0)
                 blocked.append(axis)
@@ -203,7 +199,7 @@ class OnvifController:
             r = self._fresh('zoom', now)
             if r is not None:
                 norm = self.cal.zoom_to_norm(r[0]) + m.zoom_fraction / self.cal.zoom_traverse_s * (
-                    max(0.0, now - max(r[1], m.since['zoom'])) + self.cfg.limit_lookahead)
+                    max(0.0, now - r[1]) + self.cfg.limit_lookahead)
                 z = self.cal.zoom_from_norm(min(max(norm, 0.0), 1.0))
             if r is None or (m.zoom_fraction > 0 and z >= lim.zoom_max) or \
                     (m.zoom_fraction < 0 and z <= lim.zoom_min):

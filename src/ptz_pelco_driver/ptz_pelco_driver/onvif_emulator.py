@@ -16,6 +16,7 @@ import json
 import os
 import re
 import signal
+import socket
 import sys
 import threading
 import time
@@ -410,6 +411,14 @@ class _Handler(BaseHTTPRequestHandler):
         self.end_headers()
         self.wfile.write(data)
 
+    def setup(self):
+        super().setup()
+        self.server.open_connections.add(self.connection)
+
+    def finish(self):
+        self.server.open_connections.discard(self.connection)
+        super().finish()
+
     def log_message(self, fmt, *args):   # quiet: the tests read the status file instead
         pass
 
@@ -422,6 +431,7 @@ class FakeCameraServer:
         handler = type('Handler', (_Handler,), {'camera': self.camera})
         self.httpd = ThreadingHTTPServer(('127.0.0.1', port), handler)
         self.httpd.daemon_threads = True
+        self.httpd.open_connections = set()
         self.port = self.httpd.server_address[1]
         self.camera.base_url = f'http://127.0.0.1:{self.port}'
         self._thread = None
@@ -432,8 +442,14 @@ class FakeCameraServer:
         return self
 
     def close(self) -> None:
+        """Stop serving and drop kept-alive connections too, as a camera that loses power."""
         self.httpd.shutdown()
         self.httpd.server_close()
+        for conn in list(self.httpd.open_connections):
+            try:
+                conn.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
 
 
 def main(argv=None) -> int:

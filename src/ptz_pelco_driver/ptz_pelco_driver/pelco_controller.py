@@ -80,9 +80,6 @@ class _Motion:
     deadline: float = 0.0
     last_command: float = 0.0
     last_sent: float = 0.0
-    pan_since: float = 0.0     # when the axis started moving at its current rate
-    tilt_since: float = 0.0
-    zoom_since: float = 0.0
 
     @property
     def any(self) -> bool:
@@ -204,10 +201,6 @@ class PelcoController:
         m.zoom_fraction = zoom_fraction if m.zoom_dir else 0.0
         # Without speed control the head zooms at whatever speed it has: assume the fastest.
         m.zoom_speed = zoom_speed if self.cfg.zoom_speed_control else pd.ZOOM_SPEED_MAX
-        # Prediction counts travel from when an axis started at its current speed.
-        m.pan_since = prev.pan_since if prev and (prev.pan_code, prev.turbo) == (m.pan_code, m.turbo) else now
-        m.tilt_since = prev.tilt_since if prev and prev.tilt_code == m.tilt_code else now
-        m.zoom_since = prev.zoom_since if prev and prev.zoom_dir == m.zoom_dir else now
         blocked = self._guard(m, now)
         if blocked:
             result.notes.append(f'{", ".join(blocked)} at the configured limit')
@@ -230,23 +223,26 @@ class PelcoController:
     def _move_frame(self, m: _Motion) -> bytes:
         return pd.move(self.address, m.pan_code, m.tilt_code, m.zoom_dir, m.turbo)
 
-    def _predict(self, kind: str, rate: float, since: float, now: float) -> float | None:
+    def _predict(self, kind: str, rate: float, now: float) -> float | None:
+        """Where the axis may be ``limit_lookahead`` from now. The head is assumed to have moved
+        at ``rate`` ever since the reading, even if we asked only later: a stop just queued may
+        not have reached it, and one that did was late by the bus latency."""
         r = self._fresh(kind, now)
         if r is None:
             return None
-        return r.value + rate * (max(0.0, now - max(r.stamp, since)) + self.cfg.limit_lookahead)
+        return r.value + rate * (max(0.0, now - r.stamp) + self.cfg.limit_lookahead)
 
     def _guard(self, m: _Motion, now: float) -> list[str]:
         """Zero the axes of ``m`` whose predicted travel reaches a limit; returns their names."""
         lim = self.limits
         blocked = []
         if m.pan_code or m.turbo:
-            p = self._predict('pan', m.pan_rate, m.pan_since, now)
+            p = self._predict('pan', m.pan_rate, now)
             if p is None or (m.pan_rate > 0 and p >= lim.pan_max) or (m.pan_rate < 0 and p <= lim.pan_min):
                 m.pan_code, m.turbo, m.pan_rate = 0, False, 0.0
                 blocked.append('pan')
         if m.tilt_code:
-            p = self._predict('tilt', m.tilt_rate, m.tilt_since, now)
+            p = self._predict('tilt', m.tilt_rate, now)
             if p is None or (m.tilt_rate > 0 and p >= lim.tilt_max) or (m.tilt_rate < 0 and p <= lim.tilt_min):
                 m.tilt_code, m.tilt_rate = 0, 0.0
                 blocked.append('tilt')
@@ -255,7 +251,7 @@ class PelcoController:
             r = self._fresh('zoom', now)
             if r is not None:
                 travel = self.cal.zoom_raw_rate(m.zoom_speed) * (
-                    max(0.0, now - max(r.stamp, m.zoom_since)) + self.cfg.limit_lookahead)
+                    max(0.0, now - r.stamp) + self.cfg.limit_lookahead)
                 z = self.cal.zoom_from_raw(r.wire + m.zoom_dir * travel)
             if r is None or (m.zoom_dir > 0 and z >= lim.zoom_max) or (m.zoom_dir < 0 and z <= lim.zoom_min):
                 m.zoom_dir, m.zoom_fraction = 0, 0.0

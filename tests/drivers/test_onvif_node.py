@@ -1,0 +1,185 @@
+"""onvif_driver_node against the onvif_emulator executable (a fake ONVIF camera on 127.0.0.1):
+commands over topics move it, GetStatus comes back on ptz/state, limits hold, the camera's
+"not implemented" / "space not supported" faults are tolerated, a killed commander leaves it
+stopped within 1 s, and the password never reaches the logs."""
+import json
+import math
+import re
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from ptz_interfaces.msg import PtzCommand, PtzState
+
+import harness
+
+pytestmark = pytest.mark.slow
+
+D = math.radians
+PASSWORD = 'Onvif-Pa55-not-for-logs'
+TOOLS = Path(__file__).resolve().parent / 'tools'
+# default calibration: x = -1..1 is +180..-180 deg pan, y = -1..1 is -90..+90 deg tilt
+LIMITS = {'pan_min': D(-30.0), 'pan_max': D(30.0), 'tilt_min': D(-10.0), 'tilt_max': D(20.0)}
+
+
+def read_status(path):
+    try:
+        return json.loads(Path(path).read_text())
+    except (FileNotFoundError, json.JSONDecodeError):
+        return None
+
+
+def wait_status(path, pred, timeout):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        st = read_status(path)
+        if st is not None and pred(st):
+            return st
+        time.sleep(0.01)
+    raise AssertionError(f'camera status never matched; last: {read_status(path)}')
+
+
+def pan_deg(st):      # REP 103 pan of the fake camera's generic x
+    return -180.0 * st['x']
+
+
+def tilt_deg(st):
+    return 90.0 * st['y']
+
+
+@pytest.fixture
+def rig(launch, tmp_path, monkeypatch):
+    cred = tmp_path / 'camera.cred'
+    cred.write_text(f'admin:{PASSWORD}\n')
+    cred.chmod(0o600)
+    status = tmp_path / 'camera.json'
+    monkeypatch.setenv('PTZ_ONVIF_CREDENTIALS', f'admin:{PASSWORD}')
+
+    def start_camera(*extra):
+        proc = launch.cmd([harness.executable('ptz_pelco_driver', 'onvif_emulator'), '--port', '0',
+                           '--credentials-file', cred, '--status', status, *extra], name='camera')
+        assert proc.wait_for_log('listening on', 10.0), proc.log()
+        return proc, int(re.search(r'127\.0\.0\.1:(\d+)', proc.log()).group(1))
+
+    def start_driver(port, name='driver', **params):
+        p = dict(host='127.0.0.1', port=port, poll_rate=10.0, **LIMITS)
+        p.update(params)
+        cmd = [harness.executable('ptz_pelco_driver', 'onvif_driver_node'),
+               *harness.ros_args(p, namespace='/cam0'), '--log-level', 'debug']
+        return launch.cmd(cmd, name=name)
+
+    return start_camera, start_driver, status
+
+
+def ok_state(ros, timeout=20.0, predicate=lambda m: True):
+    return ros.wait_for_message(PtzState, '/cam0/ptz/state', timeout,
+                                predicate=lambda m: m.status == PtzState.STATUS_OK and predicate(m))
+
+
+def cmd(mode, **kw):
+    msg = PtzCommand()
+    msg.mode = mode
+    for k, v in kw.items():
+        setattr(msg, k, v)
+    return msg
+
+
+def test_commands_move_the_camera_limits_hold_and_no_password_in_logs(ros, rig):
+    start_camera, start_driver, status = rig
+    camera, port = start_camera()
+    driver = start_driver(port)
+    first = ok_state(ros)
+    assert first.camera_id == 'cam0' and first.pan == pytest.approx(0.0, abs=1e-6)
+    pub = ros.node.create_publisher(PtzCommand, '/cam0/ptz/cmd', 10)
+    ros.wait_for_subscribers(pub)
+    end = time.monotonic() + 1.0
+    while time.monotonic() < end:
+        pub.publish(cmd(PtzCommand.MODE_VELOCITY, pan_rate=D(6), tilt_rate=D(4), duration=0.3))
+        ros.spin_for(0.1)
+    pub.publish(cmd(PtzCommand.MODE_STOP))
+    st = wait_status(status, lambda s: not s['moving'], 3.0)
+    assert pan_deg(st) == pytest.approx(6.0, abs=1.5) and tilt_deg(st) == pytest.approx(4.0, abs=1.0)
+    ok_state(ros, predicate=lambda m: abs(m.pan - D(pan_deg(st))) < D(0.1) and not m.moving)
+    # absolute beyond the limits: clamped to +30 / -10 deg
+    pub.publish(cmd(PtzCommand.MODE_ABSOLUTE, pan=D(120.0), tilt=D(-50.0), zoom=8.0))
+    state = ok_state(ros, timeout=15.0, predicate=lambda m: abs(m.pan - D(30)) < D(0.1)
+                     and abs(m.tilt - D(-10)) < D(0.1) and abs(m.zoom - 8.0) < 0.05)
+    assert state.hfov < D(60) / 7
+    st = read_status(status)
+    assert pan_deg(st) == pytest.approx(30.0, abs=0.01) and tilt_deg(st) == pytest.approx(-10.0, abs=0.01)
+    # keep driving up and further left at full rate: the guard holds tilt at +20 and pan at +30
+    worst = -math.inf
+    end = time.monotonic() + 3.0
+    while time.monotonic() < end:
+        pub.publish(cmd(PtzCommand.MODE_VELOCITY, pan_rate=1.0, tilt_rate=1.0, duration=0.5))
+        ros.spin_for(0.1)
+        worst = max(worst, tilt_deg(read_status(status)))
+    st = wait_status(status, lambda s: not s['moving'], 3.0)
+    assert max(worst, tilt_deg(st)) <= 20.0 and tilt_deg(st) > 17.0
+    assert pan_deg(st) == pytest.approx(30.0, abs=0.01)
+    assert st['auth_failures'] == 0 and st['requests']['ContinuousMove'] > 5
+    assert driver.stop() == 0
+    log = driver.log()
+    assert '[DEBUG]' in log and 'credentials: admin from environment variable' in log
+    assert PASSWORD not in log and PASSWORD not in camera.log()
+
+
+@pytest.mark.parametrize('repeat_hz,duration', [(0.0, 30.0), (10.0, 0.3)],
+                         ids=['one-long-command', 'repeated-short-commands'])
+def test_killed_commander_leaves_the_camera_stopped_within_1s(ros, rig, launch, repeat_hz, duration):
+    start_camera, start_driver, status = rig
+    _, port = start_camera()
+    start_driver(port, command_timeout=0.5)
+    ok_state(ros)
+    commander = launch.cmd([sys.executable, TOOLS / 'commander.py', '/cam0/ptz/cmd', str(D(-8)),
+                            str(duration), str(repeat_hz)], name='commander')
+    assert commander.wait_for_log('SENT', 15.0), commander.log()
+    wait_status(status, lambda s: s['moving'], 3.0)
+    time.sleep(0.35)
+    assert read_status(status)['moving']
+    t_kill = time.monotonic()
+    commander.kill()
+    st = wait_status(status, lambda s: not s['moving'] and s['time'] > t_kill, 3.0)
+    print(f'camera stopped {st["time"] - t_kill:.3f} s after SIGKILL of the commander')
+    assert st['time'] - t_kill < 1.0
+
+
+def test_not_implemented_and_space_not_supported_are_tolerated(ros, rig):
+    start_camera, start_driver, status = rig
+    _, port = start_camera('--unsupported', 'RelativeMove,GetNode', '--reject-spaces', '--reject-timeout')
+    start_driver(port)
+    ok_state(ros)
+    pub = ros.node.create_publisher(PtzCommand, '/cam0/ptz/cmd', 10)
+    ros.wait_for_subscribers(pub)
+    pub.publish(cmd(PtzCommand.MODE_RELATIVE, pan=D(10.0), tilt=D(5.0)))   # falls back to AbsoluteMove
+    ok_state(ros, timeout=10.0, predicate=lambda m: abs(m.pan - D(10)) < D(0.1) and abs(m.tilt - D(5)) < D(0.1))
+    pub.publish(cmd(PtzCommand.MODE_VELOCITY, pan_rate=D(-5), duration=0.3))
+    ok_state(ros, timeout=5.0, predicate=lambda m: m.pan < D(9.5))
+    st = read_status(status)
+    assert st['requests']['RelativeMove'] == 1 and st['requests']['AbsoluteMove'] >= 1
+    assert st['faults'] >= 3           # GetNode, RelativeMove, the first spaced request, the timeout
+
+
+def test_wrong_password_is_a_fault_without_the_password(ros, rig, tmp_path, monkeypatch):
+    start_camera, start_driver, status = rig
+    _, port = start_camera()
+    monkeypatch.setenv('PTZ_ONVIF_CREDENTIALS', 'admin:Wrong-Guess-99')
+    driver = start_driver(port)
+    st = ros.wait_for_message(PtzState, '/cam0/ptz/state', 20.0,
+                              predicate=lambda m: m.status == PtzState.STATUS_FAULT and 'uthori' in m.status_message)
+    assert 'Wrong-Guess-99' not in st.status_message
+    driver.stop()
+    assert 'Wrong-Guess-99' not in driver.log() and PASSWORD not in driver.log()
+
+
+def test_unreachable_camera_and_bad_parameters(ros, rig, launch):
+    _, start_driver, _ = rig
+    start_driver(9, request_timeout=0.5)         # nothing listens on port 9
+    st = ros.wait_for_message(PtzState, '/cam0/ptz/state', 20.0,
+                              predicate=lambda m: m.status == PtzState.STATUS_FAULT and 'unreachable' in m.status_message)
+    assert 'Connection' in st.status_message or 'refused' in st.status_message
+    bad = start_driver(9, name='bad', resend_interval=2.0)
+    bad.popen.wait(timeout=20)
+    assert bad.popen.returncode == 2 and 'resend_interval must be shorter than device_timeout' in bad.log()
+    assert 'Traceback' not in bad.log()
