@@ -130,3 +130,13 @@ def test_invalid_commands_are_rejected_naming_the_field_and_leave_the_head_uncha
         np.testing.assert_array_equal(getattr(w.head, name), getattr(before, name))
     w.advance(1.0)
     assert w.head_state(0).pan == pytest.approx(0.1)      # the earlier command carries on
+
+
+def test_velocity_fast_path_equals_the_command():
+    a, b = world(), world()
+    a.command(0, HeadCommand.velocity(pan_rate=0.5, tilt_rate=-0.05, zoom_rate=3.0, duration=1.3))
+    b.velocity(0, 0.5, -0.05, 3.0, 1.3)
+    for name in ('mode', 'rate', 'remaining'):
+        np.testing.assert_array_equal(getattr(a.head, name), getattr(b.head, name))
+    with pytest.raises(CommandError, match='^velocity: .*duration > 0'):
+        b.velocity(0, 0.1, 0.0, 0.0, 0.0)

@@ -156,6 +156,7 @@ class SingleCameraEnv(gym.Env):
         else:
             raise RuntimeError(f'reset: no scenario offered a {focus} focus target in 50 draws')
         self.world, (self.cam, self.focus_id) = world, choice
+        self._focus_index = world.target_ids.index(self.focus_id)
         self.steps = 0
         self._prev_xy = None
         obs, info = self._observe()
@@ -171,9 +172,9 @@ class SingleCameraEnv(gym.Env):
         a = _clip(a, self.action_space.low, self.action_space.high)
         w, c = self.world, self.cam
         duration = float(a[3])
-        w.command(c, HeadCommand.velocity(pan_rate=float(a[0] * w.cam.max_rate[c, 0]),
-                                          tilt_rate=float(a[1] * w.cam.max_rate[c, 1]),
-                                          zoom_rate=float(a[2]), duration=duration))
+        pan, tilt, zoom = a[:3].tolist()
+        mx = w.cam.max_rate[c]
+        w.velocity(c, pan * float(mx[0]), tilt * float(mx[1]), zoom, duration)
         w.advance(duration)
         self.steps += 1
         obs, info = self._observe()
@@ -226,8 +227,8 @@ class SingleCameraEnv(gym.Env):
         dets = w.detections(c)
         det = next((d for d in dets if d.truth_id == self.focus_id), None)
         hs = w.head_state(c)
-        ti = w.target_ids.index(self.focus_id)
-        bearing, elevation = w.bearing_to(c, w.target_center(self.focus_id))
+        ti = self._focus_index
+        bearing, elevation = w.bearing_to(c, (float(w.xy[ti, 0]), float(w.xy[ti, 1]), 0.5 * float(w.tgt.size[ti, 2])))
         axis_yaw = float(w.cam.mount_yaw[c]) + hs.pan
         lo, hi = w.cam.lo[c], w.cam.hi[c]
         obs = np.zeros(len(OBS_FIELDS), dtype=np.float32)

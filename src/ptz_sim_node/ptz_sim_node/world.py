@@ -18,7 +18,8 @@ import numpy as np
 from . import confidence as conf_model
 from .geometry import (CameraArrays, TargetArrays, basis, focal_px, pixel_rays,
                        project_points)
-from .head import CommandError, HeadArrays, HeadCommand, advance as advance_heads, apply_command
+from .head import (AXIS_IDLE, AXIS_VELOCITY, CommandError, HeadArrays, HeadCommand,
+                   advance as advance_heads, apply_command)
 from .occlusion import OccluderArrays, occluded_fraction
 from .scenario import Scenario
 from .view import View, compute_view, move_targets, pair_geometry
@@ -119,6 +120,8 @@ class World:
         self.image_sizes = [c.image_size for c in scenario.cameras]
         self._moving = bool(np.any(self.tgt.speed > 0))
         self._index = {cid: i for i, cid in enumerate(self.camera_ids)}
+        self._max_rate = self.cam.max_rate.tolist()
+        self._cam_pos = self.cam.position.tolist()
         self.rng = np.random.default_rng(seed)
         self.reset(seed)
 
@@ -159,6 +162,23 @@ class World:
         apply_command(self.head, c, cmd, self.cam.lo, self.cam.hi, self.cam.max_rate, self.presets[c])
         if cmd.mode == HeadCommand.STOP:
             self._view = None
+
+    def velocity(self, cam_index: int, pan_rate: float, tilt_rate: float, zoom_rate: float,
+                 duration: float) -> None:
+        """Same as ``command(cam, HeadCommand.velocity(...))`` without building a command: the
+        envs' and trainers' hot path. Rates are clamped to the head's limits as for a command."""
+        if not (math.isfinite(pan_rate) and math.isfinite(tilt_rate) and math.isfinite(zoom_rate)
+                and math.isfinite(duration) and duration > 0):
+            raise CommandError(f'velocity: rates must be finite and duration > 0 '
+                               f'(got {pan_rate}, {tilt_rate}, {zoom_rate}, {duration})')
+        c = self.camera_index(cam_index)
+        mx = self._max_rate[c]
+        rates = (min(max(pan_rate, -mx[0]), mx[0]), min(max(tilt_rate, -mx[1]), mx[1]),
+                 min(max(zoom_rate * mx[2], -mx[2]), mx[2]))
+        h = self.head
+        h.mode[c] = [AXIS_VELOCITY if r != 0 else AXIS_IDLE for r in rates]
+        h.rate[c] = rates
+        h.remaining[c] = [duration if r != 0 else 0.0 for r in rates]
 
     def advance(self, dt: float) -> None:
         """Move time on by ``dt`` s: heads slew/zoom exactly, targets move, a new frame of noise."""
@@ -336,11 +356,10 @@ class World:
     def bearing_to(self, cam_index: int, point) -> tuple[float, float]:
         """World (bearing, elevation) in rad from a camera's optical centre to a world point."""
         c = self.camera_index(cam_index)
-        p = np.asarray(point, dtype=np.float64)
-        if p.shape[-1] == 2:
-            p = np.append(p, 0.0)
-        d = p - self.cam.position[c]
-        return float(math.atan2(d[1], d[0])), float(math.atan2(d[2], math.hypot(d[0], d[1])))
+        x, y, z = (float(v) for v in point) if len(point) == 3 else (float(point[0]), float(point[1]), 0.0)
+        cx, cy, cz = self._cam_pos[c]
+        dx, dy = x - cx, y - cy
+        return math.atan2(dy, dx), math.atan2(z - cz, math.hypot(dx, dy))
 
     def target_center(self, target_id: int) -> np.ndarray:
         """(x, y, z) of a target's box centre now."""
