@@ -1,8 +1,8 @@
 """Conversions between the simulator core's dataclasses and ptz_interfaces / sensor_msgs messages.
 
 Pure functions on message objects (no rclpy): sim_node calls them at its boundary, tests call
-them directly. Commands convert both ways (``command_from_msg`` / ``command_to_msg``); the
-other types are published only, plus ``detection_from_msg`` for tests and clients.
+them directly. Commands convert both ways (``command_from_msg`` / ``command_to_msg``); states
+and detections also have ``*_from_msg`` for tests and clients; the rest is published only.
 """
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Header
 
 from .head import HeadCommand
-from .world import Metrics, SimDetection, Truth, World
+from .world import HeadState, Metrics, SimDetection, Truth, World
 
 
 def header(stamp: Time, frame_id: str) -> Header:
@@ -51,6 +51,14 @@ def state_to_msg(world: World, c: int, stamp: Time) -> PtzState:
         max_pan_rate=spec.max_pan_rate, max_tilt_rate=spec.max_tilt_rate,
         mount_position=Point(x=spec.position[0], y=spec.position[1], z=spec.height),
         mount_yaw=spec.mount_yaw, status=PtzState.STATUS_OK, status_message='simulated')
+
+
+def state_from_msg(msg: PtzState) -> HeadState:
+    """The head part of a PtzState (limits and mount stay in the message)."""
+    return HeadState(pan=float(msg.pan), tilt=float(msg.tilt), zoom=float(msg.zoom),
+                     pan_rate=float(msg.pan_rate), tilt_rate=float(msg.tilt_rate),
+                     zoom_rate=float(msg.zoom_rate), hfov=float(msg.hfov), vfov=float(msg.vfov),
+                     moving=bool(msg.moving))
 
 
 def joint_state_to_msg(world: World, c: int, stamp: Time) -> JointState:
