@@ -65,7 +65,9 @@ def rig(launch, tmp_path, monkeypatch):
     def start_driver(port, name='driver', **params):
         p = dict(host='127.0.0.1', port=port, poll_rate=10.0, **LIMITS)
         p.update(params)
+        config = harness.INSTALL / 'ptz_pelco_driver' / 'share' / 'ptz_pelco_driver' / 'config'
         cmd = [harness.executable('ptz_pelco_driver', 'onvif_driver_node'),
+               '--ros-args', '--params-file', config / 'onvif_driver_node.yaml',
                *harness.ros_args(p, namespace='/cam0'), '--log-level', 'debug']
         return launch.cmd(cmd, name=name)
 

@@ -17,6 +17,7 @@ pytestmark = pytest.mark.slow
 
 D = math.radians
 TOOLS = Path(__file__).resolve().parent / 'tools'
+CONFIG = harness.INSTALL / 'ptz_pelco_driver' / 'share' / 'ptz_pelco_driver' / 'config'
 LIMITS = dict(pan_min=D(-20.0), pan_max=D(20.0), tilt_min=D(-10.0), tilt_max=D(15.0))
 
 
@@ -52,11 +53,13 @@ def rig(launch, tmp_path):
         assert proc.wait_for_log('pelco_emulator: heads', 10.0), proc.log()
         return proc
 
-    def start_driver(**params):
+    def start_driver(namespace='/cam0', config=True, **params):
+        # the installed, documented configuration first, then the test's overrides (rcl keeps
+        # the file's type when an override changes it, so type errors are tested without it)
         p = dict(port=str(link), baudrate=9600, poll_rate=10.0, **LIMITS)
         p.update(params)
-        proc = launch('ptz_pelco_driver', 'pelco_driver_node', params=p, namespace='/cam0')
-        return proc
+        args = ['--ros-args', '--params-file', CONFIG / 'pelco_driver_node.yaml'] if config else []
+        return launch('ptz_pelco_driver', 'pelco_driver_node', params=p, namespace=namespace, args=args)
 
     return start_emulator, start_driver, status
 
@@ -101,14 +104,14 @@ def test_command_moves_head_and_position_comes_back(ros, rig):
 def test_limits_hold_for_absolute_and_velocity_commands(ros, rig):
     start_emulator, start_driver, status = rig
     start_emulator()
-    start_driver()
+    start_driver(zoom_max=5.0)
     ok_state(ros)
     pub = ros.node.create_publisher(PtzCommand, '/cam0/ptz/cmd', 10)
     ros.wait_for_subscribers(pub)
     pub.publish(cmd(PtzCommand.MODE_ABSOLUTE, pan=D(90.0), tilt=D(-60.0), zoom=50.0))
     st = ok_state(ros, timeout=10.0, predicate=lambda m: abs(m.pan - D(20)) < D(0.05)
                   and abs(m.tilt - D(-10)) < D(0.05) and not m.moving)
-    assert st.zoom == pytest.approx(30.0, abs=0.05)
+    assert st.zoom == pytest.approx(5.0, abs=0.05) and st.zoom_max == 5.0
     h = head(status)
     assert h['pan_deg'] == pytest.approx(-20.0, abs=0.01) and h['tilt_deg'] == pytest.approx(-10.0, abs=0.01)
     # now jog up (and further left, into the pan limit it sits at) at the maximum rate for 3 s:
@@ -193,6 +196,27 @@ def test_bad_parameters_exit_with_a_clear_message(launch, rig):
     assert bad.popen.returncode == 2
     assert 'pan_min (1.0) must be < pan_max (0.5)' in bad.log()
     assert 'Traceback' not in bad.log()
-    bad = start_driver(baudrate='fast')
+    bad = start_driver(config=False, baudrate='fast')
     bad.popen.wait(timeout=15)
     assert bad.popen.returncode == 2 and 'parameter baudrate: expected int' in bad.log()
+
+
+def test_two_heads_share_one_noisy_echoing_bus(ros, rig):
+    start_emulator, start_driver, status = rig
+    start_emulator(extra=['--address', '1', '--address', '2', '--echo', '--noise', '0.1'])
+    # one process owns the port: it runs in the root namespace and serves /cam0 and /cam1
+    start_driver(namespace=None, heads=['cam0', 'cam1'], **{'cam1.address': 2, 'cam1.pan_max': D(5.0)})
+    ros.wait_for_message(PtzState, '/cam1/ptz/state', 15.0,
+                         predicate=lambda m: m.status == PtzState.STATUS_OK and m.camera_id == 'cam1')
+    ok_state(ros)
+    pub = ros.node.create_publisher(PtzCommand, '/cam1/ptz/cmd', 10)
+    ros.wait_for_subscribers(pub)
+    pub.publish(cmd(PtzCommand.MODE_ABSOLUTE, pan=D(30.0), tilt=D(2.0)))   # cam1 only, pan_max 5 deg
+    st = ros.wait_for_message(PtzState, '/cam1/ptz/state', 10.0,
+                              predicate=lambda m: abs(m.pan - D(5)) < D(0.05) and not m.moving)
+    assert st.pan_max == pytest.approx(D(5.0))
+    heads = read_status(status)['heads']
+    assert heads['2']['pan_deg'] == pytest.approx(-5.0, abs=0.01) and heads['2']['tilt_deg'] == pytest.approx(2.0)
+    assert heads['1']['pan_deg'] == 0.0 and heads['1']['commands'] <= 2      # only start-up stops
+    cam0 = ok_state(ros)
+    assert cam0.pan == pytest.approx(0.0) and cam0.pan_max == pytest.approx(D(20.0))

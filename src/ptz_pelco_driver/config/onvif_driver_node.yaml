@@ -50,9 +50,9 @@
     max_pan_rate: 0.17453292519943295    # rad/s; also capped by pan_speed_at_1
     max_tilt_rate: 0.17453292519943295   # rad/s
     # ---- optics and mount -----------------------------------------------------------------------
-    fov_zoom_points: [1.0, 30.0]
+    fov_zoom_points: [1.0, 30.0]       # zoom factors of the FOV table
     hfov_points: [1.0471975511965976, 0.03839724354387525]   # rad (60 deg, 2.2 deg)
-    aspect_ratio: 1.7777777777777777
+    aspect_ratio: 1.7777777777777777   # sensor width / height (1920 x 1080): gives the vertical FOV
     mount_x: 0.0              # m
     mount_y: 0.0              # m
     mount_z: 6.0              # m

@@ -54,7 +54,7 @@
     max_pan_rate: 0.17453292519943295    # rad/s (10 deg/s); also capped by the speed table
     max_tilt_rate: 0.17453292519943295   # rad/s
     # ---- optics: horizontal FOV per zoom (focal length interpolated between points) ----------
-    fov_zoom_points: [1.0, 30.0]
+    fov_zoom_points: [1.0, 30.0]       # zoom factors of the FOV table
     hfov_points: [1.0471975511965976, 0.03839724354387525]   # rad (60 deg, 2.2 deg)
     aspect_ratio: 1.7777777777777777   # 1920 x 1080 sensor; gives the vertical FOV
     # ---- mount pose in the world frame ----------------------------------------------------
