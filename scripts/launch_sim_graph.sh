@@ -32,10 +32,9 @@ mkdir -p "$log_dir"
 # Camera ids of the scenario, from the simulator's own loader (a bad scenario fails here, clearly).
 cams="$(python - "$scenario" <<'PY'
 import sys
-from ptz_sim_node.scenario import ScenarioError
-from ptz_sim_node.sim_node import load_named
+from ptz_sim_node.scenario import ScenarioError, resolve
 try:
-    print(' '.join(c.id for c in load_named(sys.argv[1]).cameras))
+    print(' '.join(c.id for c in resolve(sys.argv[1]).cameras))
 except (ScenarioError, OSError) as e:
     sys.exit(f'launch_sim_graph: {e}')
 PY

@@ -10,12 +10,13 @@ import harness
 
 
 @pytest.fixture
-def ros_domain(monkeypatch) -> int:
-    domain = harness.next_domain_id()
-    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
+def ros_domain(monkeypatch):
+    lease = harness.DomainLease()
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(lease.domain_id))
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     monkeypatch.setenv('PYTHONUNBUFFERED', '1')
-    return domain
+    yield lease.domain_id
+    lease.release()
 
 
 @pytest.fixture

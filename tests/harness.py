@@ -9,6 +9,7 @@ Everything here is used through the fixtures in ``conftest.py``::
 """
 from __future__ import annotations
 
+import fcntl
 import itertools
 import os
 import random
@@ -25,10 +26,31 @@ INSTALL = ROOT / 'install'
 # Domain ids 1..100 keep clear of 0 (the default everybody else uses) and stay inside the
 # range whose ports Fast DDS computes without overflow on Linux.
 _domain_ids = itertools.cycle(random.Random(os.getpid()).sample(range(1, 101), 100))
+LOCK_DIR = Path(os.environ.get('PTZ_DOMAIN_LOCK_DIR', '/tmp/ptz-hrl-domains'))
 
 
-def next_domain_id() -> int:
-    return next(_domain_ids)
+class DomainLease:
+    """An exclusive ROS_DOMAIN_ID for one test, held with a file lock so that test runs in
+    other processes on this machine (a second pytest, a developer's shell) never share it."""
+
+    def __init__(self, attempts: int = 300):
+        LOCK_DIR.mkdir(parents=True, exist_ok=True)
+        for _ in range(attempts):
+            domain = next(_domain_ids)
+            fd = os.open(LOCK_DIR / f'{domain}.lock', os.O_CREAT | os.O_RDWR, 0o666)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                os.close(fd)
+                continue
+            self.domain_id, self._fd = domain, fd
+            return
+        raise RuntimeError(f'no free ROS domain id in 1..100 after {attempts} tries ({LOCK_DIR})')
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)  # closing drops the lock
+            self._fd = None
 
 
 def executable(package: str, name: str) -> Path:
