@@ -15,6 +15,9 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-serial</exec_depend>
+  <exec_depend>python3-requests</exec_depend>
+  <!-- onvif-zeep (and zeep) come from pip: scripts/requirements.txt pins them -->
 
   <test_depend>python3-pytest</test_depend>
 
