@@ -26,7 +26,7 @@ def test_train_lea_smoke(tmp_path):
     log = json.loads((out / 'training_log.json').read_text())
     assert log['args']['seed'] == 3 and log['args']['total_timesteps'] == 400
     assert len(log['validation']) == 2 and log['validation'][-1]['step'] == 400
-    assert len(log['episodes']['return']) > 0
+    assert sum(log['curve']['episodes']) > 0 and log['curve']['bin_width'] == 5000
     assert (out / 'training_curve.png').stat().st_size > 5000
     for weights in (out / 'lea_dqn.pt', out / 'lea_dqn_last.pt', tmp_path / 'copy.pt'):
         policy = QPolicy.from_file(weights, ActionSpace(ActionConfig()))

@@ -1,6 +1,6 @@
 """Train the LEA: double DQN over (action type x duration), CleanRL style, on the simulator.
 
-    train_lea --seed 1 --total-timesteps 200000 --out-dir runs/lea [--weights-out PATH]
+    train_lea --seed 1 --out-dir runs/lea [--weights-out PATH]
 
 One file, one dataclass of arguments (each a command-line flag), many simulator envs stepped in
 lock-step (gymnasium SyncVectorEnv, same-step autoreset), epsilon-greedy exploration, a replay
@@ -10,7 +10,8 @@ fewest steps) is kept. Training scenarios come from base-suite seeds 1.. (evalua
 0 and validation seed 50, neither of which training ever sees).
 
 Writes, under ``out_dir``: ``lea_dqn.pt`` (best weights), ``lea_dqn_last.pt``,
-``training_log.json`` (arguments, curve, validation, timing) and ``training_curve.png``.
+``training_log.json`` (arguments, the training curve binned per 5000 decisions, losses, every
+validation, timing) and ``training_curve.png``.
 """
 from __future__ import annotations
 
@@ -45,7 +46,7 @@ from .state import NETWORK_INPUT_DIM
 class Args:
     exp_name: str = 'lea_dqn'
     seed: int = 1                      # seeds torch, numpy, python and the envs
-    total_timesteps: int = 200_000     # environment decisions, all envs together
+    total_timesteps: int = 400_000     # environment decisions, all envs together
     num_envs: int = 16                 # simulator envs stepped together
     learning_rate: float = 5e-4
     buffer_size: int = 100_000
@@ -61,7 +62,7 @@ class Args:
     hidden: int = 128                  # width of the Q-network's two hidden layers
     max_grad_norm: float = 10.0
     suite_seeds: str = '1,2,3,4,5,6'   # base-suite seeds the training scenarios come from
-    eval_every: int = 20_000           # decisions between validations
+    eval_every: int = 25_000           # decisions between validations
     eval_cases: int = 100              # validation cases (in view), seed eval_seed
     eval_seed: int = 50
     threads: int = 1                   # torch intra-op threads (the machine is shared)
@@ -146,20 +147,36 @@ def validate(net: QNetwork, space: ActionSpace, cases) -> dict:
                               'mean_confidence_gain', 'wrong_target')}
 
 
+def bin_episodes(ep: dict, width: int) -> dict:
+    """Training episodes summarised per ``width`` decisions: count, mean return, success rate,
+    mean length (the raw per-episode lists would make the log megabytes long)."""
+    steps = np.asarray(ep['step'], dtype=np.int64)
+    out = {'bin_width': width, 'step': [], 'episodes': [], 'mean_return': [], 'success_rate': [],
+           'mean_length': []}
+    if steps.size == 0:
+        return out
+    ret, suc, length = (np.asarray(ep[k], dtype=np.float64) for k in ('return', 'success', 'length'))
+    for b in range(int(steps.max()) // width + 1):
+        m = (steps >= b * width) & (steps < (b + 1) * width)
+        if m.any():
+            out['step'].append((b + 1) * width)
+            out['episodes'].append(int(m.sum()))
+            out['mean_return'].append(round(float(ret[m].mean()), 4))
+            out['success_rate'].append(round(float(suc[m].mean()), 4))
+            out['mean_length'].append(round(float(length[m].mean()), 3))
+    return out
+
+
 def plot_curve(log: dict, path: Path) -> None:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(1, 3, figsize=(14, 3.8))
-    ep = log['episodes']
-    if ep['step']:
-        k = 200
-        ret = np.convolve(ep['return'], np.ones(k) / k, mode='valid') if len(ep['return']) >= k else ep['return']
-        suc = np.convolve(ep['success'], np.ones(k) / k, mode='valid') if len(ep['success']) >= k else ep['success']
-        steps = ep['step'][len(ep['step']) - len(ret):]
-        ax[0].plot(steps, ret)
-        ax[1].plot(steps, suc, label='training episodes (epsilon-greedy)')
-    ax[0].set(title='episode return (mean of 200)', xlabel='decisions')
+    c = log['curve']
+    if c['step']:
+        ax[0].plot(c['step'], c['mean_return'])
+        ax[1].plot(c['step'], c['success_rate'], label='training episodes (epsilon-greedy)')
+    ax[0].set(title=f'episode return (mean per {c["bin_width"]} decisions)', xlabel='decisions')
     v = log['validation']
     if v:
         xs = [e['step'] for e in v]
@@ -168,8 +185,10 @@ def plot_curve(log: dict, path: Path) -> None:
     ax[1].set(title='success rate (confidence >= 0.9)', xlabel='decisions', ylim=(0, 1.02))
     ax[1].legend(loc='lower right', fontsize=8)
     ax[2].set(title='validation: mean steps per task', xlabel='decisions')
+    from matplotlib.ticker import FuncFormatter
     for a in ax:
         a.grid(alpha=0.3)
+        a.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f'{x / 1000:.0f}k'))
     fig.suptitle(f'LEA double DQN, seed {log["args"]["seed"]}, '
                  f'{log["wall_s"]:.0f} s wall', fontsize=10)
     fig.tight_layout()
@@ -285,6 +304,7 @@ def train(args: Args) -> dict:
     save_weights(out / 'lea_dqn_last.pt', q, env_cfg.action, args.hidden,
                  {**meta, 'step': n_iters * args.num_envs})
     log['wall_s'] = round(time.perf_counter() - t0, 1)
+    log['curve'] = bin_episodes(log.pop('episodes'), 5000)
     log['best'] = {'step': best_step, 'success_rate': best_key[0], 'mean_steps': -best_key[1]}
     log['torch_threads'] = args.threads
     log['command'] = 'train_lea ' + ' '.join(
