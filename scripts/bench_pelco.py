@@ -12,7 +12,7 @@ when its write began and returned. ``time.monotonic`` is one clock for both proc
 * sustained: N frames queued at once (no coalescing), rate = (N - 1) / (first to last write
   start) on the host and (N - 1) / (first to last arrival) at the emulator; ``min_gap_ratio``
   is the smallest gap between write starts over the frame time (>= 1: the wire was never
-  overrun).
+  overrun); ``device_early_frames`` counts arrivals the emulator saw more than 2 ms early.
 * latency: one frame every 50 ms on an idle bus; queue -> write returned (command to wire) and
   queue -> emulator arrival (command to device), median / p95 / max in ms.
 """
@@ -104,7 +104,11 @@ def sustained(baud: int, seconds: float, workdir: Path) -> dict:
         else:
             dev_rate = float('nan')
         ft = cfg.wire_time(pd.FRAME_LEN)
-        return {'baud': baud, 'frames': n, 'wire_limit_fps': limit,
+        # The emulator's own check: frames that arrived more than 2 ms sooner than one frame
+        # time after the previous one (pty delivery jitter alone can cause a few).
+        arrival_gaps = [b[0] - a[0] for a, b in zip(arrivals, arrivals[1:])]
+        early = sum(1 for g in arrival_gaps if g < ft - 0.002)
+        return {'baud': baud, 'frames': n, 'wire_limit_fps': limit, 'device_early_frames': early,
                 'host_fps': host_rate, 'host_ratio': host_rate / limit,
                 'device_fps': dev_rate, 'device_ratio': dev_rate / limit,
                 'device_frames_received': len(arrivals),
@@ -169,6 +173,7 @@ def main(argv=None) -> int:
                 'runs': args.repeat, **{f'median_{k}': v for k, v in med.items()},
                 'worst_host_ratio': min(r['host_ratio'] for r in runs),
                 'min_gap_ratio': min(r['min_gap_ratio'] for r in runs),
+                'device_early_frames': sum(r['device_early_frames'] for r in runs),
                 'all_frames_received': all(r['device_frames_received'] == r['frames'] for r in runs)})
             result['latency'].append(latency(baud, args.latency_frames, work))
     sustained_9600 = [s for s in result['sustained'] if s['baud'] == 9600]

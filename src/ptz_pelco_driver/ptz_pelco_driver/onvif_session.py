@@ -50,7 +50,10 @@ class OnvifSession:
         self._idle = threading.Event()
         self._thread: threading.Thread | None = None
         self._next_status = 0.0
-        self.counts = collections.Counter()
+        # every key exists from the start: the node copies this dict from another thread
+        self.counts = collections.Counter({k: 0 for k in (
+            'connects', 'link_errors', 'status', 'faults', 'superseded', 'dropped_offline',
+            'continuous', 'absolute', 'relative', 'stop', 'goto_preset', 'set_preset', 'clear_preset')})
 
     def start(self) -> 'OnvifSession':
         self._thread = threading.Thread(target=self._run, name='onvif-session', daemon=True)

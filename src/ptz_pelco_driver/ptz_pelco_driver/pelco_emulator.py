@@ -305,19 +305,20 @@ def config_from_args(args: argparse.Namespace) -> EmulatorConfig:
 
 def main(argv=None) -> int:
     from .pty_device import PtyDevice
+    args = parse_args(argv)
     try:
-        args = parse_args(argv)
         cfg = config_from_args(args)
-    except ValueError as err:
+        emulator = PelcoEmulator(cfg)
+        device = PtyDevice(emulator, baudrate=cfg.baudrate, link=args.link or None,
+                           status_path=args.status or None, status_rate=args.status_rate,
+                           frame_log=args.frame_log or None)
+    except (ValueError, OSError) as err:
         print(f'pelco_emulator: error: {err}', file=sys.stderr)
         return 2
+
     def on_term(signum, frame):
         raise KeyboardInterrupt
     signal.signal(signal.SIGTERM, on_term)
-    emulator = PelcoEmulator(cfg)
-    device = PtyDevice(emulator, baudrate=cfg.baudrate, link=args.link or None,
-                       status_path=args.status or None, status_rate=args.status_rate,
-                       frame_log=args.frame_log or None)
     addresses = ', '.join(str(h.address) for h in cfg.heads)
     print(f'pelco_emulator: heads {addresses} at {cfg.baudrate} baud on {device.path}'
           + (f' (link {args.link})' if args.link else ''), flush=True)

@@ -56,10 +56,14 @@ class PtyDevice:
         self.path = os.ttyname(self.slave)
         if self.link:
             tmp = f'{self.link}.{os.getpid()}.tmp'
-            if os.path.lexists(tmp):
-                os.unlink(tmp)
-            os.symlink(self.path, tmp)
-            os.replace(tmp, self.link)
+            try:
+                if os.path.lexists(tmp):
+                    os.unlink(tmp)
+                os.symlink(self.path, tmp)
+                os.replace(tmp, self.link)
+            except OSError as err:
+                self._close_fds()
+                raise OSError(f'cannot create the link {self.link}: {err.strerror}') from None
 
     def _close_fds(self) -> None:
         for fd in (self.master, self.slave):
