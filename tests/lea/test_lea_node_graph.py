@@ -103,3 +103,33 @@ def test_bad_parameters_fail_clearly(launch):
                   params={'detector_backend': 'onnx', 'onnx_weights': '/nonexistent.onnx'})
     assert proc.popen.wait(timeout=30) == 2
     assert 'does not exist' in proc.log() and 'Traceback' not in proc.log()
+
+
+@pytest.mark.slow
+def test_image_detector_backends_on_sim_images(ros, launch, tmp_path):
+    """onnx (a tiny graph built here) and hog run on sim_node's image_raw inside lea_node."""
+    import numpy as np
+    from lea.tiny_onnx import gated_model, yolov8_const
+    model = gated_model(tmp_path / 'tiny80.onnx', yolov8_const(classes=80), slice(4, None), 1)
+    launch('ptz_sim_node', 'sim_node', params={'scenario': 'single_camera', 'seed': 3})
+    launch('ptz_lea_node', 'lea_node', namespace='/cam0', name='lea_onnx',
+           params={'detector_backend': 'onnx', 'onnx_weights': model, 'onnx_input_size': [64, 96],
+                   'policy': 'rule', 'standalone': False})
+    msg = ros.wait_for_message(DetectionArray, '/cam0/detections', timeout=30.0,
+                               predicate=lambda m: len(m.detections) > 0)
+    # The tiny model's person box sits at the network input's centre: 640x360 letterboxed to
+    # 96x64 maps it to the image centre, on the optical axis (cam0 looks along +y at pan 0).
+    d = msg.detections[0]
+    assert d.class_name == 'person' and d.truth_id == -1
+    assert (d.cx, d.cy) == pytest.approx((320.0, 180.0), abs=1.0)
+    assert len(d.feature) == 128 and abs(np.linalg.norm(d.feature) - 1) < 1e-3
+    assert d.bearing == pytest.approx(math.pi / 2, abs=0.01)
+    assert msg.header.frame_id == 'cam0_optical_frame' and msg.image_width == 640
+
+    launch('ptz_lea_node', 'lea_node', namespace='/cam1', name='lea_hog',
+           params={'detector_backend': 'hog', 'camera_id': 'cam0', 'policy': 'rule',
+                   'standalone': False},
+           remaps={'image_raw': '/cam0/image_raw', 'ptz/state': '/cam0/ptz/state'})
+    # HOG finds no people in the sim's few-pixel targets, but it runs on every image.
+    hog = ros.wait_for_message(DetectionArray, '/cam1/detections', timeout=30.0)
+    assert hog.camera_id == 'cam0' and hog.image_width == 640

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -103,8 +102,9 @@ def summarise(results: list[EpisodeResult]) -> dict:
         'success_rate': len(ok) / len(results),
         'wrong_target': sum(r.wrong_target for r in results),
         'mean_steps': float(np.mean([r.steps for r in results])),
-        'mean_steps_successful': float(np.mean([r.steps for r in ok])) if ok else math.nan,
-        'mean_sim_time_successful': float(np.mean([r.sim_time for r in ok])) if ok else math.nan,
+        # None (JSON null) when nothing succeeded: there is no mean to report.
+        'mean_steps_successful': float(np.mean([r.steps for r in ok])) if ok else None,
+        'mean_sim_time_successful': float(np.mean([r.sim_time for r in ok])) if ok else None,
         'mean_start_expected': float(np.mean([r.start_expected for r in results])),
         'mean_end_expected': float(np.mean([r.end_expected for r in results])),
         'mean_confidence_gain': float(np.mean([r.end_expected - r.start_expected for r in results])),
@@ -166,7 +166,7 @@ def main(argv=None) -> int:
     except (ValueError, OSError) as exc:
         print(f'eval_lea: error: {exc}', file=sys.stderr)
         return 2
-    text = json.dumps(res, indent=2)
+    text = json.dumps(res, indent=2, allow_nan=False)
     print(text)
     if a.out:
         with open(a.out, 'w') as f:
