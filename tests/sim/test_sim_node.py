@@ -147,3 +147,34 @@ def test_bad_parameters_exit_with_a_clear_error(launch):
     assert proc.popen.returncode == 2
     assert 'sim_node: error: index: 999 out of range' in proc.log()
     assert 'Traceback' not in proc.log()
+
+
+def _pan_after(ros, states, seconds):
+    ros.spin_for(seconds)
+    return states[-1].pan
+
+
+def test_realtime_deadman_stops_a_move_whose_commander_went_quiet(ros, launch):
+    """In real time, as on hardware: a velocity move lives only while it is re-sent."""
+    launch('ptz_sim_node', 'sim_node', params={'scenario': 'single_camera', 'publish_images': False,
+                                               'command_timeout': 0.5, 'diagnostics_hz': 0.0})
+    states = ros.collect(PtzState, '/cam0/ptz/state')
+    cmd = ros.node.create_publisher(PtzCommand, '/cam0/ptz/cmd', 10)
+    ros.wait_for_subscribers(cmd)
+    assert ros.spin_until(lambda: bool(states), 10.0)
+    move = PtzCommand(mode=PtzCommand.MODE_VELOCITY, pan_rate=0.1, duration=3.0)
+
+    # Sent once: the head stops after ~command_timeout although the duration was 3 s.
+    p0 = states[-1].pan
+    cmd.publish(move)
+    p1 = _pan_after(ros, states, 1.5)
+    p2 = _pan_after(ros, states, 0.5)
+    assert 0.02 < p1 - p0 < 0.1, (p0, p1)      # moved ~0.05 rad (0.5 s at 0.1 rad/s), then stopped
+    assert p2 == pytest.approx(p1, abs=1e-9) and not states[-1].moving
+
+    # Re-sent every 0.1 s: it keeps moving well past the timeout.
+    start = states[-1].pan
+    for _ in range(15):
+        cmd.publish(move)
+        ros.spin_for(0.1)
+    assert states[-1].moving and states[-1].pan - start > 0.1

@@ -5,6 +5,11 @@
 # tilt 0 = horizontal). Zoom is the optical magnification factor (1 = widest, up to ~30).
 # Every receiver clamps targets and rates to its configured mechanical limits and rejects
 # non-finite numbers with an error; nothing drives a head past its limits.
+#
+# Deadman: a receiver stops a MODE_VELOCITY move when no command at all arrived for its
+# command_timeout (0.5 s by default, drivers and real-time sim alike), even inside `duration`.
+# A commander keeps a long move alive by re-sending it, with the remaining duration, at least
+# every 0.2 s; if the commander dies, the head stops within about a second.
 
 uint8 MODE_VELOCITY = 0      # move at pan_rate/tilt_rate/zoom_rate for `duration` s, then stop
 uint8 MODE_ABSOLUTE = 1      # go to (pan, tilt, zoom); rates cap the slew (0 = head maximum)

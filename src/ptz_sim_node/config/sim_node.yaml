@@ -27,3 +27,7 @@ sim_node:
     camera_prefix: ''
     # Rate of /diagnostics in Hz (wall clock); 0 disables it.
     diagnostics_hz: 1.0
+    # s: in real-time mode a velocity move stops when no ptz/cmd arrived for this long, even
+    # inside its duration - the same deadman as the hardware drivers, so commanders re-send
+    # (every <= 0.2 s) exactly as they must on real heads. 0 = off. Not applied in lock-step.
+    command_timeout: 0.5

@@ -24,7 +24,7 @@ from ptz_interfaces.srv import LoadScenario, ResetSim, SetSimMode, StepSim
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
 from . import convert
-from .head import CommandError
+from .head import AXIS_VELOCITY, CommandError, HeadCommand
 from .render import render
 from .scenario import Scenario, ScenarioError, load_scenario, resolve
 from .world import World
@@ -46,6 +46,8 @@ class SimNodeConfig:
     image_every: int = 1            # publish images every n-th tick (rendering is the costly part)
     camera_prefix: str = ''         # topic namespace prefix: /<prefix><cam_id>/...
     diagnostics_hz: float = 1.0     # /diagnostics rate (wall clock); 0 = off
+    command_timeout: float = 0.5    # s: in real-time mode a velocity move stops when no ptz/cmd came
+                                    # for this long, as the hardware drivers' deadman does; 0 = off
 
 
 def validate(cfg: SimNodeConfig) -> SimNodeConfig:
@@ -67,6 +69,8 @@ def validate(cfg: SimNodeConfig) -> SimNodeConfig:
         raise ConfigError(f'diagnostics_hz: must be >= 0 (got {cfg.diagnostics_hz})')
     if cfg.seed < 0:
         raise ConfigError(f'seed: must be >= 0 (got {cfg.seed})')
+    if cfg.command_timeout < 0:
+        raise ConfigError(f'command_timeout: must be >= 0 s, 0 = off (got {cfg.command_timeout})')
     return cfg
 
 
@@ -134,6 +138,7 @@ class SimNode(Node):
         """Build the world and the per-camera topics (rebuilt when the camera set changes)."""
         old = self.world.camera_ids if self.world else None
         self.world = World(scenario, seed=seed)
+        self.last_cmd_time = [0.0] * self.world.num_cameras  # world time of each head's last ptz/cmd
         if old != self.world.camera_ids:
             for pubs in self.cam_pubs:
                 for pub in pubs.values():
@@ -166,6 +171,7 @@ class SimNode(Node):
         cid = self.world.camera_ids[c]
         try:
             self.world.command(c, convert.command_from_msg(msg))
+            self.last_cmd_time[c] = self.world.time
         except CommandError as exc:
             self.rejected += 1
             self.get_logger().error(f'{cid}/ptz/cmd rejected, head unchanged: {exc}')
@@ -173,7 +179,21 @@ class SimNode(Node):
     def _on_timer(self) -> None:
         if self.lockstep:
             return
+        self._deadman()
         self._tick()
+
+    def _deadman(self) -> None:
+        """Stop a velocity move whose commander went quiet, exactly as the drivers do; only in
+        real-time mode, since in lock-step nobody can re-send between the ticks of one call."""
+        timeout = self.cfg.command_timeout
+        if timeout <= 0:
+            return
+        for c in range(self.world.num_cameras):
+            jogging = bool((self.world.head.mode[c] == AXIS_VELOCITY).any())
+            if jogging and self.world.time - self.last_cmd_time[c] >= timeout:
+                self.world.command(c, HeadCommand.stop())
+                self.get_logger().warning(
+                    f'{self.world.camera_ids[c]}: deadman, no ptz/cmd for {timeout:g} s while moving; stopped')
 
     def _tick(self) -> None:
         self.world.advance(self.dt)
@@ -232,6 +252,7 @@ class SimNode(Node):
 
     def _on_reset(self, req, resp):
         self.world.reset(int(req.seed))
+        self.last_cmd_time = [0.0] * self.world.num_cameras
         self.ticks = 0
         self._publish()
         resp.success, resp.message = True, f'reset {self.world.scenario.name} with seed {req.seed}'
