@@ -103,6 +103,13 @@ def test_bad_parameters_fail_clearly(launch):
                   params={'detector_backend': 'onnx', 'onnx_weights': '/nonexistent.onnx'})
     assert proc.popen.wait(timeout=30) == 2
     assert 'does not exist' in proc.log() and 'Traceback' not in proc.log()
+    proc = launch('ptz_lea_node', 'lea_node', namespace='/cam2', params={'max_steps': 'many'})
+    assert proc.popen.wait(timeout=30) == 2
+    assert 'parameter max_steps: expected int' in proc.log() and 'Traceback' not in proc.log()
+    proc = launch('ptz_lea_node', 'lea_node', namespace='/cam3',
+                  params={'durations': [0.5, 0.2], 'policy': 'rule'})
+    assert proc.popen.wait(timeout=30) == 2
+    assert 'strictly increasing' in proc.log() and 'Traceback' not in proc.log()
 
 
 @pytest.mark.slow

@@ -30,6 +30,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rcl_interfaces.msg import ParameterDescriptor
 from ptz_interfaces.msg import AssignmentArray, DetectionArray, LeaStatus, PtzCommand, PtzState
 from sensor_msgs.msg import Image
 
@@ -79,12 +80,42 @@ class LeaNodeConfig:
     rule_zoom_time: float = 3.5        # s, zoom_min -> zoom_max (rule policy's head model)
 
 
+def _coerce(name: str, value, default):
+    """The parameter value in the default's type; ints are fine where floats are expected."""
+    if isinstance(default, bool):
+        ok = isinstance(value, bool)
+    elif isinstance(default, float):
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        value = float(value) if ok else value
+    elif isinstance(default, int):
+        ok = isinstance(value, int) and not isinstance(value, bool)
+    elif isinstance(default, str):
+        ok = isinstance(value, str)
+    else:  # lists of numbers
+        try:
+            items = list(value)
+        except TypeError:
+            items = None
+        ok = items is not None and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                       for v in items)
+        if ok:
+            kind = type(default[0]) if default else float
+            ok = kind is float or all(isinstance(v, int) for v in items)
+            value = [kind(v) for v in items]
+    if not ok:
+        raise ValueError(f'parameter {name}: expected {type(default).__name__} like {default!r}, '
+                         f'got {value!r}')
+    return value
+
+
 def declare_config(node: Node) -> LeaNodeConfig:
     """Declare every LeaNodeConfig field as a parameter (config/lea_node.yaml documents them)."""
     values = {}
     for f in fields(LeaNodeConfig):
         default = f.default_factory() if f.default is MISSING else f.default
-        values[f.name] = node.declare_parameter(f.name, default).value
+        value = node.declare_parameter(
+            f.name, default, ParameterDescriptor(dynamic_typing=True)).value
+        values[f.name] = _coerce(f.name, value, default)
     cfg = LeaNodeConfig(**values)
     problems = []
     if cfg.detector_backend not in BACKENDS:
@@ -270,9 +301,15 @@ class LeaNode(Node):
         self._standalone(dets, stamp)
         if not self._ready(stamp):
             return
+        before = self.lea.state
         cmd, status = self.lea.step(dets, self.head)
         if cmd is not None:
             self._send(cmd, stamp)
+        if status.state != before:
+            self.get_logger().info(
+                f'target {status.target_id}: {before.name} -> {status.state.name} after '
+                f'{status.steps} steps, confidence {status.confidence:.3f} '
+                f'(start {status.start_confidence:.3f}): {status.message}')
         self.publish_status()
 
     def _apply_assignment(self, dets) -> None:
@@ -313,8 +350,11 @@ class LeaNode(Node):
         if state in TERMINAL:
             if self.terminal_since is None:
                 self.terminal_since = now
-                q = self.lea.query
-                if q is not None:
+                # Remembered as first seen from the home view, which is where it is seen again.
+                spec, q = self.lea.spec, self.lea.query
+                if spec is not None and spec.has_bearing:
+                    self.standalone.remember(spec.bearing, spec.elevation, spec.feature)
+                elif q is not None:
                     self.standalone.remember(q.bearing, q.elevation, q.feature)
             if now - self.terminal_since >= cfg.standalone_hold and self._ready(stamp):
                 self.lea.assign(None, dets, self.head)

@@ -23,7 +23,7 @@ class StandaloneConfig:
     hold: float = 2.0               # s an enhanced (or abandoned) view is kept before moving on
     done_confidence: float = 0.9
     same_angle: float = 0.02        # rad: a detection this close to a handled target is that one
-    same_appearance: float = 0.9    # cosine above which features say "same target"
+    same_appearance: float = 0.8    # cosine above which features say "same target"
     max_remembered: int = 256
 
     def validate(self) -> None:
