@@ -66,6 +66,15 @@ def test_assigned_enhancement_completes_done(ros, launch, policy):
     assert done.start_confidence < 0.9 and done.steps >= 1
     assert 'confidence' in done.message
     assert any(c.mode == PtzCommand.MODE_VELOCITY and c.duration > 0 for c in cmds)
+    # Moves longer than the receivers' 0.5 s deadman are kept alive by re-sends with the
+    # remaining duration (PtzCommand.msg): the same rates, shorter and shorter.
+    vel = [c for c in cmds if c.mode == PtzCommand.MODE_VELOCITY]
+    resends = [(a, b) for a, b in zip(vel, vel[1:])
+               if (a.pan_rate, a.tilt_rate, a.zoom_rate) == (b.pan_rate, b.tilt_rate, b.zoom_rate)
+               and any((a.pan_rate, a.tilt_rate, a.zoom_rate)) and b.duration < a.duration]
+    if any(c.duration > 0.5 and any((c.pan_rate, c.tilt_rate, c.zoom_rate)) for c in vel):
+        assert resends, [(c.pan_rate, c.zoom_rate, c.duration) for c in vel]
+    assert 'deadman' not in sim.log()
     # Published detections carry appearance features and world rays.
     assert ros.spin_until(lambda: any(d.detections for d in dets), 5.0)
     d = next(d for d in dets if d.detections).detections[0]

@@ -34,6 +34,8 @@
 
     # --- timing -------------------------------------------------------------------------
     settle_time: 0.2           # s after a velocity command ends before the next decision
+    keepalive_period: 0.15     # s between re-sends of a running velocity move with its remaining
+                               # duration (receivers stop a move after 0.5 s without commands); 0 = off
     slew_timeout: 45.0         # s an absolute move may take before the LEA decides anyway
     sync_timeout: 0.3          # s to wait for the image that goes with a sim detection frame
     status_rate: 2.0           # Hz of lea/status heartbeats (also published on every decision)

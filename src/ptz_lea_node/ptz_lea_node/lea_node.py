@@ -20,6 +20,7 @@ it enhances the lowest-confidence target in view by itself (``standalone``).
 from __future__ import annotations
 
 import collections
+import dataclasses
 import math
 import time
 from dataclasses import MISSING, dataclass, field, fields
@@ -71,6 +72,8 @@ class LeaNodeConfig:
     min_appearance: float = 0.35       # comparator: cosine to the assigned feature below this rejects
     feature_dim: int = 128             # appearance feature length (0 = native)
     settle_time: float = 0.2           # s after a velocity command's end before deciding again
+    keepalive_period: float = 0.15     # s between re-sends of a running velocity move (the
+                                       # receivers' deadman stops it after 0.5 s of silence); 0 = off
     slew_timeout: float = 45.0         # s an absolute move may take
     sync_timeout: float = 0.3          # s to wait for the image of a sim detection frame
     standalone: bool = True            # enhance by itself when no GPA is heard
@@ -124,7 +127,7 @@ def declare_config(node: Node) -> LeaNodeConfig:
         problems.append(f'policy {cfg.policy!r} is not one of {POLICIES}')
     if len(cfg.onnx_input_size) != 2:
         problems.append(f'onnx_input_size must be [height, width], got {list(cfg.onnx_input_size)}')
-    for name in ('settle_time', 'sync_timeout', 'standalone_hold'):
+    for name in ('settle_time', 'sync_timeout', 'standalone_hold', 'keepalive_period'):
         if getattr(cfg, name) < 0:
             problems.append(f'{name} must be >= 0, got {getattr(cfg, name)}')
     for name in ('slew_timeout', 'standalone_timeout', 'status_rate'):
@@ -170,6 +173,7 @@ class LeaNode(Node):
         self.last_image_processed = -math.inf
         self.last_dets = []
         self.wait = None                  # what the previous command waits for
+        self.keepalive = None             # (velocity request, monotonic send time, last re-send)
         self.assignment = None            # (TaskSpec | None, decision_step) not yet applied
         self.current_step = None          # decision_step of the task being run
         self.last_assignment_time = None  # monotonic
@@ -261,6 +265,7 @@ class LeaNode(Node):
         return None if best is None else best[1]
 
     def on_tick(self) -> None:
+        self._keep_alive()
         frame = None
         try:
             if self.cfg.detector_backend == 'sim':
@@ -370,16 +375,41 @@ class LeaNode(Node):
                                        f'{det.confidence:.2f} -> {st.state.name}')
 
     # ---- commands ----------------------------------------------------------------------
-    def _send(self, req: HeadRequest, frame_stamp: float) -> None:
+    def _publish_cmd(self, req: HeadRequest) -> None:
         msg = mc.request_to_msg(req)
         msg.header.stamp = self.get_clock().now().to_msg()
         self.pub_cmd.publish(msg)
+
+    def _send(self, req: HeadRequest, frame_stamp: float) -> None:
+        self._publish_cmd(req)
+        self.keepalive = None
         if req.mode == MODE_VELOCITY:
             self.wait = ('velocity', frame_stamp + req.duration + self.cfg.settle_time)
+            moving = any((req.pan_rate, req.tilt_rate, req.zoom_rate))
+            if moving and self.cfg.keepalive_period > 0:
+                now = time.monotonic()
+                self.keepalive = (req, now, now)
         else:
             self.wait = ('absolute', frame_stamp)
 
+    def _keep_alive(self) -> None:
+        """Re-send a running velocity move with its remaining duration (PtzCommand's deadman
+        convention), so that a move longer than the receivers' command_timeout is not cut."""
+        if self.keepalive is None:
+            return
+        req, sent, last = self.keepalive
+        now = time.monotonic()
+        if now - last < self.cfg.keepalive_period:
+            return
+        remaining = req.duration - (now - sent)
+        if remaining < 0.05:
+            self.keepalive = None
+            return
+        self._publish_cmd(dataclasses.replace(req, duration=remaining))
+        self.keepalive = (req, sent, now)
+
     def _stop(self) -> None:
+        self.keepalive = None
         self.pub_cmd.publish(PtzCommand(mode=PtzCommand.MODE_STOP))
         self.wait = None
 
