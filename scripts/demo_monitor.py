@@ -55,9 +55,11 @@ def main() -> int:
                                          qos_profile_sensor_data)
 
     def on_status(msg: LeaStatus):
+        prev = state['status'].get(msg.camera_id)
         state['status'][msg.camera_id] = msg
-        if msg.state == LeaStatus.STATE_DONE:
-            state['done'].setdefault(msg.camera_id, set()).add(msg.global_target_id)
+        # Heartbeats repeat a state: count entries into DONE, not messages.
+        if msg.state == LeaStatus.STATE_DONE and (prev is None or prev.state != LeaStatus.STATE_DONE):
+            state['done'][msg.camera_id] = state['done'].get(msg.camera_id, 0) + 1
 
     node.create_subscription(SimTruth, '/sim/truth', on_truth, 10)
     try:
@@ -89,7 +91,7 @@ def main() -> int:
             'num_enhanced': m.num_enhanced if m else None,
             'targets': [{'id': t.id, 'class': t.class_name, 'best_confidence': round(float(t.best_confidence), 3),
                          'enhanced': bool(t.enhanced)} for t in state['truth'].targets],
-            'lea_done': {c: sorted(v) for c, v in state['done'].items()},
+            'lea_tasks_done': dict(sorted(state['done'].items())),
         }
         for cam, img in state['images'].items():
             cv2.imwrite(str(args.out / f'{cam}.png'), image_to_bgr(img))
