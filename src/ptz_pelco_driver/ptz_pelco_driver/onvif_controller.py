@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass, field
 
 from . import ptz_types as pt
+from .head_controller import HeadController, Motion
 from .head_model import Limits, Mount, Optics
 from .onvif_calibration import OnvifCalibration
 
@@ -62,43 +63,10 @@ class Result:
     notes: list = field(default_factory=list)
 
 
-@dataclass
-class _Motion:
-    pan_rate: float = 0.0
-    tilt_rate: float = 0.0
-    zoom_fraction: float = 0.0
-    deadline: float = 0.0
-    last_command: float = 0.0
-    last_sent: float = 0.0
-
-    @property
-    def any(self) -> bool:
-        return bool(self.pan_rate or self.tilt_rate or self.zoom_fraction)
-
-
-class OnvifController:
+class OnvifController(HeadController):
     def __init__(self, camera_id: str, cfg: OnvifControllerConfig, calibration: OnvifCalibration,
                  limits: Limits, optics: Optics, mount: Mount):
-        self.camera_id = camera_id
-        self.cfg = cfg
-        self.cal = calibration
-        self.optics = optics
-        self.mount = mount
-        zlo, zhi = calibration.zoom_range
-        zoom_min, zoom_max = max(limits.zoom_min, zlo), min(limits.zoom_max, zhi)
-        if not zoom_min < zoom_max:
-            raise ValueError(f'zoom limits {limits.zoom_min}..{limits.zoom_max} do not overlap '
-                             f'the calibrated zoom range {zlo}..{zhi}')
-        self.limits = Limits(limits.pan_min, limits.pan_max, limits.tilt_min, limits.tilt_max,
-                             zoom_min, zoom_max, min(limits.max_pan_rate, calibration.max_pan_rate),
-                             min(limits.max_tilt_rate, calibration.max_tilt_rate))
-        self.readings: dict[str, tuple[float, float]] = {}   # kind -> (value, stamp)
-        self._rates = {'pan': 0.0, 'tilt': 0.0, 'zoom': 0.0}
-        self._device_moving: bool | None = None
-        self._motion: _Motion | None = None
-        self._targets: dict[str, float] = {}
-        self._targets_since = 0.0
-        self.last_event = ''
+        super().__init__(camera_id, cfg, calibration, limits, optics, mount)
         self.status_note = ''          # e.g. "GetStatus not implemented", shown while STALE
 
     # ---- readings ----------------------------------------------------------------------------
@@ -107,23 +75,15 @@ class OnvifController:
                                 ('zoom', z, self.cal.zoom_from_norm)):
             if raw is None or not math.isfinite(raw):
                 continue
-            value = conv(raw)
-            prev = self.readings.get(kind)
-            if prev is not None and now - prev[1] > 0.02:
-                self._rates[kind] = (value - prev[0]) / (now - prev[1])
-            self.readings[kind] = (value, now)
-            target = self._targets.get(kind)
-            if target is not None:
-                tol = self.cfg.settle_tolerance if kind != 'zoom' else 0.05
-                stalled = prev is not None and abs(value - prev[0]) < 1e-9 and now - self._targets_since > 1.0
-                if abs(value - target) <= tol or stalled:
-                    del self._targets[kind]
+            self._record(kind, conv(raw), now)
         self._device_moving = moving
         self.status_note = ''
 
-    def _fresh(self, kind: str, now: float):
-        r = self.readings.get(kind)
-        return r if r is not None and now - r[1] <= self.cfg.stale_timeout else None
+    def _stale_message(self, missing: list[str]) -> str:
+        return self.status_note or super()._stale_message(missing)
+
+    def _note(self) -> str:
+        return f' ({self.status_note})' if self.status_note else ''
 
     # ---- commands ------------------------------------------------------------------------------
     def command(self, cmd: pt.HeadCommand, now: float) -> Result:
@@ -139,16 +99,16 @@ class OnvifController:
         name = {pt.MODE_PRESET_GOTO: 'goto_preset', pt.MODE_PRESET_SET: 'set_preset',
                 pt.MODE_PRESET_CLEAR: 'clear_preset'}[cmd.mode]
         if name == 'goto_preset':
-            self._motion = None
-            self._targets.clear()
+            self._forget_motion()
         return Result(ops=[Op(name, {'n': cmd.preset})])
 
-    def _stop(self) -> Op:
-        self._motion = None
-        self._targets.clear()
+    def _stop_out(self) -> Op:
         return Op('stop')
 
-    def _continuous(self, m: _Motion, now: float) -> Op:
+    def _motion_out(self, m: Motion, now: float) -> Op:
+        return self._continuous(m, now)
+
+    def _continuous(self, m: Motion, now: float) -> Op:
         m.last_sent = now
         timeout = max(0.05, min(m.deadline - now, self.cfg.device_timeout))
         return Op('continuous', {'vx': self.cal.pan_velocity(m.pan_rate),
@@ -156,19 +116,15 @@ class OnvifController:
                                  'vz': m.zoom_fraction, 'timeout': timeout})
 
     def _velocity(self, cmd: pt.HeadCommand, now: float) -> Result:
-        lim = self.limits
-        m = _Motion(pan_rate=min(max(cmd.pan_rate, -lim.max_pan_rate), lim.max_pan_rate),
-                    tilt_rate=min(max(cmd.tilt_rate, -lim.max_tilt_rate), lim.max_tilt_rate),
-                    zoom_fraction=min(max(cmd.zoom_rate, -1.0), 1.0),
-                    deadline=now + cmd.duration, last_command=now)
-        needed = [k for k, v in (('pan', m.pan_rate), ('tilt', m.tilt_rate), ('zoom', m.zoom_fraction)) if v]
-        missing = [k for k in needed if self._fresh(k, now) is None]
+        pan_rate, tilt_rate, zoom_fraction = self._clamped_rates(cmd)
+        m = Motion(pan_rate=pan_rate, tilt_rate=tilt_rate, zoom_fraction=zoom_fraction,
+                   deadline=now + cmd.duration, last_command=now)
+        missing = self._missing([k for k in ('pan', 'tilt', 'zoom') if m.active(k)], now)
         if missing:
             return Result(error=f'no fresh {"/".join(missing)} reading: velocity moves wait for '
-                          'GetStatus so that the limits can be enforced'
-                          + (f' ({self.status_note})' if self.status_note else ''))
+                          'GetStatus so that the limits can be enforced' + self._note())
         res = Result()
-        if abs(cmd.pan_rate) > lim.max_pan_rate or abs(cmd.tilt_rate) > lim.max_tilt_rate:
+        if self._rate_clamped(cmd):
             res.notes.append('rate clamped to the head maximum')
         blocked = self._guard(m, now)
         if blocked:
@@ -181,54 +137,29 @@ class OnvifController:
         res.ops.append(self._continuous(m, now))
         return res
 
-    def _guard(self, m: _Motion, now: float) -> list[str]:
-        lim = self.limits
-        blocked = []
-        for axis, lo, hi in (('pan', lim.pan_min, lim.pan_max), ('tilt', lim.tilt_min, lim.tilt_max)):
-            rate = getattr(m, f'{axis}_rate')
-            if not rate:
-                continue
-            r = self._fresh(axis, now)
-            if r is not None:
-                # moving at ``rate`` since the reading, whatever we asked in between
-                p = r[0] + rate * (max(0.0, now - r[1]) + self.cfg.limit_lookahead)
-            if r is None or (rate > 0 and p >= hi) or (rate < 0 and p <= lo):
-                setattr(m, f'{axis}_rate', 0.0)
-                blocked.append(axis)
-        if m.zoom_fraction:
-            r = self._fresh('zoom', now)
-            if r is not None:
-                norm = self.cal.zoom_to_norm(r[0]) + m.zoom_fraction / self.cal.zoom_traverse_s * (
-                    max(0.0, now - r[1]) + self.cfg.limit_lookahead)
-                z = self.cal.zoom_from_norm(min(max(norm, 0.0), 1.0))
-            if r is None or (m.zoom_fraction > 0 and z >= lim.zoom_max) or \
-                    (m.zoom_fraction < 0 and z <= lim.zoom_min):
-                m.zoom_fraction = 0.0
-                blocked.append('zoom')
-        return blocked
+    def _predict_zoom(self, m: Motion, r, now: float) -> float:
+        # In the generic zoom space, where the traverse time gives the speed.
+        norm = self.cal.zoom_to_norm(r.value) + m.zoom_fraction / self.cal.zoom_traverse_s * (
+            max(0.0, now - r.stamp) + self.cfg.limit_lookahead)
+        return self.cal.zoom_from_norm(min(max(norm, 0.0), 1.0))
 
     def _position(self, cmd: pt.HeadCommand, now: float) -> Result:
-        lim = self.limits
         res = Result()
         rel = cmd.mode == pt.MODE_RELATIVE
         fresh = {k: self._fresh(k, now) for k in ('pan', 'tilt', 'zoom')}
         if rel:
             if fresh['pan'] is None or fresh['tilt'] is None or (cmd.zoom and fresh['zoom'] is None):
                 # Without a reading the target cannot be clamped: a relative move could leave the limits.
-                return Result(error='no fresh GetStatus reading for a relative move'
-                              + (f' ({self.status_note})' if self.status_note else ''))
-            pan, tilt = fresh['pan'][0] + cmd.pan, fresh['tilt'][0] + cmd.tilt
-            zoom = fresh['zoom'][0] + cmd.zoom if cmd.zoom else 0.0
+                return Result(error='no fresh GetStatus reading for a relative move' + self._note())
+            pan, tilt = fresh['pan'].value + cmd.pan, fresh['tilt'].value + cmd.tilt
+            zoom = fresh['zoom'].value + cmd.zoom if cmd.zoom else 0.0
         else:
             pan, tilt, zoom = cmd.pan, cmd.tilt, cmd.zoom
-        targets = {'pan': lim.clamp_pan(pan), 'tilt': lim.clamp_tilt(tilt)}
-        if zoom:
-            targets['zoom'] = lim.clamp_zoom(zoom)
-        if targets['pan'] != pan or targets['tilt'] != tilt or ('zoom' in targets and targets['zoom'] != zoom):
+        targets, clamped = self._clamp_targets(pan, tilt, zoom)
+        if clamped:
             res.notes.append('target clamped to the configured limits')
         self._motion = None
-        self._targets = dict(targets)
-        self._targets_since = now
+        self._aim(targets, now)
         absolute = Op('absolute', {
             'x': self.cal.pan_to_x(targets['pan']), 'y': self.cal.tilt_to_y(targets['tilt']),
             'z': self.cal.zoom_to_norm(targets['zoom']) if 'zoom' in targets else None,
@@ -238,75 +169,8 @@ class OnvifController:
             return res
         # The translation that reaches the clamped target, in the generic translation space.
         res.ops.append(Op('relative', {
-            'dx': self.cal.pan_translation(targets['pan'] - fresh['pan'][0]),
-            'dy': self.cal.tilt_translation(targets['tilt'] - fresh['tilt'][0]),
-            'dz': (self.cal.zoom_to_norm(targets['zoom']) - self.cal.zoom_to_norm(fresh['zoom'][0]))
+            'dx': self.cal.pan_translation(targets['pan'] - fresh['pan'].value),
+            'dy': self.cal.tilt_translation(targets['tilt'] - fresh['tilt'].value),
+            'dz': (self.cal.zoom_to_norm(targets['zoom']) - self.cal.zoom_to_norm(fresh['zoom'].value))
             if 'zoom' in targets else None}, fallback=absolute))
         return res
-
-    # ---- periodic ------------------------------------------------------------------------------
-    def tick(self, now: float) -> list[Op]:
-        m = self._motion
-        if m is None:
-            return []
-        if now >= m.deadline:
-            self.last_event = 'velocity duration elapsed'
-            return [self._stop()]
-        if now - m.last_command >= self.cfg.command_timeout:
-            self.last_event = f'deadman: no command for {self.cfg.command_timeout:.2f} s while moving'
-            return [self._stop()]
-        blocked = self._guard(m, now)
-        if blocked:
-            self.last_event = f'{", ".join(blocked)} stopped at the configured limit'
-            if not m.any:
-                return [self._stop()]
-            return [self._continuous(m, now)]
-        if now - m.last_sent >= self.cfg.resend_interval:
-            return [self._continuous(m, now)]
-        return []
-
-    def on_link(self, connected: bool) -> list[Op]:
-        if connected:
-            self.last_event = 'link up: stop sent'
-            return [self._stop()]
-        self._motion = None
-        self._targets.clear()
-        return []
-
-    def shutdown(self) -> list[Op]:
-        return [self._stop()]
-
-    @property
-    def velocity_active(self) -> bool:
-        return self._motion is not None
-
-    # ---- state -----------------------------------------------------------------------------
-    def state(self, now: float, clock_offset: float, link_ok: bool, link_message: str) -> pt.HeadState:
-        lim = self.limits
-        r = self.readings
-        missing = [k for k in ('pan', 'tilt', 'zoom') if self._fresh(k, now) is None]
-        if not link_ok:
-            status, message = pt.STATUS_FAULT, link_message
-        elif missing:
-            status = pt.STATUS_STALE
-            message = self.status_note or f'no {"/".join(missing)} reading within {self.cfg.stale_timeout:.2f} s'
-        else:
-            status, message = pt.STATUS_OK, ''
-        m = self._motion
-        if m is not None:
-            rates = (m.pan_rate, m.tilt_rate, m.zoom_fraction)
-        else:
-            rates = tuple(self._rates[k] if self._fresh(k, now) else 0.0 for k in ('pan', 'tilt')) + (0.0,)
-        moving = (m is not None and m.any) or bool(self._targets) or bool(self._device_moving) or \
-            any(abs(self._rates[k]) > self.cfg.moving_rate for k in ('pan', 'tilt') if self._fresh(k, now))
-        zoom = r['zoom'][0] if 'zoom' in r else lim.zoom_min
-        stamps = [r[k][1] for k in ('pan', 'tilt') if k in r]
-        return pt.HeadState(
-            camera_id=self.camera_id, stamp=(max(stamps) if stamps else now) + clock_offset,
-            pan=r['pan'][0] if 'pan' in r else math.nan, tilt=r['tilt'][0] if 'tilt' in r else math.nan,
-            zoom=zoom, pan_rate=rates[0], tilt_rate=rates[1], zoom_rate=rates[2],
-            hfov=self.optics.hfov(zoom), vfov=self.optics.vfov(zoom), moving=moving,
-            pan_min=lim.pan_min, pan_max=lim.pan_max, tilt_min=lim.tilt_min, tilt_max=lim.tilt_max,
-            zoom_min=lim.zoom_min, zoom_max=lim.zoom_max, max_pan_rate=lim.max_pan_rate,
-            max_tilt_rate=lim.max_tilt_rate, mount_x=self.mount.x, mount_y=self.mount.y,
-            mount_z=self.mount.z, mount_yaw=self.mount.yaw, status=status, status_message=message)

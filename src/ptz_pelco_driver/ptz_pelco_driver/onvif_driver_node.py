@@ -7,14 +7,11 @@ config/onvif_driver_node.yaml."""
 from __future__ import annotations
 
 import math
-import sys
 import threading
 import time
 
-import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from ptz_interfaces.msg import PtzCommand, PtzState
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -23,8 +20,10 @@ from .onvif_calibration import OnvifCalibration
 from .onvif_client import OnvifClient
 from .onvif_controller import OnvifController, OnvifControllerConfig
 from .onvif_session import OnvifSession
+from .ros.driver_plumbing import (diagnostic_status, log_on_shutdown, namespace_camera_id,
+                                  publish_state, require_positive_rates, run)
 from .ros.head_params import MODEL_SPECS, build_model
-from .ros.messages import command_from_msg, joint_state_from_state, state_to_msg
+from .ros.messages import command_from_msg
 from .ros.params import ConfigError, Spec, declare_all
 
 D = math.radians
@@ -78,9 +77,7 @@ class OnvifDriverNode(Node):
         conn = declare_all(self, CONNECTION_SPECS)
         rates = declare_all(self, NODE_SPECS)
         v = declare_all(self, HEAD_SPECS)
-        for name in ('poll_rate', 'tick_rate'):
-            if not rates[name] > 0:
-                raise ConfigError(f'parameter {name}: must be > 0 Hz, got {rates[name]}')
+        require_positive_rates(rates, ('poll_rate', 'tick_rate'))
         if not conn['request_timeout'] > 0 or not 0 < conn['reconnect_min'] <= conn['reconnect_max']:
             raise ConfigError('parameters request_timeout > 0 and 0 < reconnect_min <= reconnect_max are required')
         if not 0 < conn['port'] < 65536:
@@ -92,7 +89,7 @@ class OnvifDriverNode(Node):
         for w in warnings:
             self.get_logger().warning(w)
         limits, optics, mount = build_model(v, 'parameter error: ')
-        camera_id = v['camera_id'] or self.get_namespace().strip('/').split('/')[-1] or 'cam0'
+        camera_id = v['camera_id'] or namespace_camera_id(self)
         try:
             self.controller = OnvifController(
                 camera_id, OnvifControllerConfig(**{k: v[k] for k in CONTROLLER_FIELDS}),
@@ -171,26 +168,19 @@ class OnvifDriverNode(Node):
         offset = self.get_clock().now().nanoseconds * 1e-9 - now
         with self._lock:
             state = self.controller.state(now, offset, self.session.connected, self.session.link_message)
-        self.state_pub.publish(state_to_msg(state, self.frame_id))
-        if math.isfinite(state.pan) and math.isfinite(state.tilt):
-            self.joint_pub.publish(joint_state_from_state(state, self.frame_id))
+        publish_state(state, self.frame_id, self.state_pub, self.joint_pub)
 
     def _diagnostics(self) -> None:
         with self._lock:
             st = self.controller.state(time.monotonic(), 0.0, self.session.connected, self.session.link_message)
-        s = DiagnosticStatus()
-        s.name = f'{self.get_name()}: {st.camera_id}'
-        s.hardware_id = f'onvif {self.endpoint}'
-        s.level = (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR)[st.status]
-        s.message = st.status_message or 'ok'
         client = self.session.client
         values = dict(self.session.counts)
         if client is not None:
             values.update(unsupported=','.join(sorted(client.unsupported)), spaces=client.use_spaces)
-        s.values = [KeyValue(key=k, value=str(val)) for k, val in sorted(values.items())]
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
-        arr.status.append(s)
+        arr.status.append(diagnostic_status(f'{self.get_name()}: {st.camera_id}',
+                                            f'onvif {self.endpoint}', st, values))
         self.diag_pub.publish(arr)
 
     def destroy_node(self):
@@ -200,29 +190,12 @@ class OnvifDriverNode(Node):
         sent = self.session.connected
         self.session.close(final_ops=finals, timeout=3.0)
         if sent:
-            text = 'Stop sent on shutdown'
-            if self.context.ok():
-                self.get_logger().info(text)
-            else:
-                print(f'[{self.get_name()}] {text}', file=sys.stderr)
+            log_on_shutdown(self, 'Stop sent on shutdown')
         super().destroy_node()
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = OnvifDriverNode()
-    except ConfigError as err:
-        print(f'onvif_driver_node: {err}', file=sys.stderr)
-        rclpy.try_shutdown()
-        sys.exit(2)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run(OnvifDriverNode, 'onvif_driver_node', args)
 
 
 if __name__ == '__main__':

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 from . import pelco_d as pd
 from . import ptz_types as pt
+from .head_controller import HeadController, Motion
 from .head_model import Limits, Mount, Optics
 from .pelco_calibration import PelcoCalibration
 
@@ -61,56 +62,44 @@ class CommandResult:
 
 
 @dataclass
-class _Reading:
-    value: float
-    stamp: float
-    wire: int
-
-
-@dataclass
-class _Motion:
+class _Motion(Motion):
     pan_code: int = 0
     tilt_code: int = 0
     turbo: bool = False
     zoom_dir: int = 0
-    pan_rate: float = 0.0      # achieved REP 103 rates
-    tilt_rate: float = 0.0
-    zoom_fraction: float = 0.0
     zoom_speed: int = pd.ZOOM_SPEED_MAX
-    deadline: float = 0.0
-    last_command: float = 0.0
-    last_sent: float = 0.0
 
     @property
     def any(self) -> bool:
         return bool(self.pan_code or self.tilt_code or self.zoom_dir or self.turbo)
 
+    @property
+    def zoom_direction(self) -> int:
+        return self.zoom_dir
 
-class PelcoController:
+    def active(self, axis: str):
+        return {'pan': self.pan_code or self.turbo, 'tilt': self.tilt_code, 'zoom': self.zoom_dir}[axis]
+
+    def halt(self, axis: str) -> None:
+        if axis == 'pan':
+            self.pan_code, self.turbo, self.pan_rate = 0, False, 0.0
+        elif axis == 'tilt':
+            self.tilt_code, self.tilt_rate = 0, 0.0
+        else:
+            self.zoom_dir, self.zoom_fraction = 0, 0.0
+
+    def signature(self):
+        return (self.pan_code, self.tilt_code, self.zoom_dir, self.turbo)
+
+
+class PelcoController(HeadController):
+    reading_name = 'reply'
+
     def __init__(self, camera_id: str, cfg: ControllerConfig, calibration: PelcoCalibration,
                  limits: Limits, optics: Optics, mount: Mount):
-        self.camera_id = camera_id
-        self.cfg = cfg
-        self.cal = calibration
-        self.optics = optics
-        self.mount = mount
-        zlo, zhi = calibration.zoom_range
-        zoom_min, zoom_max = max(limits.zoom_min, zlo), min(limits.zoom_max, zhi)
-        if not zoom_min < zoom_max:
-            raise ValueError(f'zoom limits {limits.zoom_min}..{limits.zoom_max} do not overlap '
-                             f'the calibrated zoom range {zlo}..{zhi}')
-        self.limits = Limits(limits.pan_min, limits.pan_max, limits.tilt_min, limits.tilt_max,
-                             zoom_min, zoom_max,
-                             min(limits.max_pan_rate, calibration.max_pan_rate),
-                             min(limits.max_tilt_rate, calibration.max_tilt_rate))
+        super().__init__(camera_id, cfg, calibration, limits, optics, mount)
         self.address = cfg.address
-        self.readings: dict[str, _Reading] = {}
-        self._rates: dict[str, float] = {'pan': 0.0, 'tilt': 0.0, 'zoom': 0.0}
-        self._motion: _Motion | None = None
-        self._targets: dict[str, float] = {}
-        self._targets_since = 0.0
         self._zoom_speed_sent: int | None = None
-        self.last_event = ''           # why the last automatic stop happened, for logs
 
     # ---- keys --------------------------------------------------------------------------
     @property
@@ -123,10 +112,12 @@ class PelcoController:
         cancels = tuple(k for k in self._motion_keys if k != key) if kind == 'motion' else ()
         return Outgoing(frame, key, cancels)
 
-    def _stop(self) -> Outgoing:
-        self._motion = None
-        self._targets.clear()
+    def _stop_out(self) -> Outgoing:
         return self._out(pd.stop(self.address), 'motion')
+
+    def _motion_out(self, m: _Motion, now: float) -> Outgoing:
+        m.last_sent = now
+        return self._out(self._move_frame(m), 'motion')
 
     # ---- readings ----------------------------------------------------------------------
     def on_reading(self, kind: str, wire: int, now: float) -> None:
@@ -138,21 +129,7 @@ class PelcoController:
             value = self.cal.zoom_from_raw(wire)
         else:
             raise ValueError(f'unknown reading kind {kind!r}')
-        prev = self.readings.get(kind)
-        if prev is not None and now - prev.stamp > 0.02:
-            self._rates[kind] = (value - prev.value) / (now - prev.stamp)
-        self.readings[kind] = _Reading(value, now, wire)
-        target = self._targets.get(kind)
-        if target is not None:
-            tol = self.cfg.settle_tolerance if kind != 'zoom' else 0.05
-            # Reached, or the head stopped short of it (its own stops are narrower than ours).
-            stalled = prev is not None and abs(value - prev.value) < 1e-9 and now - self._targets_since > 1.0
-            if abs(value - target) <= tol or stalled:
-                del self._targets[kind]
-
-    def _fresh(self, kind: str, now: float) -> _Reading | None:
-        r = self.readings.get(kind)
-        return r if r is not None and now - r.stamp <= self.cfg.stale_timeout else None
+        self._record(kind, value, now, wire)
 
     # ---- commands ----------------------------------------------------------------------
     def command(self, cmd: pt.HeadCommand, now: float) -> CommandResult:
@@ -181,17 +158,14 @@ class PelcoController:
         return CommandResult(frames=frames)
 
     def _velocity(self, cmd: pt.HeadCommand, now: float) -> CommandResult:
-        lim = self.limits
-        pan_rate = min(max(cmd.pan_rate, -lim.max_pan_rate), lim.max_pan_rate)
-        tilt_rate = min(max(cmd.tilt_rate, -lim.max_tilt_rate), lim.max_tilt_rate)
-        zoom_fraction = min(max(cmd.zoom_rate, -1.0), 1.0)
+        pan_rate, tilt_rate, zoom_fraction = self._clamped_rates(cmd)
         needed = [k for k, v in (('pan', pan_rate), ('tilt', tilt_rate), ('zoom', zoom_fraction)) if v]
-        missing = [k for k in needed if self._fresh(k, now) is None]
+        missing = self._missing(needed, now)
         if missing:
             return CommandResult(error=f'no fresh {"/".join(missing)} reading: velocity moves wait '
                                  'for position replies so that the limits can be enforced')
         result = CommandResult()
-        if abs(cmd.pan_rate) > lim.max_pan_rate or abs(cmd.tilt_rate) > lim.max_tilt_rate:
+        if self._rate_clamped(cmd):
             result.notes.append('rate clamped to the head maximum')
         prev = self._motion
         m = _Motion(deadline=now + cmd.duration, last_command=now)
@@ -223,47 +197,15 @@ class PelcoController:
     def _move_frame(self, m: _Motion) -> bytes:
         return pd.move(self.address, m.pan_code, m.tilt_code, m.zoom_dir, m.turbo)
 
-    def _predict(self, kind: str, rate: float, now: float) -> float | None:
-        """Where the axis may be ``limit_lookahead`` from now. The head is assumed to have moved
-        at ``rate`` ever since the reading, even if we asked only later: a stop just queued may
-        not have reached it, and one that did was late by the bus latency."""
-        r = self._fresh(kind, now)
-        if r is None:
-            return None
-        return r.value + rate * (max(0.0, now - r.stamp) + self.cfg.limit_lookahead)
-
-    def _guard(self, m: _Motion, now: float) -> list[str]:
-        """Zero the axes of ``m`` whose predicted travel reaches a limit; returns their names."""
-        lim = self.limits
-        blocked = []
-        if m.pan_code or m.turbo:
-            p = self._predict('pan', m.pan_rate, now)
-            if p is None or (m.pan_rate > 0 and p >= lim.pan_max) or (m.pan_rate < 0 and p <= lim.pan_min):
-                m.pan_code, m.turbo, m.pan_rate = 0, False, 0.0
-                blocked.append('pan')
-        if m.tilt_code:
-            p = self._predict('tilt', m.tilt_rate, now)
-            if p is None or (m.tilt_rate > 0 and p >= lim.tilt_max) or (m.tilt_rate < 0 and p <= lim.tilt_min):
-                m.tilt_code, m.tilt_rate = 0, 0.0
-                blocked.append('tilt')
-        if m.zoom_dir:
-            # In raw units, where the zoom traverse time gives the speed.
-            r = self._fresh('zoom', now)
-            if r is not None:
-                travel = self.cal.zoom_raw_rate(m.zoom_speed) * (
-                    max(0.0, now - r.stamp) + self.cfg.limit_lookahead)
-                z = self.cal.zoom_from_raw(r.wire + m.zoom_dir * travel)
-            if r is None or (m.zoom_dir > 0 and z >= lim.zoom_max) or (m.zoom_dir < 0 and z <= lim.zoom_min):
-                m.zoom_dir, m.zoom_fraction = 0, 0.0
-                blocked.append('zoom')
-        return blocked
+    def _predict_zoom(self, m: _Motion, r, now: float) -> float:
+        # In raw units, where the zoom traverse time gives the speed.
+        travel = self.cal.zoom_raw_rate(m.zoom_speed) * (max(0.0, now - r.stamp) + self.cfg.limit_lookahead)
+        return self.cal.zoom_from_raw(r.wire + m.zoom_dir * travel)
 
     def _position(self, cmd: pt.HeadCommand, now: float) -> CommandResult:
-        lim = self.limits
         result = CommandResult()
         if cmd.mode == pt.MODE_RELATIVE:
-            need = ['pan', 'tilt'] + (['zoom'] if cmd.zoom else [])
-            missing = [k for k in need if self._fresh(k, now) is None]
+            missing = self._missing(['pan', 'tilt'] + (['zoom'] if cmd.zoom else []), now)
             if missing:
                 return CommandResult(error=f'no fresh {"/".join(missing)} reading for a relative move')
             pan = self.readings['pan'].value + cmd.pan
@@ -271,17 +213,14 @@ class PelcoController:
             zoom = self.readings['zoom'].value + cmd.zoom if cmd.zoom else 0.0
         else:
             pan, tilt, zoom = cmd.pan, cmd.tilt, cmd.zoom
-        targets = {'pan': lim.clamp_pan(pan), 'tilt': lim.clamp_tilt(tilt)}
-        if zoom:
-            targets['zoom'] = lim.clamp_zoom(zoom)
-        if targets['pan'] != pan or targets['tilt'] != tilt or ('zoom' in targets and targets['zoom'] != zoom):
+        targets, clamped = self._clamp_targets(pan, tilt, zoom)
+        if clamped:
             result.notes.append('target clamped to the configured limits')
         if cmd.pan_rate or cmd.tilt_rate:
             result.notes.append('Pelco-D position frames carry no speed: rate caps are not applied')
         if self._motion is not None:
             result.frames.append(self._stop())
-        self._targets = dict(targets)
-        self._targets_since = now
+        self._aim(targets, now)
         a = self.address
         result.frames.append(Outgoing(pd.set_pan_position(a, self.cal.pan_to_wire(targets['pan'])),
                                       ('pan_pos', a), (('preset', a),)))
@@ -292,78 +231,8 @@ class PelcoController:
                                           ('zoom_pos', a)))
         return result
 
-    # ---- periodic ----------------------------------------------------------------------
-    def tick(self, now: float) -> list[Outgoing]:
-        m = self._motion
-        if m is None:
-            return []
-        if now >= m.deadline:
-            self.last_event = 'velocity duration elapsed'
-            return [self._stop()]
-        if now - m.last_command >= self.cfg.command_timeout:
-            self.last_event = f'deadman: no command for {self.cfg.command_timeout:.2f} s while moving'
-            return [self._stop()]
-        before = self._move_frame(m)
-        blocked = self._guard(m, now)
-        if blocked:
-            self.last_event = f'{", ".join(blocked)} stopped at the configured limit'
-            if not m.any:
-                return [self._stop()]
-        frame = self._move_frame(m)
-        if frame != before or now - m.last_sent >= self.cfg.resend_interval:
-            m.last_sent = now
-            return [self._out(frame, 'motion')]
-        return []
-
+    # ---- link --------------------------------------------------------------------------
     def on_link(self, connected: bool) -> list[Outgoing]:
-        """A link that comes back gets a stop; a link that goes drops all motion state."""
+        # the head may have been power-cycled or swapped while the link was down: resend the zoom speed
         self._zoom_speed_sent = None
-        if connected:
-            self.last_event = 'link up: stop sent'
-            return [self._stop()]
-        self._motion = None
-        self._targets.clear()
-        return []
-
-    def shutdown(self) -> list[Outgoing]:
-        return [self._stop()]
-
-    @property
-    def velocity_active(self) -> bool:
-        return self._motion is not None
-
-    # ---- state -------------------------------------------------------------------------
-    def state(self, now: float, clock_offset: float, link_ok: bool, link_message: str) -> pt.HeadState:
-        """HeadState from the newest readings; ``clock_offset`` turns monotonic reading times
-        into the node clock (node_now - monotonic_now)."""
-        lim = self.limits
-        r = self.readings
-        fresh = all(self._fresh(k, now) is not None for k in ('pan', 'tilt', 'zoom'))
-        if not link_ok:
-            status, message = pt.STATUS_FAULT, link_message
-        elif not fresh:
-            missing = [k for k in ('pan', 'tilt', 'zoom') if self._fresh(k, now) is None]
-            status = pt.STATUS_STALE
-            message = f'no {"/".join(missing)} reply within {self.cfg.stale_timeout:.2f} s'
-        else:
-            status, message = pt.STATUS_OK, ''
-        m = self._motion
-        if m is not None:
-            rates = (m.pan_rate, m.tilt_rate, m.zoom_fraction)
-        else:
-            rates = tuple(self._rates[k] if self._fresh(k, now) else 0.0 for k in ('pan', 'tilt')) + (0.0,)
-        moving = (m is not None and m.any) or bool(self._targets) or \
-            any(abs(self._rates[k]) > self.cfg.moving_rate for k in ('pan', 'tilt') if self._fresh(k, now))
-        zoom = r['zoom'].value if 'zoom' in r else lim.zoom_min
-        stamps = [r[k].stamp for k in ('pan', 'tilt') if k in r]
-        stamp = (max(stamps) if stamps else now) + clock_offset
-        return pt.HeadState(
-            camera_id=self.camera_id, stamp=stamp,
-            pan=r['pan'].value if 'pan' in r else math.nan,
-            tilt=r['tilt'].value if 'tilt' in r else math.nan,
-            zoom=zoom, pan_rate=rates[0], tilt_rate=rates[1], zoom_rate=rates[2],
-            hfov=self.optics.hfov(zoom), vfov=self.optics.vfov(zoom), moving=moving,
-            pan_min=lim.pan_min, pan_max=lim.pan_max, tilt_min=lim.tilt_min, tilt_max=lim.tilt_max,
-            zoom_min=lim.zoom_min, zoom_max=lim.zoom_max, max_pan_rate=lim.max_pan_rate,
-            max_tilt_rate=lim.max_tilt_rate, mount_x=self.mount.x, mount_y=self.mount.y,
-            mount_z=self.mount.z, mount_yaw=self.mount.yaw, status=status, status_message=message)
+        return super().on_link(connected)

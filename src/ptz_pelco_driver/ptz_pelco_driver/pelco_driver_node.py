@@ -9,23 +9,22 @@ config/pelco_driver_node.yaml."""
 from __future__ import annotations
 
 import math
-import sys
 import threading
 import time
 from dataclasses import dataclass
 
-import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from ptz_interfaces.msg import PtzCommand, PtzState
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
 from .pelco_calibration import PelcoCalibration
 from .pelco_controller import ControllerConfig, PelcoController
+from .ros.driver_plumbing import (diagnostic_status, log_on_shutdown, namespace_camera_id,
+                                  publish_state, require_positive_rates, run)
 from .ros.head_params import MODEL_SPECS, build_model
-from .ros.messages import command_from_msg, joint_state_from_state, state_to_msg
+from .ros.messages import command_from_msg
 from .ros.params import ConfigError, Spec, declare, declare_all
 from .serial_bus import BusConfig, PelcoBus
 
@@ -114,16 +113,13 @@ class PelcoDriverNode(Node):
             bus_cfg = BusConfig(**bus_v)
         except ValueError as err:
             raise ConfigError(str(err)) from None
-        for name in ('poll_rate', 'tick_rate'):
-            if not node_v[name] > 0:
-                raise ConfigError(f'parameter {name}: must be > 0 Hz, got {node_v[name]}')
+        require_positive_rates(node_v, ('poll_rate', 'tick_rate'))
         self.cfg = DriverConfig(bus=bus_cfg, **node_v)
         top = declare_all(self, HEAD_SPECS)
         heads_param = self.declare_parameter('heads', Parameter.Type.STRING_ARRAY).value
         self.heads: dict[int, Head] = {}
         if not heads_param:
-            ns_id = self.get_namespace().strip('/').split('/')[-1] or 'cam0'
-            self._add_head(ns_id, top, '', 'parameter error: ')
+            self._add_head(namespace_camera_id(self), top, '', 'parameter error: ')
         else:
             for cam in heads_param:
                 if not cam or '/' in cam or '.' in cam:
@@ -208,9 +204,7 @@ class PelcoDriverNode(Node):
             link_ok, link_msg = self.bus.connected, self.bus.link_message
             for address, head in self.heads.items():
                 state = head.controller.state(now_mono, offset, link_ok, link_msg)
-                head.state_pub.publish(state_to_msg(state, head.frame_id))
-                if math.isfinite(state.pan) and math.isfinite(state.tilt):
-                    head.joint_pub.publish(joint_state_from_state(state, head.frame_id))
+                publish_state(state, head.frame_id, head.state_pub, head.joint_pub)
         if not link_ok:
             return
         for address, head in self.heads.items():
@@ -225,13 +219,8 @@ class PelcoDriverNode(Node):
         now = time.monotonic()
         for address, head in self.heads.items():
             st = head.controller.state(now, 0.0, self.bus.connected, self.bus.link_message)
-            s = DiagnosticStatus()
-            s.name = f'{self.get_name()}: {head.controller.camera_id}'
-            s.hardware_id = f'pelco-d {self.cfg.bus.port} address {address}'
-            s.level = (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR)[st.status]
-            s.message = st.status_message or 'ok'
-            s.values = [KeyValue(key=k, value=str(v)) for k, v in sorted(stats.items())]
-            arr.status.append(s)
+            arr.status.append(diagnostic_status(f'{self.get_name()}: {head.controller.camera_id}',
+                                                f'pelco-d {self.cfg.bus.port} address {address}', st, stats))
         self.diag_pub.publish(arr)
 
     def destroy_node(self):
@@ -240,29 +229,12 @@ class PelcoDriverNode(Node):
             finals = [o.frame for head in self.heads.values() for o in head.controller.shutdown()]
         self.bus.close(final_frames=finals, timeout=1.0)
         if finals:
-            text = f'stop sent to {len(finals)} head(s) on shutdown'
-            if self.context.ok():
-                self.get_logger().info(text)
-            else:   # after Ctrl-C the context is gone and rosout with it
-                print(f'[{self.get_name()}] {text}', file=sys.stderr)
+            log_on_shutdown(self, f'stop sent to {len(finals)} head(s) on shutdown')
         super().destroy_node()
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = PelcoDriverNode()
-    except ConfigError as err:
-        print(f'pelco_driver_node: {err}', file=sys.stderr)
-        rclpy.try_shutdown()
-        sys.exit(2)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run(PelcoDriverNode, 'pelco_driver_node', args)
 
 
 if __name__ == '__main__':

@@ -1,0 +1,64 @@
+"""Node plumbing both driver nodes share, so that they publish, report and exit alike."""
+from __future__ import annotations
+
+import math
+import sys
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from rclpy.executors import ExternalShutdownException
+
+from .messages import joint_state_from_state, state_to_msg
+from .params import ConfigError
+
+
+def require_positive_rates(values: dict, names) -> None:
+    for name in names:
+        if not values[name] > 0:
+            raise ConfigError(f'parameter {name}: must be > 0 Hz, got {values[name]}')
+
+
+def namespace_camera_id(node) -> str:
+    return node.get_namespace().strip('/').split('/')[-1] or 'cam0'
+
+
+def publish_state(state, frame_id: str, state_pub, joint_pub) -> None:
+    state_pub.publish(state_to_msg(state, frame_id))
+    # JointState cannot say "unknown": it waits until both angles have been read
+    if math.isfinite(state.pan) and math.isfinite(state.tilt):
+        joint_pub.publish(joint_state_from_state(state, frame_id))
+
+
+def diagnostic_status(name: str, hardware_id: str, state, values: dict) -> DiagnosticStatus:
+    s = DiagnosticStatus()
+    s.name = name
+    s.hardware_id = hardware_id
+    s.level = (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR)[state.status]
+    s.message = state.status_message or 'ok'
+    s.values = [KeyValue(key=k, value=str(v)) for k, v in sorted(values.items())]
+    return s
+
+
+def log_on_shutdown(node, text: str) -> None:
+    if node.context.ok():
+        node.get_logger().info(text)
+    else:   # after Ctrl-C the context is gone and rosout with it
+        print(f'[{node.get_name()}] {text}', file=sys.stderr)
+
+
+def run(node_class, name: str, args=None) -> None:
+    """The jazzy main() idiom, with a ConfigError reported in one line and exit status 2."""
+    rclpy.init(args=args)
+    try:
+        node = node_class()
+    except ConfigError as err:
+        print(f'{name}: {err}', file=sys.stderr)
+        rclpy.try_shutdown()
+        sys.exit(2)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
