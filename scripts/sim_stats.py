@@ -19,7 +19,6 @@ from ptz_sim_node.world import World
 
 def stats(name: str, seed: int) -> dict:
     in_view_best, detected_best, per_scenario = [], [], []
-    max_reach = []
     for k, s in enumerate(suite(name, seed)):
         w = World(s, seed=seed * 100003 + k)
         v = w.view()

@@ -3,7 +3,6 @@ camera on 127.0.0.1 (faults, fallbacks, authentication, no password in logs), th
 and the session worker."""
 import logging
 import math
-import os
 import time
 
 import pytest

@@ -1,6 +1,5 @@
 """PelcoBus against the emulator on a real pseudo-terminal (emulator in a thread): pacing, order,
 several addresses, echo, noise, coalescing, unplug/replug."""
-import threading
 import time
 
 import pytest

@@ -1,6 +1,5 @@
 """Appearance features are deterministic, tell differently coloured/laid-out targets apart,
 survive changes of scale; the comparator finds the assigned target by appearance and position."""
-import math
 
 import cv2
 import numpy as np

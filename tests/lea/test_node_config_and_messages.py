@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from harness import INSTALL, ROOT
-from ptz_interfaces.msg import Assignment, PtzState
+from ptz_interfaces.msg import Assignment
 from sensor_msgs.msg import Image
 
 from ptz_lea_node import msg_convert as mc

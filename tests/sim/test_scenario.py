@@ -2,7 +2,6 @@
 import math
 
 import pytest
-import yaml
 
 from ptz_sim_node.scenario import (ScenarioError, dump_scenario, generate, load_scenario, resolve,
                                    scenario_to_dict, suite)

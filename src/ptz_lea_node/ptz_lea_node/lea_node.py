@@ -25,7 +25,6 @@ import math
 import time
 from dataclasses import MISSING, dataclass, field, fields
 
-import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.executors import ExternalShutdownException
@@ -38,7 +37,7 @@ from sensor_msgs.msg import Image
 from . import msg_convert as mc
 from .action import ActionConfig, ActionSpace
 from .comparator import ComparatorConfig
-from .detection import NO_ID, DetectorError
+from .detection import DetectorError
 from .detector import BACKENDS, DetectorConfig, Frame, make_detector
 from .executor import MODE_ABSOLUTE, MODE_VELOCITY, ExecutorConfig, HeadRequest, LocalExecutor
 from .features import FeatureConfig, FeatureExtractor

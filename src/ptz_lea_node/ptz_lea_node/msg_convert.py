@@ -14,7 +14,7 @@ from ptz_interfaces.msg import Assignment, Detection as DetectionMsg, DetectionA
 from ptz_interfaces.msg import PtzCommand, PtzState
 from sensor_msgs.msg import Image
 
-from .detection import NO_ID, Detection, DetectorError
+from .detection import Detection, DetectorError
 from .executor import HeadRequest, Status
 from .task import TaskSpec
 from .view_geometry import HeadView

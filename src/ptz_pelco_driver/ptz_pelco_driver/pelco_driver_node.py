@@ -25,7 +25,7 @@ from .ros.driver_plumbing import (diagnostic_status, log_on_shutdown, namespace_
                                   publish_state, require_positive_rates, run)
 from .ros.head_params import MODEL_SPECS, build_model
 from .ros.messages import command_from_msg
-from .ros.params import ConfigError, Spec, declare, declare_all
+from .ros.params import ConfigError, Spec, declare_all
 from .serial_bus import BusConfig, PelcoBus
 
 D = math.radians

@@ -29,7 +29,7 @@ HeadCommands), per-camera detections in ``info``.
 from __future__ import annotations
 
 import math
-from typing import Callable, Sequence
+from typing import Callable
 
 import gymnasium as gym
 import numpy as np
