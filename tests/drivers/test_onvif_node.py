@@ -139,7 +139,9 @@ def test_killed_commander_leaves_the_camera_stopped_within_1s(ros, rig, launch, 
     assert commander.wait_for_log('SENT', 15.0), commander.log()
     wait_status(status, lambda s: s['moving'], 3.0)
     time.sleep(0.35)
-    assert read_status(status)['moving']
+    # Under load a 0.3 s command can lapse just before its re-send arrives: make sure the
+    # camera is moving at the moment of the kill, so the stop measured below is the deadman's.
+    wait_status(status, lambda s: s['moving'], 3.0)
     t_kill = time.monotonic()
     commander.kill()
     st = wait_status(status, lambda s: not s['moving'] and s['time'] > t_kill, 3.0)

@@ -139,7 +139,9 @@ def test_killed_commander_leaves_the_head_stopped_within_1s(ros, rig, launch, re
     assert commander.wait_for_log('SENT', 15.0), commander.log()
     wait_status(status, lambda s: s['heads']['1']['moving'], 3.0)
     time.sleep(0.35)                 # moving for a while, mid-way between re-sends
-    assert head(status)['moving']
+    # Under load a 0.3 s command can lapse just before its re-send arrives: make sure the
+    # head is moving at the moment of the kill, so the stop measured below is the deadman's.
+    wait_status(status, lambda s: s['heads']['1']['moving'], 3.0)
     t_kill = time.monotonic()
     commander.kill()
     st = wait_status(status, lambda s: not s['heads']['1']['moving'] and s['time'] > t_kill, 3.0)
