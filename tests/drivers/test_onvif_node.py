@@ -108,7 +108,9 @@ def test_commands_move_the_camera_limits_hold_and_no_password_in_logs(ros, rig):
     state = ok_state(ros, timeout=15.0, predicate=lambda m: abs(m.pan - D(30)) < D(0.1)
                      and abs(m.tilt - D(-10)) < D(0.1) and abs(m.zoom - 8.0) < 0.05)
     assert state.hfov < D(60) / 7
-    st = read_status(status)
+    # The fake camera writes its status file on its own schedule, so the file may be a few ms
+    # behind the GetStatus answer that produced ptz/state: wait for it to show the arrival.
+    st = wait_status(status, lambda s: not s['moving'], 3.0)
     assert pan_deg(st) == pytest.approx(30.0, abs=0.01) and tilt_deg(st) == pytest.approx(-10.0, abs=0.01)
     # keep driving up and further left at full rate: the guard holds tilt at +20 and pan at +30
     worst = -math.inf
