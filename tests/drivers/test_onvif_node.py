@@ -2,7 +2,6 @@
 commands over topics move it, GetStatus comes back on ptz/state, limits hold, the camera's
 "not implemented" / "space not supported" faults are tolerated, a killed commander leaves it
 stopped within 1 s, and the password never reaches the logs."""
-import json
 import math
 import re
 import sys
@@ -13,6 +12,7 @@ import pytest
 from ptz_interfaces.msg import PtzCommand, PtzState
 
 import harness
+from drivers.emulator_status import read_status, wait_status
 
 pytestmark = pytest.mark.slow
 
@@ -21,23 +21,6 @@ PASSWORD = 'Onvif-Pa55-not-for-logs'
 TOOLS = Path(__file__).resolve().parent / 'tools'
 # default calibration: x = -1..1 is +180..-180 deg pan, y = -1..1 is -90..+90 deg tilt
 LIMITS = {'pan_min': D(-30.0), 'pan_max': D(30.0), 'tilt_min': D(-10.0), 'tilt_max': D(20.0)}
-
-
-def read_status(path):
-    try:
-        return json.loads(Path(path).read_text())
-    except (FileNotFoundError, json.JSONDecodeError):
-        return None
-
-
-def wait_status(path, pred, timeout):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        st = read_status(path)
-        if st is not None and pred(st):
-            return st
-        time.sleep(0.01)
-    raise AssertionError(f'camera status never matched; last: {read_status(path)}')
 
 
 def pan_deg(st):      # REP 103 pan of the fake camera's generic x

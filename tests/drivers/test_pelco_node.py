@@ -1,7 +1,6 @@
 """pelco_driver_node against the pelco_emulator executable on a pseudo-terminal: commands over
 topics move the emulated head, its position comes back on ptz/state, limits hold, a killed
 commander leaves the head stopped within 1 s, shutdown stops it, unplug gives FAULT."""
-import json
 import math
 import sys
 import time
@@ -12,6 +11,7 @@ from ptz_interfaces.msg import PtzCommand, PtzState
 from sensor_msgs.msg import JointState
 
 import harness
+from drivers.emulator_status import read_status, wait_status
 
 pytestmark = pytest.mark.slow
 
@@ -21,26 +21,9 @@ CONFIG = harness.INSTALL / 'ptz_pelco_driver' / 'share' / 'ptz_pelco_driver' / '
 LIMITS = dict(pan_min=D(-20.0), pan_max=D(20.0), tilt_min=D(-10.0), tilt_max=D(15.0))
 
 
-def read_status(path):
-    try:
-        return json.loads(Path(path).read_text())
-    except (FileNotFoundError, json.JSONDecodeError):
-        return None
-
-
 def head(path, address='1'):
     st = read_status(path)
     return None if st is None else st['heads'][address]
-
-
-def wait_status(path, pred, timeout):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        st = read_status(path)
-        if st is not None and pred(st):
-            return st
-        time.sleep(0.01)
-    raise AssertionError(f'emulator status never matched; last: {read_status(path)}')
 
 
 @pytest.fixture
