@@ -1,13 +1,15 @@
-"""The workspace layout holds: five packages built, every declared executable installed,
-package manifests in format 3, configs installed."""
+"""The workspace layout holds: six packages built, every declared executable installed,
+package manifests in format 3, configs installed; cores are ROS-free and every package reads
+top-down (no import circles)."""
 import ast
+import sys
 import xml.etree.ElementTree as ET
 
 import pytest
 
 from harness import INSTALL, ROOT
 
-PYTHON_PACKAGES = ['ptz_sim_node', 'ptz_lea_node', 'ptz_gpa_node', 'ptz_pelco_driver']
+PYTHON_PACKAGES = ['ptz_common', 'ptz_sim_node', 'ptz_lea_node', 'ptz_gpa_node', 'ptz_pelco_driver']
 
 
 def console_scripts(package: str) -> list[str]:
@@ -41,14 +43,91 @@ def test_configs_installed(package):
         assert (INSTALL / package / 'share' / package / 'config' / cfg.name).exists()
 
 
-@pytest.mark.parametrize('package', PYTHON_PACKAGES)
-def test_core_modules_do_not_import_rclpy(package):
-    """Cores stay ROS-free: only *_node.py files (and the package's ros/ helpers) import rclpy."""
-    for path in (ROOT / 'src' / package / package).rglob('*.py'):
+# Message packages: anything ROS generates or ships as interfaces.
+ROS_MODULES = ('rclpy', 'rosidl_runtime_py', 'rcl_interfaces', 'builtin_interfaces', 'ptz_interfaces')
+
+
+def imported_modules(path):
+    """Absolute module names imported anywhere in a file (relative imports resolved)."""
+    package_dir = ROOT / 'src' / path.relative_to(ROOT / 'src').parts[0]
+    owner = list(path.relative_to(package_dir).with_suffix('').parts[:-1])  # the containing package
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out += [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if not node.level:
+                out.append(node.module or '')
+                continue
+            base = owner[:len(owner) - (node.level - 1)]
+            mod = '.'.join(base + ([node.module] if node.module else []))
+            out.append(mod)
+            out += [f'{mod}.{a.name}' for a in node.names]   # `from . import x` may import a module
+    return out
+
+
+def is_ros_module(name: str) -> bool:
+    top = name.split('.')[0]
+    return top in ROS_MODULES or top.endswith('_msgs') or top.endswith('_srvs')
+
+
+def core_files(package):
+    """Every module except *_node.py files and the ros/ subpackage."""
+    for path in sorted((ROOT / 'src' / package / package).rglob('*.py')):
         if path.name.endswith('_node.py') or 'ros' in path.relative_to(ROOT / 'src' / package).parts[1:-1]:
             continue
-        tree = ast.parse(path.read_text())
-        for node in ast.walk(tree):
-            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
-                [node.module or ''] if isinstance(node, ast.ImportFrom) else []
-            assert not any(n.split('.')[0] == 'rclpy' for n in names), f'{path} imports rclpy'
+        yield path
+
+
+@pytest.mark.parametrize('package', PYTHON_PACKAGES)
+def test_core_modules_import_no_ros(package):
+    """Cores stay ROS-free: only *_node.py files and ros/ subpackages import rclpy or any
+    message package."""
+    for path in core_files(package):
+        bad = [n for n in imported_modules(path) if is_ros_module(n)]
+        assert not bad, f'{path.relative_to(ROOT)} imports {bad}'
+        ros_helpers = [n for n in imported_modules(path) if n.split('.')[1:2] == ['ros']]
+        assert not ros_helpers, f'{path.relative_to(ROOT)} imports the ROS converters {ros_helpers}'
+
+
+def test_common_core_imports_numpy_only():
+    allowed = set(sys.stdlib_module_names) | {'numpy', 'ptz_common'}
+    for path in core_files('ptz_common'):
+        bad = {n.split('.')[0] for n in imported_modules(path)} - allowed
+        assert not bad, f'{path.relative_to(ROOT)} imports {sorted(bad)}'
+
+
+@pytest.mark.parametrize('package', PYTHON_PACKAGES)
+def test_no_import_circles(package):
+    """Every package reads top-down: its module import graph (lazy imports included) has no cycle."""
+    pkg_dir = ROOT / 'src' / package / package
+    mods = {}
+    for path in pkg_dir.rglob('*.py'):
+        name = '.'.join(path.relative_to(pkg_dir.parent).with_suffix('').parts)
+        mods[name.removesuffix('.__init__')] = path
+    graph = {}
+    for name, path in mods.items():
+        deps = set()
+        for imp in imported_modules(path):
+            while imp and imp not in mods:
+                imp = imp.rpartition('.')[0]
+            if imp and imp != name and imp != package:
+                deps.add(imp)
+        graph[name] = deps
+    state, stack = {}, []
+
+    def visit(n):
+        state[n] = 1
+        stack.append(n)
+        for m in sorted(graph[n]):
+            if state.get(m) == 1:
+                cycle = stack[stack.index(m):] + [m]
+                pytest.fail(f'{package}: import circle ' + ' -> '.join(cycle))
+            if m not in state:
+                visit(m)
+        stack.pop()
+        state[n] = 2
+
+    for n in sorted(graph):
+        if n not in state:
+            visit(n)
