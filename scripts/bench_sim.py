@@ -25,7 +25,7 @@ import numpy as np
 from ptz_sim_node.batch import BatchSim
 from ptz_sim_node.env import SingleCameraEnv
 from ptz_sim_node.render import render
-from ptz_sim_node.scenario import generate
+from ptz_sim_node.suites import generate
 from ptz_sim_node.world import World
 
 

@@ -32,7 +32,8 @@ mkdir -p "$log_dir"
 # Camera ids of the scenario, from the simulator's own loader (a bad scenario fails here, clearly).
 cams="$(python - "$scenario" <<'PY'
 import sys
-from ptz_sim_node.scenario import ScenarioError, resolve
+from ptz_sim_node.catalog import resolve
+from ptz_sim_node.scenario import ScenarioError
 try:
     print(' '.join(c.id for c in resolve(sys.argv[1]).cameras))
 except (ScenarioError, OSError) as e:

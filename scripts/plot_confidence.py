@@ -19,7 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ptz_sim_node import confidence as cm  # noqa: E402
-from ptz_sim_node.head import HeadCommand  # noqa: E402
+from ptz_common.command import HeadCommand  # noqa: E402
 from ptz_sim_node.scenario import CameraSpec, Scenario, TargetSpec  # noqa: E402
 from ptz_sim_node.world import World  # noqa: E402
 

@@ -13,7 +13,7 @@ import json
 
 import numpy as np
 
-from ptz_sim_node.scenario import suite
+from ptz_sim_node.suites import suite
 from ptz_sim_node.world import World
 
 

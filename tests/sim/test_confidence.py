@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from ptz_sim_node import confidence as cm
-from ptz_sim_node.head import HeadCommand
-from ptz_sim_node.scenario import suite
+from ptz_common.command import HeadCommand
+from ptz_sim_node.suites import suite
 from ptz_sim_node.world import World
 from simtools import DEG, one_camera, person
 

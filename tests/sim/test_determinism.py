@@ -3,8 +3,8 @@ import numpy as np
 
 from ptz_sim_node.batch import BatchSim
 from ptz_sim_node.env import SingleCameraEnv
-from ptz_sim_node.head import HeadCommand
-from ptz_sim_node.scenario import generate
+from ptz_common.command import HeadCommand
+from ptz_sim_node.suites import generate
 from ptz_sim_node.world import World
 
 

@@ -6,8 +6,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from ptz_sim_node.env import OBS_INDEX, MultiCameraEnv, SingleCameraEnv
-from ptz_sim_node.head import HeadCommand
-from ptz_sim_node.scenario import generate
+from ptz_common.command import HeadCommand
+from ptz_sim_node.suites import generate
 from simtools import one_camera, person
 
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from ptz_sim_node.head import CommandError, HeadCommand
+from ptz_common.command import CommandError, HeadCommand
 from ptz_sim_node.world import World
 from simtools import DEG, one_camera, person
 

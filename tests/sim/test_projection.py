@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from ptz_sim_node.head import HeadCommand
+from ptz_common.command import HeadCommand
 from ptz_sim_node.world import World
 from simtools import DEG, one_camera, person
 
@@ -106,7 +106,9 @@ def test_image_size_scales_pixels():
 def test_behind_camera_is_not_in_view_until_the_head_turns():
     w = World(one_camera([person(0, -100.0, 0.0)]), seed=0)
     assert not w.view().in_view[0, 0] and w.detections(0) == []
-    w.command(0, HeadCommand.absolute(math.pi, 0.0))        # past the +175 deg limit: clamped
+    # Straight behind, past the limits: pi wraps to -pi (REP 103 wrap [-pi, pi), ptz_common.angles)
+    # and clamps to the -175 deg stop, 5 deg short of the target's bearing.
+    w.command(0, HeadCommand.absolute(math.pi, 0.0))
     w.advance(30.0)
-    assert w.head_state(0).pan == pytest.approx(175 * DEG)
+    assert w.head_state(0).pan == pytest.approx(-175 * DEG)
     assert w.view().in_view[0, 0]                           # 5 deg off axis, well inside the view

@@ -4,9 +4,10 @@ import math
 import numpy as np
 import pytest
 
-from ptz_sim_node.head import HeadCommand
+from ptz_common.command import HeadCommand
 from ptz_sim_node.render import render
-from ptz_sim_node.scenario import Appearance, generate
+from ptz_sim_node.scenario import Appearance
+from ptz_sim_node.suites import generate
 from ptz_sim_node.world import World
 from simtools import one_camera, person, tree
 

@@ -3,9 +3,9 @@ import math
 
 import pytest
 
-from ptz_sim_node.scenario import (ScenarioError, dump_scenario, generate, load_scenario, resolve,
-                                   scenario_to_dict, suite)
-from ptz_sim_node.suites import SIZES
+from ptz_sim_node.catalog import resolve
+from ptz_sim_node.scenario import ScenarioError, dump_scenario, load_scenario, scenario_to_dict
+from ptz_sim_node.suites import SIZES, generate, suite
 from harness import ROOT
 
 SCENARIO_DIR = ROOT / 'src' / 'ptz_sim_node' / 'scenarios'

@@ -1,8 +1,8 @@
 """Many worlds stepped at once in numpy arrays, for training and evaluation.
 
 ``BatchSim`` holds N worlds of C cameras and up to T targets (worlds with fewer targets are
-padded and masked) and runs the very same kinematics (:func:`head.advance`), view and
-confidence code (:func:`view.compute_view`) as :class:`world.World`, with no Python loop over
+padded and masked) and runs the very same kinematics (:func:`ptz_common.kinematics.advance`),
+view and confidence code (:func:`view.compute_view`) as :class:`world.World`, with no Python loop over
 worlds; ``tests/sim/test_batch.py`` checks that the two agree. Commands are arrays: velocity
 (rate fractions and durations per camera) or absolute targets. Frame noise is drawn when
 ``observe()`` is called, one block per call.
@@ -14,9 +14,12 @@ from typing import Sequence
 
 import numpy as np
 
+from ptz_common.angles import wrap_array
+from ptz_common.kinematics import (AXIS_GOTO, AXIS_IDLE, AXIS_VELOCITY, HeadArrays,
+                                   advance as advance_heads)
+
 from . import confidence as conf_model
-from .geometry import CameraArrays, TargetArrays, wrap_angle
-from .head import AXIS_GOTO, AXIS_IDLE, AXIS_VELOCITY, HeadArrays, advance as advance_heads
+from .geometry import CameraArrays, TargetArrays
 from .occlusion import OccluderArrays, occluded_fraction
 from .scenario import Scenario
 from .view import View, compute_view, move_targets, pair_geometry
@@ -96,8 +99,8 @@ class BatchSim:
 
     def command_absolute(self, pan, tilt, zoom) -> None:
         """Slew every head to (pan, tilt, zoom) (N, C) at full speed; pan is wrapped into
-        (-pi, pi] and everything clamped to the limits, as World does."""
-        target = np.stack(np.broadcast_arrays(wrap_angle(pan), np.asarray(tilt, float),
+        [-pi, pi) and everything clamped to the limits, as World does."""
+        target = np.stack(np.broadcast_arrays(wrap_array(pan), np.asarray(tilt, float),
                                               np.log(np.asarray(zoom, float))), -1)
         target = _clip(np.broadcast_to(target, (self.N, self.C, 3)), self.cam.lo, self.cam.hi)
         self.head.mode = np.full((self.N, self.C, 3), AXIS_GOTO, dtype=np.int8)

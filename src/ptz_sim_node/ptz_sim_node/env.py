@@ -35,10 +35,11 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ptz_common.command import HeadCommand
+
 from . import confidence as conf_model
-from .head import HeadCommand
-from .scenario import Scenario, generate
-from .suites import SIZES
+from .scenario import Scenario
+from .suites import SIZES, generate
 from .world import SimDetection, World
 
 OBS_FIELDS = ('visible', 'x_offset', 'y_offset', 'area_ratio', 'confidence', 'truncated', 'pan',

@@ -1,12 +1,12 @@
-"""Pinhole geometry of PTZ cameras on poles, vectorised over any leading batch dimensions.
+"""Sim-only geometry: camera and target arrays for the batched world model, the zoom -> FOV
+law evaluated over many heads, and the 3-D boxes of targets.
 
-World frame: x, y on the ground, z up (REP 103). A head looks along world yaw
-``mount_yaw + pan`` and elevation ``tilt``. The optical frame (camN_optical_frame) is x right,
-y down, z forward; pixels have the origin at the top-left corner, u right, v down, and a box's
-pixel centre ``(W/2, H/2)`` is the optical axis. Zoom is optical magnification: the focal length
-grows with zoom, and the horizontal FOV follows ``tan(hfov/2)`` interpolated in log space between
-``hfov_wide`` (zoom_min) and ``hfov_tele`` (zoom_max) - for the default optics that is exactly
-``tan(hfov_wide/2) / zoom``.
+The law itself is ``ptz_common.optics`` (ln tan(hfov/2) linear in ln zoom between a camera's
+wide and tele ends; ``tan(hfov_wide/2) / zoom`` for the default optics); ``CameraArrays`` holds
+its two coefficients per camera so the simulator evaluates it for all heads at once. The pinhole
+model (axes, projection of points, pixel rays) is ``ptz_common.camera_model``; ``view.py``
+projects target boxes with the same frame conventions (optical frame x right, y down, z
+forward; pixels from the top-left corner, ``(W/2, H/2)`` on the optical axis).
 
 Every function broadcasts: camera arrays carry shape (..., C), target arrays (..., T), and
 pairwise results (..., C, T), so the single world and the batched worlds share one code path.
@@ -18,6 +18,8 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+
+from ptz_common.optics import tan_half_hfov_loglinear
 
 from .scenario import CameraSpec, TargetSpec
 
@@ -43,9 +45,7 @@ class CameraArrays:
         f = lambda xs: np.asarray(xs, dtype=np.float64)
         lz0 = f([math.log(c.zoom_limits[0]) for c in cams])
         lz1 = f([math.log(c.zoom_limits[1]) for c in cams])
-        ltw = f([math.log(math.tan(c.hfov_wide / 2)) for c in cams])
-        ltt = f([math.log(math.tan(c.hfov_tele / 2)) for c in cams])
-        span = np.maximum(lz1 - lz0, 1e-9)
+        law = f([c.optics.loglinear() for c in cams]).reshape(-1, 2)
         return CameraArrays(
             position=f([(c.position[0], c.position[1], c.height) for c in cams]),
             mount_yaw=f([c.mount_yaw for c in cams]),
@@ -53,7 +53,7 @@ class CameraArrays:
             hi=np.stack([f([c.pan_limits[1] for c in cams]), f([c.tilt_limits[1] for c in cams]), lz1], -1),
             max_rate=np.stack([f([c.max_pan_rate for c in cams]), f([c.max_tilt_rate for c in cams]),
                                (lz1 - lz0) / f([c.zoom_time for c in cams])], -1),
-            log_tan_wide=ltw, log_tan_slope=(ltt - ltw) / span,
+            log_tan_wide=law[:, 0], log_tan_slope=law[:, 1],
             sensor_w=f([c.sensor_size[0] for c in cams]), sensor_h=f([c.sensor_size[1] for c in cams]))
 
     @staticmethod
@@ -82,35 +82,13 @@ class TargetArrays:
 
 def tan_half_hfov(cam: CameraArrays, log_zoom: np.ndarray) -> np.ndarray:
     """tan(hfov / 2) at the given ln zoom, shape (..., C)."""
-    return np.exp(cam.log_tan_wide + cam.log_tan_slope * (log_zoom - cam.lo[..., 2]))
-
-
-def fovs(cam: CameraArrays, log_zoom: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(hfov, vfov) in rad at the given ln zoom."""
-    th = tan_half_hfov(cam, log_zoom)
-    return 2 * np.arctan(th), 2 * np.arctan(th * cam.sensor_h / cam.sensor_w)
+    return tan_half_hfov_loglinear(cam.log_tan_wide, cam.log_tan_slope, log_zoom, cam.lo[..., 2])
 
 
 def focal_px(cam: CameraArrays, log_zoom: np.ndarray, image_w=None) -> np.ndarray:
     """Focal length in pixels of an image ``image_w`` wide (default: the sensor)."""
     w = cam.sensor_w if image_w is None else image_w
     return 0.5 * w / tan_half_hfov(cam, log_zoom)
-
-
-def basis(yaw: np.ndarray, tilt: np.ndarray) -> np.ndarray:
-    """Optical-frame axes in world coordinates, shape (..., 3, 3): rows right, down, forward."""
-    cy, sy, ct, st = np.cos(yaw), np.sin(yaw), np.cos(tilt), np.sin(tilt)
-    zero = np.zeros_like(cy)
-    right = np.stack([sy, -cy, zero], -1)
-    down = np.stack([st * cy, st * sy, -ct], -1)
-    fwd = np.stack([ct * cy, ct * sy, st], -1)
-    return np.stack([right, down, fwd], -2)
-
-
-def to_camera(points: np.ndarray, cam_pos: np.ndarray, axes: np.ndarray) -> np.ndarray:
-    """World points (..., P, 3) into every camera's optical frame: (..., C, P, 3)."""
-    rel = points[..., None, :, :] - cam_pos[..., :, None, :]
-    return np.einsum('...cpj,...cij->...cpi', rel, axes)
 
 
 def target_corners(xy: np.ndarray, heading: np.ndarray, size: np.ndarray) -> np.ndarray:
@@ -123,65 +101,3 @@ def target_corners(xy: np.ndarray, heading: np.ndarray, size: np.ndarray) -> np.
     x = xy[..., 0:1] + a * ch - b * sh
     y = xy[..., 1:2] + a * sh + b * ch
     return np.stack([x, y, z], -1)
-
-
-def project_boxes(corners: np.ndarray, cam_pos: np.ndarray, axes: np.ndarray, f_px: np.ndarray,
-                  width: np.ndarray, height: np.ndarray):
-    """Pixel bounding boxes of every target in every camera (sensor-sized image ``width`` x
-    ``height``). Returns (u0, u1, v0, v1, front, depth), each (..., C, T); ``front`` is False when
-    a corner lies behind the camera (the box is then meaningless), ``depth`` the forward distance
-    of the box centre."""
-    lead = corners.shape[:-3]
-    t = corners.shape[-3]
-    flat = corners.reshape(*lead, t * 8, 3)
-    # One matmul gives all three optical coordinates of all corners for all cameras.
-    c = axes.shape[-3]
-    m = axes.reshape(*axes.shape[:-3], c * 3, 3)
-    proj = flat @ np.swapaxes(m, -1, -2)                                    # (..., T*8, C*3)
-    off = np.einsum('...cij,...cj->...ci', axes, cam_pos).reshape(*axes.shape[:-3], c * 3)
-    proj = (proj - off[..., None, :]).reshape(*lead, t, 8, c, 3)
-    xc, yc, zc = proj[..., 0], proj[..., 1], proj[..., 2]                   # (..., T, 8, C)
-    front = np.all(zc > NEAR, axis=-2)                                      # (..., T, C)
-    zs = np.where(zc > NEAR, zc, NEAR)
-    fx = f_px[..., None, None, :]
-    u = 0.5 * width[..., None, None, :] + fx * xc / zs
-    v = 0.5 * height[..., None, None, :] + fx * yc / zs
-    sw = lambda a: np.swapaxes(a, -1, -2)
-    depth = zc.mean(axis=-2)
-    return (sw(u.min(-2)), sw(u.max(-2)), sw(v.min(-2)), sw(v.max(-2)), sw(front), sw(depth))
-
-
-def project_points(points: np.ndarray, cam_pos: np.ndarray, axes: np.ndarray, f_px, width, height,
-                   fy_px=None):
-    """World points (..., 3) -> pixel (u, v, in_front) in one camera's image. ``fy_px`` (default
-    ``f_px``) differs only for an image whose aspect ratio is not the sensor's."""
-    fy_px = f_px if fy_px is None else fy_px
-    rel = np.asarray(points, dtype=np.float64) - cam_pos
-    q = rel @ axes.T
-    z = q[..., 2]
-    front = z > 1e-6
-    zs = np.where(front, z, np.nan)
-    return 0.5 * width + f_px * q[..., 0] / zs, 0.5 * height + fy_px * q[..., 1] / zs, front
-
-
-def pixel_rays(u, v, cam_pos: np.ndarray, axes: np.ndarray, f_px, width, height, fy_px=None):
-    """Rays through pixels (u, v) of one camera: (bearing, elevation, ground_xyz, hits_ground).
-
-    bearing is world yaw (rad, counter-clockwise from +x), elevation positive up; the ground
-    point is where the ray meets z = 0 (NaN where the ray points at or above the horizon)."""
-    u, v = np.asarray(u, dtype=np.float64), np.asarray(v, dtype=np.float64)
-    xn = (u - 0.5 * width) / f_px
-    yn = (v - 0.5 * height) / (f_px if fy_px is None else fy_px)
-    d = axes[2] + xn[..., None] * axes[0] + yn[..., None] * axes[1]
-    bearing = np.arctan2(d[..., 1], d[..., 0])
-    elevation = np.arctan2(d[..., 2], np.hypot(d[..., 0], d[..., 1]))
-    hits = d[..., 2] < -1e-9
-    t = np.where(hits, -cam_pos[2] / np.where(hits, d[..., 2], -1.0), np.nan)
-    ground = cam_pos + t[..., None] * d
-    ground[..., 2] = np.where(hits, 0.0, np.nan)
-    return bearing, elevation, ground, hits
-
-
-def wrap_angle(a):
-    """Angle(s) wrapped into (-pi, pi]."""
-    return np.pi - np.mod(np.pi - np.asarray(a, dtype=np.float64), 2 * np.pi)

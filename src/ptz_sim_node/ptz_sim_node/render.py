@@ -248,8 +248,9 @@ def main(argv=None) -> None:
     scenario at reset, side by side, plus each camera zoomed on its best-seen target."""
     import argparse
 
-    from .head import HeadCommand
-    from .scenario import resolve
+    from ptz_common.command import HeadCommand
+
+    from .catalog import resolve
     ap = argparse.ArgumentParser(description=main.__doc__)
     ap.add_argument('--scenario', default='demo', help='shipped name, YAML path or suite:<name>:<seed>:<index>')
     ap.add_argument('--out', required=True)

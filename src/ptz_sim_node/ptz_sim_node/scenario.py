@@ -4,10 +4,13 @@ A scenario is a tree of frozen dataclasses that maps one-to-one onto its YAML fo
 ``load_scenario(dump_scenario(s)) == s``. Units follow REP 103 everywhere: metres, radians,
 rad/s, pan positive counter-clockwise seen from above, tilt positive up, zoom as the optical
 magnification factor. Validation names the offending field by its path
-(``targets[2].speed: must be >= 0``) so a broken file is fixed in one look.
+(``targets[2].speed: must be >= 0``) so a broken file is fixed in one look. Camera defaults
+are the paper's camera from ``ptz_common.defaults``; a CameraSpec gives its head limits, mount
+and optics as the ptz_common types every other package uses.
 
-The seeded suites (``base``, ``complex``, ``scale``) live in :mod:`ptz_sim_node.suites`;
-``generate`` and ``suite`` here forward to it.
+The package reads top-down: this module knows only scenarios, :mod:`ptz_sim_node.suites`
+draws the seeded suites from it, and :mod:`ptz_sim_node.catalog` resolves a name (shipped
+file, ``suite:...`` spec, path or YAML text) using both.
 """
 from __future__ import annotations
 
@@ -20,7 +23,11 @@ from typing import Any, Mapping
 
 import yaml
 
-DEG = math.pi / 180.0
+from ptz_common import defaults as D
+from ptz_common.head import HeadLimits, Mount
+from ptz_common.optics import Optics
+
+DEG = D.DEG
 TARGET_CLASSES = ('person', 'vehicle')
 OCCLUDER_KINDS = ('tree', 'rock', 'building')
 # Default footprint (length along heading, width) and height per class, metres.
@@ -34,29 +41,47 @@ class ScenarioError(ValueError):
 
 @dataclass(frozen=True)
 class CameraSpec:
-    """One PTZ head on a pole. Defaults are the paper's tables 6-7 hardware."""
+    """One PTZ head on a pole. Defaults are the paper's tables 6-7 camera (ptz_common.defaults)."""
     id: str                                  # namespace name, e.g. "cam0"
     position: tuple[float, float] = (0.0, 0.0)   # m, pole foot on the ground plane
-    height: float = 6.0                      # m, optical centre above ground
+    height: float = D.MOUNT_HEIGHT           # m, optical centre above ground
     mount_yaw: float = 0.0                   # rad, world yaw of pan = 0
     pan: float = 0.0                         # rad, initial pan (relative to mount_yaw)
     tilt: float = 0.0                        # rad, initial tilt
-    zoom: float = 1.0                        # initial magnification
-    pan_limits: tuple[float, float] = (-175 * DEG, 175 * DEG)   # rad
-    tilt_limits: tuple[float, float] = (-35 * DEG, 35 * DEG)    # rad
-    max_pan_rate: float = 10 * DEG           # rad/s
-    max_tilt_rate: float = 10 * DEG          # rad/s
-    zoom_limits: tuple[float, float] = (1.0, 30.0)  # magnification
-    zoom_time: float = 3.5                   # s, full traverse zoom_min -> zoom_max at zoom_rate 1
-    hfov_wide: float = 60 * DEG              # rad, horizontal FOV at zoom_min
-    hfov_tele: float = 0.0                   # rad, at zoom_max; 0 = optical (tan(hfov/2) / zoom_max)
-    sensor_size: tuple[int, int] = (1920, 1080)   # px (width, height) the detector sees
-    image_size: tuple[int, int] = (640, 360)      # px (width, height) of published images
+    zoom: float = D.ZOOM_LIMITS[0]           # initial magnification
+    pan_limits: tuple[float, float] = D.PAN_LIMITS     # rad
+    tilt_limits: tuple[float, float] = D.TILT_LIMITS   # rad
+    max_pan_rate: float = D.MAX_PAN_RATE     # rad/s
+    max_tilt_rate: float = D.MAX_TILT_RATE   # rad/s
+    zoom_limits: tuple[float, float] = D.ZOOM_LIMITS   # magnification
+    zoom_time: float = D.ZOOM_TIME           # s, full traverse zoom_min -> zoom_max at zoom_rate 1
+    hfov_wide: float = D.HFOV_WIDE           # rad, horizontal FOV at zoom_min
+    hfov_tele: float = 0.0                   # rad, at zoom_max; 0 = ideal optical zoom (tan(hfov/2) / zoom)
+    sensor_size: tuple[int, int] = D.SENSOR_SIZE   # px (width, height) the detector sees
+    image_size: tuple[int, int] = D.IMAGE_SIZE     # px (width, height) of published images
 
     def __post_init__(self):
         if self.hfov_tele == 0.0 and self.hfov_wide > 0 and self.zoom_limits[1] > 0:
-            object.__setattr__(self, 'hfov_tele', 2.0 * math.atan(
-                math.tan(self.hfov_wide / 2.0) * self.zoom_limits[0] / self.zoom_limits[1]))
+            object.__setattr__(self, 'hfov_tele', D.ideal_hfov_tele(self.hfov_wide, self.zoom_limits))
+
+    @property
+    def limits(self) -> HeadLimits:
+        """The head's limits as every driver and the LEA read them (PtzState)."""
+        return HeadLimits(pan_min=self.pan_limits[0], pan_max=self.pan_limits[1],
+                          tilt_min=self.tilt_limits[0], tilt_max=self.tilt_limits[1],
+                          zoom_min=self.zoom_limits[0], zoom_max=self.zoom_limits[1],
+                          max_pan_rate=self.max_pan_rate, max_tilt_rate=self.max_tilt_rate)
+
+    @property
+    def mount(self) -> Mount:
+        """Where the optical centre sits: the pole foot raised by ``height``."""
+        return Mount(x=self.position[0], y=self.position[1], z=self.height, yaw=self.mount_yaw)
+
+    @property
+    def optics(self) -> Optics:
+        """The lens as a two-point (wide, tele) table of the workspace's one zoom -> FOV law."""
+        return Optics(zoom_points=self.zoom_limits, hfov_points=(self.hfov_wide, self.hfov_tele),
+                      aspect_ratio=self.sensor_size[0] / self.sensor_size[1])
 
 
 @dataclass(frozen=True)
@@ -191,8 +216,10 @@ def _parse_camera(d, path) -> CameraSpec:
         sensor_size=_size(d, 'sensor_size', path, default.sensor_size),
         image_size=_size(d, 'image_size', path, default.image_size),
     )
-    if kw['hfov_tele'] > kw['hfov_wide']:
-        raise ScenarioError(f'{path}.hfov_tele: must be <= hfov_wide ({kw["hfov_wide"]:.4f} rad)')
+    # Strictly narrower: a lens whose FOV does not change with zoom has no zoom -> FOV law.
+    if kw['hfov_tele'] >= kw['hfov_wide']:
+        raise ScenarioError(f'{path}.hfov_tele: must be < hfov_wide ({kw["hfov_wide"]:.4f} rad), '
+                            'or 0 for an ideal optical zoom')
     kw['pan'] = _number(d, 'pan', path, 0.0, lo=kw['pan_limits'][0], hi=kw['pan_limits'][1])
     kw['tilt'] = _number(d, 'tilt', path, 0.0, lo=kw['tilt_limits'][0], hi=kw['tilt_limits'][1])
     kw['zoom'] = _number(d, 'zoom', path, kw['zoom_limits'][0], lo=kw['zoom_limits'][0], hi=kw['zoom_limits'][1])
@@ -375,62 +402,3 @@ def scenario_to_dict(s: Scenario) -> dict:
 def dump_scenario(s: Scenario) -> str:
     """YAML text that ``load_scenario`` reads back into an equal Scenario."""
     return yaml.safe_dump(scenario_to_dict(s), sort_keys=False, default_flow_style=None, width=100)
-
-
-# ----------------------------------------------------------------------------------------------
-# Seeded suites (implemented in suites.py)
-
-SUITES = ('base', 'complex', 'scale')
-
-
-def generate(suite: str, seed: int, index: int) -> Scenario:
-    """Scenario ``index`` of ``suite`` drawn with ``seed``; the same triple always gives the same
-    scenario, and another seed draws a fresh, unseen set of the same suite."""
-    from . import suites
-    return suites.generate(suite, seed, index)
-
-
-def suite(name: str, seed: int = 0) -> list[Scenario]:
-    """All scenarios of a suite: base (150), complex (100), scale (30)."""
-    from . import suites
-    return suites.suite(name, seed)
-
-
-def shipped_dir() -> Path:
-    """Directory of the shipped scenario files: share/ptz_sim_node/scenarios of the install space
-    this module runs from, else the source tree's scenarios/ (running from src/)."""
-    here = Path(__file__).resolve()
-    candidates = [here.parents[1] / 'scenarios']
-    if len(here.parents) > 4:
-        candidates.insert(0, here.parents[4] / 'share' / 'ptz_sim_node' / 'scenarios')
-    for d in candidates:
-        if d.is_dir():
-            return d
-    return candidates[-1]
-
-
-def shipped_names() -> list[str]:
-    return sorted(p.stem for p in shipped_dir().glob('*.yaml'))
-
-
-def resolve(spec: str) -> Scenario:
-    """A scenario from a shipped name (``demo``), ``suite:<name>:<seed>:<index>``, a YAML file
-    path or YAML text."""
-    if spec and '/' not in spec and '\n' not in spec and not spec.startswith('suite:'):
-        name = spec[:-5] if spec.endswith('.yaml') else spec
-        shipped = shipped_dir() / f'{name}.yaml'
-        if shipped.exists():
-            return load_scenario(shipped)
-        if not spec.endswith(('.yaml', '.yml')) and ':' not in spec:
-            raise ScenarioError(f'scenario: {spec!r} is not a shipped scenario ({", ".join(shipped_names())}), '
-                                'a .yaml path or suite:<name>:<seed>:<index>')
-    if spec.startswith('suite:'):
-        parts = spec.split(':')
-        if len(parts) != 4 or parts[1] not in SUITES:
-            raise ScenarioError(f'scenario: {spec!r} must be suite:<{"|".join(SUITES)}>:<seed>:<index>')
-        try:
-            s, i = int(parts[2]), int(parts[3])
-        except ValueError:
-            raise ScenarioError(f'scenario: {spec!r}: seed and index must be integers') from None
-        return generate(parts[1], s, i)
-    return load_scenario(spec)

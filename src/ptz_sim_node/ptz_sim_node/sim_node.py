@@ -18,16 +18,21 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rcl_interfaces.msg import ParameterDescriptor
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from ptz_interfaces.msg import DetectionArray, PtzCommand, PtzState, SimMetrics, SimTruth
 from ptz_interfaces.srv import LoadScenario, ResetSim, SetSimMode, StepSim
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
-from . import convert
-from .head import AXIS_VELOCITY, CommandError, HeadCommand
+from ptz_common.command import CommandError, HeadCommand
+from ptz_common.kinematics import AXIS_VELOCITY
+from ptz_common.ros.ptz import command_from_msg, joint_state_to_msg, state_to_msg
+
+from .catalog import resolve
 from .render import render
-from .scenario import Scenario, ScenarioError, load_scenario, resolve
+from .ros import convert
+from .scenario import Scenario, ScenarioError, load_scenario
 from .world import World
+
 
 class ConfigError(ValueError):
     """A sim_node parameter that cannot be used; the message names it."""
@@ -170,7 +175,7 @@ class SimNode(Node):
     def _on_cmd(self, c: int, msg: PtzCommand) -> None:
         cid = self.world.camera_ids[c]
         try:
-            self.world.command(c, convert.command_from_msg(msg))
+            self.world.command(c, command_from_msg(msg))
             self.last_cmd_time[c] = self.world.time
         except CommandError as exc:
             self.rejected += 1
@@ -206,26 +211,29 @@ class SimNode(Node):
         images = self.cfg.publish_images and self.ticks % self.cfg.image_every == 0
         for c, pubs in enumerate(self.cam_pubs):
             iw, ih = self._image_size(c)
-            pubs['state'].publish(convert.state_to_msg(w, c, stamp))
-            pubs['joints'].publish(convert.joint_state_to_msg(w, c, stamp))
+            cid = w.camera_ids[c]
+            head = w.head_state(c)
+            # Stamped with the node clock like every other topic (and like a driver's PtzState);
+            # head.stamp is simulated time.
+            state = state_to_msg(head)
+            state.header.stamp = stamp
+            pubs['state'].publish(state)
+            joints = joint_state_to_msg(head)
+            joints.header.stamp = stamp
+            pubs['joints'].publish(joints)
             pubs['info'].publish(convert.camera_info_to_msg(w, c, iw, ih, stamp))
-            pubs['dets'].publish(convert.detections_to_msg(w, c, w.detections(c), stamp, (iw, ih)))
+            pubs['dets'].publish(convert.detection_array(w, c, iw, ih, stamp, head))
             if images and pubs['image'].get_subscription_count() > 0:
                 pubs['image'].publish(convert.image_to_msg(render(w, c, iw, ih),
-                                                           f'{w.camera_ids[c]}_optical_frame', stamp))
+                                                           f'{cid}_optical_frame', stamp))
         self.truth_pub.publish(convert.truth_to_msg(w.truth(), stamp))
         self.metrics_pub.publish(convert.metrics_to_msg(w.metrics(), stamp))
 
     def _publish_diagnostics(self) -> None:
         w = self.world
-        sim = DiagnosticStatus(level=DiagnosticStatus.OK, name='sim_node: simulator', hardware_id='sim',
-                               message='lock-step' if self.lockstep else 'real-time',
-                               values=[KeyValue(key='scenario', value=w.scenario.name),
-                                       KeyValue(key='step', value=str(w.step_count)),
-                                       KeyValue(key='sim_time', value=f'{w.time:.3f}'),
-                                       KeyValue(key='rejected_commands', value=str(self.rejected))])
         arr = DiagnosticArray(header=convert.header(self.get_clock().now().to_msg(), ''),
-                              status=[sim] + [convert.camera_status(w, c) for c in range(w.num_cameras)])
+                              status=[convert.simulator_status(w, self.lockstep, self.rejected)]
+                              + [convert.camera_status(w.head_state(c)) for c in range(w.num_cameras)])
         self.diag_pub.publish(arr)
 
     def _on_load(self, req, resp):

@@ -60,9 +60,10 @@ def suite(name: str, seed: int = 0) -> list[Scenario]:
 
 def _cameras(rng, n: int) -> list[CameraSpec]:
     x0 = -SPACING * (n - 1) / 2
-    return [CameraSpec(id=f'cam{i}', position=(x0 + SPACING * i, 0.0), height=6.0,
+    # Height, zoom (wide) and the rest of the head: the paper's camera (CameraSpec defaults).
+    return [CameraSpec(id=f'cam{i}', position=(x0 + SPACING * i, 0.0),
                        mount_yaw=90 * DEG, pan=round(float(rng.uniform(-20, 20) * DEG), 6),
-                       tilt=round(float(rng.uniform(-4, -1) * DEG), 6), zoom=1.0)
+                       tilt=round(float(rng.uniform(-4, -1) * DEG), 6))
             for i in range(n)]
 
 

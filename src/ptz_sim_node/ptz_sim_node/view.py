@@ -7,9 +7,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ptz_common.kinematics import HeadArrays
+
 from . import confidence as conf_model
-from .geometry import NEAR, CameraArrays, TargetArrays, target_corners
-from .head import HeadArrays
+from .geometry import NEAR, CameraArrays, TargetArrays, tan_half_hfov, target_corners
 
 
 @dataclass
@@ -68,7 +69,7 @@ def compute_view(cam: CameraArrays, head: HeadArrays, tgt: TargetArrays, geo: Pa
     cy, sy, ct, st = np.cos(yaw), np.sin(yaw), np.cos(tilt), np.sin(tilt)
     size = geo.size
     W, H = size[..., 0, :], size[..., 1, :]
-    fpx = 0.5 * cam.sensor_w / np.exp(cam.log_tan_wide + cam.log_tan_slope * (pos[..., 2] - cam.lo[..., 2]))
+    fpx = 0.5 * cam.sensor_w / tan_half_hfov(cam, pos[..., 2])
     # Optical-frame axes as rows: right = (sy, -cy, 0), down = (st cy, st sy, -ct),
     # forward = (ct cy, ct sy, st); one matmul then projects every corner into every camera.
     lead, ncam = yaw.shape[:-1], yaw.shape[-1]

@@ -14,33 +14,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ptz_common.angles import bearing_to_point, wrap
+from ptz_common.camera_model import basis, pixel_rays, project_points
+from ptz_common.command import MODE_STOP, CommandError, HeadCommand
+from ptz_common.detection import Detection
+from ptz_common.head import STATUS_OK, HeadState
+from ptz_common.kinematics import (AXIS_IDLE, AXIS_VELOCITY, HeadArrays, advance as advance_heads,
+                                   apply_command)
+from ptz_common.optics import tan_half_hfov_loglinear
+
 from . import confidence as conf_model
-from .geometry import (CameraArrays, TargetArrays, basis, focal_px, pixel_rays,
-                       project_points)
-from .head import (AXIS_IDLE, AXIS_VELOCITY, CommandError, HeadArrays, HeadCommand,
-                   advance as advance_heads, apply_command)
+from .geometry import CameraArrays, TargetArrays, focal_px
 from .occlusion import OccluderArrays, occluded_fraction
 from .scenario import Scenario
 from .view import View, compute_view, move_targets, pair_geometry
 
-__all__ = ['World', 'HeadCommand', 'CommandError', 'HeadState', 'SimDetection', 'TruthTarget',
-           'Truth', 'Metrics']
+__all__ = ['World', 'SimDetection', 'TruthTarget', 'Truth', 'Metrics']
 
 MAX_SUBSTEP = 0.5   # s; target bounces are resolved at this granularity inside one advance()
-
-
-@dataclass(frozen=True)
-class HeadState:
-    """Measured state of one head (units as PtzState)."""
-    pan: float              # rad
-    tilt: float             # rad
-    zoom: float             # magnification
-    pan_rate: float         # rad/s, signed
-    tilt_rate: float        # rad/s
-    zoom_rate: float        # fraction of full zoom speed, + = tele
-    hfov: float             # rad
-    vfov: float             # rad
-    moving: bool
+STATUS_MESSAGE = 'simulated'   # PtzState.status_message of every simulated head
 
 
 @dataclass(frozen=True)
@@ -61,6 +53,21 @@ class SimDetection:
     area_ratio: float           # width * height / (W * H)
     expected_confidence: float  # noise-free score of this frame
     occluded: float             # fraction of the target hidden
+
+    def to_detection(self, image_size: tuple[int, int] | None = None) -> Detection:
+        """The workspace's Detection of this box: same class, score, truncation and truth id,
+        and the same pixels, or the box scaled to another ``image_size`` (width, height) of the
+        same camera view (a published image rendered at another size). No rays: those need the
+        head state (``ptz_common.detection.annotate_rays``); the noise-free fields stay here."""
+        w, h = self.image_width, self.image_height
+        sx = sy = 1.0
+        if image_size is not None and tuple(image_size) != (w, h):
+            sx, sy = image_size[0] / w, image_size[1] / h
+            w, h = int(image_size[0]), int(image_size[1])
+        return Detection(class_name=self.class_name, confidence=self.confidence,
+                         cx=self.cx * sx, cy=self.cy * sy, width=self.width * sx,
+                         height=self.height * sy, image_width=w, image_height=h,
+                         truncated=self.truncated, truth_id=self.truth_id)
 
 
 @dataclass(frozen=True)
@@ -121,6 +128,17 @@ class World:
         self._index = {cid: i for i, cid in enumerate(self.camera_ids)}
         self._max_rate = self.cam.max_rate.tolist()
         self._cam_pos = self.cam.position.tolist()
+        # The static half of every PtzState (limits, mount, id), built once: head_state() runs
+        # per camera per published frame and per env step.
+        self._state_static = [dict(
+            pan_min=c.pan_limits[0], pan_max=c.pan_limits[1], tilt_min=c.tilt_limits[0],
+            tilt_max=c.tilt_limits[1], zoom_min=c.zoom_limits[0], zoom_max=c.zoom_limits[1],
+            max_pan_rate=c.max_pan_rate, max_tilt_rate=c.max_tilt_rate, mount_x=c.position[0],
+            mount_y=c.position[1], mount_z=c.height, mount_yaw=c.mount_yaw, camera_id=c.id,
+            status=STATUS_OK, status_message=STATUS_MESSAGE) for c in scenario.cameras]
+        self._aspect = (self.cam.sensor_h / self.cam.sensor_w).tolist()
+        self._fov_law = list(zip(self.cam.log_tan_wide.tolist(), self.cam.log_tan_slope.tolist(),
+                                 self.cam.lo[:, 2].tolist()))
         self.rng = np.random.default_rng(seed)
         self.reset(seed)
 
@@ -155,11 +173,12 @@ class World:
             raise IndexError(f'camera index {camera} out of range 0..{self.num_cameras - 1}')
         return int(camera)
 
-    def command(self, cam_index: int, cmd: HeadCommand) -> None:
-        """Start ``cmd`` on a head. Raises CommandError (head unchanged) for invalid commands."""
+    def command(self, cam_index: int | str, cmd: HeadCommand) -> None:
+        """Start ``cmd`` (a ``ptz_common.command.HeadCommand``) on a head, clamped to its limits.
+        Raises CommandError (head unchanged) for invalid commands."""
         c = self.camera_index(cam_index)
         apply_command(self.head, c, cmd, self.cam.lo, self.cam.hi, self.cam.max_rate, self.presets[c])
-        if cmd.mode == HeadCommand.STOP:
+        if cmd.mode == MODE_STOP:
             self._view = None
 
     def velocity(self, cam_index: int, pan_rate: float, tilt_rate: float, zoom_rate: float,
@@ -241,16 +260,19 @@ class World:
                                       self._occluded, self.scenario.visibility, self.params)
         return self._view
 
-    def head_state(self, cam_index: int) -> HeadState:
+    def head_state(self, cam_index: int | str) -> HeadState:
+        """The head's PtzState now, complete: pose, rates, fields of view, limits, mount,
+        camera id, stamp (world time, s) and status OK / "simulated"."""
         c = self.camera_index(cam_index)
         pan, tilt, lz = self.head.pos[c].tolist()
         cur = self.head.current[c].tolist()
-        th = math.exp(self.cam.log_tan_wide[c] + self.cam.log_tan_slope[c] * (lz - self.cam.lo[c, 2]))
-        aspect = self.cam.sensor_h[c] / self.cam.sensor_w[c]
+        ltw, slope, lz0 = self._fov_law[c]
+        th = float(tan_half_hfov_loglinear(ltw, slope, lz, lz0))
         return HeadState(pan=pan, tilt=tilt, zoom=math.exp(lz), pan_rate=cur[0], tilt_rate=cur[1],
-                         zoom_rate=cur[2] / float(self.cam.max_rate[c, 2]),
-                         hfov=2 * math.atan(th), vfov=2 * math.atan(th * aspect),
-                         moving=any(x != 0 for x in cur))
+                         zoom_rate=cur[2] / self._max_rate[c][2],
+                         hfov=2 * math.atan(th), vfov=2 * math.atan(th * self._aspect[c]),
+                         moving=any(x != 0 for x in cur), stamp=self.time,
+                         **self._state_static[c])
 
     def expected_confidence(self, cam_index: int) -> np.ndarray:
         """Noise-free confidence of every target (scenario order) in this camera; 0 out of view."""
@@ -355,10 +377,8 @@ class World:
     def bearing_to(self, cam_index: int, point) -> tuple[float, float]:
         """World (bearing, elevation) in rad from a camera's optical centre to a world point."""
         c = self.camera_index(cam_index)
-        x, y, z = (float(v) for v in point) if len(point) == 3 else (float(point[0]), float(point[1]), 0.0)
-        cx, cy, cz = self._cam_pos[c]
-        dx, dy = x - cx, y - cy
-        return math.atan2(dy, dx), math.atan2(z - cz, math.hypot(dx, dy))
+        p = point if len(point) == 3 else (point[0], point[1], 0.0)
+        return bearing_to_point(self._cam_pos[c], p)
 
     def target_center(self, target_id: int) -> np.ndarray:
         """(x, y, z) of a target's box centre now."""
@@ -369,5 +389,4 @@ class World:
         """Head (pan, tilt) that puts a world point on the optical axis (not clamped to limits)."""
         c = self.camera_index(cam_index)
         b, e = self.bearing_to(c, point)
-        pan = float(np.pi - np.mod(np.pi - (b - self.cam.mount_yaw[c]), 2 * np.pi))
-        return pan, e
+        return wrap(b - float(self.cam.mount_yaw[c])), e
