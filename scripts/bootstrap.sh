@@ -48,25 +48,31 @@ if [[ -n "${PTZ_FORCE:-}" || ! -f "$venv_stamp" || "$(cat "$venv_stamp")" != "$w
   else
     "$PY" -m venv "$VENV"
   fi
-  reqs=(-r scripts/requirements.txt)
   if [[ -z "$ROS_SYSTEM" ]]; then
-    reqs+=(-r scripts/requirements-ros-wheels.txt)
+    mapfile -t reqs < <(bash scripts/pip_args.sh wheels)
   else
-    # The system's rclpy and message extensions are compiled against the system numpy; a newer
-    # numpy in the venv would shadow it and break them, so the venv keeps the system's version.
     sys_np="$("$PY" -c 'import numpy; print(numpy.__version__)' 2>/dev/null || true)"
     if [[ -n "$sys_np" ]]; then
-      grep -v '^numpy==' scripts/requirements.txt > "$VENV/requirements-system-ros.txt"
-      echo "numpy==$sys_np" > "$VENV/constraints-system-ros.txt"
-      reqs=(-r "$VENV/requirements-system-ros.txt" -c "$VENV/constraints-system-ros.txt")
+      mapfile -t reqs < <(bash scripts/pip_args.sh system "$sys_np" "$VENV")
+    else
+      reqs=(-r scripts/requirements.txt)
     fi
   fi
   # One resolver run for everything, so a transitive dependency cannot lift setuptools past 80.
+  # A failed install stops here with pip's own error (only the local-index location noise is
+  # filtered out); the stamp is not written, so the next run starts over.
+  set +e
   "$VENV/bin/python" -m pip install -q --disable-pip-version-check "${reqs[@]}" 2>&1 \
-    | grep -v "^WARNING: Location" >&2 || true
+    | grep -v "^WARNING: Location" >&2
+  pip_rc=${PIPESTATUS[0]}
+  set -e
+  if (( pip_rc != 0 )); then
+    log "error: pip install failed (exit $pip_rc); pip's error is above"
+    exit 1
+  fi
   "$VENV/bin/python" -m pip check >/dev/null 2>&1 || {
     log "error: pip check failed:"; "$VENV/bin/python" -m pip check >&2; exit 1; }
-  "$VENV/bin/python" -c 'import rclpy, torch, torch_geometric, cv2, rosbags, serial, onvif, onnxruntime' \
+  "$VENV/bin/python" -c 'import rclpy, numpy, scipy, yaml, torch, cv2, rosbags, serial, onvif, onnxruntime' \
     || { log "error: the venv is missing a dependency (see above)"; exit 1; }
   if [[ -z "$ROS_SYSTEM" ]]; then
     # The interface wheels' CMake exports carry the wheel builder's manylinux Python prefix;
