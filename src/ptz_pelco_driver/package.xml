@@ -7,7 +7,12 @@
   <maintainer email="dev@ptz-hrl.invalid">PTZ-HRL developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- the shared core: HeadCommand/HeadState, limits, optics, kinematics, angles, defaults,
+       and ptz_common.ros's message converters -->
+  <exec_depend>ptz_common</exec_depend>
+  <!-- only the *_node.py files and ros/ import these -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>ptz_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

@@ -7,9 +7,10 @@ import time
 
 import pytest
 
-from ptz_pelco_driver import ptz_types as pt
+from ptz_common import command as pt
+from ptz_common.head import STATUS_FAULT, STATUS_OK, STATUS_STALE, HeadLimits, Mount
+from ptz_common.optics import Optics
 from ptz_pelco_driver.credentials import Credentials, CredentialsError, load_credentials
-from ptz_pelco_driver.head_model import Limits, Mount, Optics
 from ptz_pelco_driver.onvif_calibration import OnvifCalibration
 from ptz_pelco_driver.onvif_client import OnvifClient, OnvifFault, OnvifLinkError
 from ptz_pelco_driver.onvif_controller import Op, OnvifController, OnvifControllerConfig
@@ -175,7 +176,7 @@ def test_unreachable_camera_is_a_link_error():
 
 def controller(**kw):
     return OnvifController('cam0', OnvifControllerConfig(**kw), OnvifCalibration(),
-                           Limits(pan_min=D(-20), pan_max=D(20)), Optics(), Mount())
+                           HeadLimits(pan_min=D(-20), pan_max=D(20)), Optics(), Mount())
 
 
 def test_controller_velocity_guard_and_deadman():
@@ -209,14 +210,28 @@ def test_controller_relative_has_an_absolute_fallback_and_clamps():
 def test_controller_state_and_presets():
     ctl = controller(stale_timeout=0.5)
     st = ctl.state(0.0, 100.0, True, '')
-    assert st.status == pt.STATUS_STALE and math.isnan(st.pan)
+    assert st.status == STATUS_STALE and math.isnan(st.pan)
     ctl.on_status(-0.5, 0.25, 0.0, True, 1.0)
     st = ctl.state(1.1, 100.0, True, '')
-    assert st.status == pt.STATUS_OK and st.pan == pytest.approx(math.pi / 2) and st.moving
+    assert st.status == STATUS_OK and st.pan == pytest.approx(math.pi / 2) and st.moving
     assert st.stamp == pytest.approx(101.0) and st.pan_max == pytest.approx(D(20))
-    assert ctl.state(1.1, 0.0, False, 'refused').status == pt.STATUS_FAULT
+    assert ctl.state(1.1, 0.0, False, 'refused').status == STATUS_FAULT
     assert ctl.command(pt.HeadCommand(pt.MODE_PRESET_SET, preset=3), 0).ops == [Op('set_preset', {'n': 3})]
-    assert 'needs a preset number' in ctl.command(pt.HeadCommand(pt.MODE_PRESET_GOTO, preset=0), 0).error
+    assert 'preset: must be an integer 1..255' in ctl.command(pt.HeadCommand(pt.MODE_PRESET_GOTO, preset=0), 0).error
+
+
+@pytest.mark.parametrize('cmd,needle', [
+    # the one rule set of ptz_common.command: ONVIF presets "1".."255" like Pelco-D's
+    (pt.HeadCommand.preset_set(256), 'preset: must be an integer 1..255 in MODE_PRESET_SET (got 256)'),
+    (pt.HeadCommand.preset_goto(256), 'preset: must be an integer 1..255 in MODE_PRESET_GOTO (got 256)'),
+    (pt.HeadCommand.absolute(0.0, 0.0, zoom=2.0, zoom_rate=-0.2), 'zoom_rate: a speed cap must be >= 0'),
+    (pt.HeadCommand(pt.MODE_VELOCITY, pan_rate=0.1), 'duration: must be > 0 s'),
+])
+def test_controller_refuses_with_the_field_and_sends_nothing(cmd, needle):
+    ctl = controller()
+    ctl.on_status(0.0, 0.0, 0.0, False, 0.0)
+    res = ctl.command(cmd, 0.0)
+    assert res.error and needle in res.error and res.ops == []
 
 
 # ---- session ----------------------------------------------------------------------------------

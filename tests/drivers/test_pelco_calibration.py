@@ -1,10 +1,17 @@
-"""REP 103 <-> Pelco-D unit conversions, speed tables, zoom/FOV tables and limit validation."""
+"""REP 103 <-> Pelco-D unit conversions, speed tables, zoom tables; the head model (limits,
+optics, mount) the driver nodes build from their parameters, and its errors."""
 import math
 
 import pytest
 
-from ptz_pelco_driver.head_model import Limits, Mount, Optics
+from ptz_common import defaults
+from ptz_common.head import HeadLimits, Mount
+from ptz_pelco_driver.onvif_calibration import OnvifCalibration
+from ptz_pelco_driver.onvif_emulator import FakeCameraConfig
 from ptz_pelco_driver.pelco_calibration import PelcoCalibration
+from ptz_pelco_driver.pelco_emulator import HeadConfig
+from ptz_pelco_driver.ros.head_params import MODEL_SPECS, build_model
+from ptz_pelco_driver.ros.params import ConfigError
 from ptz_pelco_driver.tables import Table
 
 D = math.radians
@@ -93,32 +100,84 @@ def test_bad_calibration_is_named(kwargs, needle):
         PelcoCalibration(**kwargs)
 
 
-def test_optics_fov_table():
-    op = Optics()
-    assert op.hfov(1.0) == pytest.approx(D(60))
-    assert op.hfov(30.0) == pytest.approx(D(2.2))
-    # an ideal lens: focal length proportional to zoom
-    assert math.tan(op.hfov(1.0) / 2) / math.tan(op.hfov(10.0) / 2) == pytest.approx(
-        1 + 9 * (math.tan(D(30)) / math.tan(D(1.1)) - 1) / 29, rel=1e-6)
-    assert op.vfov(1.0) == pytest.approx(2 * math.atan(math.tan(D(30)) * 9 / 16))
-    fovs = [op.hfov(z) for z in (1, 2, 5, 10, 20, 30)]
+def model_params(**overrides):
+    v = {spec.name: spec.default for spec in MODEL_SPECS}
+    v.update(overrides)
+    return v
+
+
+def test_default_parameters_build_the_paper_camera():
+    limits, optics, mount = build_model(model_params())
+    assert limits == HeadLimits() and mount == Mount()
+    assert (limits.pan_max, limits.tilt_max, limits.zoom_max) == (D(175), D(35), 30.0)
+    assert mount.z == defaults.MOUNT_HEIGHT
+    assert optics.hfov(1.0) == pytest.approx(D(60))
+    # ptz_common's ideal lens: tan(hfov/2) shrinks as 1/zoom, so 30x is 2.205 deg (the driver's
+    # old default table said 2.2 deg; it took the 2.2 from the paper's rounded figure)
+    assert optics.hfov(30.0) == pytest.approx(D(2.2050434), rel=1e-6)
+    for z in (2.0, 5.0, 10.0, 30.0):
+        assert math.tan(optics.hfov(z) / 2) == pytest.approx(math.tan(D(30)) / z, rel=1e-12)
+    assert optics.vfov(1.0) == pytest.approx(2 * math.atan(math.tan(D(30)) * 9 / 16))
+    fovs = [optics.hfov(z) for z in (1, 2, 5, 10, 20, 30)]
     assert fovs == sorted(fovs, reverse=True)
-    with pytest.raises(ValueError, match='hfov_points must lie in'):
-        Optics(hfov_points=(D(200), D(2)))
+    assert optics.hfov(60.0) == optics.hfov(30.0)     # clamped beyond the table
 
 
-def test_limits_validation_and_clamping():
-    lim = Limits()
-    assert lim.clamp_pan(D(200)) == lim.pan_max and lim.clamp_tilt(D(-90)) == lim.tilt_min
-    assert lim.clamp_zoom(0.5) == 1.0
-    with pytest.raises(ValueError, match=r'pan_min .* must be < pan_max'):
-        Limits(pan_min=1.0, pan_max=0.5)
-    with pytest.raises(ValueError, match='within \\[-pi, pi\\]'):
-        Limits(pan_max=4.0)
-    with pytest.raises(ValueError, match='must be finite'):
-        Limits(tilt_max=math.inf)
-    with pytest.raises(ValueError, match='must be finite'):
-        Mount(x=math.nan)
+def test_a_measured_fov_table_interpolates_ln_tan_in_ln_zoom():
+    # A real lens measured at three zooms (the README's calibration step). Between points the
+    # law is ln tan(hfov/2) linear in ln zoom; the driver's old law (focal length linear in zoom)
+    # gave a slightly wider view between the points: 15.89 deg instead of 15.86 deg at 4x here.
+    _, optics, _ = build_model(model_params(fov_zoom_points=(1.0, 10.0, 30.0),
+                                            hfov_points=(D(58.0), D(6.4), D(2.3))))
+    assert optics.hfov(10.0) == pytest.approx(D(6.4))
+    lt = [math.log(math.tan(D(h) / 2)) for h in (58.0, 6.4)]
+    want = 2 * math.atan(math.exp(lt[0] + (lt[1] - lt[0]) * math.log(4.0) / math.log(10.0)))
+    assert optics.hfov(4.0) == pytest.approx(want, rel=1e-12)
+    f = [1 / math.tan(D(h) / 2) for h in (58.0, 6.4)]
+    old = 2 * math.atan(1 / (f[0] + (f[1] - f[0]) * 3.0 / 9.0))
+    assert math.degrees(want) == pytest.approx(15.860, abs=5e-4)
+    assert math.degrees(old) == pytest.approx(15.891, abs=5e-4)
+
+
+@pytest.mark.parametrize('overrides,needle', [
+    (dict(pan_min=1.0, pan_max=0.5), r'parameter error: limits: pan_min \(1.0\) must be < pan_max'),
+    (dict(pan_max=4.0), r'pan_min/pan_max must lie within \[-pi, pi\]'),
+    (dict(tilt_max=math.inf), 'limits: tilt_max must be a finite number'),
+    (dict(mount_x=math.nan), 'mount: x must be a finite number'),
+    (dict(hfov_points=(D(200), D(2))), r'optics: hfov_points must lie in \(0, pi\)'),
+    (dict(hfov_points=(D(2), D(60))), 'optics: hfov_points must strictly decrease with zoom'),
+    (dict(fov_zoom_points=(1.0, 10.0, 30.0)), 'optics: needs two or more points and as many zoom as hfov'),
+    (dict(aspect_ratio=0.0), 'optics: aspect_ratio must be > 0'),
+])
+def test_bad_model_parameters_are_named(overrides, needle):
+    with pytest.raises(ConfigError, match=needle):
+        build_model(model_params(**overrides), 'parameter error: ')
+
+
+def test_clamping_uses_the_configured_limits():
+    limits, _, _ = build_model(model_params(pan_min=D(-20), pan_max=D(20)))
+    assert limits.clamp_pan(D(200)) == D(20) and limits.clamp_tilt(D(-90)) == D(-35)
+    assert limits.clamp_zoom(0.5) == 1.0
+
+
+def test_default_calibrations_and_emulated_heads_are_the_paper_camera():
+    # One copy of the camera values (ptz_common.defaults): the default calibrations describe the
+    # default emulated heads, so a driver with no parameters drives an emulator with no options.
+    cal, onvif = PelcoCalibration(), OnvifCalibration()
+    assert cal.max_pan_rate == cal.max_tilt_rate == defaults.MAX_PAN_RATE
+    assert cal.zoom_range == onvif.zoom_range == defaults.ZOOM_LIMITS
+    assert cal.zoom_traverse_s == onvif.zoom_traverse_s == defaults.ZOOM_TIME
+    assert onvif.max_pan_rate == onvif.max_tilt_rate == defaults.MAX_TILT_RATE
+    head = HeadConfig()
+    assert D(head.pan_limits_deg[1]) == pytest.approx(defaults.PAN_LIMITS[1])
+    assert D(head.tilt_limits_deg[0]) == pytest.approx(defaults.TILT_LIMITS[0])
+    assert D(head.speed_deg_s_points[-1]) == pytest.approx(defaults.MAX_PAN_RATE)
+    assert head.zoom_traverse_s == defaults.ZOOM_TIME
+    fake = FakeCameraConfig()
+    assert onvif.pan_from_x(fake.pan_range[0]) == pytest.approx(-defaults.PAN_LIMITS[0])  # x grows clockwise
+    assert onvif.tilt_from_y(fake.tilt_range[1]) == pytest.approx(defaults.TILT_LIMITS[1])
+    assert onvif.pan_rate_from_velocity(1.0) == pytest.approx(-fake.pan_speed * math.pi)
+    assert fake.zoom_speed * defaults.ZOOM_TIME == pytest.approx(1.0)
 
 
 def test_table_inverse_and_validation():

@@ -4,16 +4,18 @@ import math
 
 import pytest
 
+from ptz_common import command as pt
+from ptz_common import defaults
+from ptz_common.head import STATUS_FAULT, STATUS_OK, STATUS_STALE, HeadLimits, Mount
+from ptz_common.optics import Optics
 from ptz_pelco_driver import pelco_d as pd
-from ptz_pelco_driver import ptz_types as pt
-from ptz_pelco_driver.head_model import Limits, Mount, Optics
 from ptz_pelco_driver.pelco_calibration import PelcoCalibration
 from ptz_pelco_driver.pelco_controller import ControllerConfig, PelcoController
 from ptz_pelco_driver.pelco_emulator import EmulatorConfig, HeadConfig, PelcoEmulator
 
 D = math.radians
-LIMITS = Limits(pan_min=D(-20), pan_max=D(20), tilt_min=D(-10), tilt_max=D(15), zoom_min=1.0,
-                zoom_max=10.0)
+LIMITS = HeadLimits(pan_min=D(-20), pan_max=D(20), tilt_min=D(-10), tilt_max=D(15), zoom_min=1.0,
+                    zoom_max=10.0)
 
 
 class Loop:
@@ -91,8 +93,8 @@ def test_velocity_moves_and_state_reports_rep103():
     assert loop.tilt == pytest.approx(D(-2), abs=D(0.3))
     st = loop.state()
     assert st.pan == pytest.approx(loop.pan, abs=D(0.6)) and st.moving
-    assert st.pan_rate == pytest.approx(D(5), rel=0.03) and st.status == pt.STATUS_OK
-    assert st.pan_max == LIMITS.pan_max and st.hfov == pytest.approx(D(60), rel=1e-3)
+    assert st.pan_rate == pytest.approx(D(5), rel=0.03) and st.status == STATUS_OK
+    assert st.pan_max == LIMITS.pan_max and st.hfov == pytest.approx(defaults.HFOV_WIDE, rel=1e-3)
 
 
 @pytest.mark.parametrize('rate', [D(10), D(-10)])
@@ -147,7 +149,7 @@ def test_stale_readings_stop_a_velocity_move():
     loop.command(mode=pt.MODE_VELOCITY, pan_rate=D(5), duration=10.0)
     loop.run(1.0)
     assert not loop.head.pan.moving
-    assert loop.state().status == pt.STATUS_STALE
+    assert loop.state().status == STATUS_STALE
     assert 'reply within 0.30 s' in loop.state().status_message
 
 
@@ -161,7 +163,9 @@ def test_absolute_is_clamped_and_reaches_the_target():
     st = loop.state()
     assert st.zoom == pytest.approx(10.0, abs=0.01)
     assert not st.moving
-    assert st.hfov < D(60) / 5
+    # ptz_common's default lens is ideal: tan(hfov/2) shrinks as 1/zoom, 6.61 deg at 10x. The
+    # driver's old table (60 and 2.2 deg, focal length linear in zoom) gave 6.59 deg here.
+    assert math.tan(st.hfov / 2) == pytest.approx(math.tan(defaults.HFOV_WIDE / 2) / 10.0, rel=2e-3)
 
 
 def test_rate_caps_in_absolute_mode_are_reported_not_silently_dropped():
@@ -191,20 +195,42 @@ def test_presets_round_trip_through_the_head():
     assert loop.pan == pytest.approx(D(10), abs=D(0.01))
     loop.command(mode=pt.MODE_PRESET_CLEAR, preset=7)
     assert loop.head.presets == {}
-    assert 'presets are 1..255' in loop.ctl.command(pt.HeadCommand(mode=pt.MODE_PRESET_GOTO, preset=300), 0).error
+    assert 'preset: must be an integer 1..255' in loop.ctl.command(pt.HeadCommand(mode=pt.MODE_PRESET_GOTO, preset=300), 0).error
 
 
+# ptz_common.command.validate_command is the one rule set (the simulator's): its messages name
+# the field first. Stricter than the driver's old rules: presets above 255 and negative zoom_rate
+# caps in ABSOLUTE/RELATIVE are refused too.
 @pytest.mark.parametrize('kw,needle', [
-    (dict(mode=pt.MODE_VELOCITY, pan_rate=math.nan, duration=1.0), 'pan_rate is nan'),
-    (dict(mode=pt.MODE_VELOCITY, pan_rate=0.1, duration=0.0), 'needs duration > 0'),
-    (dict(mode=pt.MODE_ABSOLUTE, pan=math.inf), 'pan is inf'),
-    (dict(mode=9), 'unknown mode 9'),
-    (dict(mode=pt.MODE_PRESET_SET, preset=0), 'needs a preset number >= 1'),
-    (dict(mode=pt.MODE_ABSOLUTE, zoom=-2.0), 'absolute zoom must be a magnification'),
+    (dict(mode=pt.MODE_VELOCITY, pan_rate=math.nan, duration=1.0), 'pan_rate: must be a finite number'),
+    (dict(mode=pt.MODE_VELOCITY, pan_rate=0.1, duration=0.0), 'duration: must be > 0 s in MODE_VELOCITY'),
+    (dict(mode=pt.MODE_ABSOLUTE, pan=math.inf), 'pan: must be a finite number'),
+    (dict(mode=9), 'mode: 9 is not a PtzCommand mode'),
+    (dict(mode=pt.MODE_PRESET_SET, preset=0), 'preset: must be an integer 1..255 in MODE_PRESET_SET (got 0)'),
+    (dict(mode=pt.MODE_PRESET_SET, preset=256), 'preset: must be an integer 1..255 in MODE_PRESET_SET (got 256)'),
+    (dict(mode=pt.MODE_PRESET_GOTO, preset=256), 'preset: must be an integer 1..255 in MODE_PRESET_GOTO (got 256)'),
+    (dict(mode=pt.MODE_PRESET_CLEAR, preset=-1), 'preset: must be an integer 1..255'),
+    (dict(mode=pt.MODE_ABSOLUTE, zoom=-2.0), 'zoom: absolute magnification must be > 0'),
+    (dict(mode=pt.MODE_ABSOLUTE, zoom=2.0, zoom_rate=-0.5), 'zoom_rate: a speed cap must be >= 0 in MODE_ABSOLUTE'),
+    (dict(mode=pt.MODE_RELATIVE, zoom=1.0, zoom_rate=-0.5), 'zoom_rate: a speed cap must be >= 0 in MODE_RELATIVE'),
+    (dict(mode=pt.MODE_RELATIVE, pan=0.1, tilt_rate=-0.1), 'tilt_rate: a speed cap must be >= 0 in MODE_RELATIVE'),
 ])
-def test_bad_commands_are_refused_with_a_reason(kw, needle):
-    res = Loop().command(**kw)
+def test_bad_commands_are_refused_with_a_reason_and_nothing_is_sent(kw, needle):
+    loop = Loop()
+    loop.run(0.2)                         # position replies in: only the rule can refuse it
+    polled = loop.emu.frames
+    res = loop.command(**kw)
     assert res.error and needle in res.error and not res.frames
+    assert loop.emu.frames == polled      # nothing reached the wire
+
+
+def test_a_refused_preset_leaves_a_running_move_alone():
+    # Refusal comes before any stop: a bad preset does not stop (or start) anything.
+    loop = Loop()
+    loop.run(0.2)
+    loop.command(mode=pt.MODE_VELOCITY, pan_rate=D(5), duration=5.0)
+    res = loop.command(mode=pt.MODE_PRESET_GOTO, preset=256)
+    assert res.error and not res.frames and loop.ctl.velocity_active and loop.head.pan.moving
 
 
 def test_stop_cancels_everything_queued_for_the_head():
@@ -230,7 +256,7 @@ def test_link_states_and_reconnect_stop():
     loop = Loop()
     loop.run(0.3)
     st = loop.ctl.state(loop.t, 0.0, False, '/dev/x: link lost')
-    assert st.status == pt.STATUS_FAULT and st.status_message == '/dev/x: link lost'
+    assert st.status == STATUS_FAULT and st.status_message == '/dev/x: link lost'
     loop.command(mode=pt.MODE_VELOCITY, pan_rate=D(5), duration=5.0)
     assert loop.ctl.on_link(False) == [] and not loop.ctl.velocity_active
     assert [o.frame for o in loop.ctl.on_link(True)] == [pd.stop(1)]
@@ -239,4 +265,4 @@ def test_link_states_and_reconnect_stop():
 def test_zoom_limits_must_overlap_the_calibration():
     with pytest.raises(ValueError, match='do not overlap the calibrated zoom range'):
         PelcoController('c', ControllerConfig(), PelcoCalibration(zoom_factor_points=(1, 4)),
-                        Limits(zoom_min=5, zoom_max=30), Optics(), Mount())
+                        HeadLimits(zoom_min=5, zoom_max=30), Optics(), Mount())

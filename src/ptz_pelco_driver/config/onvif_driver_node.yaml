@@ -4,7 +4,8 @@
 #   PTZ_ONVIF_CREDENTIALS=admin:secret install/ptz_pelco_driver/lib/ptz_pelco_driver/onvif_driver_node \
 #     --ros-args -r __ns:=/cam0 -p host:=192.0.2.10 \
 #     --params-file install/ptz_pelco_driver/share/ptz_pelco_driver/config/onvif_driver_node.yaml
-# Values below are the defaults.
+# Values below are the defaults: the paper's camera as ptz_common/defaults.py writes it once (the
+# node's defaults are read from there; a test keeps this file equal to them).
 /**:
   ros__parameters:
     # ---- connection -----------------------------------------------------------------------
@@ -39,7 +40,7 @@
     tilt_speed_at_1: 0.17453292519943295  # rad/s at generic tilt velocity 1
     zoom_norm_points: [0.0, 1.0]          # generic zoom positions ...
     zoom_factor_points: [1.0, 30.0]       # ... and their magnification
-    zoom_traverse_s: 4.0      # s from wide to tele at zoom velocity 1 (predicts zoom travel)
+    zoom_traverse_s: 3.5      # s from wide to tele at zoom velocity 1 (predicts zoom travel)
     # ---- configured limits --------------------------------------------------------------------
     pan_min: -3.0543261909900767    # rad (-175 deg)
     pan_max: 3.0543261909900767     # rad (+175 deg)
@@ -49,9 +50,9 @@
     zoom_max: 30.0            # magnification
     max_pan_rate: 0.17453292519943295    # rad/s; also capped by pan_speed_at_1
     max_tilt_rate: 0.17453292519943295   # rad/s
-    # ---- optics and mount -----------------------------------------------------------------------
+    # ---- optics (ptz_common.optics: ln tan(hfov/2) linear in ln zoom) and mount -----------------
     fov_zoom_points: [1.0, 30.0]       # zoom factors of the FOV table
-    hfov_points: [1.0471975511965976, 0.03839724354387525]   # rad (60 deg, 2.2 deg)
+    hfov_points: [1.0471975511965976, 0.03848526714759594]   # rad (60 deg; 2.205 deg, the ideal lens: tan(hfov/2) ~ 1/zoom)
     aspect_ratio: 1.7777777777777777   # sensor width / height (1920 x 1080): gives the vertical FOV
     mount_x: 0.0              # m
     mount_y: 0.0              # m

@@ -3,7 +3,9 @@
 # zoom = optical magnification. Run it in the camera's namespace:
 #   install/ptz_pelco_driver/lib/ptz_pelco_driver/pelco_driver_node --ros-args -r __ns:=/cam0 \
 #     --params-file install/ptz_pelco_driver/share/ptz_pelco_driver/config/pelco_driver_node.yaml
-# Values below are the defaults (paper tables 6-7: +-175 deg pan, +-35 deg tilt, 10 deg/s, 30x).
+# Values below are the defaults: the paper's camera (tables 6-7: +-175 deg pan, +-35 deg tilt,
+# 10 deg/s, 1-30x, 60 deg wide, 1920x1080, 3.5 s zoom traverse, 6 m pole) as ptz_common/defaults.py
+# writes it once; the node's defaults are read from there and a test keeps this file equal to them.
 /**:
   ros__parameters:
     # ---- the bus ------------------------------------------------------------------------
@@ -43,7 +45,7 @@
     turbo_pan_speed: 0.0      # rad/s of pan turbo (data1 = 0xFF); 0 = never use turbo
     zoom_raw_points: [0.0, 65535.0]       # raw lens positions (0x4F / 0x5D) ...
     zoom_factor_points: [1.0, 30.0]       # ... and their magnification
-    zoom_traverse_s: 4.0      # s from wide to tele at zoom speed 3 (predicts zoom travel at the limits)
+    zoom_traverse_s: 3.5      # s from wide to tele at zoom speed 3 (predicts zoom travel at the limits)
     # ---- configured limits (inside the head's own hard stops) -------------------------------
     pan_min: -3.0543261909900767    # rad (-175 deg)
     pan_max: 3.0543261909900767     # rad (+175 deg)
@@ -53,9 +55,9 @@
     zoom_max: 30.0            # magnification
     max_pan_rate: 0.17453292519943295    # rad/s (10 deg/s); also capped by the speed table
     max_tilt_rate: 0.17453292519943295   # rad/s
-    # ---- optics: horizontal FOV per zoom (focal length interpolated between points) ----------
+    # ---- optics: horizontal FOV per zoom (ptz_common.optics: ln tan(hfov/2) linear in ln zoom) --
     fov_zoom_points: [1.0, 30.0]       # zoom factors of the FOV table
-    hfov_points: [1.0471975511965976, 0.03839724354387525]   # rad (60 deg, 2.2 deg)
+    hfov_points: [1.0471975511965976, 0.03848526714759594]   # rad (60 deg; 2.205 deg, the ideal lens: tan(hfov/2) ~ 1/zoom)
     aspect_ratio: 1.7777777777777777   # 1920 x 1080 sensor; gives the vertical FOV
     # ---- mount pose in the world frame ----------------------------------------------------
     mount_x: 0.0              # m

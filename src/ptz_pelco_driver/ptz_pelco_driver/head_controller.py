@@ -9,10 +9,11 @@ Time is passed in (``now``, monotonic seconds), so every rule is testable withou
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
-from . import ptz_types as pt
-from .head_model import Limits, Mount, Optics
+from ptz_common.command import HeadCommand
+from ptz_common.head import STATUS_FAULT, STATUS_OK, STATUS_STALE, HeadLimits, HeadState, Mount
+from ptz_common.optics import Optics
 
 
 @dataclass
@@ -53,23 +54,23 @@ class Motion:
         return (self.pan_rate, self.tilt_rate, self.zoom_fraction)
 
 
-def clip_limits(limits: Limits, calibration) -> Limits:
+def clip_limits(limits: HeadLimits, calibration) -> HeadLimits:
     """The configured limits narrowed to what the calibrated head can do."""
     zlo, zhi = calibration.zoom_range
     zoom_min, zoom_max = max(limits.zoom_min, zlo), min(limits.zoom_max, zhi)
     if not zoom_min < zoom_max:
         raise ValueError(f'zoom limits {limits.zoom_min}..{limits.zoom_max} do not overlap '
                          f'the calibrated zoom range {zlo}..{zhi}')
-    return Limits(limits.pan_min, limits.pan_max, limits.tilt_min, limits.tilt_max,
-                  zoom_min, zoom_max, min(limits.max_pan_rate, calibration.max_pan_rate),
-                  min(limits.max_tilt_rate, calibration.max_tilt_rate))
+    return replace(limits, zoom_min=zoom_min, zoom_max=zoom_max,
+                   max_pan_rate=min(limits.max_pan_rate, calibration.max_pan_rate),
+                   max_tilt_rate=min(limits.max_tilt_rate, calibration.max_tilt_rate))
 
 
 class HeadController:
     # what a position answer is called in the STALE message
     reading_name = 'reading'
 
-    def __init__(self, camera_id: str, cfg, calibration, limits: Limits, optics: Optics,
+    def __init__(self, camera_id: str, cfg, calibration, limits: HeadLimits, optics: Optics,
                  mount: Mount):
         self.camera_id = camera_id
         self.cfg = cfg
@@ -126,13 +127,13 @@ class HeadController:
         self._forget_motion()
         return self._stop_out()
 
-    def _clamped_rates(self, cmd: pt.HeadCommand) -> tuple[float, float, float]:
+    def _clamped_rates(self, cmd: HeadCommand) -> tuple[float, float, float]:
         lim = self.limits
         return (min(max(cmd.pan_rate, -lim.max_pan_rate), lim.max_pan_rate),
                 min(max(cmd.tilt_rate, -lim.max_tilt_rate), lim.max_tilt_rate),
                 min(max(cmd.zoom_rate, -1.0), 1.0))
 
-    def _rate_clamped(self, cmd: pt.HeadCommand) -> bool:
+    def _rate_clamped(self, cmd: HeadCommand) -> bool:
         return abs(cmd.pan_rate) > self.limits.max_pan_rate or abs(cmd.tilt_rate) > self.limits.max_tilt_rate
 
     def _missing(self, kinds, now: float) -> list[str]:
@@ -225,18 +226,18 @@ class HeadController:
     def _stale_message(self, missing: list[str]) -> str:
         return f'no {"/".join(missing)} {self.reading_name} within {self.cfg.stale_timeout:.2f} s'
 
-    def state(self, now: float, clock_offset: float, link_ok: bool, link_message: str) -> pt.HeadState:
+    def state(self, now: float, clock_offset: float, link_ok: bool, link_message: str) -> HeadState:
         """HeadState from the newest readings; ``clock_offset`` turns monotonic reading times
         into the node clock (node_now - monotonic_now)."""
         lim = self.limits
         r = self.readings
         missing = self._missing(('pan', 'tilt', 'zoom'), now)
         if not link_ok:
-            status, message = pt.STATUS_FAULT, link_message
+            status, message = STATUS_FAULT, link_message
         elif missing:
-            status, message = pt.STATUS_STALE, self._stale_message(missing)
+            status, message = STATUS_STALE, self._stale_message(missing)
         else:
-            status, message = pt.STATUS_OK, ''
+            status, message = STATUS_OK, ''
         m = self._motion
         if m is not None:
             rates = (m.pan_rate, m.tilt_rate, m.zoom_fraction)
@@ -246,13 +247,11 @@ class HeadController:
             any(abs(self._rates[k]) > self.cfg.moving_rate for k in ('pan', 'tilt') if self._fresh(k, now))
         zoom = r['zoom'].value if 'zoom' in r else lim.zoom_min
         stamps = [r[k].stamp for k in ('pan', 'tilt') if k in r]
-        return pt.HeadState(
-            camera_id=self.camera_id, stamp=(max(stamps) if stamps else now) + clock_offset,
+        return HeadState.of(
+            lim, self.mount, camera_id=self.camera_id,
+            stamp=(max(stamps) if stamps else now) + clock_offset,
             pan=r['pan'].value if 'pan' in r else math.nan,
             tilt=r['tilt'].value if 'tilt' in r else math.nan,
             zoom=zoom, pan_rate=rates[0], tilt_rate=rates[1], zoom_rate=rates[2],
             hfov=self.optics.hfov(zoom), vfov=self.optics.vfov(zoom), moving=moving,
-            pan_min=lim.pan_min, pan_max=lim.pan_max, tilt_min=lim.tilt_min, tilt_max=lim.tilt_max,
-            zoom_min=lim.zoom_min, zoom_max=lim.zoom_max, max_pan_rate=lim.max_pan_rate,
-            max_tilt_rate=lim.max_tilt_rate, mount_x=self.mount.x, mount_y=self.mount.y,
-            mount_z=self.mount.z, mount_yaw=self.mount.yaw, status=status, status_message=message)
+            status=status, status_message=message)

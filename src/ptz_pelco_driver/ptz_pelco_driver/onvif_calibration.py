@@ -17,6 +17,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ptz_common import defaults as D
+
 from .tables import Table
 
 
@@ -30,11 +32,11 @@ class OnvifCalibration:
     pan_at_x_plus1: float = -math.pi          # rad, at x = +1
     tilt_at_y_minus1: float = -math.pi / 2    # rad, REP 103 tilt at generic y = -1
     tilt_at_y_plus1: float = math.pi / 2      # rad, at y = +1
-    pan_speed_at_1: float = math.radians(10.0)    # rad/s at generic velocity |x| = 1
-    tilt_speed_at_1: float = math.radians(10.0)   # rad/s at |y| = 1
-    zoom_norm_points: tuple[float, ...] = (0.0, 1.0)     # generic zoom positions ...
-    zoom_factor_points: tuple[float, ...] = (1.0, 30.0)  # ... and their magnification
-    zoom_traverse_s: float = 4.0              # s from wide to tele at zoom velocity 1
+    pan_speed_at_1: float = D.MAX_PAN_RATE    # rad/s at generic velocity |x| = 1
+    tilt_speed_at_1: float = D.MAX_TILT_RATE  # rad/s at |y| = 1
+    zoom_norm_points: tuple[float, ...] = (0.0, 1.0)      # generic zoom positions ...
+    zoom_factor_points: tuple[float, ...] = D.ZOOM_LIMITS  # ... and their magnification
+    zoom_traverse_s: float = D.ZOOM_TIME      # s from wide to tele at zoom velocity 1
 
     def __post_init__(self):
         for name in ('pan_at_x_minus1', 'pan_at_x_plus1', 'tilt_at_y_minus1', 'tilt_at_y_plus1',

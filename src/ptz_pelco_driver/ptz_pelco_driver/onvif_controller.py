@@ -17,9 +17,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from . import ptz_types as pt
+from ptz_common.command import (MODE_ABSOLUTE, MODE_PRESET_CLEAR, MODE_PRESET_GOTO,
+                                MODE_PRESET_SET, MODE_RELATIVE, MODE_STOP, MODE_VELOCITY,
+                                HeadCommand, command_problem)
+from ptz_common.head import HeadLimits, Mount
+from ptz_common.optics import Optics
+
 from .head_controller import HeadController, Motion
-from .head_model import Limits, Mount, Optics
 from .onvif_calibration import OnvifCalibration
 
 
@@ -65,7 +69,7 @@ class Result:
 
 class OnvifController(HeadController):
     def __init__(self, camera_id: str, cfg: OnvifControllerConfig, calibration: OnvifCalibration,
-                 limits: Limits, optics: Optics, mount: Mount):
+                 limits: HeadLimits, optics: Optics, mount: Mount):
         super().__init__(camera_id, cfg, calibration, limits, optics, mount)
         self.status_note = ''          # e.g. "GetStatus not implemented", shown while STALE
 
@@ -86,18 +90,18 @@ class OnvifController(HeadController):
         return f' ({self.status_note})' if self.status_note else ''
 
     # ---- commands ------------------------------------------------------------------------------
-    def command(self, cmd: pt.HeadCommand, now: float) -> Result:
-        error = pt.validate_command(cmd)
+    def command(self, cmd: HeadCommand, now: float) -> Result:
+        error = command_problem(cmd)
         if error:
             return Result(error=error)
-        if cmd.mode == pt.MODE_VELOCITY:
+        if cmd.mode == MODE_VELOCITY:
             return self._velocity(cmd, now)
-        if cmd.mode == pt.MODE_STOP:
+        if cmd.mode == MODE_STOP:
             return Result(ops=[self._stop()])
-        if cmd.mode in (pt.MODE_ABSOLUTE, pt.MODE_RELATIVE):
+        if cmd.mode in (MODE_ABSOLUTE, MODE_RELATIVE):
             return self._position(cmd, now)
-        name = {pt.MODE_PRESET_GOTO: 'goto_preset', pt.MODE_PRESET_SET: 'set_preset',
-                pt.MODE_PRESET_CLEAR: 'clear_preset'}[cmd.mode]
+        name = {MODE_PRESET_GOTO: 'goto_preset', MODE_PRESET_SET: 'set_preset',
+                MODE_PRESET_CLEAR: 'clear_preset'}[cmd.mode]
         if name == 'goto_preset':
             self._forget_motion()
         return Result(ops=[Op(name, {'n': cmd.preset})])
@@ -115,7 +119,7 @@ class OnvifController(HeadController):
                                  'vy': self.cal.tilt_velocity(m.tilt_rate),
                                  'vz': m.zoom_fraction, 'timeout': timeout})
 
-    def _velocity(self, cmd: pt.HeadCommand, now: float) -> Result:
+    def _velocity(self, cmd: HeadCommand, now: float) -> Result:
         pan_rate, tilt_rate, zoom_fraction = self._clamped_rates(cmd)
         m = Motion(pan_rate=pan_rate, tilt_rate=tilt_rate, zoom_fraction=zoom_fraction,
                    deadline=now + cmd.duration, last_command=now)
@@ -143,9 +147,9 @@ class OnvifController(HeadController):
             max(0.0, now - r.stamp) + self.cfg.limit_lookahead)
         return self.cal.zoom_from_norm(min(max(norm, 0.0), 1.0))
 
-    def _position(self, cmd: pt.HeadCommand, now: float) -> Result:
+    def _position(self, cmd: HeadCommand, now: float) -> Result:
         res = Result()
-        rel = cmd.mode == pt.MODE_RELATIVE
+        rel = cmd.mode == MODE_RELATIVE
         fresh = {k: self._fresh(k, now) for k in ('pan', 'tilt', 'zoom')}
         if rel:
             if fresh['pan'] is None or fresh['tilt'] is None or (cmd.zoom and fresh['zoom'] is None):

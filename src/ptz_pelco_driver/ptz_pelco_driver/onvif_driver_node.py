@@ -11,6 +11,7 @@ import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
+from ptz_common.ros.ptz import command_from_msg
 from ptz_interfaces.msg import PtzCommand, PtzState
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -23,10 +24,10 @@ from .onvif_session import OnvifSession
 from .ros.driver_plumbing import (diagnostic_status, log_on_shutdown, namespace_camera_id,
                                   publish_state, require_positive_rates, run)
 from .ros.head_params import MODEL_SPECS, build_model
-from .ros.messages import command_from_msg
 from .ros.params import ConfigError, Spec, declare_all
 
-D = math.radians
+# Calibration defaults (the paper's camera, ptz_common.defaults) are the calibration class's own.
+CAL = OnvifCalibration()
 
 CONNECTION_SPECS = [
     Spec('host', '127.0.0.1', 'camera address (IP or name)'),
@@ -57,11 +58,11 @@ HEAD_SPECS = [
     Spec('pan_at_x_plus1', -math.pi, 'rad: REP 103 pan at generic pan x = +1'),
     Spec('tilt_at_y_minus1', -math.pi / 2, 'rad: REP 103 tilt at generic tilt y = -1'),
     Spec('tilt_at_y_plus1', math.pi / 2, 'rad: REP 103 tilt at generic tilt y = +1'),
-    Spec('pan_speed_at_1', D(10.0), 'rad/s at generic pan velocity 1'),
-    Spec('tilt_speed_at_1', D(10.0), 'rad/s at generic tilt velocity 1'),
+    Spec('pan_speed_at_1', CAL.pan_speed_at_1, 'rad/s at generic pan velocity 1'),
+    Spec('tilt_speed_at_1', CAL.tilt_speed_at_1, 'rad/s at generic tilt velocity 1'),
     Spec('zoom_norm_points', (0.0, 1.0), 'generic zoom positions of the zoom table'),
-    Spec('zoom_factor_points', (1.0, 30.0), 'magnification at each zoom_norm_points entry'),
-    Spec('zoom_traverse_s', 4.0, 's from wide to tele at zoom velocity 1'),
+    Spec('zoom_factor_points', CAL.zoom_factor_points, 'magnification at each zoom_norm_points entry'),
+    Spec('zoom_traverse_s', CAL.zoom_traverse_s, 's from wide to tele at zoom velocity 1'),
 ] + MODEL_SPECS
 CALIBRATION_FIELDS = ('pan_at_x_minus1', 'pan_at_x_plus1', 'tilt_at_y_minus1', 'tilt_at_y_plus1',
                       'pan_speed_at_1', 'tilt_speed_at_1', 'zoom_norm_points', 'zoom_factor_points',
@@ -98,6 +99,7 @@ class OnvifDriverNode(Node):
             raise ConfigError(f'parameter error: {err}') from None
         self.frame_id = v['frame_id'] or f'{camera_id}_base'
         self._last_error = ('', 0.0)
+        self._last_refused = ''        # why the last command was refused, for /diagnostics
         self._last_event = ''
 
         def make_client():
@@ -151,6 +153,7 @@ class OnvifDriverNode(Node):
             result = self.controller.command(command_from_msg(msg), time.monotonic())
             self.session.submit(result.ops)
         if result.error:
+            self._last_refused = result.error
             self._complain(f'command refused: {result.error}')
         for note in result.notes:
             self.get_logger().info(note, throttle_duration_sec=5.0)
@@ -174,7 +177,7 @@ class OnvifDriverNode(Node):
         with self._lock:
             st = self.controller.state(time.monotonic(), 0.0, self.session.connected, self.session.link_message)
         client = self.session.client
-        values = dict(self.session.counts)
+        values = dict(self.session.counts, last_refused=self._last_refused or 'none')
         if client is not None:
             values.update(unsupported=','.join(sorted(client.unsupported)), spaces=client.use_spaces)
         arr = DiagnosticArray()

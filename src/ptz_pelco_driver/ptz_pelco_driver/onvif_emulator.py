@@ -13,6 +13,7 @@ import argparse
 import base64
 import hashlib
 import json
+import math
 import os
 import re
 import signal
@@ -25,7 +26,8 @@ from dataclasses import dataclass, field
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from xml.sax.saxutils import escape
 
-from .kinematics import Axis
+from ptz_common import defaults as D
+from ptz_common.kinematics import Axis
 
 NS = {
     'env': 'http://www.w3.org/2003/05/soap-envelope',
@@ -53,11 +55,13 @@ PROFILE, PTZ_CONFIG, PTZ_NODE = 'profile_1', 'ptz_config_1', 'ptz_node_1'
 
 @dataclass(frozen=True)
 class FakeCameraConfig:
-    pan_range: tuple[float, float] = (-175 / 180, 175 / 180)   # generic x hard stops (+-175 deg)
-    tilt_range: tuple[float, float] = (-35 / 90, 35 / 90)      # generic y hard stops (+-35 deg)
-    pan_speed: float = 10 / 180       # x per second at velocity 1 (10 deg/s over +-180 deg)
-    tilt_speed: float = 10 / 90       # y per second at velocity 1 (10 deg/s over +-90 deg)
-    zoom_speed: float = 0.25          # z per second at velocity 1 (wide to tele in 4 s)
+    # The paper's camera (ptz_common.defaults) in the generic spaces: x = +-1 is +-180 deg of
+    # pan, y = +-1 is +-90 deg of tilt, z = 0..1 is the whole zoom range.
+    pan_range: tuple[float, float] = (D.PAN_LIMITS[0] / math.pi, D.PAN_LIMITS[1] / math.pi)   # x hard stops (+-175 deg)
+    tilt_range: tuple[float, float] = (D.TILT_LIMITS[0] / (math.pi / 2), D.TILT_LIMITS[1] / (math.pi / 2))  # y (+-35 deg)
+    pan_speed: float = D.MAX_PAN_RATE / math.pi            # x per second at velocity 1 (10 deg/s)
+    tilt_speed: float = D.MAX_TILT_RATE / (math.pi / 2)    # y per second at velocity 1 (10 deg/s)
+    zoom_speed: float = 1.0 / D.ZOOM_TIME                  # z per second at velocity 1 (wide to tele)
     default_timeout: float = 10.0     # s a ContinuousMove without Timeout lasts
     username: str = ''                # '' = no authentication
     password: str = field(default='', repr=False)
@@ -111,7 +115,6 @@ class FakeCamera:
         self.pan = Axis(*cfg.pan_range, position=cfg.start_x)
         self.tilt = Axis(*cfg.tilt_range, position=cfg.start_y)
         self.zoom = Axis(0.0, 1.0, position=0.0)
-        self._move_until: float | None = None
         self._last = time.monotonic()
         self.presets: dict[str, tuple[str, float, float, float]] = {}   # token -> (name, x, y, z)
         self._next_token = 1
@@ -123,13 +126,8 @@ class FakeCamera:
 
     # ---- mechanics -------------------------------------------------------------------------
     def step(self, now: float) -> None:
-        if self._move_until is not None and now >= self._move_until:
-            dt = self._move_until - self._last
-            for axis in (self.pan, self.tilt, self.zoom):
-                axis.step(dt)
-                axis.stop()
-            self._last = self._move_until
-            self._move_until = None
+        # A ContinuousMove's Timeout is each axis's jog duration: the integrator stops the axis
+        # exactly when it runs out, whatever the step size.
         for axis in (self.pan, self.tilt, self.zoom):
             axis.step(now - self._last)
         self._last = now
@@ -292,14 +290,12 @@ class FakeCamera:
         for v in (vx, vy, vz):
             if not -1.0 <= v <= 1.0:
                 raise SoapFault('env:Sender', 'ter:InvalidVelocity', f'velocity {v} outside [-1, 1]')
-        self.pan.jog(vx * self.cfg.pan_speed)
-        self.tilt.jog(vy * self.cfg.tilt_speed)
-        self.zoom.jog(vz * self.cfg.zoom_speed)
-        self._move_until = time.monotonic() + timeout
+        self.pan.jog(vx * self.cfg.pan_speed, timeout)
+        self.tilt.jog(vy * self.cfg.tilt_speed, timeout)
+        self.zoom.jog(vz * self.cfg.zoom_speed, timeout)
         return '<tptz:ContinuousMoveResponse/>'
 
     def _slew(self, x, y, z, sx=1.0, sy=1.0) -> None:
-        self._move_until = None
         if x is not None:
             self.pan.slew(x, max(sx, 1e-3) * self.cfg.pan_speed)
         if y is not None:
@@ -346,8 +342,6 @@ class FakeCamera:
             self.tilt.stop()
         if stop_z:
             self.zoom.stop()
-        if not self.moving:
-            self._move_until = None
         return '<tptz:StopResponse/>'
 
     def op_GetStatus(self, req) -> str:

@@ -24,12 +24,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ptz_common import defaults as D
+from ptz_common.angles import wrap
+
 from . import pelco_d as pd
 from .tables import Table
-
-
-def _wrap_pi(angle: float) -> float:
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @dataclass(frozen=True)
@@ -39,12 +38,12 @@ class PelcoCalibration:
     pan_inverted: bool = True        # head pan grows clockwise from above (upright head)
     tilt_inverted: bool = False      # head tilt grows upwards, 36000 - x below the horizon
     speed_index_points: tuple[float, ...] = (1.0, 63.0)   # speed bytes ...
-    pan_speed_points: tuple[float, ...] = (math.radians(0.1), math.radians(10.0))   # ... rad/s
-    tilt_speed_points: tuple[float, ...] = (math.radians(0.1), math.radians(10.0))  # ... rad/s
+    pan_speed_points: tuple[float, ...] = (math.radians(0.1), D.MAX_PAN_RATE)    # ... rad/s
+    tilt_speed_points: tuple[float, ...] = (math.radians(0.1), D.MAX_TILT_RATE)  # ... rad/s
     turbo_pan_speed: float = 0.0     # rad/s at pan speed 0xFF; 0 = never use turbo
     zoom_raw_points: tuple[float, ...] = (0.0, 65535.0)   # raw zoom positions ...
-    zoom_factor_points: tuple[float, ...] = (1.0, 30.0)   # ... to magnification
-    zoom_traverse_s: float = 4.0     # s from wide to tele at zoom speed 3 (predicts zoom travel)
+    zoom_factor_points: tuple[float, ...] = D.ZOOM_LIMITS  # ... to magnification
+    zoom_traverse_s: float = D.ZOOM_TIME  # s from wide to tele at zoom speed 3 (predicts zoom travel)
 
     def __post_init__(self):
         for name in ('pan_offset', 'tilt_offset', 'turbo_pan_speed'):
@@ -84,18 +83,18 @@ class PelcoCalibration:
     # ---- positions ------------------------------------------------------------------------
     def pan_from_wire(self, centideg: int) -> float:
         head = math.radians(pd.signed_centideg(centideg) / 100.0)
-        return _wrap_pi(self.pan_offset + self.pan_sign * head)
+        return wrap(self.pan_offset + self.pan_sign * head)
 
     def tilt_from_wire(self, centideg: int) -> float:
         head = math.radians(pd.signed_centideg(centideg) / 100.0)
-        return _wrap_pi(self.tilt_offset + self.tilt_sign * head)
+        return wrap(self.tilt_offset + self.tilt_sign * head)
 
     def pan_to_wire(self, pan: float) -> int:
-        head = self.pan_sign * _wrap_pi(pan - self.pan_offset)
+        head = self.pan_sign * wrap(pan - self.pan_offset)
         return pd.wrap_centideg(int(round(math.degrees(head) * 100.0)))
 
     def tilt_to_wire(self, tilt: float) -> int:
-        head = self.tilt_sign * _wrap_pi(tilt - self.tilt_offset)
+        head = self.tilt_sign * wrap(tilt - self.tilt_offset)
         return pd.wrap_centideg(int(round(math.degrees(head) * 100.0)))
 
     def zoom_from_raw(self, raw: int) -> float:

@@ -20,10 +20,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from ptz_common.command import (MODE_ABSOLUTE, MODE_PRESET_CLEAR, MODE_PRESET_SET, MODE_RELATIVE,
+                                MODE_STOP, MODE_VELOCITY, HeadCommand, command_problem)
+from ptz_common.head import HeadLimits, Mount
+from ptz_common.optics import Optics
+
 from . import pelco_d as pd
-from . import ptz_types as pt
 from .head_controller import HeadController, Motion
-from .head_model import Limits, Mount, Optics
 from .pelco_calibration import PelcoCalibration
 
 
@@ -96,7 +99,7 @@ class PelcoController(HeadController):
     reading_name = 'reply'
 
     def __init__(self, camera_id: str, cfg: ControllerConfig, calibration: PelcoCalibration,
-                 limits: Limits, optics: Optics, mount: Mount):
+                 limits: HeadLimits, optics: Optics, mount: Mount):
         super().__init__(camera_id, cfg, calibration, limits, optics, mount)
         self.address = cfg.address
         self._zoom_speed_sent: int | None = None
@@ -132,22 +135,21 @@ class PelcoController(HeadController):
         self._record(kind, value, now, wire)
 
     # ---- commands ----------------------------------------------------------------------
-    def command(self, cmd: pt.HeadCommand, now: float) -> CommandResult:
-        error = pt.validate_command(cmd)
+    def command(self, cmd: HeadCommand, now: float) -> CommandResult:
+        # The workspace's one rule set; its preset range 1..255 is Pelco-D's own.
+        error = command_problem(cmd)
         if error:
             return CommandResult(error=error)
-        if cmd.mode in pt.PRESET_MODES and cmd.preset > 255:
-            return CommandResult(error=f'Pelco-D presets are 1..255, got {cmd.preset}')
-        if cmd.mode == pt.MODE_VELOCITY:
+        if cmd.mode == MODE_VELOCITY:
             return self._velocity(cmd, now)
-        if cmd.mode == pt.MODE_STOP:
+        if cmd.mode == MODE_STOP:
             return CommandResult(frames=[self._stop()])
-        if cmd.mode in (pt.MODE_ABSOLUTE, pt.MODE_RELATIVE):
+        if cmd.mode in (MODE_ABSOLUTE, MODE_RELATIVE):
             return self._position(cmd, now)
         a, n = self.address, cmd.preset
-        if cmd.mode == pt.MODE_PRESET_SET:
+        if cmd.mode == MODE_PRESET_SET:
             return CommandResult(frames=[Outgoing(pd.set_preset(a, n), None)])
-        if cmd.mode == pt.MODE_PRESET_CLEAR:
+        if cmd.mode == MODE_PRESET_CLEAR:
             return CommandResult(frames=[Outgoing(pd.clear_preset(a, n), None)])
         # A stop first: a head that does not know the preset would otherwise keep jogging
         # with no deadman left to stop it.
@@ -157,7 +159,7 @@ class PelcoController(HeadController):
                                (('pan_pos', a), ('tilt_pos', a), ('zoom_pos', a))))
         return CommandResult(frames=frames)
 
-    def _velocity(self, cmd: pt.HeadCommand, now: float) -> CommandResult:
+    def _velocity(self, cmd: HeadCommand, now: float) -> CommandResult:
         pan_rate, tilt_rate, zoom_fraction = self._clamped_rates(cmd)
         needed = [k for k, v in (('pan', pan_rate), ('tilt', tilt_rate), ('zoom', zoom_fraction)) if v]
         missing = self._missing(needed, now)
@@ -202,9 +204,9 @@ class PelcoController(HeadController):
         travel = self.cal.zoom_raw_rate(m.zoom_speed) * (max(0.0, now - r.stamp) + self.cfg.limit_lookahead)
         return self.cal.zoom_from_raw(r.wire + m.zoom_dir * travel)
 
-    def _position(self, cmd: pt.HeadCommand, now: float) -> CommandResult:
+    def _position(self, cmd: HeadCommand, now: float) -> CommandResult:
         result = CommandResult()
-        if cmd.mode == pt.MODE_RELATIVE:
+        if cmd.mode == MODE_RELATIVE:
             missing = self._missing(['pan', 'tilt'] + (['zoom'] if cmd.zoom else []), now)
             if missing:
                 return CommandResult(error=f'no fresh {"/".join(missing)} reading for a relative move')

@@ -8,12 +8,12 @@ per-head parameter as ``<id>.<name>`` (``cam1.address: 2``). Parameters are docu
 config/pelco_driver_node.yaml."""
 from __future__ import annotations
 
-import math
 import threading
 import time
 from dataclasses import dataclass
 
 from diagnostic_msgs.msg import DiagnosticArray
+from ptz_common.ros.ptz import command_from_msg
 from ptz_interfaces.msg import PtzCommand, PtzState
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -24,11 +24,11 @@ from .pelco_controller import ControllerConfig, PelcoController
 from .ros.driver_plumbing import (diagnostic_status, log_on_shutdown, namespace_camera_id,
                                   publish_state, require_positive_rates, run)
 from .ros.head_params import MODEL_SPECS, build_model
-from .ros.messages import command_from_msg
 from .ros.params import ConfigError, Spec, declare_all
 from .serial_bus import BusConfig, PelcoBus
 
-D = math.radians
+# Calibration defaults (the paper's camera, ptz_common.defaults) are the calibration class's own.
+CAL = PelcoCalibration()
 
 BUS_SPECS = [
     Spec('port', '/dev/ttyUSB0', 'serial device or pyserial URL of the RS-485 adapter'),
@@ -58,12 +58,12 @@ HEAD_SPECS = [
     Spec('pan_inverted', True, 'head pan grows clockwise seen from above (upright head)'),
     Spec('tilt_inverted', False, 'head tilt grows downwards (true) or upwards (false, 36000-x below)'),
     Spec('speed_index_points', (1.0, 63.0), 'speed bytes of the speed tables (1..63)'),
-    Spec('pan_speed_points', (D(0.1), D(10.0)), 'rad/s at each speed_index_points entry, pan'),
-    Spec('tilt_speed_points', (D(0.1), D(10.0)), 'rad/s at each speed_index_points entry, tilt'),
+    Spec('pan_speed_points', CAL.pan_speed_points, 'rad/s at each speed_index_points entry, pan'),
+    Spec('tilt_speed_points', CAL.tilt_speed_points, 'rad/s at each speed_index_points entry, tilt'),
     Spec('turbo_pan_speed', 0.0, 'rad/s of pan turbo (speed 0xFF); 0 = never use turbo'),
     Spec('zoom_raw_points', (0.0, 65535.0), 'raw zoom positions of the zoom table'),
-    Spec('zoom_factor_points', (1.0, 30.0), 'magnification at each zoom_raw_points entry'),
-    Spec('zoom_traverse_s', 4.0, 's from wide to tele at zoom speed 3'),
+    Spec('zoom_factor_points', CAL.zoom_factor_points, 'magnification at each zoom_raw_points entry'),
+    Spec('zoom_traverse_s', CAL.zoom_traverse_s, 's from wide to tele at zoom speed 3'),
 ] + MODEL_SPECS
 CALIBRATION_FIELDS = ('pan_offset', 'tilt_offset', 'pan_inverted', 'tilt_inverted',
                       'speed_index_points', 'pan_speed_points', 'tilt_speed_points',
@@ -219,8 +219,10 @@ class PelcoDriverNode(Node):
         now = time.monotonic()
         for address, head in self.heads.items():
             st = head.controller.state(now, 0.0, self.bus.connected, self.bus.link_message)
+            # the last refused command's reason, so an operator sees why a head ignored one
+            values = dict(stats, last_refused=head.last_error or 'none')
             arr.status.append(diagnostic_status(f'{self.get_name()}: {head.controller.camera_id}',
-                                                f'pelco-d {self.cfg.bus.port} address {address}', st, stats))
+                                                f'pelco-d {self.cfg.bus.port} address {address}', st, values))
         self.diag_pub.publish(arr)
 
     def destroy_node(self):

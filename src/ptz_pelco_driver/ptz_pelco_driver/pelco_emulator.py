@@ -11,26 +11,35 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import random
 import signal
 import sys
 from dataclasses import dataclass, field
 
+from ptz_common import defaults as D
+from ptz_common.kinematics import Axis
+
 from . import pelco_d as pd
-from .kinematics import Axis
 from .tables import Table
+
+# The emulated head is the paper's camera (ptz_common.defaults), in the head's own degrees.
+# Rounded so that the status file and --help show 175.0, not 175.00000000000003.
+PAN_LIMITS_DEG = tuple(round(math.degrees(v), 9) for v in D.PAN_LIMITS)     # (-175, 175)
+TILT_LIMITS_DEG = tuple(round(math.degrees(v), 9) for v in D.TILT_LIMITS)   # (-35, 35)
+MAX_SPEED_DEG_S = round(math.degrees(D.MAX_PAN_RATE), 9)                    # 10 deg/s
 
 
 @dataclass(frozen=True)
 class HeadConfig:
     address: int = 1                                 # Pelco-D address 1..255
-    pan_limits_deg: tuple[float, float] = (-175.0, 175.0)   # hard stops, head's own frame
-    tilt_limits_deg: tuple[float, float] = (-35.0, 35.0)    # paper table 7: +-35 deg
+    pan_limits_deg: tuple[float, float] = PAN_LIMITS_DEG     # hard stops, head's own frame
+    tilt_limits_deg: tuple[float, float] = TILT_LIMITS_DEG
     speed_index_points: tuple[float, ...] = (1.0, 63.0)     # speed byte ...
-    speed_deg_s_points: tuple[float, ...] = (0.1, 10.0)     # ... to deg/s (table 7: 10 deg/s)
-    turbo_deg_s: float = 10.0                        # pan speed for data1 = 0xFF
-    positioning_deg_s: float = 10.0                  # slew speed of absolute moves and presets
-    zoom_traverse_s: float = 4.0                     # wide to tele at the fastest zoom speed (3)
+    speed_deg_s_points: tuple[float, ...] = (0.1, MAX_SPEED_DEG_S)   # ... to deg/s
+    turbo_deg_s: float = MAX_SPEED_DEG_S             # pan speed for data1 = 0xFF
+    positioning_deg_s: float = MAX_SPEED_DEG_S       # slew speed of absolute moves and presets
+    zoom_traverse_s: float = D.ZOOM_TIME             # wide to tele at the fastest zoom speed (3)
     pan_deg: float = 0.0                             # start position
     tilt_deg: float = 0.0
     zoom_raw: int = 0
@@ -137,13 +146,17 @@ class EmulatedHead:
     def moving(self) -> bool:
         return self.pan.moving or self.tilt.moving or self.zoom.moving
 
+    def _deg_s_now(self, axis: Axis) -> float:
+        """Signed speed of a pan/tilt axis: its jog velocity, or the positioning speed towards
+        a slew target (every pan/tilt slew of this head runs at ``positioning_deg_s``)."""
+        if axis.target is None:
+            return axis.velocity
+        return math.copysign(self.cfg.positioning_deg_s, axis.target - axis.position)
+
     def status(self) -> dict:
         return {'pan_deg': self.pan.position, 'tilt_deg': self.tilt.position,
                 'zoom_raw': self.zoom.position,
-                'pan_deg_s': self.pan.velocity if self.pan.target is None else
-                self.pan.slew_speed * (1 if self.pan.target > self.pan.position else -1),
-                'tilt_deg_s': self.tilt.velocity if self.tilt.target is None else
-                self.tilt.slew_speed * (1 if self.tilt.target > self.tilt.position else -1),
+                'pan_deg_s': self._deg_s_now(self.pan), 'tilt_deg_s': self._deg_s_now(self.tilt),
                 'zoom_moving': self.zoom.moving, 'moving': self.moving,
                 'zoom_speed': self.zoom_speed, 'commands': self.commands,
                 'presets': {str(k): list(v) for k, v in sorted(self.presets.items())}}
@@ -280,9 +293,12 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument('--noise', type=float, default=0.0, help='probability of garbage before a reply')
     p.add_argument('--corrupt', type=float, default=0.0, help='probability of a bad reply checksum')
     p.add_argument('--seed', type=int, default=0)
-    p.add_argument('--pan-limits', type=lambda s: _pair(s, '--pan-limits'), default=(-175.0, 175.0))
-    p.add_argument('--tilt-limits', type=lambda s: _pair(s, '--tilt-limits'), default=(-35.0, 35.0))
-    p.add_argument('--max-speed', type=float, default=10.0, help='deg/s at speed byte 0x3F')
+    p.add_argument('--pan-limits', type=lambda s: _pair(s, '--pan-limits'), default=PAN_LIMITS_DEG,
+                   help='pan hard stops "LOW,HIGH", degrees (default %(default)s)')
+    p.add_argument('--tilt-limits', type=lambda s: _pair(s, '--tilt-limits'), default=TILT_LIMITS_DEG,
+                   help='tilt hard stops "LOW,HIGH", degrees (default %(default)s)')
+    p.add_argument('--max-speed', type=float, default=MAX_SPEED_DEG_S,
+                   help='deg/s at speed byte 0x3F (default %(default)s)')
     p.add_argument('--pan', type=float, default=0.0, help='start pan, degrees (head frame)')
     p.add_argument('--tilt', type=float, default=0.0, help='start tilt, degrees')
     argv = list(sys.argv[1:] if argv is None else argv)

@@ -6,9 +6,9 @@ import sys
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from ptz_common.ros.ptz import joint_state_to_msg, state_to_msg
 from rclpy.executors import ExternalShutdownException
 
-from .messages import joint_state_from_state, state_to_msg
 from .params import ConfigError
 
 
@@ -26,7 +26,7 @@ def publish_state(state, frame_id: str, state_pub, joint_pub) -> None:
     state_pub.publish(state_to_msg(state, frame_id))
     # JointState cannot say "unknown": it waits until both angles have been read
     if math.isfinite(state.pan) and math.isfinite(state.tilt):
-        joint_pub.publish(joint_state_from_state(state, frame_id))
+        joint_pub.publish(joint_state_to_msg(state, frame_id))
 
 
 def diagnostic_status(name: str, hardware_id: str, state, values: dict) -> DiagnosticStatus:
