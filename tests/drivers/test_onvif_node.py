@@ -12,6 +12,7 @@ import pytest
 from ptz_interfaces.msg import PtzCommand, PtzState
 
 import harness
+from drivers.driver_topics import cmd, last_refused
 from drivers.emulator_status import read_status, wait_status
 
 pytestmark = pytest.mark.slow
@@ -62,14 +63,6 @@ def ok_state(ros, timeout=20.0, predicate=lambda m: True):
                                 predicate=lambda m: m.status == PtzState.STATUS_OK and predicate(m))
 
 
-def cmd(mode, **kw):
-    msg = PtzCommand()
-    msg.mode = mode
-    for k, v in kw.items():
-        setattr(msg, k, v)
-    return msg
-
-
 def test_commands_move_the_camera_limits_hold_and_no_password_in_logs(ros, rig):
     start_camera, start_driver, status = rig
     camera, port = start_camera()
@@ -90,7 +83,8 @@ def test_commands_move_the_camera_limits_hold_and_no_password_in_logs(ros, rig):
     pub.publish(cmd(PtzCommand.MODE_ABSOLUTE, pan=D(120.0), tilt=D(-50.0), zoom=8.0))
     state = ok_state(ros, timeout=15.0, predicate=lambda m: abs(m.pan - D(30)) < D(0.1)
                      and abs(m.tilt - D(-10)) < D(0.1) and abs(m.zoom - 8.0) < 0.05)
-    assert state.hfov < D(60) / 7
+    # ptz_common's default (ideal) lens: tan(hfov/2) = tan(30 deg) / zoom
+    assert math.tan(state.hfov / 2) == pytest.approx(math.tan(D(30)) / state.zoom, rel=1e-6)
     # The fake camera writes its status file on its own schedule, so the file may be a few ms
     # behind the GetStatus answer that produced ptz/state: wait for it to show the arrival.
     st = wait_status(status, lambda s: not s['moving'], 3.0)
@@ -106,6 +100,12 @@ def test_commands_move_the_camera_limits_hold_and_no_password_in_logs(ros, rig):
     assert max(worst, tilt_deg(st)) <= 20.0 and tilt_deg(st) > 17.0
     assert pan_deg(st) == pytest.approx(30.0, abs=0.01)
     assert st['auth_failures'] == 0 and st['requests']['ContinuousMove'] > 5
+    # preset 256 is outside ptz_common's 1..255: refused with the reason on /diagnostics, and
+    # the camera never hears of it
+    pub.publish(cmd(PtzCommand.MODE_PRESET_SET, preset=256))
+    refused = last_refused(ros, lambda v: 'preset' in v)
+    assert 'preset: must be an integer 1..255 in MODE_PRESET_SET (got 256)' in refused
+    assert 'SetPreset' not in read_status(status)['requests']
     assert driver.stop() == 0
     log = driver.log()
     assert '[DEBUG]' in log and 'credentials: admin from environment variable' in log

@@ -11,6 +11,7 @@ from ptz_interfaces.msg import PtzCommand, PtzState
 from sensor_msgs.msg import JointState
 
 import harness
+from drivers.driver_topics import cmd, last_refused
 from drivers.emulator_status import read_status, wait_status
 
 pytestmark = pytest.mark.slow
@@ -45,14 +46,6 @@ def rig(launch, tmp_path):
         return launch('ptz_pelco_driver', 'pelco_driver_node', params=p, namespace=namespace, args=args)
 
     return start_emulator, start_driver, status
-
-
-def cmd(mode, **kw):
-    msg = PtzCommand()
-    msg.mode = mode
-    for k, v in kw.items():
-        setattr(msg, k, v)
-    return msg
 
 
 def ok_state(ros, timeout=15.0, predicate=lambda m: True):
@@ -108,6 +101,14 @@ def test_limits_hold_for_absolute_and_velocity_commands(ros, rig):
     h = wait_status(status, lambda s: not s['heads']['1']['moving'], 2.0)['heads']['1']
     assert 13.0 < h['tilt_deg'] <= 15.0 and max(worst, h['tilt_deg']) <= 15.0
     assert h['pan_deg'] == pytest.approx(-20.0, abs=0.01)   # REP 103 pan +20 deg is head -20
+    # preset 256 is outside ptz_common's 1..255 (and Pelco-D's one data byte): refused with the
+    # reason on /diagnostics, and no frame reaches the head
+    ros.spin_for(0.3)       # the stop frames the last velocity commands earned have gone out
+    executed = head(status)['commands']
+    pub.publish(cmd(PtzCommand.MODE_PRESET_GOTO, preset=256))
+    refused = last_refused(ros, lambda v: 'preset' in v)
+    assert 'preset: must be an integer 1..255 in MODE_PRESET_GOTO (got 256)' in refused
+    assert head(status)['commands'] == executed
 
 
 @pytest.mark.parametrize('repeat_hz,duration', [(0.0, 30.0), (10.0, 0.3)],
