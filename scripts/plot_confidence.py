@@ -18,8 +18,9 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ptz_sim_node import confidence as cm  # noqa: E402
+from ptz_common import defaults as D  # noqa: E402
 from ptz_common.command import HeadCommand  # noqa: E402
+from ptz_sim_node import confidence as cm  # noqa: E402
 from ptz_sim_node.scenario import CameraSpec, Scenario, TargetSpec  # noqa: E402
 from ptz_sim_node.world import World  # noqa: E402
 
@@ -48,20 +49,21 @@ def main() -> None:
     args = ap.parse_args()
     fig, ax = plt.subplots(1, 3, figsize=(16, 4.6))
 
-    h = np.geomspace(3, 1080, 300)
+    sensor_h = D.SENSOR_SIZE[1]
+    h = np.geomspace(3, sensor_h, 300)
     rng = np.random.default_rng(0)
     for d, colour in ((0.0, 'tab:green'), (0.5, 'tab:blue'), (1.0, 'tab:red')):
-        e = cm.expected_confidence(h, h / 1080, 0, 0, 1, 0, 0, 100, 1, d)
+        e = cm.expected_confidence(h, h / sensor_h, 0, 0, 1, 0, 0, 100, 1, d)
         noisy = cm.noisy_confidence(e[:, None], rng.standard_normal((h.size, 400)))
         ax[0].plot(h, e, color=colour, label=f'difficulty {d:g}')
         ax[0].fill_between(h, *np.quantile(noisy, [0.05, 0.95], axis=1), color=colour, alpha=0.15)
-    f_wide = 960 / math.tan(math.radians(30))
+    f_wide = CameraSpec(id='cam0').optics.focal_px(D.ZOOM_LIMITS[0], D.SENSOR_SIZE[0])   # px at the wide end
     for dist in (35, 100, 200):
         ax[0].axvline(f_wide * 1.7 / dist, color='grey', ls=':', lw=1)
         ax[0].text(f_wide * 1.7 / dist, 0.02, f' person\n {dist} m\n zoom 1', fontsize=7, color='grey')
     ax[0].axhline(0.9, color='k', ls='--', lw=0.8)
     ax[0].axhline(P.detect_threshold, color='k', ls=':', lw=0.8)
-    ax[0].set(xscale='log', xlabel='box height, sensor px (of 1080)', ylabel='confidence',
+    ax[0].set(xscale='log', xlabel=f'box height, sensor px (of {sensor_h})', ylabel='confidence',
               title='(a) size: centred, still, clear; band = 5-95 % frame noise', ylim=(0, 1))
     ax[0].legend(loc='center right', fontsize=8)
 

@@ -35,6 +35,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ptz_common import defaults as D
+from ptz_common.angles import wrap
 from ptz_common.command import HeadCommand
 
 from . import confidence as conf_model
@@ -107,7 +109,7 @@ class SingleCameraEnv(gym.Env):
                  duration_range: tuple[float, float] = (0.2, 2.0), focus: str = 'in_view',
                  done_confidence: float = 0.9, terminate_on: str = 'observed',
                  params: conf_model.ConfidenceParams = conf_model.DEFAULT_PARAMS,
-                 render_mode: str | None = None, render_size: tuple[int, int] = (640, 360)):
+                 render_mode: str | None = None, render_size: tuple[int, int] = D.IMAGE_SIZE):
         if terminate_on not in ('observed', 'expected'):
             raise ValueError(f'terminate_on: {terminate_on!r} must be "observed" or "expected"')
         if focus not in ('in_view', 'out_of_view', 'any'):
@@ -244,7 +246,7 @@ class SingleCameraEnv(gym.Env):
         obs[6] = hs.pan / math.pi
         obs[7] = hs.tilt / (math.pi / 2)
         obs[8] = (math.log(hs.zoom) - lo[2]) / max(hi[2] - lo[2], 1e-9)
-        obs[11] = (math.remainder(bearing - axis_yaw, 2 * math.pi)) / math.pi
+        obs[11] = wrap(bearing - axis_yaw) / math.pi
         obs[12] = (elevation - hs.tilt) / (math.pi / 2)
         _clip(obs, _LOW, _HIGH, out=obs)
         expected = float(w.view().expected[c, ti])
@@ -373,11 +375,13 @@ class MultiCameraEnv(gym.Env):
         offsets = np.zeros((C, T, 2), np.float32)
         area = np.zeros((C, T), np.float32)
         dets_all: list[list[SimDetection]] = []
+        # The pose straight from the head arrays: a full HeadState per camera per step would
+        # cost more than the rest of this loop.
+        pos, lo, hi = w.head.pos, w.cam.lo, w.cam.hi
+        heads[:, 0] = pos[:, 0] / math.pi
+        heads[:, 1] = pos[:, 1] / (math.pi / 2)
+        heads[:, 2] = (pos[:, 2] - lo[:, 2]) / np.maximum(hi[:, 2] - lo[:, 2], 1e-9)
         for c in range(C):
-            hs = w.head_state(c)
-            lo, hi = w.cam.lo[c], w.cam.hi[c]
-            heads[c] = (hs.pan / math.pi, hs.tilt / (math.pi / 2),
-                        (math.log(hs.zoom) - lo[2]) / max(hi[2] - lo[2], 1e-9))
             dets = w.detections(c)
             dets_all.append(dets)
             for d in dets:

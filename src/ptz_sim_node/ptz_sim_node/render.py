@@ -265,7 +265,8 @@ def main(argv=None) -> None:
             tid = world.target_ids[int(exp[c].argmax())]
             pan, tilt = world.pan_tilt_towards(c, world.target_center(tid))
             d = float(np.linalg.norm(world.target_center(tid) - world.cam.position[c]))
-            world.command(c, HeadCommand.absolute(pan, tilt, min(30.0, max(1.0, d / 12.0))))
+            zmin, zmax = world.scenario.cameras[c].zoom_limits
+            world.command(c, HeadCommand.absolute(pan, tilt, min(zmax, max(zmin, d / 12.0))))
     world.advance(30.0)
     bottom = [render(world, c, w_px, h_px) for c in range(world.num_cameras)]
     sheet = np.concatenate([np.concatenate(top, 1), np.concatenate(bottom, 1)], 0)
