@@ -7,6 +7,7 @@
   <maintainer email="dev@ptz-hrl.invalid">PTZ-HRL developers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>ptz_common</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ptz_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ptz_lea_node.comparator import ComparatorConfig, FeatureComparator, TargetQuery
-from ptz_lea_node.detection import Detection
+from ptz_common.detection import Detection
 from ptz_lea_node.features import FeatureConfig, FeatureError, FeatureExtractor, similarity
 
 

@@ -1,66 +1,60 @@
-"""Pixel rays, the eq. 1-4 state, the action grid and its head velocities, and the reward."""
+"""What the LEA adds to ptz_common's geometry (perception of a frame, the head model read from
+PtzState), the eq. 1-4 state, the action grid and its head velocities, and the reward. The
+pinhole model, angles and the optics law themselves are tested in tests/common."""
 import math
 
 import numpy as np
 import pytest
+from ptz_common import defaults as D
+from ptz_common.detection import Detection
+from ptz_common.head import HeadState
 
 from ptz_lea_node.action import ActionConfig, ActionSpace, ActionType, LeaAction
-from ptz_lea_node.detection import Detection
+from ptz_lea_node.features import FeatureExtractor
+from ptz_lea_node.head_model import HeadModel
+from ptz_lea_node.perception import annotate
 from ptz_lea_node.reward import RewardConfig, lea_reward, potential
 from ptz_lea_node.state import NETWORK_INPUT_DIM, Observation, StateBuilder, zoom_fraction
-from ptz_lea_node.view_geometry import (HeadView, angle_between, angles_to_world, annotate_rays,
-                                        bearing_to_point, ground_point, in_view, pixel_ray,
-                                        project, ray_angles)
 
 DEG = math.pi / 180
 
 
-def head(pan=0.0, tilt=0.0, hfov=60 * DEG, mount_yaw=0.0, zoom=1.0):
+def head(pan=0.0, tilt=0.0, hfov=60 * DEG, mount_yaw=0.0, zoom=1.0, **kw):
     vfov = 2 * math.atan(math.tan(hfov / 2) * 9 / 16)
-    return HeadView(pan=pan, tilt=tilt, zoom=zoom, hfov=hfov, vfov=vfov, mount_yaw=mount_yaw,
-                    mount_position=(0.0, 0.0, 6.0))
+    return HeadState(pan=pan, tilt=tilt, zoom=zoom, hfov=hfov, vfov=vfov, mount_yaw=mount_yaw,
+                     mount_x=0.0, mount_y=0.0, mount_z=6.0, **kw)
 
 
-def test_centre_pixel_is_the_optical_axis():
-    h = head(pan=0.3, tilt=-0.1, mount_yaw=1.0)
-    b, e = ray_angles(pixel_ray(h, 320, 180, 640, 360))
-    assert b == pytest.approx(1.3) and e == pytest.approx(-0.1)
-
-
-def test_pixel_directions_follow_rep103():
-    h = head()
-    b_left, _ = ray_angles(pixel_ray(h, 0, 180, 640, 360))
-    assert b_left == pytest.approx(30 * DEG)          # left edge = +hfov/2 (counter-clockwise)
-    _, e_top = ray_angles(pixel_ray(h, 320, 0, 640, 360))
-    assert e_top == pytest.approx(h.vfov / 2)          # top edge looks up
-
-
-def test_project_inverts_pixel_ray_and_ground_point():
-    h = head(pan=-0.4, tilt=-0.2, hfov=20 * DEG, mount_yaw=0.7)
-    for u, v in [(100, 50), (600, 300), (320, 180)]:
-        b, e = ray_angles(pixel_ray(h, u, v, 640, 360))
-        x, y = project(h, b, e)
-        assert (x, y) == pytest.approx(((u - 320) / 640, (v - 180) / 360), abs=1e-9)
-    ray = pixel_ray(h, 320, 300, 640, 360)
-    g = ground_point(h, ray)
-    assert g[2] == 0.0
-    b, e = bearing_to_point(h, g)
-    assert angle_between(b, e, *ray_angles(ray)) < 1e-9
-    assert ground_point(head(tilt=0.3), pixel_ray(head(tilt=0.3), 320, 180, 640, 360)) is None
-    assert in_view(h, *ray_angles(ray)) and not in_view(h, h.yaw + math.pi, 0.0)
-
-
-def test_angles_to_world_clamps_to_limits():
-    h = HeadView(pan=0, tilt=0, zoom=1, hfov=1, vfov=0.6, mount_yaw=0.5,
-                 pan_limits=(-1.0, 1.0), tilt_limits=(-0.5, 0.5))
-    assert angles_to_world(h, 0.9, 0.1) == pytest.approx((0.4, 0.1))
-    assert angles_to_world(h, 3.0, -1.0) == pytest.approx((1.0, -0.5))
-
-
-def test_annotate_rays_fills_world_fields():
-    d = Detection('person', 0.5, cx=320, cy=300, width=10, height=20, image_width=640, image_height=360)
-    (out,) = annotate_rays(head(tilt=-0.2), [d])
+def test_annotate_fills_rays_and_features():
+    img = np.zeros((360, 640, 3), np.uint8)
+    img[280:320, 310:330] = (40, 40, 220)
+    d = Detection('person', 0.5, cx=320, cy=300, width=20, height=40, image_width=640, image_height=360)
+    (out,) = annotate(head(tilt=-0.2), [d])
     assert out.bearing == pytest.approx(0.0) and out.elevation < -0.2 and out.ground is not None
+    assert out.feature is None
+    (out,) = annotate(head(tilt=-0.2), [d], img, FeatureExtractor())
+    assert out.feature.shape == (128,) and out.has_ray
+    assert annotate(head(), [], img, FeatureExtractor()) == []
+
+
+def test_head_model_from_state_assumes_an_ideal_optical_zoom():
+    # The paper's camera at 6x: the state's hfov/zoom give back the 60 deg wide end.
+    t = math.tan(30 * DEG) / 6.0
+    h = head(zoom=6.0, hfov=2 * math.atan(t), max_pan_rate=0.3, max_tilt_rate=0.2,
+             zoom_min=1.0, zoom_max=20.0)
+    m = HeadModel.from_state(h, zoom_time=2.0)
+    assert m.hfov_wide == pytest.approx(60 * DEG)
+    assert (m.zoom_limits, m.zoom_time, m.max_pan_rate, m.max_tilt_rate) == ((1.0, 20.0), 2.0, 0.3, 0.2)
+    assert m.aspect == pytest.approx(16 / 9)
+    zf = zoom_fraction(6.0, (1.0, 20.0))
+    assert m.zoom(zf) == pytest.approx(6.0) and m.hfov(zf) == pytest.approx(h.hfov)
+    assert m.vfov(zf) == pytest.approx(h.vfov)
+    # Defaults: the paper's tables 6-7, written once in ptz_common.defaults.
+    d = HeadModel()
+    assert (d.zoom_limits, d.zoom_time, d.hfov_wide) == (D.ZOOM_LIMITS, D.ZOOM_TIME, D.HFOV_WIDE)
+    assert d.hfov(1.0) == pytest.approx(D.HFOV_TELE)
+    with pytest.raises(ValueError, match='zoom_time'):
+        HeadModel(zoom_time=0.0)
 
 
 def test_state_vector_eq_1_to_4():
@@ -90,7 +84,7 @@ def test_action_space_and_velocities():
     assert v.pan_fraction == pytest.approx(-0.1)
     assert sp.velocity(LeaAction(ActionType.UP, 0.2), wide).tilt_fraction == 1.0
     assert sp.velocity(LeaAction(ActionType.ZOOM_OUT, 0.2), wide).zoom_fraction == -1.0
-    h = HeadView(pan=0, tilt=0, zoom=1, hfov=wide, vfov=0.6, max_pan_rate=0.2, max_tilt_rate=0.1)
+    h = HeadState(hfov=wide, vfov=0.6, max_pan_rate=0.2, max_tilt_rate=0.1)
     assert sp.velocity(LeaAction(ActionType.DOWN, 0.5), wide).rates(h) == (0.0, -0.1, 0.0)
     with pytest.raises(ValueError, match='outside'):
         sp.action(28)

@@ -4,8 +4,11 @@ import cv2
 import numpy as np
 import pytest
 
-from ptz_lea_node.detection import Detection, DetectorError
-from ptz_lea_node.detector import DetectorConfig, Frame, SimDetector, make_detector
+from ptz_common.detection import Detection, DetectionError
+
+from ptz_lea_node.detector import DetectorError, Frame
+from ptz_lea_node.detectors import DetectorConfig, make_detector
+from ptz_lea_node.sim_detector import SimDetector
 
 
 def draw_person(img, x, y, s, col=(40, 40, 40)):
@@ -41,6 +44,8 @@ def test_hog_errors():
         make_detector(DetectorConfig(backend='hog', hog_win_stride=5))
     with pytest.raises(DetectorError, match='scale must be > 1'):
         make_detector(DetectorConfig(backend='hog', hog_scale=1.0))
+    with pytest.raises(DetectorError, match="unknown detector backend 'yolo9000'"):
+        make_detector(DetectorConfig(backend='yolo9000'))
 
 
 def sim_det(conf, w=640, h=360):
@@ -63,10 +68,12 @@ def test_sim_backend_passes_detections_through():
 
 
 def test_detection_rejects_nonsense():
-    with pytest.raises(DetectorError, match='not finite'):
+    # Detector errors are detection errors: a caller handling one handles both.
+    assert issubclass(DetectorError, DetectionError)
+    with pytest.raises(DetectionError, match='not finite'):
         Detection(class_name='person', confidence=float('nan'), cx=0, cy=0, width=1, height=1,
                   image_width=10, image_height=10)
-    with pytest.raises(DetectorError, match='image size'):
+    with pytest.raises(DetectionError, match='image size'):
         Detection(class_name='person', confidence=0.5, cx=0, cy=0, width=1, height=1,
                   image_width=0, image_height=10)
     d = sim_det(0.5)

@@ -5,8 +5,8 @@ import pytest
 
 from lea.tiny_onnx import gated_model, yolov8_const
 
-from ptz_lea_node.detection import DetectorError
-from ptz_lea_node.detector import DetectorConfig, Frame, make_detector
+from ptz_lea_node.detector import DetectorError, Frame
+from ptz_lea_node.detectors import DetectorConfig, make_detector
 from ptz_lea_node.letterbox import letterbox
 from ptz_lea_node.nms import batched_nms, nms
 from ptz_lea_node.onnx_detector import OnnxDetector, OnnxDetectorConfig

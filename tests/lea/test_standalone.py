@@ -1,7 +1,7 @@
 """Standalone mode picks the lowest-confidence unhandled target and never the same one twice."""
 import numpy as np
 
-from ptz_lea_node.detection import Detection
+from ptz_common.detection import Detection
 from ptz_lea_node.standalone import StandaloneConfig, StandalonePicker
 
 

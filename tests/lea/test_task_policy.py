@@ -1,19 +1,18 @@
 """The task state machine (slew first, then search, then enhance; done / lost / failed), the rule
 and no-op controllers, and the executor's commands on synthetic frames."""
-import math
+from dataclasses import replace
 
 import pytest
 
+from lea.synthetic import frame, make_head
+from ptz_common.command import MODE_ABSOLUTE, MODE_VELOCITY, HeadCommand
+
 from ptz_lea_node.action import ActionConfig, ActionSpace, ActionType
 from ptz_lea_node.comparator import ComparatorConfig
-from ptz_lea_node.detection import Detection
-from ptz_lea_node.executor import MODE_ABSOLUTE, MODE_VELOCITY, ExecutorConfig, LocalExecutor
+from ptz_lea_node.executor import ExecutorConfig, LocalExecutor
 from ptz_lea_node.policy import NoopPolicy, RulePolicy
 from ptz_lea_node.state import Observation, StateBuilder
 from ptz_lea_node.task import TaskConfig, TaskMachine, TaskSpec, TaskState
-from ptz_lea_node.view_geometry import HeadView, annotate_rays, project
-
-DEG = math.pi / 180
 
 
 def test_in_view_goes_straight_to_enhancing_then_done():
@@ -101,22 +100,18 @@ def test_rule_centres_then_zooms():
     assert NoopPolicy().act(state()).type == ActionType.STAY
 
 
-def make_head(pan=0.0, tilt=0.0, zoom=1.0, moving=False):
-    t = math.tan(30 * DEG) / zoom
-    return HeadView(pan=pan, tilt=tilt, zoom=zoom, hfov=2 * math.atan(t),
-                    vfov=2 * math.atan(t * 9 / 16), mount_yaw=0.0, mount_position=(0, 0, 6),
-                    pan_limits=(-175 * DEG, 175 * DEG), tilt_limits=(-35 * DEG, 35 * DEG),
-                    zoom_limits=(1.0, 30.0), moving=moving)
-
-
-def frame(head, bearing, elevation, conf, truth=5, size_px=20):
-    """A detection of a target at (bearing, elevation) seen from ``head``, or [] if outside."""
-    x, y = project(head, bearing, elevation)
-    if x is None or abs(x) > 0.5 or abs(y) > 0.5:
-        return []
-    d = Detection('person', conf, cx=(x + 0.5) * 640, cy=(y + 0.5) * 360, width=size_px / 3,
-                  height=size_px, image_width=640, image_height=360, truth_id=truth)
-    return annotate_rays(head, [d])
+def test_rule_reads_its_head_model_from_the_state():
+    rule = RulePolicy(ActionSpace(ActionConfig(durations=(0.2, 0.5, 1.0, 2.0, 4.0))), zoom_time=3.5)
+    paper = make_head()
+    # The paper's camera told explicitly is the default model.
+    assert rule.act(state(x=0.3), paper) == rule.act(state(x=0.3))
+    # A head panning at half the speed needs about twice as long to cancel the same offset.
+    slow = replace(paper, max_pan_rate=paper.max_pan_rate / 2)
+    assert rule.act(state(x=0.3), slow).duration > rule.act(state(x=0.3), paper).duration
+    # The same 3.5 s traverse over a 10x lens gains less magnification per second: zoom longer.
+    short = replace(paper, zoom_max=10.0)
+    tiny = state(area=9e-4)   # 1.4 s of the 30x traverse, 2.1 s of the 10x one
+    assert rule.act(tiny, short).duration > rule.act(tiny, paper).duration
 
 
 def test_executor_slews_searches_and_enhances():
@@ -124,9 +119,10 @@ def test_executor_slews_searches_and_enhances():
     cfg = ExecutorConfig(comparator=ComparatorConfig(position_gate=0.3))
     ex = LocalExecutor(RulePolicy(SPACE), SPACE, cfg)
     h = make_head(pan=0.0)
-    spec = TaskSpec(target_id=3, bearing=1.2, elevation=-0.05, truth_id=5)
+    spec = TaskSpec(target_id=3, bearing=1.2, elevation=-0.05)
     assert ex.assign(spec, [], h).state == TaskState.SLEWING
     cmd, st = ex.step([], h)
+    assert isinstance(cmd, HeadCommand)
     assert cmd.mode == MODE_ABSOLUTE and cmd.pan == pytest.approx(1.2) and cmd.zoom == 1.0
     assert st.state == TaskState.SLEWING and st.steps == 1
     # Arrived at the bearing (the target sits 0.18 rad left of it): found and enhanced at once.

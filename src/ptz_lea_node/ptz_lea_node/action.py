@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass
 from enum import IntEnum
 
-from .view_geometry import HeadView
+from ptz_common.head import HeadState
 
 
 class ActionType(IntEnum):
@@ -77,7 +77,7 @@ class VelocityRequest:
     zoom_fraction: float         # -1..1 of the zoom speed
     duration: float              # s
 
-    def rates(self, head: HeadView) -> tuple[float, float, float]:
+    def rates(self, head: HeadState) -> tuple[float, float, float]:
         """(pan_rate rad/s, tilt_rate rad/s, zoom_rate fraction) for a PtzCommand."""
         return (self.pan_fraction * head.max_pan_rate, self.tilt_fraction * head.max_tilt_rate,
                 self.zoom_fraction)

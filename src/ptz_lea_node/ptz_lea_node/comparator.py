@@ -15,10 +15,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from ptz_common.angles import angle_between
+from ptz_common.detection import NO_ID, Detection
 
-from .detection import NO_ID, Detection
 from .features import similarity
-from .view_geometry import angle_between
 
 
 @dataclass(frozen=True)
@@ -55,7 +55,6 @@ class TargetQuery:
     tracking: bool = False              # bearing is where it was last seen, not the assignment's
     distance: float = math.nan          # m, from the mount (assignment), nan if unknown
     origin: tuple[float, float, float] | None = None   # m, the mount, to range ground points
-    truth_id: int = NO_ID               # simulator id; used only for scoring in evaluation
 
     @property
     def has_feature(self) -> bool:

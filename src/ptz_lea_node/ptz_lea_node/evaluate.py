@@ -2,11 +2,13 @@
 
     eval_lea --cases 200 --seed 0 --policies trained,rule,noop [--weights PATH] [--out FILE]
 
-Every policy runs inside the same LocalExecutor (comparator, task state machine, slew/search)
-that lea_node runs, on the simulator's World through ``sim_adapter``. Each decision frame is
-rendered (the sim's renderer, at the published image size) and the detections get appearance
-features from it, as lea_node gets them from image_raw; assignments carry the feature a GPA
-would hold (``cases``). ``--no-features`` makes the comparator rely on position alone.
+Every policy runs inside the same ``LeaRuntime`` (assignment rules, settle and readiness timing)
+and ``LocalExecutor`` (comparator, task state machine, slew/search) that lea_node runs, built
+from lea_node's default parameters (``config.LeaNodeConfig``, standalone mode off), on the
+simulator's World in simulated time through ``sim_adapter``. Each decision frame is rendered (the
+sim's renderer, at the published image size) and the detections get appearance features from
+it, as lea_node gets them from image_raw; assignments carry the feature a GPA would hold
+(``cases``). ``--no-features`` makes the comparator rely on position alone.
 A case succeeds when the task reports DONE on the assigned target (the matched
 detection's ground-truth id is the case's target): DONE on a distractor counts as a failure.
 """
@@ -14,23 +16,26 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
-
+from ptz_common.assignment import Assignment, AssignmentSet
 from ptz_sim_node.world import World
 
 from . import sim_adapter as sa
-from .action import ActionConfig, ActionSpace
+from .action import ActionSpace
 from .cases import KINDS, CaseConfig, LeaCase, make_cases
-from .executor import ExecutorConfig, LocalExecutor
+from .config import LeaNodeConfig, make_runtime
 from .features import FeatureExtractor
-from .policy import HeadModel, NoopPolicy, Policy, RulePolicy
-from .task import TaskConfig, TaskSpec, TaskState
+from .policies import POLICIES, make_policy
+from .policy import Policy
+from .task import TaskState
 
-POLICIES = ('trained', 'rule', 'noop')
+# lea_node's defaults; evaluation has no planner to hear, so standalone mode stays off.
+EVAL_CONFIG = LeaNodeConfig(standalone=False)
 
 
 @dataclass
@@ -40,7 +45,7 @@ class EpisodeResult:
     wrong_target: bool
     final_state: str
     steps: int
-    sim_time: float               # s of simulated time
+    sim_time: float               # s of simulated time, up to the final decision
     start_confidence: float       # observed by the LEA at assignment (0 if not seen)
     best_confidence: float        # observed
     start_expected: float         # noise-free, at reset
@@ -48,41 +53,37 @@ class EpisodeResult:
     states: list = field(default_factory=list)
 
 
-def make_policy(name: str, space: ActionSpace, weights: str | None = None) -> Policy:
-    if name == 'trained':
-        from .qnet import DEFAULT_WEIGHTS, QPolicy
-        return QPolicy.from_file(weights or DEFAULT_WEIGHTS, space)
-    if name == 'rule':
-        return RulePolicy(space, HeadModel())
-    if name == 'noop':
-        return NoopPolicy(duration=1.0)
-    raise ValueError(f'unknown policy {name!r}; expected one of {POLICIES}')
+def case_assignment(case: LeaCase, world: World, cam: int = 0) -> AssignmentSet:
+    """The planner decision a GPA would send for the case: its target id, appearance feature
+    and (noisy) bearing, and a fused position on the ground at the case's range along that
+    bearing, from which the runtime takes the distance as it does from a GPA's position."""
+    m = world.head_state(cam)
+    pos = (m.mount_x + case.distance * math.cos(case.bearing),
+           m.mount_y + case.distance * math.sin(case.bearing), 0.0)
+    a = Assignment(camera_id=world.camera_ids[cam], target_id=case.target_id,
+                   feature=case.feature, bearing=case.bearing, elevation=case.elevation,
+                   world_position=pos)
+    return AssignmentSet(decision_step=1, target_ids=(case.target_id,), assignments=(a,),
+                         stamp=world.time)
+
+
+def max_task_time(cfg: LeaNodeConfig) -> float:
+    """Simulated seconds no task can exceed: every step a full slew or the longest action."""
+    return cfg.max_steps * (cfg.slew_timeout + max(cfg.durations) + cfg.settle_time) + 1.0
 
 
 def run_episode(case: LeaCase, policy: Policy, space: ActionSpace,
-                cfg: ExecutorConfig = ExecutorConfig(), features: bool = True) -> EpisodeResult:
+                cfg: LeaNodeConfig = EVAL_CONFIG, features: bool = True) -> EpisodeResult:
     world = World(case.scenario, seed=case.world_seed)
-    ex = LocalExecutor(policy, space, cfg)
-    fx = FeatureExtractor() if features else None
-    head = sa.head_view(world, 0)
-    dets = sa.detections(world, 0, head, fx)
-    spec = TaskSpec(target_id=case.target_id, bearing=case.bearing, elevation=case.elevation,
-                    distance=case.distance, truth_id=case.target_id,
-                    feature=case.feature if features else None)
-    ex.assign(spec, dets, head)
-    t = 0.0
-    status = ex.status()
-    # Bounded by the task's step budget; the loop guard only protects against a bug there.
-    for _ in range(10 * cfg.task.max_steps + 10):
-        cmd, status = ex.step(dets, head)
-        if cmd is None:
-            break
-        t += sa.execute(world, 0, cmd)
-        head = sa.head_view(world, 0)
-        dets = sa.detections(world, 0, head, fx)
-    else:
-        raise RuntimeError(f'{case.source}: task did not terminate')
-    task = ex.machine.task
+    runtime = make_runtime(cfg, world.camera_ids[0], policy, space, now=world.time)
+    fx = FeatureExtractor(cfg.feature_config()) if features else None
+    if not features:
+        case = replace(case, feature=None)
+    runtime.on_state(world.head_state(0))
+    runtime.on_assignments(case_assignment(case, world), now=world.time)
+    t = sa.run_task(world, 0, runtime, fx, max_task_time(cfg))
+    status = runtime.status()
+    task = runtime.lea.machine.task
     idx = case.scenario.targets.index(next(x for x in case.scenario.targets if x.id == case.target_id))
     done = status.state == TaskState.DONE
     right = status.truth_id == case.target_id
@@ -115,18 +116,20 @@ def summarise(results: list[EpisodeResult]) -> dict:
 
 
 def evaluate(policies, kinds, count: int, seed: int, weights: str | None = None,
-             task_cfg: TaskConfig = TaskConfig(), details: bool = False,
+             max_steps: int = EVAL_CONFIG.max_steps, details: bool = False,
              features: bool = True) -> dict:
-    space = ActionSpace(ActionConfig())
-    cfg = ExecutorConfig(task=task_cfg)
-    out = {'seed': seed, 'cases': count, 'max_steps': task_cfg.max_steps,
-           'done_confidence': task_cfg.done_confidence, 'features': features, 'results': {}}
+    cfg = replace(EVAL_CONFIG, max_steps=max_steps)
+    cfg.validate()
+    space = cfg.action_space()
+    out = {'seed': seed, 'cases': count, 'max_steps': cfg.max_steps,
+           'done_confidence': cfg.done_confidence, 'settle_time': cfg.settle_time,
+           'features': features, 'results': {}}
     for kind in kinds:
-        cases = make_cases(kind, count, seed, CaseConfig(done_confidence=task_cfg.done_confidence,
+        cases = make_cases(kind, count, seed, CaseConfig(done_confidence=cfg.done_confidence,
                                                          features=features))
         out['results'][kind] = {}
         for name in policies:
-            policy = make_policy(name, space, weights)
+            policy = make_policy(name, space, weights, cfg.rule_zoom_time)
             t0 = time.perf_counter()
             res = [run_episode(c, policy, space, cfg, features) for c in cases]
             summary = summarise(res)
@@ -144,7 +147,7 @@ def main(argv=None) -> int:
     ap.add_argument('--policies', default=','.join(POLICIES), help='comma list of ' + '/'.join(POLICIES))
     ap.add_argument('--kinds', default=','.join(KINDS), help='comma list of ' + '/'.join(KINDS))
     ap.add_argument('--weights', default=None, help='trained weights (default: the shipped ones)')
-    ap.add_argument('--max-steps', type=int, default=TaskConfig().max_steps)
+    ap.add_argument('--max-steps', type=int, default=EVAL_CONFIG.max_steps)
     ap.add_argument('--details', action='store_true', help='include every episode')
     ap.add_argument('--no-features', action='store_true',
                     help='no rendering: the comparator matches by position only')
@@ -161,8 +164,8 @@ def main(argv=None) -> int:
     if a.cases < 1:
         ap.error('--cases must be >= 1')
     try:
-        res = evaluate(policies, kinds, a.cases, a.seed, a.weights,
-                       TaskConfig(max_steps=a.max_steps), a.details, not a.no_features)
+        res = evaluate(policies, kinds, a.cases, a.seed, a.weights, a.max_steps, a.details,
+                       not a.no_features)
     except (ValueError, OSError) as exc:
         print(f'eval_lea: error: {exc}', file=sys.stderr)
         return 2

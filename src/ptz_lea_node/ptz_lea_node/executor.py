@@ -9,8 +9,8 @@ machine, and returns the next head command:
 - ENHANCING: the policy's (type, duration) action as a velocity-with-duration command;
 - DONE / LOST / FAILED / IDLE: nothing (the head holds still, keeping an enhanced view).
 
-``lea_node`` calls it when the previous command has finished; evaluation calls it in a loop on
-the simulator's world directly. Both see the same decisions.
+``runtime.LeaRuntime`` calls it when the previous command has finished, in lea_node and in
+evaluation alike; commands are ``ptz_common.command.HeadCommand`` (the PtzCommand mirror).
 """
 from __future__ import annotations
 
@@ -18,28 +18,17 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
+from ptz_common.angles import angle_between, wrap
+from ptz_common.command import HeadCommand
+from ptz_common.detection import NO_ID, Detection
+from ptz_common.head import HeadState
+
 from .action import ActionSpace, ActionType, LeaAction
 from .comparator import ComparatorConfig, FeatureComparator, Match, TargetQuery
-from .detection import NO_ID, Detection
+from .head_model import HeadModel
 from .policy import Policy
 from .state import Observation, StateBuilder, zoom_fraction
 from .task import ACTIVE, TaskConfig, TaskMachine, TaskSpec, TaskState
-from .view_geometry import HeadView, angle_between, angles_to_world, wrap
-
-MODE_VELOCITY, MODE_ABSOLUTE, MODE_STOP = 0, 1, 3
-
-
-@dataclass(frozen=True)
-class HeadRequest:
-    """A PtzCommand, ROS-free (same fields and units)."""
-    mode: int
-    pan: float = 0.0
-    tilt: float = 0.0
-    zoom: float = 0.0
-    pan_rate: float = 0.0
-    tilt_rate: float = 0.0
-    zoom_rate: float = 0.0
-    duration: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -82,7 +71,7 @@ class Status:
     last_action_type: int = 0
     last_action_duration: float = 0.0
     message: str = ''
-    truth_id: int = NO_ID            # of the matched detection (evaluation)
+    truth_id: int = NO_ID            # of the matched detection: scoring in evaluation only
 
 
 class LocalExecutor:
@@ -107,7 +96,7 @@ class LocalExecutor:
     def spec(self) -> TaskSpec | None:
         return None if self.machine.task is None else self.machine.task.spec
 
-    def assign(self, spec: TaskSpec | None, detections: list[Detection], head: HeadView) -> Status:
+    def assign(self, spec: TaskSpec | None, detections: list[Detection], head: HeadState) -> Status:
         """Start a task (or go idle with None) on the current frame."""
         self.builder.reset()
         self.policy.reset()
@@ -120,8 +109,7 @@ class LocalExecutor:
             return self.status('no task')
         self.query = TargetQuery(feature=spec.feature, bearing=spec.bearing,
                                  elevation=spec.elevation, class_name=spec.class_name,
-                                 distance=spec.distance, origin=head.mount_position,
-                                 truth_id=spec.truth_id)
+                                 distance=spec.distance, origin=head.mount_position)
         self.match = self.comparator.find(self.query, detections, head.hfov)
         if self.match is not None:
             self._follow(self.match, head)
@@ -129,14 +117,14 @@ class LocalExecutor:
                            self.match.detection.confidence if self.match else 0.0)
         return self.status()
 
-    def _follow(self, m: Match, head: HeadView) -> None:
+    def _follow(self, m: Match, head: HeadState) -> None:
         d = m.detection
         feature = d.feature if d.feature is not None else self.query.feature
         self.query = dataclasses.replace(self.query, bearing=d.bearing, elevation=d.elevation,
                                          track_id=d.track_id, tracking=True, feature=feature)
 
     # ---- one decision -------------------------------------------------------------------
-    def step(self, detections: list[Detection], head: HeadView) -> tuple[HeadRequest | None, Status]:
+    def step(self, detections: list[Detection], head: HeadState) -> tuple[HeadCommand | None, Status]:
         """Perceive the frame, update the task, and return the next command (None = hold)."""
         if self.machine.task is None or self.state not in ACTIVE:
             return None, self.status()
@@ -161,63 +149,63 @@ class LocalExecutor:
             self.machine.acted()
         return cmd, self.status()
 
-    def _search_view(self, head: HeadView) -> tuple[float, float, float]:
+    def _search_view(self, head: HeadState) -> tuple[float, float, float]:
         """(zoom, hfov, vfov) used for slewing and searching: the widest view unless the
         assignment says how far the target is, then just enough zoom for the detector to see it
         (a far target is below the detection threshold at 1x), but no narrower than
         search_min_hfov so that the bearing's error stays inside the picture."""
         c = self.cfg
-        # tan(fov/2) * zoom is the optics' constant (pinhole with optical zoom).
-        k = math.tan(head.hfov / 2) * head.zoom
-        aspect = math.tan(head.vfov / 2) / math.tan(head.hfov / 2)
+        optics = HeadModel.from_state(head).optics
         zoom = c.search_zoom
         spec = self.spec
         if not zoom:
             zoom = head.zoom_limits[0]
             if spec is not None and math.isfinite(spec.distance) and spec.distance > 0:
-                vfov = (c.search_object_height / spec.distance) / c.search_frame_fraction
-                zoom = k * aspect / math.tan(vfov / 2)
-            zoom = min(zoom, k / math.tan(c.search_min_hfov / 2))
+                # Capped below pi: a very close target simply gets the widest view.
+                vfov = min((c.search_object_height / spec.distance) / c.search_frame_fraction,
+                           0.999 * math.pi)
+                # The hfov whose vfov that is (the aspect ratio is zoom-independent).
+                zoom = optics.zoom_for_hfov(
+                    2 * math.atan(math.tan(vfov / 2) * optics.aspect_ratio))
+            zoom = min(zoom, optics.zoom_for_hfov(c.search_min_hfov))
         zoom = min(max(zoom, head.zoom_limits[0]), head.zoom_limits[1])
-        t = k / zoom
-        return zoom, 2 * math.atan(t), 2 * math.atan(t * aspect)
+        return zoom, optics.hfov(zoom), optics.vfov(zoom)
 
-    def _pointing_at_target(self, head: HeadView) -> bool:
+    def _pointing_at_target(self, head: HeadState) -> bool:
         if not self.query.has_position:
             return True
-        pan, tilt = angles_to_world(head, self.query.bearing, self.query.elevation)
+        pan, tilt = head.aim(self.query.bearing, self.query.elevation)
         err = angle_between(head.yaw, head.tilt, wrap(head.mount_yaw + pan), tilt)
         zoom, _, _ = self._search_view(head)
         return (not head.moving and err <= self.cfg.slew_tolerance * head.hfov
                 and abs(math.log(head.zoom / zoom)) < 0.05)
 
-    def _command(self, state: TaskState, head: HeadView) -> HeadRequest | None:
+    def _command(self, state: TaskState, head: HeadState) -> HeadCommand | None:
         if state == TaskState.SLEWING:
             zoom, _, _ = self._search_view(head)
-            pan, tilt = angles_to_world(head, self.query.bearing, self.query.elevation)
+            pan, tilt = head.aim(self.query.bearing, self.query.elevation)
             self._set_last(LeaAction(ActionType.STAY, self.space.durations[-1]))
-            return HeadRequest(mode=MODE_ABSOLUTE, pan=pan, tilt=tilt, zoom=zoom)
+            return HeadCommand.absolute(pan, tilt, zoom)
         if state == TaskState.SEARCHING:
             zoom, hfov, vfov = self._search_view(head)
             dp, dt = self.cfg.search_pattern[self._search_index % len(self.cfg.search_pattern)]
             self._search_index += 1
             b, e = self._search_anchor
-            pan, tilt = angles_to_world(head, b + dp * hfov, e + dt * vfov)
+            pan, tilt = head.aim(b + dp * hfov, e + dt * vfov)
             self._set_last(LeaAction(ActionType.ZOOM_OUT, self.space.durations[-1]))
-            return HeadRequest(mode=MODE_ABSOLUTE, pan=pan, tilt=tilt, zoom=zoom)
+            return HeadCommand.absolute(pan, tilt, zoom)
         if state == TaskState.ENHANCING:
             if self.match is None:
                 action = LeaAction(ActionType.STAY, self.cfg.miss_wait)
             else:
                 obs = Observation.from_detection(self.match.detection,
                                                  zoom_fraction(head.zoom, head.zoom_limits))
-                action = self.policy.act(self.builder.build(obs))
+                action = self.policy.act(self.builder.build(obs), head)
                 self.builder.record(action)
             self._set_last(action)
             v = self.space.velocity(action, head.hfov)
             pr, tr, zr = v.rates(head)
-            return HeadRequest(mode=MODE_VELOCITY, pan_rate=pr, tilt_rate=tr, zoom_rate=zr,
-                               duration=v.duration)
+            return HeadCommand.velocity(pr, tr, zr, v.duration)
         return None
 
     def _set_last(self, action: LeaAction) -> None:

@@ -16,7 +16,7 @@ from functools import cached_property
 import cv2
 import numpy as np
 
-from .detection import Detection
+from ptz_common.detection import Detection
 
 
 class FeatureError(ValueError):

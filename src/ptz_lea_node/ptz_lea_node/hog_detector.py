@@ -7,8 +7,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from .detection import Detection, DetectorError, from_xyxy
-from .detector import Detector, Frame, check_image
+from ptz_common.detection import Detection, from_xyxy
+
+from .detector import Detector, DetectorError, Frame, check_image
 from .nms import nms
 
 

@@ -9,9 +9,9 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
+from ptz_common.detection import Detection, from_xyxy
 
-from .detection import Detection, DetectorError, from_xyxy
-from .detector import Detector, Frame, check_image
+from .detector import Detector, DetectorError, Frame, check_image
 from .letterbox import letterbox
 from .nms import batched_nms
 from .yolo_decode import FORMATS, decode

@@ -1,12 +1,19 @@
 """LEA policies over the state of eq. 1: the trained Q-network (``qnet.QPolicy``) and the two
-baselines it is measured against, a hand-written rule controller and a no-op."""
+baselines it is measured against, a hand-written rule controller and a no-op.
+
+``act`` gets the eq. 1 state and the head's current PtzState (``HeadState``); the trained policy
+uses the state alone, the rule controller also reads the head's rates and zoom range from it."""
 from __future__ import annotations
 
 import abc
 import math
 from dataclasses import dataclass
 
+from ptz_common import defaults as D
+from ptz_common.head import HeadState
+
 from .action import ActionSpace, ActionType, LeaAction
+from .head_model import HeadModel
 from .state import LeaState
 
 
@@ -17,8 +24,8 @@ class Policy(abc.ABC):
         """Called at the start of every task."""
 
     @abc.abstractmethod
-    def act(self, state: LeaState) -> LeaAction:
-        ...
+    def act(self, state: LeaState, head: HeadState | None = None) -> LeaAction:
+        """The next action; ``head`` is the head's state now (None: unknown)."""
 
 
 class NoopPolicy(Policy):
@@ -28,27 +35,8 @@ class NoopPolicy(Policy):
     def __init__(self, duration: float = 1.0):
         self.duration = duration
 
-    def act(self, state: LeaState) -> LeaAction:
+    def act(self, state: LeaState, head: HeadState | None = None) -> LeaAction:
         return LeaAction(ActionType.STAY, self.duration)
-
-
-@dataclass(frozen=True)
-class HeadModel:
-    """What the rule controller assumes about the head (defaults: the paper's tables 6-7)."""
-    zoom_limits: tuple[float, float] = (1.0, 30.0)
-    zoom_time: float = 3.5               # s, zoom_min -> zoom_max at full zoom speed (log scale)
-    hfov_wide: float = math.radians(60)  # rad at zoom_min
-    max_pan_rate: float = math.radians(10)   # rad/s
-    max_tilt_rate: float = math.radians(10)
-    aspect: float = 16 / 9               # image width / height
-
-    def zoom(self, zoom_fraction: float) -> float:
-        lo, hi = self.zoom_limits
-        return lo * (hi / lo) ** zoom_fraction
-
-    def hfov(self, zoom_fraction: float) -> float:
-        z = self.zoom(zoom_fraction)
-        return 2 * math.atan(math.tan(self.hfov_wide / 2) * self.zoom_limits[0] / z)
 
 
 @dataclass(frozen=True)
@@ -70,22 +58,24 @@ class RulePolicy(Policy):
     """
     name = 'rule'
 
-    def __init__(self, space: ActionSpace, head: HeadModel = HeadModel(),
+    def __init__(self, space: ActionSpace, zoom_time: float = D.ZOOM_TIME,
                  cfg: RuleConfig = RuleConfig()):
-        self.space, self.head, self.cfg = space, head, cfg
+        # Used when act() is not told the head's state (unit tests, tools): the paper's camera.
+        self.default_head = HeadModel(zoom_time=zoom_time)
+        self.space, self.zoom_time, self.cfg = space, zoom_time, cfg
 
     def _duration(self, seconds: float) -> float:
         fits = [d for d in self.space.durations if d <= seconds]
         return fits[-1] if fits else self.space.durations[0]
 
-    def act(self, s: LeaState) -> LeaAction:
-        c, h = self.cfg, self.head
+    def act(self, s: LeaState, head: HeadState | None = None) -> LeaAction:
+        c = self.cfg
+        h = self.default_head if head is None else HeadModel.from_state(head, self.zoom_time)
         if not s.visible:
             return LeaAction(ActionType.ZOOM_OUT, self._duration(1.0))
         if s.truncated and s.zoom_fraction > 0 and math.sqrt(s.area_target) > c.target_size:
             return LeaAction(ActionType.ZOOM_OUT, self.space.durations[0])
-        hfov = h.hfov(s.zoom_fraction)
-        vfov = 2 * math.atan(math.tan(hfov / 2) / h.aspect)
+        hfov, vfov = h.hfov(s.zoom_fraction), h.vfov(s.zoom_fraction)
         speed = min(1.0, max(self.space.cfg.min_rate_fraction, hfov / self.space.cfg.reference_hfov))
         # Frame fractions per second that panning / tilting shifts the picture by.
         x_rate = speed * h.max_pan_rate / hfov

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from ptz_common.head import HeadState
 from torch import nn
 
 from .action import ActionConfig, ActionSpace, LeaAction
@@ -93,6 +94,6 @@ class QPolicy(Policy):
         with torch.no_grad():
             return self.net(torch.as_tensor(x, dtype=torch.float32)).numpy()
 
-    def act(self, state: LeaState) -> LeaAction:
+    def act(self, state: LeaState, head: HeadState | None = None) -> LeaAction:
         x = state.network_input(self.space.durations[-1])
         return self.space.action(int(np.argmax(self.q_values(x[None])[0])))

@@ -11,10 +11,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .detection import NO_ID, Detection
+from ptz_common.angles import angle_between
+from ptz_common.detection import NO_ID, Detection
+
 from .features import similarity
 from .task import TaskSpec
-from .view_geometry import angle_between
 
 
 @dataclass(frozen=True)
@@ -60,5 +61,4 @@ class StandalonePicker:
     @staticmethod
     def spec_for(det: Detection, decision_step: int = 0) -> TaskSpec:
         return TaskSpec(target_id=NO_ID, decision_step=decision_step, feature=det.feature,
-                        bearing=det.bearing, elevation=det.elevation, class_name=det.class_name,
-                        truth_id=det.truth_id)
+                        bearing=det.bearing, elevation=det.elevation, class_name=det.class_name)

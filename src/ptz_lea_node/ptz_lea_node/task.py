@@ -18,8 +18,8 @@ from dataclasses import dataclass, field
 from enum import IntEnum
 
 import numpy as np
-
-from .detection import NO_ID
+from ptz_common.assignment import Assignment
+from ptz_common.head import HeadState
 
 
 class TaskState(IntEnum):
@@ -47,11 +47,27 @@ class TaskSpec:
     distance: float = math.nan           # m, mount to target (from the GPA's fused position)
     locked: bool = False                 # the GPA repeats an earlier task of this camera
     class_name: str = ''
-    truth_id: int = NO_ID                # evaluation only: the simulator id it refers to
 
     @property
     def has_bearing(self) -> bool:
         return math.isfinite(self.bearing) and math.isfinite(self.elevation)
+
+
+def spec_from_assignment(a: Assignment, decision_step: int,
+                         head: HeadState | None) -> TaskSpec | None:
+    """The task of this camera's row of a planner decision, or None for NO_TARGET (go idle).
+
+    The bearing and elevation are the planner's (NaN where it does not know where the target
+    is); the distance is from this camera's mount, as the head state reports it, to the fused
+    world position on the ground plane (NaN without a position or before the first state).
+    """
+    if a.idle:
+        return None
+    distance = a.distance_from(head.mount_position) if head is not None else math.nan
+    return TaskSpec(target_id=int(a.target_id), decision_step=int(decision_step),
+                    feature=a.feature, bearing=a.bearing if a.has_bearing else math.nan,
+                    elevation=a.elevation if a.has_bearing else math.nan, distance=distance,
+                    locked=bool(a.locked))
 
 
 @dataclass(frozen=True)

@@ -4,9 +4,9 @@
 
 One file, one dataclass of arguments (each a command-line flag), many simulator envs stepped in
 lock-step (gymnasium SyncVectorEnv, same-step autoreset), epsilon-greedy exploration, a replay
-buffer, a target network, and a greedy validation through the full LocalExecutor (the code
-lea_node runs) every ``eval_every`` steps. The best validation checkpoint (success rate, then
-fewest steps) is kept. Training scenarios come from base-suite seeds 1.. (evaluation uses seed
+buffer, a target network, and a greedy validation through the full LeaRuntime and
+LocalExecutor (the code lea_node runs) every ``eval_every`` steps. The best validation
+checkpoint (success rate, then fewest steps) is kept. Training scenarios come from base-suite seeds 1.. (evaluation uses seed
 0 and validation seed 50, neither of which training ever sees).
 
 Writes, under ``out_dir``: ``lea_dqn.pt`` (best weights), ``lea_dqn_last.pt``,
@@ -35,7 +35,6 @@ from tqdm import tqdm
 from .action import ActionConfig, ActionSpace
 from .cases import make_cases, single_camera
 from .evaluate import run_episode, summarise
-from .executor import ExecutorConfig
 from .lea_env import LeaEnv, LeaEnvConfig
 from .qnet import QNetwork, QPolicy, save_weights
 from .reward import RewardConfig
@@ -141,7 +140,7 @@ def training_scenarios(seeds: list[int]):
 
 def validate(net: QNetwork, space: ActionSpace, cases) -> dict:
     policy = QPolicy(net, space)
-    res = [run_episode(c, policy, space, ExecutorConfig()) for c in cases]
+    res = [run_episode(c, policy, space) for c in cases]
     s = summarise(res)
     return {k: s[k] for k in ('success_rate', 'mean_steps', 'mean_steps_successful',
                               'mean_confidence_gain', 'wrong_target')}

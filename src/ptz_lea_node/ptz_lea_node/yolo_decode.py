@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .detection import DetectorError
+from .detector import DetectorError
 
 FORMATS = ('yolov8', 'yolox', 'yolox_raw')
 YOLOX_STRIDES = (8, 16, 32)

@@ -1,0 +1,162 @@
+"""lea_node's parameters as one frozen dataclass, and the LEA core built from them.
+
+``config/lea_node.yaml`` documents every field with its default (a test keeps them equal).
+lea_node declares each field as a ROS parameter and calls ``from_values``; evaluation builds
+its runtimes with ``make_runtime`` from the same dataclass, so both run the same rules with the
+same numbers.
+"""
+from __future__ import annotations
+
+from dataclasses import MISSING, dataclass, field, fields
+
+from ptz_common import defaults as D
+
+from .action import ActionConfig, ActionSpace
+from .comparator import ComparatorConfig
+from .detectors import BACKENDS, DetectorConfig
+from .executor import ExecutorConfig, LocalExecutor
+from .features import FeatureConfig
+from .policies import POLICIES
+from .policy import Policy
+from .runtime import LeaRuntime, RuntimeConfig
+from .standalone import StandaloneConfig, StandalonePicker
+from .task import TaskConfig
+
+
+@dataclass(frozen=True)
+class LeaNodeConfig:
+    camera_id: str = ''                # '' = the namespace's last element (e.g. cam0)
+    detector_backend: str = 'sim'      # sim | onnx | hog
+    score_threshold: float = 0.25      # detections below this are dropped
+    onnx_weights: str = ''             # .onnx file (onnx backend)
+    onnx_format: str = 'yolov8'        # yolov8 | yolox | yolox_raw
+    onnx_input_size: list = field(default_factory=lambda: [640, 640])  # [height, width]
+    nms_iou: float = 0.45              # onnx NMS IoU
+    hog_hit_threshold: float = 0.0     # hog SVM margin
+    policy: str = 'trained'            # trained | rule | noop
+    policy_weights: str = ''           # '' = the weights shipped in the package
+    durations: list = field(default_factory=lambda: [0.2, 0.5, 1.0, 2.0])  # s, action grid
+    done_confidence: float = 0.9       # task DONE at this confidence (the paper's VERA threshold)
+    max_steps: int = 40                # actions per task before FAILED
+    search_steps: int = 8              # search moves before LOST
+    lost_after: int = 3                # missed frames while enhancing before searching again
+    position_gate: float = 0.06        # rad, acquisition gate around the assigned bearing
+    appearance_weight: float = 0.6     # comparator: appearance vs position
+    min_appearance: float = 0.35       # comparator: cosine to the assigned feature below this rejects
+    feature_dim: int = 128             # appearance feature length (0 = native)
+    settle_time: float = 0.2           # s after a velocity command's end before deciding again
+    keepalive_period: float = 0.15     # s between re-sends of a running velocity move (the
+                                       # receivers' deadman stops it after 0.5 s of silence); 0 = off
+    slew_timeout: float = 45.0         # s an absolute move may take
+    sync_timeout: float = 0.3          # s to wait for the image of a sim detection frame
+    standalone: bool = True            # enhance by itself when no GPA is heard
+    standalone_timeout: float = 5.0    # s without assignments before standalone mode
+    standalone_hold: float = 2.0       # s to keep an enhanced view in standalone mode
+    status_rate: float = 2.0           # Hz of LeaStatus heartbeats
+    rule_zoom_time: float = D.ZOOM_TIME  # s, zoom_min -> zoom_max (not in PtzState; rule policy)
+
+    @staticmethod
+    def defaults() -> dict:
+        return {f.name: (f.default_factory() if f.default is MISSING else f.default)
+                for f in fields(LeaNodeConfig)}
+
+    @staticmethod
+    def from_values(values: dict) -> 'LeaNodeConfig':
+        """A validated config from parameter values (missing ones keep their defaults);
+        ValueError names every bad parameter."""
+        defaults = LeaNodeConfig.defaults()
+        unknown = sorted(set(values) - set(defaults))
+        if unknown:
+            raise ValueError(f'lea_node parameters: unknown {unknown}')
+        cfg = LeaNodeConfig(**{name: coerce(name, values[name], defaults[name])
+                               for name in values})
+        cfg.validate()
+        return cfg
+
+    def validate(self) -> None:
+        problems = []
+        if self.detector_backend not in BACKENDS:
+            problems.append(f'detector_backend {self.detector_backend!r} is not one of {BACKENDS}')
+        if self.policy not in POLICIES:
+            problems.append(f'policy {self.policy!r} is not one of {POLICIES}')
+        if len(self.onnx_input_size) != 2:
+            problems.append(f'onnx_input_size must be [height, width], got {list(self.onnx_input_size)}')
+        if self.sync_timeout < 0:
+            problems.append(f'sync_timeout must be >= 0, got {self.sync_timeout}')
+        if not self.status_rate > 0:
+            problems.append(f'status_rate must be > 0, got {self.status_rate}')
+        try:
+            self.runtime_config().validate()
+        except ValueError as exc:
+            problems.append(str(exc))
+        if problems:
+            raise ValueError('lea_node parameters: ' + '; '.join(problems))
+
+    # ---- the core's configs ------------------------------------------------------------
+    def action_space(self) -> ActionSpace:
+        return ActionSpace(ActionConfig(durations=tuple(float(d) for d in self.durations)))
+
+    def executor_config(self) -> ExecutorConfig:
+        return ExecutorConfig(
+            task=TaskConfig(done_confidence=self.done_confidence, max_steps=self.max_steps,
+                            search_steps=self.search_steps, lost_after=self.lost_after),
+            comparator=ComparatorConfig(position_gate=self.position_gate,
+                                        appearance_weight=self.appearance_weight,
+                                        min_appearance=self.min_appearance))
+
+    def runtime_config(self) -> RuntimeConfig:
+        return RuntimeConfig(settle_time=self.settle_time, keepalive_period=self.keepalive_period,
+                             slew_timeout=self.slew_timeout, standalone=self.standalone,
+                             standalone_timeout=self.standalone_timeout,
+                             standalone_hold=self.standalone_hold)
+
+    def standalone_config(self) -> StandaloneConfig:
+        return StandaloneConfig(timeout=self.standalone_timeout, hold=self.standalone_hold,
+                                done_confidence=self.done_confidence)
+
+    def detector_config(self) -> DetectorConfig:
+        return DetectorConfig(
+            backend=self.detector_backend, score_threshold=self.score_threshold,
+            onnx_weights=self.onnx_weights, onnx_format=self.onnx_format,
+            onnx_input_size=tuple(int(v) for v in self.onnx_input_size), nms_iou=self.nms_iou,
+            hog_hit_threshold=self.hog_hit_threshold)
+
+    def feature_config(self) -> FeatureConfig:
+        return FeatureConfig(dim=self.feature_dim)
+
+
+def make_runtime(cfg: LeaNodeConfig, camera_id: str, policy: Policy, space: ActionSpace,
+                 now: float) -> LeaRuntime:
+    """The LEA core of one camera: executor (task machine, comparator, ``policy``) and the
+    runtime rules around it; ``now`` starts the standalone timeout."""
+    executor = LocalExecutor(policy, space, cfg.executor_config())
+    picker = StandalonePicker(cfg.standalone_config()) if cfg.standalone else None
+    return LeaRuntime(executor, camera_id, cfg.runtime_config(), picker, now)
+
+
+def coerce(name: str, value, default):
+    """The parameter value in the default's type; ints are fine where floats are expected."""
+    if isinstance(default, bool):
+        ok = isinstance(value, bool)
+    elif isinstance(default, float):
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        value = float(value) if ok else value
+    elif isinstance(default, int):
+        ok = isinstance(value, int) and not isinstance(value, bool)
+    elif isinstance(default, str):
+        ok = isinstance(value, str)
+    else:  # lists of numbers
+        try:
+            items = list(value)
+        except TypeError:
+            items = None
+        ok = items is not None and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                       for v in items)
+        if ok:
+            kind = type(default[0]) if default else float
+            ok = kind is float or all(isinstance(v, int) for v in items)
+            value = [kind(v) for v in items]
+    if not ok:
+        raise ValueError(f'parameter {name}: expected {type(default).__name__} like {default!r}, '
+                         f'got {value!r}')
+    return value
