@@ -6,7 +6,6 @@ Credentials come from ``credentials_file`` or the environment variable named by
 config/onvif_driver_node.yaml."""
 from __future__ import annotations
 
-import math
 import threading
 import time
 
@@ -26,8 +25,10 @@ from .ros.driver_plumbing import (diagnostic_status, log_on_shutdown, namespace_
 from .ros.head_params import MODEL_SPECS, build_model
 from .ros.params import ConfigError, Spec, declare_all
 
-# Calibration defaults (the paper's camera, ptz_common.defaults) are the calibration class's own.
+# The parameters' defaults are the core classes' own: one copy of each (the calibration's are
+# the paper's camera, from ptz_common.defaults).
 CAL = OnvifCalibration()
+CTL = OnvifControllerConfig()
 
 CONNECTION_SPECS = [
     Spec('host', '127.0.0.1', 'camera address (IP or name)'),
@@ -49,18 +50,18 @@ NODE_SPECS = [
 HEAD_SPECS = [
     Spec('camera_id', '', "PtzState.camera_id; '' = the namespace name"),
     Spec('frame_id', '', "PtzState header frame; '' = <camera_id>_base"),
-    Spec('command_timeout', 0.5, 's: a velocity move stops when no command arrived for this long'),
-    Spec('stale_timeout', 1.5, 's without a GetStatus reading -> STATUS_STALE (velocity moves stop)'),
-    Spec('limit_lookahead', 0.25, 's of predicted travel kept clear of the limits'),
-    Spec('device_timeout', 1.0, 's, cap of the ContinuousMove Timeout (the camera\'s own deadman)'),
-    Spec('resend_interval', 0.4, 's: ContinuousMove refresh period while moving (< device_timeout)'),
-    Spec('pan_at_x_minus1', math.pi, 'rad: REP 103 pan at generic pan x = -1'),
-    Spec('pan_at_x_plus1', -math.pi, 'rad: REP 103 pan at generic pan x = +1'),
-    Spec('tilt_at_y_minus1', -math.pi / 2, 'rad: REP 103 tilt at generic tilt y = -1'),
-    Spec('tilt_at_y_plus1', math.pi / 2, 'rad: REP 103 tilt at generic tilt y = +1'),
+    Spec('command_timeout', CTL.command_timeout, 's: a velocity move stops when no command arrived for this long'),
+    Spec('stale_timeout', CTL.stale_timeout, 's without a GetStatus reading -> STATUS_STALE (velocity moves stop)'),
+    Spec('limit_lookahead', CTL.limit_lookahead, 's of predicted travel kept clear of the limits'),
+    Spec('device_timeout', CTL.device_timeout, 's, cap of the ContinuousMove Timeout (the camera\'s own deadman)'),
+    Spec('resend_interval', CTL.resend_interval, 's: ContinuousMove refresh period while moving (< device_timeout)'),
+    Spec('pan_at_x_minus1', CAL.pan_at_x_minus1, 'rad: REP 103 pan at generic pan x = -1'),
+    Spec('pan_at_x_plus1', CAL.pan_at_x_plus1, 'rad: REP 103 pan at generic pan x = +1'),
+    Spec('tilt_at_y_minus1', CAL.tilt_at_y_minus1, 'rad: REP 103 tilt at generic tilt y = -1'),
+    Spec('tilt_at_y_plus1', CAL.tilt_at_y_plus1, 'rad: REP 103 tilt at generic tilt y = +1'),
     Spec('pan_speed_at_1', CAL.pan_speed_at_1, 'rad/s at generic pan velocity 1'),
     Spec('tilt_speed_at_1', CAL.tilt_speed_at_1, 'rad/s at generic tilt velocity 1'),
-    Spec('zoom_norm_points', (0.0, 1.0), 'generic zoom positions of the zoom table'),
+    Spec('zoom_norm_points', CAL.zoom_norm_points, 'generic zoom positions of the zoom table'),
     Spec('zoom_factor_points', CAL.zoom_factor_points, 'magnification at each zoom_norm_points entry'),
     Spec('zoom_traverse_s', CAL.zoom_traverse_s, 's from wide to tele at zoom velocity 1'),
 ] + MODEL_SPECS

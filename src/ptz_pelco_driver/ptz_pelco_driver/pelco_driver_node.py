@@ -27,8 +27,10 @@ from .ros.head_params import MODEL_SPECS, build_model
 from .ros.params import ConfigError, Spec, declare_all
 from .serial_bus import BusConfig, PelcoBus
 
-# Calibration defaults (the paper's camera, ptz_common.defaults) are the calibration class's own.
+# The parameters' defaults are the core classes' own: one copy of each (the calibration's are
+# the paper's camera, from ptz_common.defaults).
 CAL = PelcoCalibration()
+CTL = ControllerConfig()
 
 BUS_SPECS = [
     Spec('port', '/dev/ttyUSB0', 'serial device or pyserial URL of the RS-485 adapter'),
@@ -45,23 +47,23 @@ NODE_SPECS = [
     Spec('diagnostics_rate', 1.0, 'Hz: /diagnostics publication (0 = off)'),
 ]
 HEAD_SPECS = [
-    Spec('address', 1, 'Pelco-D address of the head, 1..255 (DIP switches / OSD menu)'),
+    Spec('address', CTL.address, 'Pelco-D address of the head, 1..255 (DIP switches / OSD menu)'),
     Spec('camera_id', '', 'camera id in PtzState; default: the namespace (single head) or the heads entry'),
     Spec('frame_id', '', 'header frame of PtzState; default <camera_id>_base'),
-    Spec('command_timeout', 0.5, 's: a velocity move stops when no command arrived for this long'),
-    Spec('stale_timeout', 1.0, 's without a position reply -> STATUS_STALE (and velocity moves stop)'),
-    Spec('limit_lookahead', 0.15, 's of predicted travel kept clear of the limits'),
-    Spec('resend_interval', 1.0, 's: an unchanged motion frame is repeated this often'),
-    Spec('zoom_speed_control', True, 'send "set zoom speed" (0..3) from |zoom_rate|'),
-    Spec('pan_offset', 0.0, 'rad: REP 103 pan when the head reports pan 0'),
-    Spec('tilt_offset', 0.0, 'rad: REP 103 tilt when the head reports tilt 0'),
-    Spec('pan_inverted', True, 'head pan grows clockwise seen from above (upright head)'),
-    Spec('tilt_inverted', False, 'head tilt grows downwards (true) or upwards (false, 36000-x below)'),
-    Spec('speed_index_points', (1.0, 63.0), 'speed bytes of the speed tables (1..63)'),
+    Spec('command_timeout', CTL.command_timeout, 's: a velocity move stops when no command arrived for this long'),
+    Spec('stale_timeout', CTL.stale_timeout, 's without a position reply -> STATUS_STALE (and velocity moves stop)'),
+    Spec('limit_lookahead', CTL.limit_lookahead, 's of predicted travel kept clear of the limits'),
+    Spec('resend_interval', CTL.resend_interval, 's: an unchanged motion frame is repeated this often'),
+    Spec('zoom_speed_control', CTL.zoom_speed_control, 'send "set zoom speed" (0..3) from |zoom_rate|'),
+    Spec('pan_offset', CAL.pan_offset, 'rad: REP 103 pan when the head reports pan 0'),
+    Spec('tilt_offset', CAL.tilt_offset, 'rad: REP 103 tilt when the head reports tilt 0'),
+    Spec('pan_inverted', CAL.pan_inverted, 'head pan grows clockwise seen from above (upright head)'),
+    Spec('tilt_inverted', CAL.tilt_inverted, 'head tilt grows downwards (true) or upwards (false, 36000-x below)'),
+    Spec('speed_index_points', CAL.speed_index_points, 'speed bytes of the speed tables (1..63)'),
     Spec('pan_speed_points', CAL.pan_speed_points, 'rad/s at each speed_index_points entry, pan'),
     Spec('tilt_speed_points', CAL.tilt_speed_points, 'rad/s at each speed_index_points entry, tilt'),
-    Spec('turbo_pan_speed', 0.0, 'rad/s of pan turbo (speed 0xFF); 0 = never use turbo'),
-    Spec('zoom_raw_points', (0.0, 65535.0), 'raw zoom positions of the zoom table'),
+    Spec('turbo_pan_speed', CAL.turbo_pan_speed, 'rad/s of pan turbo (speed 0xFF); 0 = never use turbo'),
+    Spec('zoom_raw_points', CAL.zoom_raw_points, 'raw zoom positions of the zoom table'),
     Spec('zoom_factor_points', CAL.zoom_factor_points, 'magnification at each zoom_raw_points entry'),
     Spec('zoom_traverse_s', CAL.zoom_traverse_s, 's from wide to tele at zoom speed 3'),
 ] + MODEL_SPECS
