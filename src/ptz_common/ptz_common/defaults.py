@@ -23,4 +23,4 @@ def ideal_hfov_tele(hfov_wide: float = HFOV_WIDE, zoom_limits=ZOOM_LIMITS) -> fl
     return 2.0 * math.atan(math.tan(hfov_wide / 2.0) * zoom_limits[0] / zoom_limits[1])
 
 
-HFOV_TELE = ideal_hfov_tele()                # rad, ~2.0 deg
+HFOV_TELE = ideal_hfov_tele()                # rad, ~2.2 deg
