@@ -229,10 +229,12 @@ class SingleCameraEnv(gym.Env):
         w, c = self.world, self.cam
         dets = w.detections(c)
         det = next((d for d in dets if d.truth_id == self.focus_id), None)
-        hs = w.head_state(c)
+        # The pose straight from the head arrays: this runs every step, and a full HeadState
+        # (world.head_state) costs as much as the rest of the observation's bookkeeping.
+        pan, tilt, log_zoom = w.head.pos[c].tolist()
         ti = self._focus_index
         bearing, elevation = w.bearing_to(c, (float(w.xy[ti, 0]), float(w.xy[ti, 1]), 0.5 * float(w.tgt.size[ti, 2])))
-        axis_yaw = float(w.cam.mount_yaw[c]) + hs.pan
+        axis_yaw = float(w.cam.mount_yaw[c]) + pan
         lo, hi = w.cam.lo[c], w.cam.hi[c]
         obs = np.zeros(len(OBS_FIELDS), dtype=np.float32)
         if det is not None:
@@ -243,11 +245,11 @@ class SingleCameraEnv(gym.Env):
             self._prev_xy = (det.x_offset, det.y_offset)
         else:
             self._prev_xy = None
-        obs[6] = hs.pan / math.pi
-        obs[7] = hs.tilt / (math.pi / 2)
-        obs[8] = (math.log(hs.zoom) - lo[2]) / max(hi[2] - lo[2], 1e-9)
+        obs[6] = pan / math.pi
+        obs[7] = tilt / (math.pi / 2)
+        obs[8] = (log_zoom - lo[2]) / max(hi[2] - lo[2], 1e-9)
         obs[11] = wrap(bearing - axis_yaw) / math.pi
-        obs[12] = (elevation - hs.tilt) / (math.pi / 2)
+        obs[12] = (elevation - tilt) / (math.pi / 2)
         _clip(obs, _LOW, _HIGH, out=obs)
         expected = float(w.view().expected[c, ti])
         conf = det.confidence if det is not None else 0.0
@@ -256,7 +258,7 @@ class SingleCameraEnv(gym.Env):
             'scenario': w.scenario.name, 'camera_index': c, 'camera_id': w.camera_ids[c],
             'focus_id': self.focus_id, 'detections': dets, 'focus_detection': det,
             'visible': det is not None, 'confidence': conf, 'expected_confidence': expected,
-            'focus_bearing': bearing, 'focus_elevation': elevation, 'head': hs,
+            'focus_bearing': bearing, 'focus_elevation': elevation,
             'steps': self.steps, 'success': bool(score >= self.done_confidence),
         }
         return obs, info
