@@ -24,9 +24,10 @@ import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from ptz_common.assignment import AssignmentSet
 from ptz_common.detection import DetectionError
 from ptz_common.ros import MessageError
-from ptz_common.ros.assignment import assignments_from_msg
+from ptz_common.ros.assignment import assignment_from_msg
 from ptz_common.ros.detection import detections_from_msg, detections_to_msg
 from ptz_common.ros.ptz import command_to_msg, stamp_to_sec, state_from_msg
 from ptz_interfaces.msg import AssignmentArray, DetectionArray, LeaStatus, PtzCommand, PtzState
@@ -116,8 +117,14 @@ class LeaNode(Node):
 
     def on_assignments(self, msg: AssignmentArray) -> None:
         now = time.monotonic()
+        # Only this camera's rows are converted: a bad row for another camera must not cost
+        # this LEA its task.
+        mine = [a for a in msg.assignments if a.camera_id == self.camera_id]
         try:
-            decision = assignments_from_msg(msg)
+            decision = AssignmentSet(decision_step=int(msg.decision_step),
+                                     target_ids=tuple(int(t) for t in msg.target_ids),
+                                     assignments=tuple(assignment_from_msg(a) for a in mine),
+                                     stamp=stamp_to_sec(msg.header.stamp))
         except MessageError as exc:
             self.runtime.heard_planner(now)   # a planner that sends a bad row is still there
             self._error(f'ignoring assignment: {exc}')
