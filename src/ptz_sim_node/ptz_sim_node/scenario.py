@@ -18,6 +18,7 @@ import dataclasses
 import math
 import os
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -64,7 +65,8 @@ class CameraSpec:
         if self.hfov_tele == 0.0 and self.hfov_wide > 0 and self.zoom_limits[1] > 0:
             object.__setattr__(self, 'hfov_tele', D.ideal_hfov_tele(self.hfov_wide, self.zoom_limits))
 
-    @property
+    # Cached: the spec is frozen, and every World built from it (each env reset) asks for them.
+    @cached_property
     def limits(self) -> HeadLimits:
         """The head's limits as every driver and the LEA read them (PtzState)."""
         return HeadLimits(pan_min=self.pan_limits[0], pan_max=self.pan_limits[1],
@@ -72,12 +74,12 @@ class CameraSpec:
                           zoom_min=self.zoom_limits[0], zoom_max=self.zoom_limits[1],
                           max_pan_rate=self.max_pan_rate, max_tilt_rate=self.max_tilt_rate)
 
-    @property
+    @cached_property
     def mount(self) -> Mount:
         """Where the optical centre sits: the pole foot raised by ``height``."""
         return Mount(x=self.position[0], y=self.position[1], z=self.height, yaw=self.mount_yaw)
 
-    @property
+    @cached_property
     def optics(self) -> Optics:
         """The lens as a two-point (wide, tele) table of the workspace's one zoom -> FOV law."""
         return Optics(zoom_points=self.zoom_limits, hfov_points=(self.hfov_wide, self.hfov_tele),
