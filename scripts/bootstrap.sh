@@ -102,6 +102,16 @@ src_hash="$( { echo "$want_stamp"; cat colcon.meta;
                  | xargs -0 sha256sum; } | sha)"
 if [[ -n "${PTZ_FORCE:-}" || ! -f "$build_stamp" || "$(cat "$build_stamp")" != "$src_hash" ]]; then
   log "colcon build"
+  # colcon copies Python packages (no symlink install), so a module deleted from src/ would
+  # stay importable from build/ and install/ and hide a broken import. Python packages are
+  # rebuilt from scratch (seconds); the CMake interface package keeps its incremental build.
+  for setup in src/*/setup.py; do
+    pkg="$(basename "$(dirname "$setup")")"
+    rm -rf "build/$pkg" "install/$pkg"
+  done
+  for dir in install/*/; do
+    [[ -d "$dir" && ! -d "src/$(basename "$dir")" ]] && rm -rf "$dir"   # package gone from src/
+  done
   (
     set +u
     if [[ -n "$ROS_SYSTEM" ]]; then source "$ROS_SYSTEM/setup.bash"; fi

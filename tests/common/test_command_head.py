@@ -86,3 +86,27 @@ def test_default_state_vfov_follows_the_sensor_aspect():
     s = HeadState()
     assert math.tan(s.vfov / 2) / math.tan(s.hfov / 2) == pytest.approx(
         D.SENSOR_SIZE[1] / D.SENSOR_SIZE[0])
+
+
+@pytest.mark.parametrize('value, default, want', [
+    (1, 2.0, 1.0), (2.5, 1.0, 2.5), (3, 1, 3), (True, False, True), ('a', 'b', 'a'),
+    ([1, 2.5], [0.2, 0.5], [1.0, 2.5]), ([1, 2], (0.0,), (1.0, 2.0)), (['x'], ('y',), ('x',)),
+    ([640, 480], [640, 640], [640, 480]),
+])
+def test_parameters_coerce_to_the_default_type(value, default, want):
+    from ptz_common.params import coerce
+    got = coerce('p', value, default)
+    assert got == want and type(got) is type(want)
+
+
+@pytest.mark.parametrize('value, default, match', [
+    ('x', 1.0, 'parameter p: expected float'), (True, 1.0, 'expected float'),
+    (1.5, 1, 'parameter p: expected int'), (True, 1, 'expected int'),
+    (1, False, 'expected true or false'), (3, 'a', 'expected str'),
+    (1.0, [1.0], 'expected a list'), ([1.5], [1], 'expected a list of int'),
+    (['a'], [1.0], 'expected a list of float'),
+])
+def test_bad_parameters_name_the_parameter(value, default, match):
+    from ptz_common.params import ParameterError, coerce
+    with pytest.raises(ParameterError, match=match):
+        coerce('p', value, default)

@@ -23,8 +23,25 @@ def _finite(owner: str, **values) -> None:
             raise ValueError(f'{owner}: {name} must be a finite number, got {value!r}')
 
 
+class _Ranges:
+    """(min, max) pairs of the flat limit fields that HeadLimits and HeadState share."""
+    __slots__ = ()
+
+    @property
+    def pan_limits(self) -> tuple[float, float]:
+        return self.pan_min, self.pan_max
+
+    @property
+    def tilt_limits(self) -> tuple[float, float]:
+        return self.tilt_min, self.tilt_max
+
+    @property
+    def zoom_limits(self) -> tuple[float, float]:
+        return self.zoom_min, self.zoom_max
+
+
 @dataclass(frozen=True)
-class HeadLimits:
+class HeadLimits(_Ranges):
     """Configured limits, REP 103 units. Every command is clamped to them; on hardware they
     should sit inside the head's own hard stops."""
     pan_min: float = D.PAN_LIMITS[0]        # rad
@@ -49,18 +66,6 @@ class HeadLimits:
             raise ValueError(f'limits: zoom_min must be > 0, got {self.zoom_min}')
         if self.max_pan_rate <= 0 or self.max_tilt_rate <= 0:
             raise ValueError('limits: max_pan_rate and max_tilt_rate must be > 0')
-
-    @property
-    def pan_limits(self) -> tuple[float, float]:
-        return self.pan_min, self.pan_max
-
-    @property
-    def tilt_limits(self) -> tuple[float, float]:
-        return self.tilt_min, self.tilt_max
-
-    @property
-    def zoom_limits(self) -> tuple[float, float]:
-        return self.zoom_min, self.zoom_max
 
     def clamp_pan(self, value: float) -> float:
         return min(max(value, self.pan_min), self.pan_max)
@@ -89,7 +94,7 @@ class Mount:
 
 
 @dataclass(frozen=True)
-class HeadState:
+class HeadState(_Ranges):
     """One PtzState. Defaults are a still head of the paper's camera at the origin."""
     pan: float = 0.0               # rad, relative to the mount heading
     tilt: float = 0.0              # rad, relative to horizontal
@@ -150,18 +155,6 @@ class HeadState:
     @property
     def mount(self) -> Mount:
         return Mount(self.mount_x, self.mount_y, self.mount_z, self.mount_yaw)
-
-    @property
-    def pan_limits(self) -> tuple[float, float]:
-        return self.pan_min, self.pan_max
-
-    @property
-    def tilt_limits(self) -> tuple[float, float]:
-        return self.tilt_min, self.tilt_max
-
-    @property
-    def zoom_limits(self) -> tuple[float, float]:
-        return self.zoom_min, self.zoom_max
 
     @property
     def limits(self) -> HeadLimits:

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import MISSING, dataclass, field, fields
 
 from ptz_common import defaults as D
+from ptz_common.params import coerce
 
 from .action import ActionConfig, ActionSpace
 from .comparator import ComparatorConfig
@@ -132,31 +133,3 @@ def make_runtime(cfg: LeaNodeConfig, camera_id: str, policy: Policy, space: Acti
     executor = LocalExecutor(policy, space, cfg.executor_config())
     picker = StandalonePicker(cfg.standalone_config()) if cfg.standalone else None
     return LeaRuntime(executor, camera_id, cfg.runtime_config(), picker, now)
-
-
-def coerce(name: str, value, default):
-    """The parameter value in the default's type; ints are fine where floats are expected."""
-    if isinstance(default, bool):
-        ok = isinstance(value, bool)
-    elif isinstance(default, float):
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-        value = float(value) if ok else value
-    elif isinstance(default, int):
-        ok = isinstance(value, int) and not isinstance(value, bool)
-    elif isinstance(default, str):
-        ok = isinstance(value, str)
-    else:  # lists of numbers
-        try:
-            items = list(value)
-        except TypeError:
-            items = None
-        ok = items is not None and all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                                       for v in items)
-        if ok:
-            kind = type(default[0]) if default else float
-            ok = kind is float or all(isinstance(v, int) for v in items)
-            value = [kind(v) for v in items]
-    if not ok:
-        raise ValueError(f'parameter {name}: expected {type(default).__name__} like {default!r}, '
-                         f'got {value!r}')
-    return value

@@ -25,6 +25,7 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 
 from ptz_common.command import CommandError, HeadCommand
 from ptz_common.kinematics import AXIS_VELOCITY
+from ptz_common.params import ParameterError, coerce
 from ptz_common.ros.ptz import command_from_msg, joint_state_to_msg, state_to_msg
 
 from .catalog import resolve
@@ -87,17 +88,10 @@ def read_config(node: Node) -> SimNodeConfig:
     for name in SimNodeConfig.__dataclass_fields__:
         want = getattr(default, name)
         v = node.declare_parameter(name, want, ParameterDescriptor(dynamic_typing=True)).value
-        if isinstance(want, bool):
-            ok = isinstance(v, bool)
-        elif isinstance(want, float):
-            ok = isinstance(v, (int, float)) and not isinstance(v, bool)
-            v = float(v) if ok else v
-        elif isinstance(want, int):
-            ok = isinstance(v, int) and not isinstance(v, bool)
-        else:
-            ok = isinstance(v, str)
-        if not ok:
-            raise ConfigError(f'{name}: must be a {type(want).__name__} (got {v!r})')
+        try:
+            v = coerce(name, v, want)
+        except ParameterError as exc:
+            raise ConfigError(str(exc)) from None
         values[name] = v
     return SimNodeConfig(**values)
 
