@@ -72,3 +72,20 @@ def test_loglinear_form_equals_the_table_law():
 def test_bad_optics_tables_are_refused(kw, match):
     with pytest.raises(ValueError, match=match):
         Optics(**kw)
+
+
+def test_success_rule_needs_consecutive_frames():
+    from ptz_common.success import SuccessRule
+    rule = SuccessRule(0.9, 3)
+    streak, seen = 0, []
+    for c in (0.95, 0.92, 0.5, 0.91, 0.93, 0.90, 0.99):
+        streak = rule.update(streak, c)
+        seen.append(rule.confirmed(streak))
+    assert seen == [False, False, False, False, False, True, True]
+    arr = rule.update(np.array([[2, 0], [1, 5]]), np.array([[0.95, 0.95], [0.2, 0.9]]))
+    assert arr.tolist() == [[3, 1], [0, 6]]
+    assert rule.confirmed(arr).tolist() == [[True, False], [False, True]]
+    with pytest.raises(ValueError, match='confirm_frames'):
+        SuccessRule(0.9, 0)
+    with pytest.raises(ValueError, match='threshold'):
+        SuccessRule(1.5, 3)
