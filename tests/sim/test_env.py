@@ -75,8 +75,13 @@ def test_success_terminates_and_budget_truncates():
     w.command(0, HeadCommand.absolute(pan, tilt, 1.0))
     w.advance(5.0)
     _, r, term, trunc, info = env.step(np.array([0, 0, 1.0, 1.5], np.float32))
-    assert r == 42.0 and calls and term and info['success'] and not trunc
-    assert info['expected_confidence'] >= 0.9
+    assert r == 42.0 and calls and info['expected_confidence'] >= 0.9
+    # The one success rule: >= 0.9 on confirm_frames (3) consecutive frames, not on one.
+    assert info['streak'] == 1 and not term and not info['success']
+    for k in (2, 3):
+        _, r, term, trunc, info = env.step(np.array([0, 0, 0, 0.2], np.float32))
+        assert info['streak'] == k and term == (k == 3) and info['success'] == (k == 3)
+    assert not trunc
     env.reset(seed=0)
     for k in range(3):
         _, _, term, trunc, _ = env.step(np.array([0, 0, -1.0, 0.2], np.float32))

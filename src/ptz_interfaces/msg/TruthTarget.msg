@@ -11,4 +11,6 @@ float64 difficulty                   # 0 (easy) .. 1 (hard): per-target detector
 string[] visible_in                  # cameras whose view contains it, unoccluded enough to detect
 float32[] confidence                 # expected detector confidence per camera, order of SimTruth.camera_ids
 float32 best_confidence              # highest confidence any camera reached in this episode
-bool enhanced                        # best_confidence >= 0.9
+bool enhanced                        # the success rule held: observed confidence >= 0.9 on
+                                     # confirm_frames consecutive frames of one camera
+bool enhanced_noise_free             # the same rule on the noise-free expected confidence

@@ -31,3 +31,8 @@ sim_node:
     # inside its duration - the same deadman as the hardware drivers, so commanders re-send
     # (every <= 0.2 s) exactly as they must on real heads. 0 = off. Not applied in lock-step.
     command_timeout: 0.5
+    # The success rule (ptz_common.success.SuccessRule) behind /sim/metrics VERA and
+    # /sim/truth enhanced: observed confidence >= success_threshold on confirm_frames
+    # consecutive frames (ticks) of one camera. The noise-free variant is published beside it.
+    success_threshold: 0.9
+    confirm_frames: 3

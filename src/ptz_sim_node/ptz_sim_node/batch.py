@@ -5,7 +5,9 @@ padded and masked) and runs the very same kinematics (:func:`ptz_common.kinemati
 view and confidence code (:func:`view.compute_view`) as :class:`world.World`, with no Python loop over
 worlds; ``tests/sim/test_batch.py`` checks that the two agree. Commands are arrays: velocity
 (rate fractions and durations per camera) or absolute targets. Frame noise is drawn when
-``observe()`` is called, one block per call.
+``observe()`` is called, one block per call, AR(1) over the simulated time since the previous
+call (as World's, ``ConfidenceParams.noise_correlation_time``); each call is one frame of the
+success rule (``rule``), whose streaks and enhanced flags ``observe()`` returns.
 """
 from __future__ import annotations
 
@@ -18,6 +20,8 @@ from ptz_common.angles import wrap_array
 from ptz_common.kinematics import (AXIS_GOTO, AXIS_IDLE, AXIS_VELOCITY, HeadArrays,
                                    advance as advance_heads)
 
+from ptz_common.success import DEFAULT_RULE, SuccessRule
+
 from . import confidence as conf_model
 from .geometry import CameraArrays, TargetArrays
 from .occlusion import OccluderArrays, occluded_fraction
@@ -29,7 +33,9 @@ _clip = getattr(np, '_core', np).umath.clip
 
 class BatchSim:
     def __init__(self, scenarios: Sequence[Scenario], seed: int | None = None,
-                 params: conf_model.ConfidenceParams = conf_model.DEFAULT_PARAMS):
+                 params: conf_model.ConfidenceParams = conf_model.DEFAULT_PARAMS,
+                 rule: SuccessRule = DEFAULT_RULE):
+        self.success_rule = rule
         scenarios = list(scenarios)
         if not scenarios:
             raise ValueError('scenarios: need at least one')
@@ -83,6 +89,10 @@ class BatchSim:
         self._geo = pair_geometry(self.cam, self.tgt, self.xy, self.heading)
         self._occluded = occluded_fraction(self.cam.position, self.xy, self.heading, self.tgt.size, self.occ)
         self._view = None
+        self._noise = self.rng.standard_normal((self.N, self.C, self.T))
+        self._noise_time = None          # sim time of the last observed frame (None: none yet)
+        self.streak = np.zeros((self.N, self.C, self.T), dtype=np.int64)
+        self.enhanced = np.zeros((self.N, self.T), dtype=bool)
 
     def command_velocity(self, rates: np.ndarray, durations) -> None:
         """Velocity-with-duration on every head: ``rates`` (N, C, 3) fractions of the head's
@@ -166,13 +176,22 @@ class BatchSim:
     def observe(self) -> dict:
         """One noisy frame for every camera of every world, arrays (N, C, T): ``detected`` (bool),
         ``confidence`` (noisy, 0 if missed), ``expected``, ``x_offset``, ``y_offset``,
-        ``area_ratio``, ``truncated``, plus ``pan``, ``tilt``, ``zoom`` (N, C)."""
+        ``area_ratio``, ``truncated``, ``streak`` (the success rule's, per pair), plus ``pan``,
+        ``tilt``, ``zoom`` (N, C) and ``enhanced`` (N, T): the rule held on some camera."""
         v, p = self.view(), self.params
         normal = self.rng.standard_normal(v.expected.shape)
-        score = conf_model.noisy_confidence(v.expected, normal, p)
+        if self._noise_time is not None:
+            dt = (self.time - self._noise_time)[:, None, None]
+            self._noise = conf_model.ar1_noise(self._noise, normal, dt, p.noise_correlation_time)
+        self._noise_time = self.time.copy()
+        score = conf_model.noisy_confidence(v.expected, self._noise, p)
         detected = v.in_view & (score >= p.detect_threshold)
+        observed = np.where(detected, score, 0.0)
+        self.streak = self.success_rule.update(self.streak, observed)
+        self.enhanced |= self.success_rule.confirmed(self.streak).any(axis=1)
         pan, tilt, zoom = self.head_positions()
-        return {'detected': detected, 'confidence': np.where(detected, score, 0.0),
+        return {'detected': detected, 'confidence': observed, 'streak': self.streak,
+                'enhanced': self.enhanced,
                 'expected': v.expected, 'x_offset': np.where(detected, v.x_off, 0.0),
                 'y_offset': np.where(detected, v.y_off, 0.0), 'area_ratio': np.where(detected, v.area, 0.0),
                 'truncated': detected & v.truncated, 'pan': pan, 'tilt': tilt, 'zoom': zoom}

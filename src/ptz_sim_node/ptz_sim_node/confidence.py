@@ -18,6 +18,9 @@ vectorised function of how the target appears in the image.
 
 Frame noise is Gaussian in logit space (``noise_sigma``), so noisy scores stay in (0, 1) and are
 tight near the extremes; a detection whose noisy score is below ``detect_threshold`` is missed.
+It is correlated in time, AR(1) per camera-target pair (:func:`ar1_noise`): a detector's score
+errors come from pose, background clutter and lighting, which change over about a second, not
+from frame to frame, so waiting for a lucky frame does not pay.
 The calibration (``ConfidenceParams`` defaults) and plots are in the package README.
 """
 from __future__ import annotations
@@ -44,7 +47,16 @@ class ConfidenceParams:
     noise_sigma: float = 0.12       # frame noise, standard deviation in logit space
     detect_threshold: float = 0.25  # noisy scores below this are missed detections
     box_noise: float = 0.02         # box centre and size noise, fraction of box size
-    done_confidence: float = 0.9    # the paper's VERA threshold (used by env termination)
+    # s, correlation time of the frame noise (AR(1): rho = exp(-dt / tau) between frames dt
+    # apart; 0 = independent frames). 1 s: a detector's score error follows the target's pose,
+    # the clutter behind it and the light, which change over a step or a turn (~1 s), so at
+    # 10 fps consecutive scores are ~0.9 correlated and three frames of one second are not three
+    # independent draws.
+    noise_correlation_time: float = 1.0
+
+    def __post_init__(self):
+        if not self.noise_correlation_time >= 0:
+            raise ValueError(f'noise_correlation_time: must be >= 0 s (got {self.noise_correlation_time})')
 
 
 DEFAULT_PARAMS = ConfidenceParams()
@@ -88,6 +100,17 @@ def expected_confidence(h_px, frac_h, x_off, y_off, inside, occluded, blur_px, d
     if visibility.min() < 1.0:
         conf = conf * np.exp(-(1.0 - visibility) * np.asarray(distance) / p.haze_range)
     return _clip(conf, 0.0, 1.0)
+
+
+def ar1_noise(previous, normal, dt, tau):
+    """The next frame's standard-normal noise, AR(1) with correlation ``exp(-dt / tau)`` to
+    ``previous`` (``dt`` s since the previous frame; scalar or broadcastable). Stationary: a
+    standard-normal ``previous`` gives a standard-normal result, so the per-frame spread is
+    ``noise_sigma`` whatever the frame rate. ``tau`` 0 gives independent frames."""
+    if tau <= 0:
+        return normal
+    rho = np.exp(-np.asarray(dt, dtype=np.float64) / tau)
+    return rho * previous + np.sqrt(1.0 - rho * rho) * normal
 
 
 def noisy_confidence(expected, normal, p: ConfidenceParams = DEFAULT_PARAMS):

@@ -38,6 +38,7 @@ from gymnasium import spaces
 from ptz_common import defaults as D
 from ptz_common.angles import wrap
 from ptz_common.command import HeadCommand
+from ptz_common.success import SuccessRule
 
 from . import confidence as conf_model
 from .scenario import Scenario
@@ -109,7 +110,10 @@ class SingleCameraEnv(gym.Env):
                  duration_range: tuple[float, float] = (0.2, 2.0), focus: str = 'in_view',
                  done_confidence: float = 0.9, terminate_on: str = 'observed',
                  params: conf_model.ConfidenceParams = conf_model.DEFAULT_PARAMS,
-                 render_mode: str | None = None, render_size: tuple[int, int] = D.IMAGE_SIZE):
+                 render_mode: str | None = None, render_size: tuple[int, int] = D.IMAGE_SIZE,
+                 rule: SuccessRule | None = None):
+        """``rule``: the success rule that ends an episode (default: ``SuccessRule`` with
+        ``done_confidence`` as its threshold and its 3 confirm frames)."""
         if terminate_on not in ('observed', 'expected'):
             raise ValueError(f'terminate_on: {terminate_on!r} must be "observed" or "expected"')
         if focus not in ('in_view', 'out_of_view', 'any'):
@@ -124,7 +128,8 @@ class SingleCameraEnv(gym.Env):
         self.max_steps = int(max_steps)
         self.d_min, self.d_max = map(float, duration_range)
         self.focus_mode = focus
-        self.done_confidence = float(done_confidence)
+        self.rule = rule if rule is not None else SuccessRule(threshold=float(done_confidence))
+        self.done_confidence = self.rule.threshold
         self.terminate_on = terminate_on
         self.params = params
         self.render_mode = render_mode
@@ -149,7 +154,8 @@ class SingleCameraEnv(gym.Env):
             else:
                 idx = int(scen) if scen is not None else int(self.np_random.integers(self.source.n))
                 scenario = self.source.get(idx)
-            world = World(scenario, seed=int(self.np_random.integers(2 ** 31)), params=self.params)
+            world = World(scenario, seed=int(self.np_random.integers(2 ** 31)), params=self.params,
+                          rule=self.rule)
             choice = self._choose(world, options.get('camera', self.camera), focus, options.get('focus_id'))
             if choice is not None:
                 break
@@ -253,13 +259,15 @@ class SingleCameraEnv(gym.Env):
         _clip(obs, _LOW, _HIGH, out=obs)
         expected = float(w.view().expected[c, ti])
         conf = det.confidence if det is not None else 0.0
-        score = conf if self.terminate_on == 'observed' else expected
+        # Truth (termination): the world's success-rule streak of this camera on the focus
+        # target, on observed scores ('observed') or on noise-free ones ('expected').
+        streak = int(w.streaks(noise_free=self.terminate_on == 'expected')[c, ti])
         info = {
             'scenario': w.scenario.name, 'camera_index': c, 'camera_id': w.camera_ids[c],
             'focus_id': self.focus_id, 'detections': dets, 'focus_detection': det,
             'visible': det is not None, 'confidence': conf, 'expected_confidence': expected,
             'focus_bearing': bearing, 'focus_elevation': elevation,
-            'steps': self.steps, 'success': bool(score >= self.done_confidence),
+            'steps': self.steps, 'streak': streak, 'success': bool(self.rule.confirmed(streak)),
         }
         return obs, info
 
@@ -286,7 +294,9 @@ class MultiCameraEnv(gym.Env):
                  duration_range: tuple[float, float] = (0.2, 2.0), command_dt: float = 1.0,
                  reward_fn: Callable[[World, dict], float] | None = None,
                  params: conf_model.ConfidenceParams = conf_model.DEFAULT_PARAMS,
-                 render_mode: str | None = None, render_size: tuple[int, int] = (320, 180)):
+                 render_mode: str | None = None, render_size: tuple[int, int] = (320, 180),
+                 rule: SuccessRule | None = None):
+        self.rule = rule if rule is not None else SuccessRule()
         self.source = _Scenarios(scenarios, suite_seed)
         items = self.source.all() if self.source.n <= 200 else [self.source.get(0)]
         ncams = {len(s.cameras) for s in items}
@@ -328,7 +338,8 @@ class MultiCameraEnv(gym.Env):
         else:
             idx = int(scen) if scen is not None else int(self.np_random.integers(self.source.n))
             scenario = self.source.get(idx)
-        self.world = World(scenario, seed=int(self.np_random.integers(2 ** 31)), params=self.params)
+        self.world = World(scenario, seed=int(self.np_random.integers(2 ** 31)), params=self.params,
+                           rule=self.rule)
         self.steps = 0
         return self._observe()
 

@@ -27,6 +27,7 @@ from ptz_common.command import CommandError, HeadCommand
 from ptz_common.kinematics import AXIS_VELOCITY
 from ptz_common.params import ParameterError, coerce
 from ptz_common.ros.ptz import command_from_msg, joint_state_to_msg, state_to_msg
+from ptz_common.success import CONFIRM_FRAMES, DONE_CONFIDENCE, SuccessRule
 
 from .catalog import resolve
 from .render import render
@@ -54,6 +55,12 @@ class SimNodeConfig:
     diagnostics_hz: float = 1.0     # /diagnostics rate (wall clock); 0 = off
     command_timeout: float = 0.5    # s: in real-time mode a velocity move stops when no ptz/cmd came
                                     # for this long, as the hardware drivers' deadman does; 0 = off
+    success_threshold: float = DONE_CONFIDENCE   # the success rule (ptz_common.success) behind
+    confirm_frames: int = CONFIRM_FRAMES         # /sim/metrics VERA and /sim/truth enhanced
+
+    @property
+    def rule(self) -> SuccessRule:
+        return SuccessRule(threshold=self.success_threshold, confirm_frames=self.confirm_frames)
 
 
 def validate(cfg: SimNodeConfig) -> SimNodeConfig:
@@ -77,6 +84,10 @@ def validate(cfg: SimNodeConfig) -> SimNodeConfig:
         raise ConfigError(f'seed: must be >= 0 (got {cfg.seed})')
     if cfg.command_timeout < 0:
         raise ConfigError(f'command_timeout: must be >= 0 s, 0 = off (got {cfg.command_timeout})')
+    if not 0 < cfg.success_threshold <= 1:
+        raise ConfigError(f'success_threshold: must be in (0, 1] (got {cfg.success_threshold})')
+    if cfg.confirm_frames < 1:
+        raise ConfigError(f'confirm_frames: must be an integer >= 1 (got {cfg.confirm_frames})')
     return cfg
 
 
@@ -136,7 +147,7 @@ class SimNode(Node):
     def _install(self, scenario: Scenario, seed: int) -> None:
         """Build the world and the per-camera topics (rebuilt when the camera set changes)."""
         old = self.world.camera_ids if self.world else None
-        self.world = World(scenario, seed=seed)
+        self.world = World(scenario, seed=seed, rule=self.cfg.rule)
         self.last_cmd_time = [0.0] * self.world.num_cameras  # world time of each head's last ptz/cmd
         if old != self.world.camera_ids:
             for pubs in self.cam_pubs:

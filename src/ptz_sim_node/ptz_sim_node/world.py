@@ -6,6 +6,14 @@ camera-target pairs at once through :func:`view.compute_view`, the same code Bat
 many worlds. Frame noise is drawn once per ``advance`` for every pair, so what a caller asks
 for (and in which order) never changes the random stream: equal seed and equal commands give
 equal results.
+
+A *frame* is the state after ``reset`` or one ``advance``: sim_node advances one frame per tick,
+the envs one per observation. Frame noise is AR(1) in time per camera-target pair (correlation
+time ``ConfidenceParams.noise_correlation_time``), and the world applies the workspace's one
+success rule (``ptz_common.success.SuccessRule``) to every frame: a streak per camera-target
+pair of frames whose *observed* score (0 when missed or out of view) reached the threshold; a
+target is enhanced once some camera's streak is confirmed. The same rule on the noise-free
+expected score gives the noise-free variant, reported beside it (``enhanced_noise_free``).
 """
 from __future__ import annotations
 
@@ -22,6 +30,7 @@ from ptz_common.head import STATUS_OK, HeadState
 from ptz_common.kinematics import (AXIS_IDLE, AXIS_VELOCITY, HeadArrays, advance as advance_heads,
                                    apply_command)
 from ptz_common.optics import tan_half_hfov_loglinear
+from ptz_common.success import DEFAULT_RULE, SuccessRule
 
 from . import confidence as conf_model
 from .geometry import CameraArrays, TargetArrays, focal_px
@@ -82,7 +91,8 @@ class TruthTarget:
     visible_in: tuple[str, ...]       # cameras that can detect it now (in view, score >= threshold)
     confidence: tuple[float, ...]     # expected confidence per camera
     best_confidence: float            # best expected confidence any camera reached since reset
-    enhanced: bool                    # best_confidence >= done_confidence
+    enhanced: bool                    # the success rule held on observed scores of one camera
+    enhanced_noise_free: bool = False  # the same rule on the noise-free expected scores
 
 
 @dataclass(frozen=True)
@@ -100,21 +110,28 @@ class Metrics:
     step: int
     num_targets: int
     num_covered: int
-    num_enhanced: int
+    num_enhanced: int         # targets the success rule confirmed on observed scores
     coverage: float
     acr: float
-    vera: float
+    vera: float               # num_enhanced / num_targets (eq. 16 with the one success rule)
     mean_confidence: float    # mean over covered targets of their best current camera score
+    num_enhanced_noise_free: int = 0   # the same rule on noise-free expected scores
+    vera_noise_free: float = 0.0
 
 
 class World:
     """A scenario brought to life. ``reset(seed)`` restores the initial state; ``command`` starts
-    head motion, ``advance(dt)`` moves time on, the rest observes."""
+    head motion, ``advance(dt)`` moves time on, the rest observes. ``rule`` is the success rule
+    (``world.success_rule``) that ``enhanced()``, truth and metrics apply to every frame."""
 
     def __init__(self, scenario: Scenario, seed: int | None = None,
-                 params: conf_model.ConfidenceParams = conf_model.DEFAULT_PARAMS):
+                 params: conf_model.ConfidenceParams = conf_model.DEFAULT_PARAMS,
+                 rule: SuccessRule = DEFAULT_RULE):
+        if not isinstance(rule, SuccessRule):
+            raise TypeError(f'rule: must be a ptz_common.success.SuccessRule (got {type(rule).__name__})')
         self.scenario = scenario
         self.params = params
+        self.success_rule = rule
         self.camera_ids = tuple(c.id for c in scenario.cameras)
         self.target_ids = tuple(t.id for t in scenario.targets)
         self.num_cameras = len(scenario.cameras)
@@ -160,7 +177,13 @@ class World:
         self._occluded = self._compute_occlusion()
         self.best = np.zeros(self.num_targets)
         self._coverage_sum = 0.0
-        self._draw_noise()
+        C, T = self.num_cameras, self.num_targets
+        self._streak = np.zeros((C, T), dtype=np.int64)
+        self._streak_nf = np.zeros((C, T), dtype=np.int64)
+        self._enhanced = np.zeros(T, dtype=bool)
+        self._enhanced_nf = np.zeros(T, dtype=bool)
+        # Stationary start: the first frame's noise is a plain standard-normal draw.
+        self._noise = self.rng.standard_normal((C, T, 5))
         self._view = None
         self._account()
 
@@ -180,6 +203,7 @@ class World:
         apply_command(self.head, c, cmd, self.cam.lo, self.cam.hi, self.cam.max_rate, self.presets[c])
         if cmd.mode == MODE_STOP:
             self._view = None
+            self._score = None
 
     def velocity(self, cam_index: int, pan_rate: float, tilt_rate: float, zoom_rate: float,
                  duration: float) -> None:
@@ -211,9 +235,10 @@ class World:
         advance_heads(self.head, self.cam.lo, self.cam.hi, dt)
         self.time += dt
         self.step_count += 1
-        self._draw_noise()
+        self._draw_noise(dt)
         self._view = None
-        self._account()
+        # advance(0) shows the same instant again (rho = 1: the same noise), not a new frame.
+        self._account(new_frame=dt > 0)
 
     def set_target_state(self, target_id: int, position=None, heading=None, speed=None) -> None:
         """Move or re-aim a target (tests, scripted scenes); the world keeps simulating it."""
@@ -228,18 +253,57 @@ class World:
         self._geo = None
         self._occluded = self._compute_occlusion()
         self._view = None
+        self._score = None
 
     def _compute_occlusion(self) -> np.ndarray:
         return occluded_fraction(self.cam.position, self.xy, self.heading, self.tgt.size, self.occ)
 
-    def _draw_noise(self) -> None:
-        # [score, cx, cy, width, height] per pair, one block per frame.
-        self._noise = self.rng.standard_normal((self.num_cameras, self.num_targets, 5))
+    def _draw_noise(self, dt: float) -> None:
+        # [score, cx, cy, width, height] per pair, one block per frame, AR(1) over the frame
+        # interval: box jitter is as correlated as the score (same pose, same background).
+        eps = self.rng.standard_normal((self.num_cameras, self.num_targets, 5))
+        self._noise = conf_model.ar1_noise(self._noise, eps, dt, self.params.noise_correlation_time)
 
-    def _account(self) -> None:
+    def _account(self, new_frame: bool = True) -> None:
+        """Book-keeping of one frame: best scores, coverage, and the success rule's streaks."""
         v = self.view()
         self.best = np.maximum(self.best, v.expected.max(axis=0) if self.num_cameras else 0)
         self._coverage_sum += self._coverage(v)
+        if not new_frame:
+            return
+        rule = self.success_rule
+        self._streak = rule.update(self._streak, self.observed_confidence())
+        self._streak_nf = rule.update(self._streak_nf, v.expected)
+        if self.num_cameras:
+            self._enhanced |= rule.confirmed(self._streak).any(axis=0)
+            self._enhanced_nf |= rule.confirmed(self._streak_nf).any(axis=0)
+
+    def _frame_scores(self) -> np.ndarray:
+        """(C, T) noisy scores of this frame (cached with the view)."""
+        v = self.view()
+        if self._score is None:
+            self._score = conf_model.noisy_confidence(v.expected, self._noise[..., 0], self.params)
+        return self._score
+
+    def observed_confidence(self) -> np.ndarray:
+        """(C, T) what the detector reports this frame: the noisy score where the target is
+        detected (in view and score >= detect_threshold), 0 where it is missed or out of view."""
+        v, score = self.view(), self._frame_scores()
+        return np.where(v.in_view & (score >= self.params.detect_threshold), score, 0.0)
+
+    def streaks(self, noise_free: bool = False) -> np.ndarray:
+        """(C, T) consecutive frames, up to now, whose observed score (``noise_free``: expected
+        score) reached the rule's threshold."""
+        return (self._streak_nf if noise_free else self._streak).copy()
+
+    def enhanced(self) -> np.ndarray:
+        """(T,) bool: the success rule held for the target on some camera's observed scores
+        at some frame since reset (the simulator's VERA)."""
+        return self._enhanced.copy()
+
+    def enhanced_noise_free(self) -> np.ndarray:
+        """(T,) bool: the same rule on the noise-free expected scores (reported beside VERA)."""
+        return self._enhanced_nf.copy()
 
     def _visible(self, v: View) -> np.ndarray:
         return v.in_view & (v.expected >= self.params.detect_threshold)
@@ -254,6 +318,7 @@ class World:
     def view(self) -> View:
         """All camera x target pairs now (cached until the next advance/command)."""
         if self._view is None:
+            self._score = None
             if self._geo is None:
                 self._geo = pair_geometry(self.cam, self.tgt, self.xy, self.heading)
             self._view = compute_view(self.cam, self.head, self.tgt, self._geo, self.vel,
@@ -283,7 +348,7 @@ class World:
         c = self.camera_index(cam_index)
         v, p = self.view(), self.params
         n = self._noise[c]
-        score = conf_model.noisy_confidence(v.expected[c], n[:, 0], p)
+        score = self._frame_scores()[c]
         hit = np.flatnonzero(v.in_view[c] & (score >= p.detect_threshold))
         if hit.size == 0:
             return []
@@ -321,7 +386,6 @@ class World:
     def truth(self) -> Truth:
         v = self.view()
         vis = self._visible(v)
-        done = self.params.done_confidence
         targets = []
         for i, t in enumerate(self.scenario.targets):
             sp = float(np.hypot(*self.vel[i]))
@@ -330,7 +394,8 @@ class World:
                 heading=float(self.heading[i]), speed=sp, size=tuple(t.size), difficulty=t.difficulty,
                 visible_in=tuple(self.camera_ids[c] for c in np.flatnonzero(vis[:, i])),
                 confidence=tuple(float(x) for x in v.expected[:, i]),
-                best_confidence=float(self.best[i]), enhanced=bool(self.best[i] >= done)))
+                best_confidence=float(self.best[i]), enhanced=bool(self._enhanced[i]),
+                enhanced_noise_free=bool(self._enhanced_nf[i])))
         return Truth(step=self.step_count, time=self.time, scenario=self.scenario.name,
                      camera_ids=self.camera_ids, targets=tuple(targets))
 
@@ -339,13 +404,16 @@ class World:
         vis = self._visible(v)
         covered = vis.any(axis=0)
         n = self.num_targets
-        enhanced = int(np.sum(self.best >= self.params.done_confidence))
+        enhanced = int(np.count_nonzero(self._enhanced))
+        enhanced_nf = int(np.count_nonzero(self._enhanced_nf))
         score = np.where(vis, v.expected, 0.0).max(axis=0) if n else np.zeros(0)
         return Metrics(step=self.step_count, num_targets=n, num_covered=int(covered.sum()),
                        num_enhanced=enhanced, coverage=float(covered.mean()) if n else 1.0,
                        acr=self._coverage_sum / (self.step_count + 1),
                        vera=enhanced / n if n else 1.0,
-                       mean_confidence=float(score[covered].mean()) if covered.any() else 0.0)
+                       mean_confidence=float(score[covered].mean()) if covered.any() else 0.0,
+                       num_enhanced_noise_free=enhanced_nf,
+                       vera_noise_free=enhanced_nf / n if n else 1.0)
 
     # ------------------------------------------------------------------ geometry helpers
 

@@ -62,7 +62,8 @@ def truth_to_msg(truth: Truth, stamp: Time) -> SimTruth:
                            heading=t.heading, speed=t.speed, length=t.size[0], width=t.size[1],
                            height=t.size[2], difficulty=t.difficulty, visible_in=list(t.visible_in),
                            confidence=[float(x) for x in t.confidence],
-                           best_confidence=float(t.best_confidence), enhanced=t.enhanced)
+                           best_confidence=float(t.best_confidence), enhanced=t.enhanced,
+                           enhanced_noise_free=t.enhanced_noise_free)
                for t in truth.targets]
     return SimTruth(header=header(stamp, 'world'), step=truth.step, sim_time=truth.time,
                     scenario=truth.scenario, camera_ids=list(truth.camera_ids), targets=targets)
@@ -71,7 +72,9 @@ def truth_to_msg(truth: Truth, stamp: Time) -> SimTruth:
 def metrics_to_msg(m: Metrics, stamp: Time) -> SimMetrics:
     return SimMetrics(header=header(stamp, 'world'), step=m.step, num_targets=m.num_targets,
                       num_covered=m.num_covered, num_enhanced=m.num_enhanced, coverage=m.coverage,
-                      acr=m.acr, vera=m.vera, mean_confidence=m.mean_confidence)
+                      acr=m.acr, vera=m.vera, mean_confidence=m.mean_confidence,
+                      num_enhanced_noise_free=m.num_enhanced_noise_free,
+                      vera_noise_free=m.vera_noise_free)
 
 
 def camera_status(state: HeadState) -> DiagnosticStatus:
