@@ -53,7 +53,7 @@ def main() -> None:
     h = np.geomspace(3, sensor_h, 300)
     rng = np.random.default_rng(0)
     for d, colour in ((0.0, 'tab:green'), (0.5, 'tab:blue'), (1.0, 'tab:red')):
-        e = cm.expected_confidence(h, h / sensor_h, 0, 0, 1, 0, 0, 100, 1, d)
+        e = cm.expected_confidence(h, h / sensor_h, 0, 0, 1, 0, 0, 100, math.inf, d)
         noisy = cm.noisy_confidence(e[:, None], rng.standard_normal((h.size, 400)))
         ax[0].plot(h, e, color=colour, label=f'difficulty {d:g}')
         ax[0].fill_between(h, *np.quantile(noisy, [0.05, 0.95], axis=1), color=colour, alpha=0.15)

@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """Start-of-episode difficulty of a scenario suite, as JSON: how many targets in view already
-score >= 0.9, and the mean initial confidence of detected targets (paper's IAC, eq. 17).
+score >= 0.9, the mean initial confidence of detected targets (paper's IAC, eq. 17), and the
+suite's ceiling (``ptz_sim_node.ceiling.suite_ceiling``: the share of targets some camera can
+bring to >= 0.9 at all, noise-free, targets frozen at start).
 
     source scripts/env.sh && python scripts/sim_stats.py --suite base --seed 0
 
@@ -13,6 +15,7 @@ import json
 
 import numpy as np
 
+from ptz_sim_node.ceiling import suite_ceiling
 from ptz_sim_node.suites import suite
 from ptz_sim_node.world import World
 
@@ -44,6 +47,7 @@ def stats(name: str, seed: int) -> dict:
         'iac_mean_of_scenario_means': float(np.mean(per_scenario)) if per_scenario else 0.0,
         'iac_std_of_scenario_means': float(np.std(per_scenario)) if per_scenario else 0.0,
         'initial_confidence_quantiles_5_50_95': [float(q) for q in np.quantile(db, [0.05, 0.5, 0.95])] if db.size else [],
+        'ceiling': suite_ceiling(name, seed),
     }
 
 

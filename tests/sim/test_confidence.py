@@ -16,26 +16,26 @@ P = cm.DEFAULT_PARAMS
 
 def conf(**kw):
     args = dict(h_px=100.0, frac_h=100 / 1080, x_off=0.0, y_off=0.0, inside=1.0, occluded=0.0,
-                blur_px=0.0, distance=100.0, visibility=1.0, difficulty=0.3)
+                blur_px=0.0, distance=100.0, visibility_km=math.inf, difficulty=0.3)
     args.update(kw)
     return float(cm.expected_confidence(**args))
 
 
 def test_bigger_is_never_worse_until_the_box_fills_the_frame():
     h = np.linspace(1, P.close_start * 1080, 400)
-    c = cm.expected_confidence(h, h / 1080, 0, 0, 1, 0, 0, 100, 1, 0.5)
+    c = cm.expected_confidence(h, h / 1080, 0, 0, 1, 0, 0, 100, math.inf, 0.5)
     assert np.all(np.diff(c) >= 0)
     assert conf(h_px=1000, frac_h=1000 / 1080) < conf(h_px=600, frac_h=600 / 1080)   # too close
 
 
 def test_centred_unoccluded_still_clear_easy_is_never_worse():
     offs = np.linspace(0, 0.5, 50)
-    assert np.all(np.diff(cm.expected_confidence(100, 0.1, offs, offs, 1, 0, 0, 100, 1, 0.3)) <= 0)
-    assert np.all(np.diff(cm.expected_confidence(100, 0.1, 0, 0, np.linspace(0, 1, 50), 0, 0, 100, 1, 0.3)) >= 0)
-    assert np.all(np.diff(cm.expected_confidence(100, 0.1, 0, 0, 1, np.linspace(0, 1, 50), 0, 100, 1, 0.3)) <= 0)
-    assert np.all(np.diff(cm.expected_confidence(100, 0.1, 0, 0, 1, 0, np.linspace(0, 80, 50), 100, 1, 0.3)) <= 0)
-    assert np.all(np.diff(cm.expected_confidence(100, 0.1, 0, 0, 1, 0, 0, 100, 1, np.linspace(0, 1, 50))) <= 0)
-    assert np.all(np.diff(cm.expected_confidence(100, 0.1, 0, 0, 1, 0, 0, 100, np.linspace(0.1, 1, 50), 0.3)) >= 0)
+    assert np.all(np.diff(cm.expected_confidence(100, 0.1, offs, offs, 1, 0, 0, 100, math.inf, 0.3)) <= 0)
+    assert np.all(np.diff(cm.expected_confidence(100, 0.1, 0, 0, np.linspace(0, 1, 50), 0, 0, 100, math.inf, 0.3)) >= 0)
+    assert np.all(np.diff(cm.expected_confidence(100, 0.1, 0, 0, 1, np.linspace(0, 1, 50), 0, 100, math.inf, 0.3)) <= 0)
+    assert np.all(np.diff(cm.expected_confidence(100, 0.1, 0, 0, 1, 0, np.linspace(0, 80, 50), 100, math.inf, 0.3)) <= 0)
+    assert np.all(np.diff(cm.expected_confidence(100, 0.1, 0, 0, 1, 0, 0, 100, math.inf, np.linspace(0, 1, 50))) <= 0)
+    assert np.all(np.diff(cm.expected_confidence(100, 0.1, 0, 0, 1, 0, 0, 100, np.geomspace(0.5, 50, 50), 0.3)) >= 0)
     assert conf(inside=0.0) == 0.0
 
 
@@ -104,3 +104,17 @@ def test_calibration_wide_views_and_well_framed_zoomed_views():
     lo, hi = np.quantile(wide, [0.05, 0.95])
     assert 0.3 <= lo and hi <= 0.85
     assert min(framed) > 0.9
+
+
+def test_haze_raises_the_pixels_needed_and_zoom_beats_it():
+    """Meteorological visibility: the same box scores lower in haze, the more so the farther the
+    target, but more pixels (zoom) bring it back above 0.9 - haze no longer caps confidence."""
+    assert conf(visibility_km=2.0) < conf(visibility_km=20.0) < conf()
+    assert conf(visibility_km=2.0, distance=300.0) < conf(visibility_km=2.0, distance=100.0)
+    # h50 grows by exp(3.912 d / V): at 200 m in 2 km visibility, x1.48.
+    assert cm.size_term(15 * 1.48, 0.0, P, cm.haze_optical_depth(200.0, 2.0)) == pytest.approx(0.5, abs=0.01)
+    hazy = one_camera([person(0, 200.0, 0.0, difficulty=1.0)], visibility_km=1.5)
+    w = World(hazy, seed=0)
+    clear = World(one_camera([person(0, 200.0, 0.0, difficulty=1.0)]), seed=0)
+    assert _aim(w, 0, 0, zoom=1.0) < _aim(clear, 0, 0, zoom=1.0)
+    assert _aim(w, 0, 0, zoom=30.0) > 0.9

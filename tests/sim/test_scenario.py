@@ -74,7 +74,8 @@ def _mutate(path, value):
     ('cameras[0].image_size', [640.5, 360], r'^cameras\[0\]\.image_size: must be \[width, height\] integers'),
     ('occluders[0].kind', 'cloud', r'^occluders\[0\]\.kind: .cloud. is not one of'),
     ('occluders[0].height', KeyError, r'^occluders\[0\]\.height: required'),
-    ('visibility', 0.0, r'^visibility: must be > 0'),
+    ('visibility_km', 0.0, r'^visibility_km: must be > 0'),
+    ('visibility_km', float('-inf'), r'^visibility_km: must be finite'),
     ('dt', float('nan'), r'^dt: must be finite'),
     ('bounds', [0, 0, -1, 5], r'^bounds: must be'),
     ('cameras', [], r'^cameras: must list at least one camera'),
@@ -83,6 +84,25 @@ def _mutate(path, value):
 def test_invalid_field_gets_an_error_naming_it(path, value, message):
     with pytest.raises(ScenarioError, match=message):
         load_scenario(_mutate(path, value))
+
+
+def test_old_visibility_files_load_as_the_same_haze_in_km():
+    """The old ``visibility`` (0..1], contrast exp(-(1 - v) d / 200 m), is the meteorological
+    visibility 3.912 * 0.2 km / (1 - v): the same contrast loss per metre."""
+    d = base_dict()
+    del d['visibility_km']
+    d['visibility'] = 0.7
+    assert load_scenario(d).visibility_km == pytest.approx(3.912 * 0.2 / 0.3)
+    d['visibility'] = 1.0
+    assert load_scenario(d).visibility_km == math.inf
+    d['visibility'] = 0.0
+    with pytest.raises(ScenarioError, match=r'^visibility: must be > 0'):
+        load_scenario(d)
+    d['visibility_km'] = 5.0
+    with pytest.raises(ScenarioError, match=r'^visibility: give visibility_km \(km\) only'):
+        load_scenario(d)
+    clear = scenario_to_dict(generate('base', 0, 0))
+    assert clear['visibility_km'] == math.inf and load_scenario(dump_scenario(generate('base', 0, 0))).visibility_km == math.inf
 
 
 def test_duplicate_ids_and_occluder_shape_errors():

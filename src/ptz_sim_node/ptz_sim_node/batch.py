@@ -69,7 +69,7 @@ class BatchSim:
         kmax = max(len(s.occluders) for s in scenarios)
         self.occ = OccluderArrays.stack([OccluderArrays.from_specs(s.occluders, pad_to=kmax) for s in scenarios])
         self.bounds = np.asarray([s.bounds for s in scenarios], dtype=np.float64)
-        self.visibility = np.asarray([s.visibility for s in scenarios], dtype=np.float64)[:, None, None]
+        self.visibility_km = np.asarray([s.visibility_km for s in scenarios], dtype=np.float64)[:, None, None]
         self._head0 = np.asarray([[[c.pan, c.tilt, math.log(c.zoom)] for c in s.cameras] for s in scenarios])
         self._moving = bool(np.any(speed > 0))
         self.rng = np.random.default_rng(seed)
@@ -157,7 +157,7 @@ class BatchSim:
     def view(self) -> View:
         if self._view is None:
             v = compute_view(self.cam, self.head, self.tgt, self._geo, self.vel, self._occluded,
-                             self.visibility, self.params)
+                             self.visibility_km, self.params)
             m = self.mask[:, None, :]
             v.in_view &= m
             v.expected = np.where(m, v.expected, 0.0)

@@ -1,10 +1,13 @@
 """The detector-confidence model: what score a detector like YOLOX would give a target, as a pure
 vectorised function of how the target appears in the image.
 
-    conf = c_max * size * close * centre * truncation * occlusion * blur * haze
+    conf = c_max * size * close * centre * truncation * occlusion * blur
 
 - size: logistic in log pixel height, ``1 / (1 + (h50 / h)^k)``; a hard target (difficulty 1)
-  needs ``1 + difficulty_scale`` times the pixels of an easy one for the same score.
+  needs ``1 + difficulty_scale`` times the pixels of an easy one for the same score, and haze
+  raises the pixels needed: ``h50`` grows by ``(1 / contrast)^haze_gain`` with Koschmieder's
+  contrast ``exp(-3.912 distance / visibility)`` (meteorological visibility, the distance at
+  which contrast falls to 2 %). Zooming in beats haze: more pixels on the same faint target.
 - close: a box taller than ``close_start`` of the frame loses up to ``close_drop`` (detectors are
   trained on whole objects with context, not frame-filling crops).
 - centre: ``1 - centre_weight * ((2 x_off)^2 + (2 y_off)^2)``; lens fall-off and distortion make
@@ -13,8 +16,6 @@ vectorised function of how the target appears in the image.
 - occlusion: ``(1 - occluded)^occlusion_power`` of the fraction of the target hidden.
 - blur: ``1 / (1 + (blur_px / (blur_half * h))^2)``: the smear during the exposure relative to
   the target's size (head slew, zoom, target motion).
-- haze: ``exp(-(1 - visibility) * distance / haze_range)``: contrast lost in the air, which no
-  zoom gives back.
 
 Frame noise is Gaussian in logit space (``noise_sigma``), so noisy scores stay in (0, 1) and are
 tight near the extremes; a detection whose noisy score is below ``detect_threshold`` is missed.
@@ -43,7 +44,10 @@ class ConfidenceParams:
     occlusion_power: float = 1.5    # exponent on the visible fraction of the target
     exposure: float = 0.02          # s, exposure time that turns image speed into blur
     blur_half: float = 0.25         # blur / box height at which the blur term is 0.5
-    haze_range: float = 200.0       # m, e-folding distance of contrast at visibility 0
+    # Exponent on 1 / contrast in the pixels needed (h50): 1 = a target at half the contrast
+    # needs twice the pixel height for the same score (the detector's evidence is edge energy,
+    # which scales with contrast times size).
+    haze_gain: float = 1.0
     noise_sigma: float = 0.12       # frame noise, standard deviation in logit space
     detect_threshold: float = 0.25  # noisy scores below this are missed detections
     box_noise: float = 0.02         # box centre and size noise, fraction of box size
@@ -63,23 +67,39 @@ DEFAULT_PARAMS = ConfidenceParams()
 _clip = getattr(np, '_core', np).umath.clip   # the ufunc, without np.clip's wrapper overhead
 
 
-def size_term(h_px, difficulty, p: ConfidenceParams = DEFAULT_PARAMS):
+KOSCHMIEDER = 3.912   # -ln(0.02): meteorological visibility is where contrast falls to 2 %
+
+
+def haze_optical_depth(distance, visibility_km):
+    """``3.912 distance / visibility``: minus the log of the contrast left after ``distance`` m
+    of air of meteorological visibility ``visibility_km`` (inf = clear air, depth 0)."""
+    return KOSCHMIEDER * np.asarray(distance, dtype=np.float64) / (1000.0 * np.asarray(visibility_km, dtype=np.float64))
+
+
+def size_term(h_px, difficulty, p: ConfidenceParams = DEFAULT_PARAMS, haze_depth=0.0):
+    """The size term; ``haze_depth`` (see :func:`haze_optical_depth`) raises the pixels needed."""
     h50 = p.h50_px * (1.0 + p.difficulty_scale * np.asarray(difficulty))
+    haze_depth = np.asarray(haze_depth)
+    if np.count_nonzero(haze_depth):
+        h50 = h50 * np.exp(p.haze_gain * haze_depth)
     h = np.maximum(np.asarray(h_px, dtype=np.float64), 1e-6)
     return 1.0 / (1.0 + (h50 / h) ** p.size_slope)
 
 
 def expected_confidence(h_px, frac_h, x_off, y_off, inside, occluded, blur_px, distance,
-                        visibility, difficulty, p: ConfidenceParams = DEFAULT_PARAMS):
+                        visibility_km, difficulty, p: ConfidenceParams = DEFAULT_PARAMS):
     """Noise-free detector confidence; all arguments broadcast.
 
     h_px: full box height in sensor pixels; frac_h: full box height / image height;
     x_off, y_off: visible box centre offset from the image centre, fraction of width/height;
     inside: fraction of the box area inside the image (0 = out of view, score 0);
     occluded: fraction of the target hidden by occluders; blur_px: smear during the exposure
-    in sensor pixels; distance: m; visibility: 0..1; difficulty: 0..1."""
+    in sensor pixels; distance: m; visibility_km: meteorological visibility (inf = clear);
+    difficulty: 0..1."""
     h = np.maximum(np.asarray(h_px, dtype=np.float64), 1e-6)
-    conf = p.c_max * size_term(h, difficulty, p)
+    visibility_km = np.asarray(visibility_km, dtype=np.float64)
+    depth = haze_optical_depth(distance, visibility_km) if np.any(np.isfinite(visibility_km)) else 0.0
+    conf = p.c_max * size_term(h, difficulty, p, depth)
     # Each factor is exactly 1 in the common case (clear air, nothing occluded, still head);
     # skipping it then is an exact shortcut, not an approximation.
     frac_h = np.asarray(frac_h)
@@ -96,9 +116,6 @@ def expected_confidence(h_px, frac_h, x_off, y_off, inside, occluded, blur_px, d
     if np.count_nonzero(blur_px):
         b = blur_px / (p.blur_half * h)
         conf = conf / (1.0 + b * b)
-    visibility = np.asarray(visibility)
-    if visibility.min() < 1.0:
-        conf = conf * np.exp(-(1.0 - visibility) * np.asarray(distance) / p.haze_range)
     return _clip(conf, 0.0, 1.0)
 
 

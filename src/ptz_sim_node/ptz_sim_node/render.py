@@ -15,6 +15,7 @@ import math
 import cv2
 import numpy as np
 
+from .confidence import haze_optical_depth
 from .world import World
 
 TEXTURES = ('solid', 'h_stripes', 'v_stripes', 'checker', 'dots', 'diagonal')
@@ -32,16 +33,16 @@ def render(world: World, cam_index: int, width: int | None = None, height: int |
     iw, ih = int(width or iw), int(height or ih)
     axes, fx, fy, _, _ = world.optics(c, (iw, ih))
     cam_pos = world.cam.position[c]
-    p = world.params
-    vis = world.scenario.visibility
+    vis_km = world.scenario.visibility_km
     haze_col = SKY_HORIZON
 
     def haze(colour, dist):
-        k = math.exp(-(1.0 - vis) * dist / p.haze_range) if vis < 1 else 1.0
+        # Koschmieder: the contrast left after dist m of air, blended towards the horizon sky.
+        k = float(np.exp(-haze_optical_depth(dist, vis_km)))
         k *= math.exp(-dist / 4000.0)   # a little aerial perspective even in clear air
         return colour * k + haze_col * (1 - k)
 
-    img = _background(axes, cam_pos, fx, fy, iw, ih, vis, p.haze_range)
+    img = _background(axes, cam_pos, fx, fy, iw, ih, vis_km)
 
     def to_cam(pts):
         return (np.asarray(pts, dtype=np.float64) - cam_pos) @ axes.T
@@ -70,7 +71,7 @@ def render(world: World, cam_index: int, width: int | None = None, height: int |
     return img
 
 
-def _background(axes, cam_pos, fx, fy, iw, ih, vis, haze_range):
+def _background(axes, cam_pos, fx, fy, iw, ih, vis_km):
     rows = np.arange(ih, dtype=np.float64) + 0.5
     yn = (rows - 0.5 * ih) / fy
     d = axes[2][None, :] + yn[:, None] * axes[1][None, :]            # ray through the centre column
@@ -83,7 +84,7 @@ def _background(axes, cam_pos, fx, fy, iw, ih, vis, haze_range):
     dist = cam_pos[2] / np.maximum(np.tan(-elev[g]), 1e-4)
     k = np.clip(np.log1p(dist / 20.0) / np.log1p(GRID_RANGE / 20.0), 0, 1)[:, None]
     ground = GROUND_NEAR * (1 - k) + GROUND_FAR * k
-    hz = np.exp(-(1.0 - vis) * dist / haze_range)[:, None] if vis < 1 else np.ones_like(k)
+    hz = np.exp(-haze_optical_depth(dist, vis_km))[:, None]
     col[g] = ground * hz + SKY_HORIZON * (1 - hz)
     column = np.ascontiguousarray(col.astype(np.uint8)[:, None, :])
     return cv2.resize(column, (iw, ih), interpolation=cv2.INTER_NEAREST)

@@ -128,7 +128,9 @@ class Scenario:
     cameras: tuple[CameraSpec, ...]
     targets: tuple[TargetSpec, ...]
     occluders: tuple[OccluderSpec, ...] = ()
-    visibility: float = 1.0                  # 0..1, 1 = clear air; lower = contrast falls with distance
+    # km, meteorological visibility (contrast falls to 2 % at this range; inf = clear air). Haze
+    # raises the pixel height a detector needs, so zooming in helps (confidence.py).
+    visibility_km: float = math.inf
     bounds: tuple[float, float, float, float] = (-500.0, -500.0, 500.0, 500.0)  # m (xmin, ymin, xmax, ymax)
     dt: float = 0.1                          # s, simulation tick of sim_node
     description: str = ''
@@ -136,6 +138,17 @@ class Scenario:
 
 # ----------------------------------------------------------------------------------------------
 # Loading and validation
+
+# The former ``visibility`` (0..1] scaled contrast by exp(-(1 - v) d / 200 m): an extinction
+# coefficient of (1 - v) / 200 m^-1, i.e. a meteorological visibility of 3.912 * 0.2 km / (1 - v).
+LEGACY_HAZE_RANGE_KM = 0.2
+
+
+def visibility_km_from_legacy(v: float) -> float:
+    """The meteorological visibility (km) of a scenario written with the old ``visibility``
+    (0..1]: the same contrast loss per metre (1 -> clear air, 0.7 -> 2.6 km, 0.9 -> 7.8 km)."""
+    return math.inf if v >= 1.0 else 3.912 * LEGACY_HAZE_RANGE_KM / (1.0 - v)
+
 
 def load_scenario(source: 'str | os.PathLike | Mapping[str, Any]') -> Scenario:
     """A Scenario from a YAML file path, YAML text, or an already parsed dict.
@@ -168,6 +181,11 @@ def _read_source(source) -> str:
 
 
 def _parse_scenario(d: Mapping) -> Scenario:
+    d = dict(d)
+    legacy = 'visibility' in d
+    if legacy and 'visibility_km' in d:
+        raise ScenarioError('visibility: give visibility_km (km) only; visibility (0..1) is the old form')
+    legacy_value = d.pop('visibility', None)
     _check_keys(d, Scenario, '')
     name = _string(d, 'name', '', required=True)
     cams = _list(d, 'cameras', '', required=True)
@@ -178,7 +196,11 @@ def _parse_scenario(d: Mapping) -> Scenario:
                     for i, t in enumerate(_list(d, 'targets', '', required=True)))
     occluders = tuple(_parse_occluder(o, f'occluders[{i}]')
                       for i, o in enumerate(_list(d, 'occluders', '')))
-    visibility = _number(d, 'visibility', '', 1.0, lo=0.0, hi=1.0, lo_open=True)
+    if legacy:
+        v = _number({'visibility': legacy_value}, 'visibility', '', 1.0, lo=0.0, hi=1.0, lo_open=True)
+        visibility_km = visibility_km_from_legacy(v)
+    else:
+        visibility_km = _number(d, 'visibility_km', '', math.inf, lo=0.0, lo_open=True, allow_inf=True)
     bounds = _tuple(d, 'bounds', '', 4, (-500.0, -500.0, 500.0, 500.0))
     if not (bounds[0] < bounds[2] and bounds[1] < bounds[3]):
         raise ScenarioError('bounds: must be [xmin, ymin, xmax, ymax] with xmin < xmax and ymin < ymax')
@@ -191,7 +213,7 @@ def _parse_scenario(d: Mapping) -> Scenario:
         if not (bounds[0] <= x <= bounds[2] and bounds[1] <= y <= bounds[3]):
             raise ScenarioError(f'targets[{i}].position: {list(t.position)} lies outside bounds {list(bounds)}')
     return Scenario(name=name, cameras=cameras, targets=targets, occluders=occluders,
-                    visibility=visibility, bounds=bounds, dt=dt, description=description)
+                    visibility_km=visibility_km, bounds=bounds, dt=dt, description=description)
 
 
 def _parse_camera(d, path) -> CameraSpec:
@@ -297,7 +319,7 @@ def _where(path, key):
     return f'{path}.{key}' if path else key
 
 
-def _number(d, key, path, default, lo=None, hi=None, lo_open=False) -> float:
+def _number(d, key, path, default, lo=None, hi=None, lo_open=False, allow_inf=False) -> float:
     where = _where(path, key)
     if key not in d:
         if default is None:
@@ -307,7 +329,7 @@ def _number(d, key, path, default, lo=None, hi=None, lo_open=False) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise ScenarioError(f'{where}: must be a number (got {v!r})')
     v = float(v)
-    if not math.isfinite(v):
+    if not math.isfinite(v) and not (allow_inf and v == math.inf):
         raise ScenarioError(f'{where}: must be finite (got {v})')
     if lo is not None and (v <= lo if lo_open else v < lo):
         raise ScenarioError(f'{where}: must be {">" if lo_open else ">="} {lo:g} (got {v:g})')

@@ -32,6 +32,7 @@ _CODES = {'base': 1, 'complex': 2, 'scale': 3}
 SPACING = 150.0          # m between poles
 RANGE = (35.0, 200.0)    # m, ground distance of a target from the camera that starts seeing it
 EDGE_MARGIN = 4 * DEG    # rad, keep targets this far inside the starting wide view
+VISIBILITY_KM = (2.0, 20.0)   # km, complex suite haze range (log-uniform)
 DEPTH = 320.0            # m, world bounds beyond the border line
 
 
@@ -65,6 +66,13 @@ def _cameras(rng, n: int) -> list[CameraSpec]:
                        mount_yaw=90 * DEG, pan=round(float(rng.uniform(-20, 20) * DEG), 6),
                        tilt=round(float(rng.uniform(-4, -1) * DEG), 6))
             for i in range(n)]
+
+
+def _visibility(rng) -> float:
+    """Meteorological visibility of a complex scene, km: log-uniform over VISIBILITY_KM, from
+    haze (2 km) to clear air (20 km) - what a surveillance camera meets on most days."""
+    lo, hi = VISIBILITY_KM
+    return round(float(math.exp(rng.uniform(math.log(lo), math.log(hi)))), 3)
 
 
 def _palette(rng, n: int) -> list[Appearance]:
@@ -142,7 +150,7 @@ def _draw(rng, name: str, ncam: int, ntgt: int, moving: bool, occluders: bool) -
                                          height=round(float(rng.uniform(1.0, 2.5)), 3),
                                          radius=round(float(rng.uniform(1.0, 3.0)), 3)))
     return Scenario(name=name, cameras=tuple(cams), targets=tuple(targets), occluders=tuple(occs),
-                    visibility=round(float(rng.uniform(0.7, 1.0)), 3) if occluders else 1.0,
+                    visibility_km=_visibility(rng) if occluders else math.inf,
                     bounds=bounds, dt=0.1,
                     description=f'{ncam} cameras, {ntgt} targets, '
                                 f'{"moving" if moving else "static"}, {len(occs)} occluders')

@@ -59,7 +59,7 @@ def pair_geometry(cam: CameraArrays, tgt: TargetArrays, xy: np.ndarray, heading:
 
 
 def compute_view(cam: CameraArrays, head: HeadArrays, tgt: TargetArrays, geo: PairGeometry,
-                 vel: np.ndarray, occluded: np.ndarray, visibility,
+                 vel: np.ndarray, occluded: np.ndarray, visibility_km,
                  params: conf_model.ConfidenceParams) -> View:
     """Everything about the current frame. Written with plain elementwise numpy because the
     single world calls it once per step on tiny arrays, where per-call overhead dominates."""
@@ -116,7 +116,7 @@ def compute_view(cam: CameraArrays, head: HeadArrays, tgt: TargetArrays, geo: Pa
 
     expected = conf_model.expected_confidence(
         full_h, full_h / H, x_off, y_off, inside, occluded, blur_px, distance,
-        visibility, tgt.difficulty[..., None, :], params)
+        visibility_km, tgt.difficulty[..., None, :], params)
     expected = np.where(in_view, expected, 0.0)
     return View(u0=cu0, u1=cu1, v0=cv0, v1=cv1, full_h=full_h, inside=inside, in_view=in_view,
                 truncated=truncated, x_off=x_off, y_off=y_off, area=area, distance=distance,

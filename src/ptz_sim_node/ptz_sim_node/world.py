@@ -322,7 +322,7 @@ class World:
             if self._geo is None:
                 self._geo = pair_geometry(self.cam, self.tgt, self.xy, self.heading)
             self._view = compute_view(self.cam, self.head, self.tgt, self._geo, self.vel,
-                                      self._occluded, self.scenario.visibility, self.params)
+                                      self._occluded, self.scenario.visibility_km, self.params)
         return self._view
 
     def head_state(self, cam_index: int | str) -> HeadState:

@@ -142,7 +142,7 @@ occluders:
   position: [309.885, 136.601]
   height: 10.53
   radius: 2.113
-visibility: 0.964
+visibility_km: 21.733   # was visibility 0.964 (3.912 * 0.2 km / (1 - 0.964))
 bounds: [-400.0, -20.0, 400.0, 320.0]
 dt: 0.1
 description: 3 cameras, 4 targets, moving, 11 occluders

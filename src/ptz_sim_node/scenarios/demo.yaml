@@ -93,7 +93,7 @@ occluders:
   height: 6.0
   size: [14.0, 8.0]
   yaw: 0.4
-visibility: 1.0
+visibility_km: .inf
 bounds: [-400.0, -20.0, 400.0, 320.0]
 dt: 0.1
 description: 'Demo: three poles along the border, three static targets, a tree and a barn.'

@@ -40,7 +40,7 @@ targets:
     color: [40, 80, 220]
     texture: 3
 occluders: []
-visibility: 1.0
+visibility_km: .inf
 bounds: [-300.0, -20.0, 300.0, 320.0]
 dt: 0.1
 description: One camera; a person in view at ~120 m and a vehicle out of view to the left.
