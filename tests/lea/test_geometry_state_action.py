@@ -104,8 +104,15 @@ def test_reward_pays_for_confidence_centring_and_size():
     for o in (better_conf, centred, bigger):
         r, term = lea_reward(base, o, 0.5, cfg)
         assert r > r0 and not term
-    r_done, term = lea_reward(base, Observation(True, 0, 0, 0.02, 0.92), 0.5, cfg)
+    # One frame at 0.92 is not done: the caller's success rule says when it is.
+    r_high, term = lea_reward(base, Observation(True, 0, 0, 0.02, 0.92), 0.5, cfg)
+    assert not term and r_high > r0
+    r_done, term = lea_reward(base, Observation(True, 0, 0, 0.02, 0.92), 0.5, cfg, done=True)
     assert term and r_done > 1.0
+    # Confirmed on a distractor (known from truth, in the reward only): paid like a loss.
+    r_wrong, term = lea_reward(base, Observation(True, 0, 0, 0.02, 0.92), 0.5, cfg, done=True,
+                               wrong_target=True)
+    assert term and r_wrong < -1.0
     r_lost, term = lea_reward(base, Observation(False), 0.5, cfg)
     assert term and r_lost < -1.0
     assert potential(Observation(False), cfg) == 0.0

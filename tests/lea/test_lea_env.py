@@ -1,8 +1,10 @@
 """The training env keeps the gymnasium contract (check_env, seeded reset) and ends episodes as
-the executor would: done at the observed 0.9, lost when the target leaves the picture."""
+the executor would: done by the success rule (3 consecutive frames at an observed 0.9), lost
+when the target leaves the picture; its observations never read simulator truth."""
 import warnings
 
 import numpy as np
+import pytest
 from gymnasium.utils.env_checker import check_env
 
 from ptz_lea_node.action import ActionType, LeaAction
@@ -43,12 +45,15 @@ def test_zooming_in_centred_target_finishes_and_panning_away_loses_it():
                 outcomes.add(('away', term, info['success'], r < 0))
                 break
     assert ('away', True, False, True) in outcomes
+    hold = env.space.index(LeaAction(ActionType.STAY, 0.2))
     successes = 0
     for seed in range(6):
-        env.reset(seed=seed)
+        _, info = env.reset(seed=seed)
         rewards = []
         for _ in range(env.cfg.max_steps):
-            obs, r, term, trunc, info = env.step(zoom)
+            # Zoom in until the detector is sure, then hold the view: the success rule wants
+            # confirm_frames consecutive frames at >= 0.9, which a zoom that goes on would lose.
+            obs, r, term, trunc, info = env.step(zoom if info['confidence'] < 0.9 else hold)
             rewards.append(r)
             if term or trunc:
                 break
@@ -58,3 +63,52 @@ def test_zooming_in_centred_target_finishes_and_panning_away_loses_it():
             # The done bonus (2, less the potential given up) dwarfs every shaping reward.
             assert rewards[-1] > 0.5 and rewards[-1] == max(rewards)
     assert successes >= 1   # zooming in alone enhances some centred-enough targets
+    assert info['streak'] >= 0
+
+
+def _rollout(env, seed, actions):
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    for a in actions:
+        obs, _, term, trunc, _ = env.step(a)
+        out.append(obs)
+        if term or trunc:
+            obs, _ = env.reset()
+            out.append(obs)
+    return out
+
+
+def test_observation_never_reads_truth(monkeypatch):
+    """Scrambling the simulator's truth ids in every frame's detections changes no observation:
+    the env finds its target by the comparator (feature, bearing, range), as the executor does."""
+    import dataclasses
+    from ptz_sim_node.world import World
+    env = LeaEnv(SCENARIOS[:12])
+    rng = np.random.default_rng(0)
+    actions = [int(a) for a in rng.integers(env.action_space.n, size=25)]
+    clean = _rollout(env, 11, actions)
+    original = World.detections
+
+    def scrambled(self, cam):
+        return [dataclasses.replace(d, truth_id=int(rng.integers(1000, 2000)))
+                for d in original(self, cam)]
+
+    monkeypatch.setattr(World, 'detections', scrambled)
+    dirty = _rollout(LeaEnv(SCENARIOS[:12]), 11, actions)
+    assert len(clean) == len(dirty)
+    for a, b in zip(clean, dirty):
+        assert np.array_equal(a, b)
+    assert any(o[0] == 1.0 for o in clean)   # the target was seen: the test is not vacuous
+
+
+def test_hybrid_actions_for_pdqn():
+    env = LeaEnv(SCENARIOS[:6], LeaEnvConfig(action_mode='hybrid'))
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        check_env(env, skip_render_check=True)
+    env.reset(seed=2)
+    u = float(env.scale.u(0.7))
+    obs, r, term, trunc, info = env.step((int(ActionType.ZOOM_IN), np.array([u], np.float32)))
+    assert env.observation_space.contains(obs) and np.isfinite(r)
+    # d_{t-1} in the state is the continuous duration over the longest one (2 s).
+    assert obs[5 + 7] == pytest.approx(0.7 / 2.0, abs=1e-6)

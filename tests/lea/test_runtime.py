@@ -167,19 +167,29 @@ def test_a_new_target_replaces_the_task_and_its_wait():
     assert any('assignment step 2: target 4' in t for _, t in rt.take_events())
 
 
+def finish(rt, t0, now=None):
+    """Frames at 0.95 on the success rule's confirm_frames decisions (the Fixed policy's 1 s
+    moves, no settle) from ``t0``: the task is DONE on the last; returns its stamp."""
+    n = rt.lea.cfg.task.confirm_frames
+    for k in range(n):
+        see(rt, t0 + k, conf=0.95, now=None if now is None else now + k)
+        assert rt.lea.state == (TaskState.DONE if k == n - 1 else TaskState.ENHANCING)
+    return t0 + n - 1
+
+
 def test_a_finished_task_restarts_on_a_new_step_unless_locked_or_same_step():
     rt = runtime(settle_time=0.0)
     rt.on_state(make_head())
     started(rt)
-    see(rt, 1.0, conf=0.95)
+    t = finish(rt, 1.0)
     done = rt.lea.machine.task
     assert done.state == TaskState.DONE
     for d in (replace(decision(3, step=2, locked=True)), decision(3, step=1)):
-        rt.on_assignments(d, now=2.0)
-        see(rt, 2.0, conf=0.95)
+        rt.on_assignments(d, now=t + 1)
+        see(rt, t + 1, conf=0.95)
         assert rt.lea.machine.task is done
-    rt.on_assignments(decision(3, step=3), now=3.0)
-    see(rt, 3.0, conf=0.5)
+    rt.on_assignments(decision(3, step=3), now=t + 2)
+    see(rt, t + 2, conf=0.5)
     assert rt.lea.machine.task is not done and rt.lea.state == TaskState.ENHANCING
 
 
@@ -246,18 +256,18 @@ def test_standalone_holds_the_enhanced_view_then_goes_home_and_skips_the_handled
     rt = standalone_runtime()
     rt.on_state(make_head(zoom=4.0))
     see(rt, 0.0, now=15.0)                           # standalone: enhance the person
-    see(rt, 1.0, conf=0.95, now=16.0)
+    t = finish(rt, 1.0, now=16.0)                    # DONE at stamp t, now 18
     assert rt.lea.state == TaskState.DONE
     # The enhanced view is held for standalone_hold from the first frame that shows it done ...
-    assert see(rt, 1.1, conf=0.95, now=16.1).commands == ()
-    assert see(rt, 2.0, conf=0.95, now=18.0).commands == ()
+    assert see(rt, t + 0.1, conf=0.95, now=18.1).commands == ()
+    assert see(rt, t + 1.0, conf=0.95, now=20.0).commands == ()
     # ... then the head goes back to the home view (the wide view at the start) and idles.
-    (home,) = see(rt, 3.0, conf=0.95, now=18.1).commands
+    (home,) = see(rt, t + 2.0, conf=0.95, now=20.1).commands
     assert home.mode == MODE_ABSOLUTE and home.zoom == 1.0 and rt.lea.state == TaskState.IDLE
     # Back home, the same person is remembered as handled: nothing else to do.
-    rt.on_state(make_head(stamp=4.0))
-    assert rt.ready(4.0)
-    see(rt, 4.0, conf=0.5, now=19.0)
+    rt.on_state(make_head(stamp=t + 3.0))
+    assert rt.ready(t + 3.0)
+    see(rt, t + 3.0, conf=0.5, now=21.0)
     assert rt.lea.state == TaskState.IDLE and len(rt.picker.handled) == 1
 
 

@@ -16,23 +16,41 @@ from ptz_lea_node.task import TaskConfig, TaskMachine, TaskSpec, TaskState
 
 
 def test_in_view_goes_straight_to_enhancing_then_done():
-    m = TaskMachine(TaskConfig(max_steps=5))
+    m = TaskMachine(TaskConfig(max_steps=8))
     m.start(TaskSpec(target_id=1), seen=True, confidence=0.5)
     assert m.state == TaskState.ENHANCING
+    assert m.observe(True, 0.5) == TaskState.ENHANCING   # the start frame, counted once
     m.acted()
     assert m.observe(True, 0.7) == TaskState.ENHANCING
-    m.acted()
-    assert m.observe(True, 0.91) == TaskState.DONE
+    for k in range(3):   # the success rule: 3 consecutive frames at >= 0.9
+        m.acted()
+        assert m.observe(True, 0.91 + 0.01 * k) == (TaskState.DONE if k == 2 else TaskState.ENHANCING)
     t = m.task
-    assert (t.start_confidence, t.best_confidence, t.steps) == (0.5, 0.91, 2)
+    assert (t.start_confidence, t.best_confidence, t.steps, t.streak) == (0.5, 0.93, 4, 3)
+    assert 'on 3 consecutive frames' in t.message
     m.acted()  # terminal: nothing counts any more
-    assert m.observe(True, 0.5) == TaskState.DONE and m.task.steps == 2
+    assert m.observe(True, 0.5) == TaskState.DONE and m.task.steps == 4
 
 
-def test_already_confident_is_done_at_once():
-    m = TaskMachine()
+def test_success_rule_needs_consecutive_frames_and_a_miss_resets_it():
+    m = TaskMachine(TaskConfig(confirm_frames=3, max_steps=20))
     m.start(TaskSpec(target_id=1), seen=True, confidence=0.95)
-    assert m.state == TaskState.DONE and m.task.steps == 0
+    # An already confident target is not done at once: one lucky frame is not enough.
+    assert m.state == TaskState.ENHANCING
+    assert m.observe(True, 0.95) == TaskState.ENHANCING and m.task.streak == 1
+    assert m.observe(True, 0.93) == TaskState.ENHANCING and m.task.streak == 2
+    assert m.observe(False) == TaskState.ENHANCING and m.task.streak == 0    # a miss resets
+    assert m.observe(True, 0.95) == TaskState.ENHANCING and m.task.streak == 1
+    assert m.observe(True, 0.89) == TaskState.ENHANCING and m.task.streak == 0  # below resets
+    for _ in range(2):
+        assert m.observe(True, 0.9) == TaskState.ENHANCING
+    assert m.observe(True, 0.9) == TaskState.DONE    # >= threshold, 3 in a row
+    # One frame is enough only when configured so.
+    one = TaskMachine(TaskConfig(confirm_frames=1))
+    one.start(TaskSpec(target_id=1), seen=True, confidence=0.95)
+    assert one.observe(True, 0.95) == TaskState.DONE and one.task.steps == 0
+    with pytest.raises(ValueError, match='confirm_frames'):
+        TaskMachine(TaskConfig(confirm_frames=0))
 
 
 def test_out_of_view_slews_first_then_searches_then_enhances():
@@ -131,6 +149,10 @@ def test_executor_slews_searches_and_enhances():
     assert st.state == TaskState.ENHANCING and st.truth_id == 5
     assert cmd.mode == MODE_VELOCITY and cmd.pan_rate > 0   # target left of centre: pan left
     assert st.confidence == pytest.approx(0.4)
+    for k in range(2):     # the success rule: DONE on the third consecutive frame >= 0.9
+        cmd, st = ex.step(frame(h, 1.38, -0.05, 0.93), h)
+        assert st.state == TaskState.ENHANCING and st.streak == k + 1 and cmd is not None
+        assert f'{k + 1}/3 frames' in st.message
     cmd, st = ex.step(frame(h, 1.38, -0.05, 0.93), h)
     assert st.state == TaskState.DONE and cmd is None and st.best_confidence == pytest.approx(0.93)
 
@@ -154,3 +176,69 @@ def test_executor_idle_without_task():
     st = ex.assign(None, [], make_head())
     assert st.state == TaskState.IDLE
     assert ex.step([], make_head()) == (None, ex.status())
+
+
+def test_zoom_only_never_pans_or_tilts():
+    from ptz_lea_node.policy import ZoomOnlyPolicy
+    z = ZoomOnlyPolicy(SPACE)
+    allowed = {ActionType.STAY, ActionType.ZOOM_IN, ActionType.ZOOM_OUT}
+    import itertools
+    for x, y, area, c, vis, trunc, zf in itertools.product(
+            (-0.45, -0.2, 0.0, 0.3), (-0.4, 0.0, 0.2), (1e-5, 1e-3, 0.02, 0.2), (0.3, 0.6, 0.95),
+            (True, False), (True, False), (0.0, 0.5, 1.0)):
+        assert z.act(state(x, y, area, c, vis, trunc, zf)).type in allowed
+    # Far off-centre, where the rule controller would pan, it zooms like the rule would centred.
+    assert RulePolicy(SPACE).act(state(x=0.3)).type == ActionType.RIGHT
+    assert z.act(state(x=0.3)) == RulePolicy(SPACE).act(state(x=0.0))
+    assert z.act(state(x=0.3, area=0.02, truncated=True, zf=0.4)).type == ActionType.ZOOM_OUT
+    assert z.act(state(c=0.95)).type == ActionType.STAY         # sure: hold for the success rule
+    assert z.act(state(visible=False)).type == ActionType.ZOOM_OUT
+    # Through the executor: every command it sends while enhancing leaves pan and tilt alone.
+    ex = LocalExecutor(z, SPACE, ExecutorConfig())
+    h = make_head(pan=0.0, zoom=2.0)
+    ex.assign(TaskSpec(target_id=3, bearing=0.15, elevation=-0.05), frame(h, 0.15, -0.05, 0.5), h)
+    for conf in (0.5, 0.6, 0.7):
+        cmd, st = ex.step(frame(h, 0.15, -0.05, conf), h)
+        assert st.state == TaskState.ENHANCING and cmd.mode == MODE_VELOCITY
+        assert cmd.pan_rate == 0.0 and cmd.tilt_rate == 0.0
+
+
+def test_search_uses_the_stale_bearing_only_after_the_target_is_lost():
+    ex = LocalExecutor(RulePolicy(SPACE), SPACE, ExecutorConfig(task=TaskConfig(lost_after=3)))
+    h = make_head(pan=0.0, tilt=0.0, zoom=8.0)
+    seen_at = (0.05, -0.02)          # off-centre in the 8x view (hfov ~8 deg)
+    ex.assign(TaskSpec(target_id=3, bearing=0.05, elevation=-0.02), frame(h, *seen_at, 0.5), h)
+    cmd, st = ex.step(frame(h, *seen_at, 0.5), h)
+    assert st.state == TaskState.ENHANCING
+    # The target leaves the picture. The first lost_after - 1 misses are waited out in place ...
+    for _ in range(2):
+        cmd, st = ex.step([], h)
+        assert st.state == TaskState.ENHANCING and cmd.mode == MODE_VELOCITY
+        assert (cmd.pan_rate, cmd.tilt_rate, cmd.zoom_rate) == (0.0, 0.0, 0.0)
+    # ... then the LEA widens where it points, without turning to where it last saw it ...
+    cmd, st = ex.step([], h)
+    assert st.state == TaskState.SEARCHING and cmd.mode == MODE_ABSOLUTE
+    assert (cmd.pan, cmd.tilt) == (pytest.approx(h.pan), pytest.approx(h.tilt))
+    assert cmd.zoom < h.zoom
+    # ... and only a frame that still does not show it starts the search at the stale bearing.
+    wide = make_head(pan=0.0, tilt=0.0, zoom=cmd.zoom)
+    cmd, st = ex.step([], wide)
+    assert st.state == TaskState.SEARCHING and cmd.mode == MODE_ABSOLUTE
+    pan, tilt = wide.aim(*seen_at)
+    assert (cmd.pan, cmd.tilt) == (pytest.approx(pan), pytest.approx(tilt))
+    # Found again after widening: the policy, not the search, has to centre it.
+    ex2 = LocalExecutor(RulePolicy(SPACE), SPACE, ExecutorConfig(task=TaskConfig(lost_after=1)))
+    ex2.assign(TaskSpec(target_id=3, bearing=0.05, elevation=-0.02), frame(h, *seen_at, 0.5), h)
+    ex2.step(frame(h, *seen_at, 0.5), h)
+    cmd, st = ex2.step([], h)
+    assert st.state == TaskState.SEARCHING and (cmd.pan, cmd.tilt) == (h.pan, h.tilt)
+    wide = make_head(pan=0.0, tilt=0.0, zoom=cmd.zoom)
+    cmd, st = ex2.step(frame(wide, *seen_at, 0.5), wide)
+    assert st.state == TaskState.ENHANCING and cmd.mode == MODE_VELOCITY
+    # A target lost in a wide view cannot be widened for: the search starts at once.
+    ex3 = LocalExecutor(RulePolicy(SPACE), SPACE, ExecutorConfig(task=TaskConfig(lost_after=1)))
+    w1 = make_head(pan=0.0, zoom=1.0)
+    ex3.assign(TaskSpec(target_id=3, bearing=0.3, elevation=-0.02), frame(w1, 0.3, -0.02, 0.5), w1)
+    ex3.step(frame(w1, 0.3, -0.02, 0.5), w1)
+    cmd, st = ex3.step([], w1)
+    assert st.state == TaskState.SEARCHING and cmd.pan == pytest.approx(w1.aim(0.3, -0.02)[0])

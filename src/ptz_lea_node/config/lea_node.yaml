@@ -17,10 +17,15 @@
     hog_hit_threshold: 0.0     # hog: SVM margin a window needs
 
     # --- policy and task ----------------------------------------------------------------
-    policy: trained            # trained (the shipped double-DQN) | rule (centre, then zoom) | noop
-    policy_weights: ''         # '' = ptz_lea_node/weights/lea_dqn.pt inside the package
-    durations: [0.2, 0.5, 1.0, 2.0]  # s, the action-duration grid (must match the weights)
-    done_confidence: 0.9       # the task is DONE when its target reaches this (the paper's VERA threshold)
+    policy: trained            # trained (the shipped weights) | rule (centre, then zoom)
+                               # | zoom_only (zoom in/out, never pan or tilt: a baseline) | noop
+    policy_weights: ''         # '' = ptz_lea_node/weights/lea_dqn.pt inside the package; a dqn
+                               # (duration grid) or pdqn (continuous duration) file, told by its kind
+    durations: [0.2, 0.5, 1.0, 2.0]  # s, the action-duration grid of dqn weights (must match
+                               # them); pdqn weights need its first and last value as their range
+    done_confidence: 0.9       # success rule: observed confidence a frame must reach (the paper's VERA threshold)
+    confirm_frames: 3          # success rule: DONE after this many consecutive decision frames at
+                               # done_confidence; a frame without the target resets the count
     max_steps: 40              # actions per task before FAILED
     search_steps: 8            # search moves around the bearing before LOST
     lost_after: 3              # frames without the target while enhancing before searching again

@@ -1,7 +1,8 @@
 """The LEA's hybrid action (paper section 3.2): a = (type, duration), and what it asks of the head.
 
-Types follow LeaStatus.ACTION_*. Durations come from a fixed grid, so the policy is a plain DQN
-over types x durations (``ActionSpace``). Each action becomes one velocity-with-duration command:
+Types follow LeaStatus.ACTION_*. Durations come from a fixed grid, so the DQN policy is a plain
+DQN over types x durations (``ActionSpace``), or, for P-DQN, from a continuous range
+(``DurationScale``). Each action becomes one velocity-with-duration command:
 pan/tilt at a fraction of the head's top rate, zoom at a fraction of its zoom speed, then stop.
 Pan and tilt rates shrink with the field of view ("proportional speed", as PTZ heads do), so a
 0.2 s tap at 30x moves the picture about as much as at 1x: without it a 10 deg/s head would throw
@@ -13,6 +14,7 @@ import math
 from dataclasses import dataclass
 from enum import IntEnum
 
+import numpy as np
 from ptz_common.head import HeadState
 
 
@@ -81,6 +83,25 @@ class VelocityRequest:
         """(pan_rate rad/s, tilt_rate rad/s, zoom_rate fraction) for a PtzCommand."""
         return (self.pan_fraction * head.max_pan_rate, self.tilt_fraction * head.max_tilt_rate,
                 self.zoom_fraction)
+
+
+class DurationScale:
+    """A continuous duration (P-DQN's action parameter): u in [-1, 1] <-> seconds in
+    [d_min, d_max], log-uniform, so that a 0.2 s tap is as easy to express as a 2 s move."""
+
+    def __init__(self, d_min: float, d_max: float):
+        if not 0 < d_min < d_max:
+            raise ValueError(f'duration range must be 0 < d_min < d_max, got [{d_min}, {d_max}]')
+        self.d_min, self.d_max = float(d_min), float(d_max)
+        self._log_ratio = math.log(self.d_max / self.d_min)
+
+    def seconds(self, u):
+        u = np.clip(np.asarray(u, dtype=np.float64), -1.0, 1.0)
+        return self.d_min * np.exp(self._log_ratio * (u + 1.0) / 2.0)
+
+    def u(self, seconds):
+        s = np.clip(np.asarray(seconds, dtype=np.float64), self.d_min, self.d_max)
+        return 2.0 * np.log(s / self.d_min) / self._log_ratio - 1.0
 
 
 class ActionSpace:

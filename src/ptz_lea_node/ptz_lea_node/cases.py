@@ -1,4 +1,4 @@
-"""Seeded single-camera LEA cases drawn from the simulator's base suite.
+"""Seeded single-camera LEA cases drawn from the simulator's suites (base or complex).
 
 A case is one camera of a base-suite scenario (the other cameras removed, every target kept, so
 other targets in view are distractors) and one focus target the LEA is assigned:
@@ -30,6 +30,27 @@ from ptz_sim_node.suites import SIZES, generate
 from ptz_sim_node.world import World
 
 KINDS = ('in_view', 'out_of_view')
+SUITES = ('base', 'complex')
+TRAINING_SEEDS = range(100, 1000)   # suite seeds training may use, and nothing else does
+VALIDATION_SEED = 50                # the checkpoint-selection cases of training
+
+
+def check_evaluation_seed(seed: int) -> None:
+    """Refuse case seeds whose scenarios training sees or that chose the checkpoint."""
+    if seed < 0:
+        raise ValueError(f'case seed must be >= 0, got {seed}')
+    if seed in TRAINING_SEEDS or seed % 1000 == VALIDATION_SEED:
+        raise ValueError(f'case seed {seed} is not unseen: training uses suite seeds '
+                         f'{TRAINING_SEEDS.start}..{TRAINING_SEEDS.stop - 1} and seed '
+                         f'{VALIDATION_SEED} selects its checkpoint')
+
+
+def check_training_seeds(seeds) -> None:
+    bad = [s for s in seeds if s not in TRAINING_SEEDS]
+    if bad or not seeds:
+        raise ValueError(f'training suite seeds must lie in {TRAINING_SEEDS.start}..'
+                         f'{TRAINING_SEEDS.stop - 1} (evaluation and validation use the others); '
+                         f'got {list(seeds)}')
 
 
 @dataclass(frozen=True)
@@ -67,6 +88,8 @@ def make_cases(kind: str, count: int, seed: int, cfg: CaseConfig = CaseConfig())
     has too few eligible targets)."""
     if kind not in KINDS:
         raise ValueError(f'case kind {kind!r} is not one of {KINDS}')
+    if cfg.suite not in SUITES:
+        raise ValueError(f'case suite {cfg.suite!r} is not one of {SUITES}')
     if count < 1:
         raise ValueError(f'case count must be >= 1, got {count}')
     out: list[LeaCase] = []
@@ -124,17 +147,30 @@ def _draw(kind, full: Scenario, cam: int, rng, cfg: CaseConfig, source: str) -> 
 def assignment_feature(full: Scenario, cam: int | None, target_id: int, seed: int):
     """Feature of the target's box in the starting view of camera ``cam`` of the full scenario
     (None: the first camera that detects it), or None when no camera sees it."""
-    from ptz_sim_node.render import render
-
     from .features import FeatureExtractor
     world = World(full, seed=seed)
     cams = [cam] if cam is not None else range(len(full.cameras))
     for c in cams:
-        det = next((d for d in world.detections(c) if d.truth_id == target_id), None)
-        if det is None:
+        if not any(d.truth_id == target_id for d in world.detections(c)):
             continue
-        w, h = full.cameras[c].image_size
-        img = np.ascontiguousarray(render(world, c, w, h)[:, :, ::-1])  # RGB -> BGR
-        return FeatureExtractor().extract(img, (det.cx - det.width / 2, det.cy - det.height / 2,
-                                                det.cx + det.width / 2, det.cy + det.height / 2))
+        return target_feature(world, c, target_id, FeatureExtractor())
     return None
+
+
+def target_feature(world: World, cam: int, target_id: int, extractor, image=None):
+    """The appearance feature a planner holds for a target: its crop in camera ``cam``'s
+    rendered frame, at the box the target projects to (simulator truth: this builds the
+    *assignment*, the planner's input, never an LEA decision). None when it is not in view.
+    ``image``: the frame (HxWx3 BGR at the camera's image size) if already rendered."""
+    i = world.target_ids.index(target_id)
+    v = world.view()
+    if not bool(v.in_view[cam, i]):
+        return None
+    iw, ih = world.image_sizes[cam]
+    sx, sy = iw / float(world.cam.sensor_w[cam]), ih / float(world.cam.sensor_h[cam])
+    box = (float(v.u0[cam, i]) * sx, float(v.v0[cam, i]) * sy,
+           float(v.u1[cam, i]) * sx, float(v.v1[cam, i]) * sy)
+    if image is None:
+        from ptz_sim_node.render import render
+        image = np.ascontiguousarray(render(world, cam, iw, ih)[:, :, ::-1])  # RGB -> BGR
+    return extractor.extract(image, box)

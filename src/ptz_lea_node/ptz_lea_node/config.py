@@ -34,10 +34,11 @@ class LeaNodeConfig:
     onnx_input_size: list = field(default_factory=lambda: [640, 640])  # [height, width]
     nms_iou: float = 0.45              # onnx NMS IoU
     hog_hit_threshold: float = 0.0     # hog SVM margin
-    policy: str = 'trained'            # trained | rule | noop
-    policy_weights: str = ''           # '' = the weights shipped in the package
+    policy: str = 'trained'            # trained | rule | zoom_only | noop
+    policy_weights: str = ''           # '' = the weights shipped in the package (dqn or pdqn)
     durations: list = field(default_factory=lambda: [0.2, 0.5, 1.0, 2.0])  # s, action grid
-    done_confidence: float = 0.9       # task DONE at this confidence (the paper's VERA threshold)
+    done_confidence: float = 0.9       # success rule: observed confidence a frame must reach (VERA threshold)
+    confirm_frames: int = 3            # success rule: consecutive decision frames at it for DONE
     max_steps: int = 40                # actions per task before FAILED
     search_steps: int = 8              # search moves before LOST
     lost_after: int = 3                # missed frames while enhancing before searching again
@@ -86,10 +87,11 @@ class LeaNodeConfig:
             problems.append(f'sync_timeout must be >= 0, got {self.sync_timeout}')
         if not self.status_rate > 0:
             problems.append(f'status_rate must be > 0, got {self.status_rate}')
-        try:
-            self.runtime_config().validate()
-        except ValueError as exc:
-            problems.append(str(exc))
+        for build in (self.runtime_config, self.executor_config):
+            try:
+                build().validate()
+            except ValueError as exc:
+                problems.append(str(exc))
         if problems:
             raise ValueError('lea_node parameters: ' + '; '.join(problems))
 
@@ -99,7 +101,8 @@ class LeaNodeConfig:
 
     def executor_config(self) -> ExecutorConfig:
         return ExecutorConfig(
-            task=TaskConfig(done_confidence=self.done_confidence, max_steps=self.max_steps,
+            task=TaskConfig(done_confidence=self.done_confidence,
+                            confirm_frames=self.confirm_frames, max_steps=self.max_steps,
                             search_steps=self.search_steps, lost_after=self.lost_after),
             comparator=ComparatorConfig(position_gate=self.position_gate,
                                         appearance_weight=self.appearance_weight,

@@ -4,9 +4,16 @@ Each decision takes the detections of the latest frame (with appearance features
 and the head's state, finds the task's target with the feature comparator, advances the task state
 machine, and returns the next head command:
 
-- SLEWING / SEARCHING: absolute moves, wide, to the assignment's bearing and then a small pattern
-  around it, until the comparator finds the target;
-- ENHANCING: the policy's (type, duration) action as a velocity-with-duration command;
+- SLEWING: an absolute move, wide, to the assignment's bearing (the target was never seen);
+- SEARCHING: after a slew, a small pattern of absolute moves around the assignment's bearing.
+  After losing a target it was enhancing, the LEA first widens *in place* (an absolute move to
+  the search zoom at the current pan and tilt), and only when that frame does not show it either
+  does the pattern start around the bearing it was last seen at. The stale bearing is used only
+  for a target that is really lost: centring a target that is off-centre or cut by the border is
+  the policy's job, not the search's (re-centring with absolute moves would solve every static
+  target for any policy, even one that never pans or tilts);
+- ENHANCING: the policy's (type, duration) action as a velocity-with-duration command; a frame
+  that misses the target is waited out with a short STAY, up to ``lost_after`` frames;
 - DONE / LOST / FAILED / IDLE: nothing (the head holds still, keeping an enhanced view).
 
 ``runtime.LeaRuntime`` calls it when the previous command has finished, in lea_node and in
@@ -14,7 +21,6 @@ evaluation alike; commands are ``ptz_common.command.HeadCommand`` (the PtzComman
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -29,6 +35,7 @@ from .head_model import HeadModel
 from .policy import Policy
 from .state import Observation, StateBuilder, zoom_fraction
 from .task import ACTIVE, TaskConfig, TaskMachine, TaskSpec, TaskState
+from .tracker import TargetTracker
 
 
 @dataclass(frozen=True)
@@ -46,6 +53,7 @@ class ExecutorConfig:
         (0.0, 0.0), (-0.6, 0.0), (0.6, 0.0), (0.0, -0.6), (0.0, 0.6), (-1.2, 0.0), (1.2, 0.0),
         (-0.6, -0.6))
     miss_wait: float = 0.2           # s: a STAY while the target is briefly missing
+    widen_ratio: float = 1.05        # lost while zoomed in beyond this x the search zoom: widen in place first
 
     def validate(self) -> None:
         self.task.validate()
@@ -71,6 +79,8 @@ class Status:
     last_action_type: int = 0
     last_action_duration: float = 0.0
     message: str = ''
+    streak: int = 0                  # consecutive frames at >= done_confidence (success rule)
+    confirm_frames: int = 0          # frames the success rule needs
     truth_id: int = NO_ID            # of the matched detection: scoring in evaluation only
 
 
@@ -80,12 +90,20 @@ class LocalExecutor:
         self.policy, self.space, self.cfg = policy, space, cfg
         self.machine = TaskMachine(cfg.task)
         self.comparator = FeatureComparator(cfg.comparator)
+        self.tracker = TargetTracker(self.comparator)
         self.builder = StateBuilder()
-        self.query: TargetQuery | None = None
-        self.match: Match | None = None
         self.last_action = LeaAction(ActionType.STAY, space.durations[0])
         self._search_anchor: tuple[float, float] | None = None
         self._search_index = 0
+        self._widen = False      # lost while enhancing: the next search move widens in place
+
+    @property
+    def query(self) -> TargetQuery | None:
+        return self.tracker.query
+
+    @property
+    def match(self) -> Match | None:
+        return self.tracker.match
 
     # ---- task life ----------------------------------------------------------------------
     @property
@@ -100,49 +118,39 @@ class LocalExecutor:
         """Start a task (or go idle with None) on the current frame."""
         self.builder.reset()
         self.policy.reset()
-        self.match = None
         self._search_anchor = None
         self._search_index = 0
+        self._widen = False
+        self.tracker.start(spec, head)
         if spec is None:
             self.machine.clear()
-            self.query = None
             return self.status('no task')
-        self.query = TargetQuery(feature=spec.feature, bearing=spec.bearing,
-                                 elevation=spec.elevation, class_name=spec.class_name,
-                                 distance=spec.distance, origin=head.mount_position)
-        self.match = self.comparator.find(self.query, detections, head.hfov)
-        if self.match is not None:
-            self._follow(self.match, head)
-        self.machine.start(spec, self.match is not None,
-                           self.match.detection.confidence if self.match else 0.0)
+        match = self.tracker.find(detections, head)
+        self.machine.start(spec, match is not None, match.detection.confidence if match else 0.0)
         return self.status()
-
-    def _follow(self, m: Match, head: HeadState) -> None:
-        d = m.detection
-        feature = d.feature if d.feature is not None else self.query.feature
-        self.query = dataclasses.replace(self.query, bearing=d.bearing, elevation=d.elevation,
-                                         track_id=d.track_id, tracking=True, feature=feature)
 
     # ---- one decision -------------------------------------------------------------------
     def step(self, detections: list[Detection], head: HeadState) -> tuple[HeadCommand | None, Status]:
         """Perceive the frame, update the task, and return the next command (None = hold)."""
         if self.machine.task is None or self.state not in ACTIVE:
             return None, self.status()
-        self.match = self.comparator.find(self.query, detections, head.hfov)
-        if self.match is not None:
-            self._follow(self.match, head)
-        seen = self.match is not None
-        conf = self.match.detection.confidence if seen else 0.0
-        reached = self.state == TaskState.SLEWING and self._pointing_at_target(head)
+        before = self.state
+        match = self.tracker.find(detections, head)
+        seen = match is not None
+        conf = match.detection.confidence if seen else 0.0
+        reached = before == TaskState.SLEWING and self._pointing_at_target(head)
         state = self.machine.observe(seen, conf, reached)
         if state == TaskState.SEARCHING and self._search_anchor is None:
+            # After a slew this is the assignment's bearing; after losing the target, where it
+            # was last seen (used only once widening in place has not found it again).
             self._search_anchor = (self.query.bearing, self.query.elevation) \
                 if self.query.has_position else (head.yaw, head.tilt)
             self._search_index = 0
-            # It may have moved since it was last seen: widen the position gate again.
-            self.query = dataclasses.replace(self.query, tracking=False)
+            self._widen = before == TaskState.ENHANCING
+            self.tracker.widen()
         if state != TaskState.SEARCHING:
             self._search_anchor = None
+            self._widen = False
         cmd = self._command(state, head)
         if cmd is not None:
             # The budget is checked on the next observation, so the last action still counts.
@@ -188,11 +196,17 @@ class LocalExecutor:
             return HeadCommand.absolute(pan, tilt, zoom)
         if state == TaskState.SEARCHING:
             zoom, hfov, vfov = self._search_view(head)
+            self._set_last(LeaAction(ActionType.ZOOM_OUT, self.space.durations[-1]))
+            if self._widen:
+                # Lost while zoomed in: first zoom out where the head points. A target that
+                # only left a narrow view is back in the picture, wherever it sits in it.
+                self._widen = False
+                if head.zoom > zoom * self.cfg.widen_ratio:
+                    return HeadCommand.absolute(head.pan, head.tilt, zoom)
             dp, dt = self.cfg.search_pattern[self._search_index % len(self.cfg.search_pattern)]
             self._search_index += 1
             b, e = self._search_anchor
             pan, tilt = head.aim(b + dp * hfov, e + dt * vfov)
-            self._set_last(LeaAction(ActionType.ZOOM_OUT, self.space.durations[-1]))
             return HeadCommand.absolute(pan, tilt, zoom)
         if state == TaskState.ENHANCING:
             if self.match is None:
@@ -215,8 +229,13 @@ class LocalExecutor:
         t = self.machine.task
         if t is None:
             return Status(state=TaskState.IDLE, max_steps=self.cfg.task.max_steps,
-                          message=message or 'idle')
+                          confirm_frames=self.cfg.task.confirm_frames, message=message or 'idle')
         det = self.match.detection if self.match is not None else None
+        text = message or t.message
+        if message is None and t.state in ACTIVE and t.streak > 0:
+            # LeaStatus has no streak field: the message says how far the success rule is.
+            text += (f' [success rule: {t.streak}/{self.cfg.task.confirm_frames} frames >= '
+                     f'{self.cfg.task.done_confidence:g}]')
         return Status(
             state=t.state, target_id=t.spec.target_id,
             track_id=self.query.track_id if self.query else NO_ID,
@@ -224,5 +243,7 @@ class LocalExecutor:
             start_confidence=t.start_confidence, best_confidence=t.best_confidence,
             steps=t.steps, max_steps=self.cfg.task.max_steps,
             last_action_type=int(self.last_action.type),
-            last_action_duration=self.last_action.duration, message=message or t.message,
+            last_action_duration=self.last_action.duration, message=text,
+            streak=t.streak, confirm_frames=self.cfg.task.confirm_frames,
+            # Copied for evaluation's scoring (right target or a distractor); nothing decides on it.
             truth_id=det.truth_id if det is not None else NO_ID)

@@ -1,13 +1,29 @@
-"""The LEA's training env: the simulator's SingleCameraEnv seen through the LEA's own state
-(eq. 1-4, ``state.network_input``), action grid (``action.ActionSpace``, Discrete) and reward
-(``reward.lea_reward``).
+"""The LEA's training env: one camera of a simulated scenario seen exactly as the executor sees
+it, with the LEA's state (eq. 1-4, ``state.network_input``), action and reward.
 
-Each discrete action becomes the sim env's low-level Box(4) action (pan/tilt/zoom rate fractions,
-duration) with the same proportional pan/tilt speed the executor commands. A frame in which the
-detector misses the focus target while it is still in view is handled as the executor handles it:
-a short STAY (``miss_wait``), up to ``lost_after`` frames; still missing, or out of the picture,
-the episode ends as lost. It ends as done at the observed done_confidence, and is truncated at
-``max_steps`` decisions.
+What the policy gets is built the way ``LocalExecutor`` builds it in lea_node and evaluation:
+
+- an **assignment** as a planner would send it (``cases``: the target's bearing and elevation
+  plus Gaussian noise, its distance, the appearance feature of its crop in the starting view);
+- each **frame** is the simulator's detections with world rays and appearance features from the
+  rendered image (``sim_adapter.frame_detections``, the evaluation's own frames);
+- the target is **found** by ``tracker.TargetTracker`` (the feature comparator on the
+  assignment's feature, bearing and distance, then on its own latest view), never by truth id;
+  "in view" means "the comparator found it";
+- **timing** as the runtime decides: a velocity command, then the frame at its end plus
+  ``settle_time`` with the head still; a frame without the target is waited out with a STAY of
+  ``miss_wait`` (the executor's wait), up to ``lost_after`` frames, then the episode ends lost;
+- **done** is the success rule (``ptz_common.success``) on the followed detection's observed
+  confidence over the frames the LEA decides on.
+
+Simulator truth serves three things only, each marked where it is used: drawing the task (which
+target, and the assignment a planner would build for it), the reward (a rule confirmed on a
+distractor is a failure, not a success) and the metrics in ``info`` (success, expected
+confidence). The observation never reads it.
+
+Actions: ``action_mode='discrete'``: Discrete(types x durations), the DQN's grid;
+``'hybrid'``: Tuple(Discrete(types), Box(1) u in [-1, 1]), P-DQN's (type, duration) with the
+duration u on ``action.DurationScale``'s log scale over [shortest, longest grid duration].
 """
 from __future__ import annotations
 
@@ -16,114 +32,189 @@ from dataclasses import dataclass, field
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from ptz_common.command import HeadCommand
+from ptz_common.detection import Detection
+from ptz_common.success import CONFIRM_FRAMES, DONE_CONFIDENCE, SuccessRule
+from ptz_sim_node.env import SingleCameraEnv
 
-from ptz_sim_node.env import OBS_INDEX, SingleCameraEnv
-
-from .action import ActionConfig, ActionSpace
+from .action import NUM_TYPES, ActionConfig, ActionSpace, ActionType, DurationScale, LeaAction
+from .cases import CaseConfig, target_feature
+from .comparator import ComparatorConfig, FeatureComparator
+from .features import FeatureConfig, FeatureExtractor
 from .reward import RewardConfig, lea_reward
-from .state import NETWORK_INPUT_HIGH, NETWORK_INPUT_LOW, Observation, StateBuilder
+from .sim_adapter import frame_detections
+from .state import NETWORK_INPUT_HIGH, NETWORK_INPUT_LOW, Observation, StateBuilder, zoom_fraction
+from .task import TaskSpec
+from .tracker import TargetTracker
+
+ACTION_MODES = ('discrete', 'hybrid')
 
 
 @dataclass(frozen=True)
 class LeaEnvConfig:
     action: ActionConfig = field(default_factory=ActionConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
+    comparator: ComparatorConfig = field(default_factory=ComparatorConfig)
+    features: FeatureConfig = field(default_factory=FeatureConfig)
+    cases: CaseConfig = field(default_factory=CaseConfig)   # the assignment's bearing noise
+    action_mode: str = 'discrete'    # 'discrete' (DQN grid) | 'hybrid' (P-DQN type + duration)
+    done_confidence: float = DONE_CONFIDENCE   # success rule threshold
+    confirm_frames: int = CONFIRM_FRAMES       # success rule: consecutive frames at it
     max_steps: int = 40          # decisions per episode (the task's step budget)
     lost_after: int = 3          # consecutive missed frames that end the episode
     miss_wait: float = 0.2       # s, the executor's wait on a missed frame
+    settle_time: float = 0.2     # s after a command's end before the frame is decided on
+    still_timeout: float = 2.0   # s to wait beyond settle_time for a head that still moves
+    render_features: bool = True  # False: frames without features (comparator on position only)
     # Starts: with this probability an episode begins after 1..random_start_actions random
-    # actions (target still seen, still below done), so the policy also learns states that an
-    # acquisition after a slew leaves it in (zoomed, off-centre), not only the wide first view.
+    # actions (target still followed), so the policy also learns states that an acquisition
+    # after a slew leaves it in (zoomed, off-centre), not only the wide first view.
     random_start_probability: float = 0.5
     random_start_actions: int = 3
 
-
-def _no_reward(prev, info, action) -> float:
-    return 0.0  # the wrapper computes lea_reward over the whole decision (waits included)
+    @property
+    def rule(self) -> SuccessRule:
+        return SuccessRule(self.done_confidence, self.confirm_frames)
 
 
 class LeaEnv(gym.Env):
     metadata = {'render_modes': []}
 
     def __init__(self, scenarios, cfg: LeaEnvConfig = LeaEnvConfig(), focus: str = 'in_view'):
+        if cfg.action_mode not in ACTION_MODES:
+            raise ValueError(f'action_mode {cfg.action_mode!r} is not one of {ACTION_MODES}')
         self.cfg = cfg
+        self.rule = cfg.rule
         self.space = ActionSpace(cfg.action)
-        self.sim = SingleCameraEnv(scenarios=scenarios, reward_fn=_no_reward,
-                                   max_steps=10 * cfg.max_steps * (cfg.lost_after + 1),
-                                   duration_range=(min(cfg.miss_wait, cfg.action.durations[0]),
-                                                   cfg.action.durations[-1]),
-                                   focus=focus, done_confidence=cfg.reward.done_confidence)
-        self.action_space = spaces.Discrete(self.space.n)
+        self.d_min, self.d_max = self.space.durations[0], self.space.durations[-1]
+        self.scale = DurationScale(self.d_min, self.d_max)
+        # The sim env draws scenarios, cameras and focus targets (the task); its own step and
+        # observation are not used: the LEA commands the World and perceives it itself.
+        self.sim = SingleCameraEnv(scenarios=scenarios, focus=focus,
+                                   done_confidence=cfg.done_confidence,
+                                   duration_range=(min(cfg.miss_wait, self.d_min), self.d_max))
+        if cfg.action_mode == 'discrete':
+            self.action_space = spaces.Discrete(self.space.n)
+        else:
+            self.action_space = spaces.Tuple((
+                spaces.Discrete(NUM_TYPES),
+                spaces.Box(-1.0, 1.0, (1,), np.float32)))
         self.observation_space = spaces.Box(NETWORK_INPUT_LOW, NETWORK_INPUT_HIGH, dtype=np.float32)
         self.builder = StateBuilder()
+        self.tracker = TargetTracker(FeatureComparator(cfg.comparator))
+        self.features = FeatureExtractor(cfg.features) if cfg.render_features else None
 
-    def _observation(self, obs: np.ndarray, info: dict) -> Observation:
-        det = info['focus_detection']
-        zf = float(obs[OBS_INDEX['zoom']])
-        if det is None:
-            return Observation(visible=False, zoom_fraction=zf)
-        return Observation(visible=True, x_offset=det.x_offset, y_offset=det.y_offset,
-                           area=det.area_ratio, confidence=det.confidence,
-                           truncated=det.truncated, zoom_fraction=zf)
+    # ---- perception, as the executor's ---------------------------------------------------
+    def _frame(self) -> list[Detection]:
+        return frame_detections(self.sim.world, self.sim.cam, self.features)
 
-    def _in_view(self) -> bool:
-        w = self.sim.world
-        return bool(w.view().in_view[self.sim.cam, w.target_ids.index(self.sim.focus_id)])
+    def _perceive(self) -> tuple[Observation, Detection | None]:
+        head = self.sim.world.head_state(self.sim.cam)
+        match = self.tracker.find(self._frame(), head)
+        det = match.detection if match is not None else None
+        return Observation.from_detection(det, zoom_fraction(head.zoom, head.zoom_limits)), det
 
     def _vector(self, o: Observation) -> np.ndarray:
-        return self.builder.build(o).network_input(self.space.durations[-1])
+        return self.builder.build(o).network_input(self.d_max)
 
+    def _assignment(self, rng: np.random.Generator) -> TaskSpec:
+        """The planner's assignment for the drawn focus target. Simulator truth builds it, as
+        ``cases`` does for evaluation: it is the planner's input, not an LEA decision."""
+        w, c, c_cfg = self.sim.world, self.sim.cam, self.cfg.cases
+        tid = self.sim.focus_id
+        b, e = w.bearing_to(c, w.target_center(tid))
+        dist = float(np.linalg.norm(w.target_center(tid) - w.cam.position[c]))
+        nb, ne = rng.standard_normal(2)
+        feature = target_feature(w, c, tid, self.features) if self.features is not None else None
+        return TaskSpec(target_id=tid, feature=feature, bearing=b + c_cfg.bearing_noise * nb,
+                        elevation=e + c_cfg.elevation_noise * ne, distance=dist)
+
+    # ---- acting, as the runtime times it -------------------------------------------------
+    def _command(self, action: LeaAction) -> float:
+        """One velocity-with-duration command and the wait until the frame the runtime decides
+        on (end + settle, head still); returns the simulated seconds it took."""
+        w, c = self.sim.world, self.sim.cam
+        head = w.head_state(c)
+        pr, tr, zr = self.space.velocity(action, head.hfov).rates(head)
+        t0 = w.time
+        w.command(c, HeadCommand.velocity(pr, tr, zr, action.duration))
+        w.advance(action.duration + self.cfg.settle_time)
+        limit = w.time + self.cfg.still_timeout
+        while w.head_state(c).moving and w.time < limit:
+            w.advance(w.scenario.dt)
+        return w.time - t0
+
+    def _to_action(self, action) -> LeaAction:
+        if self.cfg.action_mode == 'discrete':
+            return self.space.action(int(action))
+        kind, u = action
+        d = float(self.scale.seconds(np.asarray(u, dtype=np.float64).reshape(-1)[0]))
+        return LeaAction(ActionType(int(kind)), d)
+
+    def _random_action(self, rng: np.random.Generator) -> LeaAction:
+        if self.cfg.action_mode == 'discrete':
+            return self.space.action(int(rng.integers(self.space.n)))
+        return LeaAction(ActionType(int(rng.integers(NUM_TYPES))),
+                         float(self.scale.seconds(rng.uniform(-1.0, 1.0))))
+
+    # ---- gymnasium -----------------------------------------------------------------------
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        # Keep drawing until the first frame detects the focus: the LEA starts on a seen target.
         sim_seed = None if seed is None else int(seed)
         rng = self.np_random
         for _ in range(20):
-            obs, info = self.sim.reset(seed=sim_seed, options=options)
+            self.sim.reset(seed=sim_seed, options=options)
             sim_seed = None
-            if info['focus_detection'] is None:
-                continue
+            head = self.sim.world.head_state(self.sim.cam)
+            self.tracker.start(self._assignment(rng), head)
+            obs, det = self._perceive()
+            if det is None:
+                continue   # the comparator does not find it on the first frame: draw again
             if rng.random() < self.cfg.random_start_probability:
                 for _ in range(int(rng.integers(1, self.cfg.random_start_actions + 1))):
-                    a = self.space.action(int(rng.integers(self.space.n)))
-                    v = self.space.velocity(a, self.sim.world.head_state(self.sim.cam).hfov)
-                    obs, info = self._sim_step(v.pan_fraction, v.tilt_fraction, v.zoom_fraction,
-                                               v.duration)
-                det = info['focus_detection']
-                if det is None or det.confidence >= self.cfg.reward.done_confidence:
+                    self._command(self._random_action(rng))
+                    obs, det = self._perceive()
+                    if det is None:
+                        break
+                if det is None:
                     continue
             break
         self.builder.reset()
         self.steps = 0
-        self.obs = self._observation(obs, info)
-        self.start_confidence = self.obs.confidence
-        return self._vector(self.obs), self._info(info)
+        self.streak = int(self.rule.update(0, obs.confidence))
+        self.obs = obs
+        self.start_confidence = obs.confidence
+        return self._vector(obs), self._info(det, False)
 
-    def _info(self, info: dict) -> dict:
-        return {'confidence': info['confidence'], 'expected_confidence': info['expected_confidence'],
-                'visible': info['visible'], 'steps': self.steps}
+    def _info(self, det: Detection | None, confirmed: bool) -> dict:
+        # Truth, for metrics only: whether the followed detection is the assigned target, and
+        # the simulator's noise-free confidence of the target in this camera.
+        w, c = self.sim.world, self.sim.cam
+        right = det is not None and det.truth_id == self.sim.focus_id
+        expected = float(w.expected_confidence(c)[w.target_ids.index(self.sim.focus_id)])
+        return {'confidence': self.obs.confidence, 'expected_confidence': expected,
+                'visible': self.obs.visible, 'steps': self.steps, 'streak': self.streak,
+                'success': bool(confirmed and right), 'wrong_target': bool(confirmed and not right)}
 
-    def _sim_step(self, pan, tilt, zoom, duration):
-        obs, _, _, _, info = self.sim.step(np.array([pan, tilt, zoom, duration], np.float32))
-        return obs, info
-
-    def step(self, index):
-        action = self.space.action(int(index))
-        hfov = self.sim.world.head_state(self.sim.cam).hfov
-        v = self.space.velocity(action, hfov)
-        obs, info = self._sim_step(v.pan_fraction, v.tilt_fraction, v.zoom_fraction, v.duration)
-        elapsed = v.duration
+    def step(self, action):
+        act = self._to_action(action)
+        elapsed = self._command(act)
+        new, det = self._perceive()
+        self.streak = int(self.rule.update(self.streak, new.confidence))
         misses = 0
-        while info['focus_detection'] is None and self._in_view() and misses < self.cfg.lost_after - 1:
+        while det is None and misses < self.cfg.lost_after - 1:
             misses += 1
-            obs, info = self._sim_step(0.0, 0.0, 0.0, self.cfg.miss_wait)
-            elapsed += self.cfg.miss_wait
-        self.builder.record(action)
+            elapsed += self._command(LeaAction(ActionType.STAY, self.cfg.miss_wait))
+            new, det = self._perceive()
+            self.streak = int(self.rule.update(self.streak, new.confidence))
+        self.builder.record(act)
         self.steps += 1
-        new = self._observation(obs, info)
-        reward, terminal = lea_reward(self.obs, new, elapsed, self.cfg.reward)
+        confirmed = bool(det is not None and self.rule.confirmed(self.streak))
+        # Truth in the reward only: a rule confirmed on a distractor is paid as a failure.
+        wrong = confirmed and det.truth_id != self.sim.focus_id
+        reward, terminal = lea_reward(self.obs, new, elapsed, self.cfg.reward, done=confirmed,
+                                      wrong_target=wrong)
         self.obs = new
         truncated = not terminal and self.steps >= self.cfg.max_steps
-        out = self._info(info)
-        out['success'] = bool(new.visible and new.confidence >= self.cfg.reward.done_confidence)
-        return self._vector(new), float(reward), bool(terminal), bool(truncated), out
+        return self._vector(new), float(reward), bool(terminal), bool(truncated), \
+            self._info(det, confirmed)

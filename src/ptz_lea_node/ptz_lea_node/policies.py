@@ -1,27 +1,30 @@
 """Pick an LEA policy by name, for lea_node and evaluation alike.
 
-torch is imported only for ``trained`` (``qnet``), so a node running the rule or no-op policy
-starts without it.
+torch is imported only for ``trained`` (``weights``), so a node running a baseline policy starts
+without it.
 """
 from __future__ import annotations
 
 from ptz_common import defaults as D
 
 from .action import ActionSpace
-from .policy import NoopPolicy, Policy, RulePolicy
+from .policy import NoopPolicy, Policy, RulePolicy, ZoomOnlyPolicy
 
-POLICIES = ('trained', 'rule', 'noop')
+POLICIES = ('trained', 'rule', 'zoom_only', 'noop')
 
 
 def make_policy(name: str, space: ActionSpace, weights: str | None = None,
                 zoom_time: float = D.ZOOM_TIME) -> Policy:
-    """``weights``: the trained policy's file ('' or None: the weights shipped in the package);
+    """``weights``: the trained policy's file, DQN or P-DQN by its ``kind`` ('' or None: the
+    weights shipped in the package);
     ``zoom_time``: the rule controller's zoom traverse time (s, not in PtzState)."""
     if name == 'trained':
-        from .qnet import DEFAULT_WEIGHTS, QPolicy
-        return QPolicy.from_file(weights or DEFAULT_WEIGHTS, space)
+        from .weights import DEFAULT_WEIGHTS, load_policy
+        return load_policy(weights or DEFAULT_WEIGHTS, space)
     if name == 'rule':
         return RulePolicy(space, zoom_time)
+    if name == 'zoom_only':
+        return ZoomOnlyPolicy(space, zoom_time)
     if name == 'noop':
         return NoopPolicy(duration=1.0)
     raise ValueError(f'unknown policy {name!r}; expected one of {POLICIES}')

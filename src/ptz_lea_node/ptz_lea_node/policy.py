@@ -1,5 +1,6 @@
-"""LEA policies over the state of eq. 1: the trained Q-network (``qnet.QPolicy``) and the two
-baselines it is measured against, a hand-written rule controller and a no-op.
+"""LEA policies over the state of eq. 1: the trained networks (``qnet.QPolicy``,
+``pqnet.PDQNPolicy``) and the baselines they are measured against: a hand-written rule
+controller, the same controller without pan and tilt (``zoom_only``), and a no-op.
 
 ``act`` gets the eq. 1 state and the head's current PtzState (``HeadState``); the trained policy
 uses the state alone, the rule controller also reads the head's rates and zoom range from it."""
@@ -68,9 +69,12 @@ class RulePolicy(Policy):
         fits = [d for d in self.space.durations if d <= seconds]
         return fits[-1] if fits else self.space.durations[0]
 
+    def _head(self, head: HeadState | None) -> HeadModel:
+        return self.default_head if head is None else HeadModel.from_state(head, self.zoom_time)
+
     def act(self, s: LeaState, head: HeadState | None = None) -> LeaAction:
         c = self.cfg
-        h = self.default_head if head is None else HeadModel.from_state(head, self.zoom_time)
+        h = self._head(head)
         if not s.visible:
             return LeaAction(ActionType.ZOOM_OUT, self._duration(1.0))
         if s.truncated and s.zoom_fraction > 0 and math.sqrt(s.area_target) > c.target_size:
@@ -86,6 +90,11 @@ class RulePolicy(Policy):
                 return LeaAction(kind, self._duration(abs(s.x_offset) / x_rate))
             kind = ActionType.DOWN if s.y_offset > 0 else ActionType.UP
             return LeaAction(kind, self._duration(abs(s.y_offset) / y_rate))
+        return self._zoom(s, h)
+
+    def _zoom(self, s: LeaState, h: HeadModel) -> LeaAction:
+        """Zoom in towards target_size (then in taps up to max_size) while unsure, else STAY."""
+        c = self.cfg
         size = math.sqrt(max(s.area_target, 1e-12))
         if s.zoom_fraction < 1.0 and s.c_target < c.done_confidence:
             if size < c.target_size:
@@ -95,3 +104,19 @@ class RulePolicy(Policy):
             if size < c.max_size:
                 return LeaAction(ActionType.ZOOM_IN, self.space.durations[0])
         return LeaAction(ActionType.STAY, self.space.durations[0])
+
+
+class ZoomOnlyPolicy(RulePolicy):
+    """The rule controller without its centring: zoom in while the box is neither cut by the
+    border nor large enough, zoom out when it is cut, never pan or tilt. A baseline that shows
+    what zoom alone achieves; the distance to the rule controller is what centring is worth
+    (and what the executor's scripted search must not hand out for free)."""
+    name = 'zoom_only'
+
+    def act(self, s: LeaState, head: HeadState | None = None) -> LeaAction:
+        if not s.visible:
+            return LeaAction(ActionType.ZOOM_OUT, self._duration(1.0))
+        if s.truncated and s.zoom_fraction > 0:
+            # Cut by the border: only a wider view brings the whole box back.
+            return LeaAction(ActionType.ZOOM_OUT, self.space.durations[0])
+        return self._zoom(s, self._head(head))

@@ -1,13 +1,10 @@
 """The trained LEA: a Q-network over (type x duration) actions and the policy that uses it.
 
-Weights files are torch ``state_dict``s saved together with the action grid and the network
-shape they were trained for, so a file that does not fit the running configuration is refused
-with a message instead of driving the head with a mismatched action table.
+Weights files (``weights``, kind 'dqn') hold the ``state_dict`` with the action grid and the
+network shape it was trained for, so a file that does not fit the running configuration is
+refused with a message instead of driving the head with a mismatched action table.
 """
 from __future__ import annotations
-
-import os
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -17,13 +14,10 @@ from torch import nn
 from .action import ActionConfig, ActionSpace, LeaAction
 from .policy import Policy
 from .state import NETWORK_INPUT_DIM, LeaState
+from .weights import DEFAULT_WEIGHTS, WEIGHTS_DIR, WeightsError, read_weights, save
 
-WEIGHTS_DIR = Path(__file__).resolve().parent / 'weights'
-DEFAULT_WEIGHTS = WEIGHTS_DIR / 'lea_dqn.pt'
-
-
-class WeightsError(ValueError):
-    pass
+__all__ = ['QNetwork', 'QPolicy', 'save_weights', 'load_weights', 'WeightsError',
+           'DEFAULT_WEIGHTS', 'WEIGHTS_DIR']
 
 
 class QNetwork(nn.Module):
@@ -43,27 +37,12 @@ class QNetwork(nn.Module):
 
 
 def save_weights(path, net: QNetwork, action_cfg: ActionConfig, hidden: int, meta: dict) -> None:
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    torch.save({'state_dict': net.state_dict(), 'durations': list(action_cfg.durations),
-                'reference_hfov': action_cfg.reference_hfov, 'hidden': hidden,
-                'n_inputs': NETWORK_INPUT_DIM, 'meta': meta}, str(path))
+    save(path, {'kind': 'dqn', 'state_dict': net.state_dict(), 'durations': list(action_cfg.durations),
+                'reference_hfov': action_cfg.reference_hfov, 'hidden': hidden, 'meta': meta})
 
 
 def load_weights(path) -> tuple[QNetwork, dict]:
-    path = str(path)
-    if not path:
-        raise WeightsError('no LEA weights path given')
-    if not os.path.isfile(path):
-        raise WeightsError(f'LEA weights file {path!r} does not exist')
-    try:
-        blob = torch.load(path, map_location='cpu', weights_only=True)
-    except Exception as exc:
-        raise WeightsError(f'cannot read LEA weights {path!r}: {str(exc).strip()[:200]}') from None
-    if not isinstance(blob, dict) or 'state_dict' not in blob:
-        raise WeightsError(f'{path!r} is not an LEA weights file (no state_dict)')
-    if blob.get('n_inputs') != NETWORK_INPUT_DIM:
-        raise WeightsError(f'{path!r} was trained on {blob.get("n_inputs")} state inputs, this '
-                           f'LEA builds {NETWORK_INPUT_DIM}')
+    blob = read_weights(path, 'dqn')
     n_actions = blob['state_dict']['advantage.weight'].shape[0]
     net = QNetwork(NETWORK_INPUT_DIM, n_actions, int(blob['hidden']))
     net.load_state_dict(blob['state_dict'])

@@ -6,8 +6,11 @@ Shaped as a potential difference, r = gamma * phi(s') - phi(s) + terminal terms,
 
 so it pays for raising the confidence, for bringing the box to the centre and for making it
 larger up to the size s* at which the detector is sure, while the optimal policy is that of the
-terminal reward alone (Ng et al. 1999): a bonus when the confidence reaches done_confidence, a
-penalty when the target leaves the view, and a small cost per second so short episodes win.
+terminal reward alone (Ng et al. 1999): a bonus when the task is done (the success rule,
+``ptz_common.success``: the caller keeps the streak and says when it is confirmed), a penalty
+when the target leaves the view or when the rule confirms a distractor instead of the target
+(the caller knows from simulator truth: rewards are one of the two places truth may serve), and
+a small cost per second so short episodes win.
 """
 from __future__ import annotations
 
@@ -23,9 +26,8 @@ class RewardConfig:
     w_center: float = 0.3            # weight of the centring term in phi
     w_size: float = 0.3              # weight of the size term in phi
     target_size: float = 0.25        # s*: sqrt(area) beyond which size earns nothing more
-    done_confidence: float = 0.9     # the paper's VERA threshold
-    done_bonus: float = 2.0          # paid once when c >= done_confidence
-    lost_penalty: float = 1.0        # paid when the target leaves the view
+    done_bonus: float = 2.0          # paid once when the success rule confirms the target
+    lost_penalty: float = 1.0        # paid when the target leaves the view, or a distractor is confirmed
     time_cost: float = 0.02          # per second of action duration
     step_cost: float = 0.02          # per decision
     gamma: float = 0.95              # must equal the learner's discount for exact shaping
@@ -40,16 +42,19 @@ def potential(obs: Observation, cfg: RewardConfig) -> float:
 
 
 def lea_reward(prev: Observation, obs: Observation, duration: float,
-               cfg: RewardConfig = RewardConfig()) -> tuple[float, bool]:
-    """(reward, terminal) for one step from ``prev`` to ``obs`` taking ``duration`` seconds."""
-    done = obs.visible and obs.confidence >= cfg.done_confidence
-    lost = prev.visible and not obs.visible
+               cfg: RewardConfig = RewardConfig(), done: bool = False,
+               wrong_target: bool = False) -> tuple[float, bool]:
+    """(reward, terminal) for one step from ``prev`` to ``obs`` taking ``duration`` seconds.
+    ``done``: the success rule confirmed the followed detection on this frame; ``wrong_target``:
+    that detection is not the assigned target (a failure, paid like a loss)."""
+    won = done and not wrong_target
+    lost = (prev.visible and not obs.visible) or (done and wrong_target)
     # A terminal state's potential is defined as 0 so that shaping adds nothing to it.
-    nxt = 0.0 if (done or lost) else potential(obs, cfg)
+    nxt = 0.0 if (won or lost) else potential(obs, cfg)
     r = cfg.gamma * nxt - potential(prev, cfg)
     r -= cfg.step_cost + cfg.time_cost * duration
-    if done:
+    if won:
         r += cfg.done_bonus
     if lost:
         r -= cfg.lost_penalty
-    return r, done or lost
+    return r, won or lost

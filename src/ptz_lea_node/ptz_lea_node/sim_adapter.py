@@ -18,6 +18,8 @@ Training and evaluation use this; lea_node never imports it (it talks to sim_nod
 """
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 from ptz_common.detection import Detection
 from ptz_sim_node.world import World
@@ -50,16 +52,20 @@ def busy(runtime: LeaRuntime) -> bool:
 
 
 def run_task(world: World, cam: int, runtime: LeaRuntime, features: FeatureExtractor | None,
-             max_time: float) -> float:
+             max_time: float, on_decision: Callable[[World], None] | None = None) -> float:
     """Run the runtime on camera ``cam`` until its task ends (DONE, LOST, FAILED or idle);
     returns the simulated seconds it took, up to the frame of the last decision. The caller has
-    given it its assignment (``on_assignments``). Raises RuntimeError after ``max_time``."""
+    given it its assignment (``on_assignments``). ``on_decision(world)`` is called on every
+    frame the executor decides on, before it does (evaluation scores the noise-free success
+    rule on the same frames). Raises RuntimeError after ``max_time``."""
     start = world.time
     frame_period = world.scenario.dt
     while True:
         runtime.on_state(world.head_state(cam))
         stamp = world.time
         if runtime.ready(stamp) or runtime.pending is not None:
+            if on_decision is not None:
+                on_decision(world)
             result = runtime.on_frame(stamp, frame_detections(world, cam, features), stamp)
             for cmd in result.commands:
                 world.command(cam, cmd)

@@ -1,7 +1,7 @@
 r"""The life of one LEA task (LeaStatus.STATE_*):
 
     IDLE --assignment--> ENHANCING            target already in view
-                     \-> SLEWING -> SEARCHING -> ENHANCING -> DONE   confidence >= done_confidence
+                     \-> SLEWING -> SEARCHING -> ENHANCING -> DONE   the success rule confirms it
                                         |           |
                                         v           +-> SEARCHING   out of view for lost_after frames
                                       LOST          +-> FAILED      max_steps actions spent
@@ -10,6 +10,12 @@ r"""The life of one LEA task (LeaStatus.STATE_*):
 Out of view with a bearing (the paper's figures 10-11: an idle camera sent to a neighbour's
 target), the LEA first slews to that bearing, then searches, then enhances. Without a bearing it
 searches where it is. DONE, LOST and FAILED hold until the next assignment.
+
+DONE is the workspace's one success rule (``ptz_common.success.SuccessRule``): the matched
+target's *observed* confidence is >= ``done_confidence`` on ``confirm_frames`` consecutive frames
+the LEA decides on (the settled frames the runtime hands the executor); a frame in which the
+comparator does not find the target resets the streak. The frame a task starts on is counted
+once, by the first ``observe`` (the runtime always decides on the frame it assigns on).
 """
 from __future__ import annotations
 
@@ -20,6 +26,7 @@ from enum import IntEnum
 import numpy as np
 from ptz_common.assignment import Assignment
 from ptz_common.head import HeadState
+from ptz_common.success import CONFIRM_FRAMES, DONE_CONFIDENCE, SuccessRule
 
 
 class TaskState(IntEnum):
@@ -72,15 +79,24 @@ def spec_from_assignment(a: Assignment, decision_step: int,
 
 @dataclass(frozen=True)
 class TaskConfig:
-    done_confidence: float = 0.9     # the paper's VERA threshold
+    done_confidence: float = DONE_CONFIDENCE   # the paper's VERA threshold (success rule)
+    confirm_frames: int = CONFIRM_FRAMES       # consecutive frames at it that make DONE
     max_steps: int = 40              # actions per task (all phases) before FAILED
     search_steps: int = 8            # search actions before LOST
     lost_after: int = 3              # consecutive frames without the target before re-searching
     max_slew_steps: int = 6          # slew commands without reaching the bearing before searching
 
+    @property
+    def rule(self) -> SuccessRule:
+        return SuccessRule(threshold=float(self.done_confidence),
+                           confirm_frames=int(self.confirm_frames))
+
     def validate(self) -> None:
         if not 0.0 < self.done_confidence <= 1.0:
             raise ValueError(f'done_confidence must be in (0, 1], got {self.done_confidence}')
+        if isinstance(self.confirm_frames, bool) or not isinstance(self.confirm_frames, int) \
+                or self.confirm_frames < 1:
+            raise ValueError(f'confirm_frames must be an integer >= 1, got {self.confirm_frames!r}')
         for name in ('max_steps', 'search_steps', 'lost_after', 'max_slew_steps'):
             if getattr(self, name) < 1:
                 raise ValueError(f'{name} must be >= 1, got {getattr(self, name)}')
@@ -97,6 +113,7 @@ class Task:
     search_count: int = 0
     slew_count: int = 0
     misses: int = 0
+    streak: int = 0                  # consecutive observed frames at >= done_confidence
     seen_ever: bool = False
     message: str = ''
     history: list = field(default_factory=list)
@@ -106,6 +123,7 @@ class TaskMachine:
     def __init__(self, cfg: TaskConfig = TaskConfig()):
         cfg.validate()
         self.cfg = cfg
+        self.rule = cfg.rule
         self.task: Task | None = None
 
     @property
@@ -116,6 +134,8 @@ class TaskMachine:
         self.task = None
 
     def start(self, spec: TaskSpec, seen: bool, confidence: float) -> Task:
+        """A new task on the frame the assignment arrives with. That frame only chooses the
+        first phase; the first ``observe`` (on the same frame) counts it for the success rule."""
         conf = confidence if seen else 0.0
         if seen:
             state, msg = TaskState.ENHANCING, 'target in view'
@@ -125,7 +145,6 @@ class TaskMachine:
             state, msg = TaskState.SEARCHING, 'target out of view and no bearing: searching here'
         self.task = Task(spec=spec, state=state, start_confidence=conf, confidence=conf,
                          best_confidence=conf, seen_ever=seen, message=msg)
-        self._check_done()
         return self.task
 
     def _set(self, state: TaskState, message: str) -> None:
@@ -135,8 +154,9 @@ class TaskMachine:
 
     def _check_done(self) -> bool:
         t = self.task
-        if t.confidence >= self.cfg.done_confidence:
-            self._set(TaskState.DONE, f'confidence {t.confidence:.3f} >= {self.cfg.done_confidence}')
+        if self.rule.confirmed(t.streak):
+            self._set(TaskState.DONE, f'confidence {t.confidence:.3f}: >= {self.rule.threshold} on '
+                                      f'{t.streak} consecutive frames')
             return True
         return False
 
@@ -147,6 +167,8 @@ class TaskMachine:
         if t is None or t.state not in ACTIVE:
             return self.state
         t.confidence = confidence if seen else 0.0
+        # The success rule: a frame without the target (confidence 0) resets the streak.
+        t.streak = int(self.rule.update(int(t.streak), float(t.confidence)))
         if seen:
             t.best_confidence = max(t.best_confidence, confidence)
             t.misses = 0
