@@ -1,12 +1,38 @@
 #!/usr/bin/env bash
-# The LEA acceptance measurement: trained / rule / no-op on 200 seeded in-view cases and 200
-# out-of-view-with-bearing cases (eval seed 0, never seen in training). Prints the JSON and
-# writes it to src/ptz_lea_node/doc/evaluation.json.
-#   scripts/lea_eval.sh [--cases 200] [--seed 0]   (extra arguments go to eval_lea)
+# The LEA acceptance measurement on both suites: trained / rule / zoom_only / no-op on seeded
+# in-view and out-of-view-with-bearing cases (case seed 0: never used by training, which draws
+# suite seeds 100..999, nor by its validation, seed 50). Writes one JSON per suite:
+#   <out-dir>/evaluation_base.json and <out-dir>/evaluation_complex.json
+#
+#   scripts/lea_eval.sh [--weights PATH] [--out-dir DIR] [--cases 200] [--seed 0] [eval_lea args]
+#
+# --weights: any weights file, dqn or pdqn (default: the package's shipped weights/lea.pt);
+# --out-dir: default src/ptz_lea_node/doc (the shipped tables); evaluate a candidate elsewhere,
+#            e.g. scripts/lea_eval.sh --weights out/lea_train/pdqn-s1/lea_pdqn.pt --out-dir out/eval_pdqn
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
+out_dir="$ROOT/src/ptz_lea_node/doc"
+cases=200
+seed=0
+extra=()
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --out-dir) out_dir="$2"; shift 2 ;;
+    --cases) cases="$2"; shift 2 ;;
+    --seed) seed="$2"; shift 2 ;;
+    --weights) [[ -f "$2" ]] || { echo "lea_eval: no weights file $2" >&2; exit 2; }
+               extra+=(--weights "$(cd "$(dirname "$2")" && pwd)/$(basename "$2")"); shift 2 ;;
+    *) extra+=("$1"); shift ;;
+  esac
+done
 bash scripts/bootstrap.sh
 set +u; source scripts/env.sh; set -u
-install/ptz_lea_node/lib/ptz_lea_node/eval_lea --cases 200 --seed 0 \
-  --policies trained,rule,noop --out "$ROOT/src/ptz_lea_node/doc/evaluation.json" "$@"
+mkdir -p "$out_dir"
+for suite in base complex; do
+  start=$SECONDS
+  install/ptz_lea_node/lib/ptz_lea_node/eval_lea --suite "$suite" --seed "$seed" --cases "$cases" \
+    --policies trained,rule,zoom_only,noop --kinds in_view,out_of_view \
+    --out "$out_dir/evaluation_$suite.json" "${extra[@]}" > /dev/null
+  echo "lea_eval: $suite -> $out_dir/evaluation_$suite.json ($((SECONDS - start)) s)" >&2
+done

@@ -1,5 +1,6 @@
 """Cases are seeded and reproducible; the executor runs episodes on the simulator's World and the
-evaluation scores the right target only; eval_lea's command line rejects bad arguments."""
+evaluation scores the right target only, with the noise-free variant and the ceiling beside it;
+eval_lea's command line writes the new keys and rejects bad arguments and seen seeds."""
 import json
 import subprocess
 
@@ -30,19 +31,39 @@ def test_rule_beats_noop_and_out_of_view_slews_first():
     rule = summarise([run_episode(c, make_policy('rule', space), space) for c in cases])
     noop = summarise([run_episode(c, make_policy('noop', space), space) for c in cases])
     assert rule['success_rate'] >= 0.8 > noop['success_rate']
+    assert noop['success_rate'] == 0.0 and noop['success_rate_noise_free'] == 0.0
     assert rule['mean_confidence_gain'] > noop['mean_confidence_gain'] + 0.1
     ep = run_episode(make_cases('out_of_view', 1, seed=7)[0], make_policy('rule', space), space)
     assert ep.states[0] in ('SEARCHING', 'ENHANCING', 'DONE') and ep.start_confidence == 0.0
     assert ep.steps >= 1
 
 
-def test_eval_lea_command_line():
+def test_eval_lea_command_line(tmp_path):
     exe = str(executable('ptz_lea_node', 'eval_lea'))
-    out = subprocess.run([exe, '--cases', '3', '--policies', 'rule', '--kinds', 'in_view'],
+    dest = tmp_path / 'eval.json'
+    out = subprocess.run([exe, '--suite', 'complex', '--seed', '3', '--cases', '3',
+                          '--policies', 'rule,zoom_only', '--kinds', 'in_view', '--out', str(dest)],
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
-    res = json.loads(out.stdout)
-    assert res['results']['in_view']['rule']['episodes'] == 3
+    res = json.loads(dest.read_text())
+    assert res == json.loads(out.stdout)
+    assert (res['suite'], res['seed'], res['confirm_frames']) == ('complex', 3, 3)
+    for name in ('rule', 'zoom_only'):
+        r = res['results']['in_view'][name]
+        assert r['episodes'] == 3 and 0 <= r['success_rate'] <= 1
+        assert 0 <= r['success_rate_noise_free'] <= 1 and 'success_of_ceiling' in r
+        # The layout of doc/evaluation.json, plus the time to success.
+        assert {'mean_steps', 'mean_confidence_gain', 'final_states', 'wrong_target'} <= set(r)
+        assert (r['mean_time_to_success_s'] is None) == (r['success_rate'] == 0)
+        if r['mean_time_to_success_s'] is not None:
+            assert r['mean_time_to_success_s'] == r['mean_sim_time_successful'] > 0
+    c = res['ceiling']
+    assert c['cases'] == 3 and 0 <= c['fraction'] <= 1 and c['per_kind']['in_view']['cases'] == 3
+    # Seeds training uses (100..999) or that select its checkpoint (50) are refused.
+    for seed in ('100', '50'):
+        bad = subprocess.run([exe, '--seed', seed, '--cases', '1'], capture_output=True,
+                             text=True, timeout=60)
+        assert bad.returncode == 2 and 'not unseen' in bad.stderr
     bad = subprocess.run([exe, '--policies', 'magic'], capture_output=True, text=True, timeout=60)
     assert bad.returncode != 0 and 'unknown policy' in bad.stderr
     bad = subprocess.run([exe, '--policies', 'trained', '--weights', '/nonexistent.pt',

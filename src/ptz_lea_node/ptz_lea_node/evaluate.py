@@ -1,6 +1,8 @@
-"""Evaluate LEA policies on seeded single-camera cases: success rate, steps, confidence gain.
+"""Evaluate LEA policies on seeded single-camera cases of a suite: success against the ceiling,
+time to success, steps, confidence gain.
 
-    eval_lea --cases 200 --seed 0 --policies trained,rule,noop [--weights PATH] [--out FILE]
+    eval_lea --suite {base,complex} --seed S --cases K --policies trained,rule,zoom_only,noop \
+             --kinds in_view,out_of_view [--weights PATH] --out F.json
 
 Every policy runs inside the same ``LeaRuntime`` (assignment rules, settle and readiness timing)
 and ``LocalExecutor`` (comparator, task state machine, slew/search) that lea_node runs, built
@@ -9,8 +11,16 @@ simulator's World in simulated time through ``sim_adapter``. Each decision frame
 sim's renderer, at the published image size) and the detections get appearance features from
 it, as lea_node gets them from image_raw; assignments carry the feature a GPA would hold
 (``cases``). ``--no-features`` makes the comparator rely on position alone.
-A case succeeds when the task reports DONE on the assigned target (the matched
-detection's ground-truth id is the case's target): DONE on a distractor counts as a failure.
+
+Success is the one success rule, as the LEA applies it: the task reports DONE (observed
+confidence >= 0.9 on ``confirm_frames`` consecutive decision frames) **on the assigned target**
+(the matched detection's ground-truth id is the case's target; DONE on a distractor counts as a
+failure). Beside it, never instead of it, the noise-free variant: the same rule fed the
+simulator's expected confidence of the assigned target on the same decision frames. The
+``ceiling`` is the share of the evaluated cases whose target the case's camera can bring to
+>= 0.9 at all (``ptz_sim_node.ceiling.target_ceiling`` on the case's single-camera scenario:
+noise-free, targets frozen at their start). Case seeds must be ones training never uses
+(``cases.check_evaluation_seed``).
 """
 from __future__ import annotations
 
@@ -23,11 +33,12 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 from ptz_common.assignment import Assignment, AssignmentSet
+from ptz_common.success import SuccessRule
 from ptz_sim_node.world import World
 
 from . import sim_adapter as sa
 from .action import ActionSpace
-from .cases import KINDS, CaseConfig, LeaCase, make_cases
+from .cases import KINDS, SUITES, CaseConfig, LeaCase, check_evaluation_seed, make_cases
 from .config import LeaNodeConfig, make_runtime
 from .features import FeatureExtractor
 from .policies import POLICIES, make_policy
@@ -44,6 +55,7 @@ class EpisodeResult:
     success: bool
     wrong_target: bool
     final_state: str
+    success_noise_free: bool      # the success rule on the target's expected confidence
     steps: int
     sim_time: float               # s of simulated time, up to the final decision
     start_confidence: float       # observed by the LEA at assignment (0 if not seen)
@@ -72,6 +84,21 @@ def max_task_time(cfg: LeaNodeConfig) -> float:
     return cfg.max_steps * (cfg.slew_timeout + max(cfg.durations) + cfg.settle_time) + 1.0
 
 
+class NoiseFreeRule:
+    """The success rule fed the simulator's expected (noise-free) confidence of the assigned
+    target, on the frames the LEA decides on: the variant reported beside the observed one."""
+
+    def __init__(self, rule: SuccessRule, target_index: int):
+        self.rule, self.index = rule, target_index
+        self.streak, self.confirmed = 0, False
+
+    def __call__(self, world: World) -> None:
+        # Truth, for the metric only.
+        c = float(world.expected_confidence(0)[self.index])
+        self.streak = int(self.rule.update(self.streak, c))
+        self.confirmed = self.confirmed or bool(self.rule.confirmed(self.streak))
+
+
 def run_episode(case: LeaCase, policy: Policy, space: ActionSpace,
                 cfg: LeaNodeConfig = EVAL_CONFIG, features: bool = True) -> EpisodeResult:
     world = World(case.scenario, seed=case.world_seed)
@@ -79,17 +106,20 @@ def run_episode(case: LeaCase, policy: Policy, space: ActionSpace,
     fx = FeatureExtractor(cfg.feature_config()) if features else None
     if not features:
         case = replace(case, feature=None)
+    idx = [x.id for x in case.scenario.targets].index(case.target_id)
+    noise_free = NoiseFreeRule(runtime.lea.machine.rule, idx)
     runtime.on_state(world.head_state(0))
     runtime.on_assignments(case_assignment(case, world), now=world.time)
-    t = sa.run_task(world, 0, runtime, fx, max_task_time(cfg))
+    t = sa.run_task(world, 0, runtime, fx, max_task_time(cfg), on_decision=noise_free)
     status = runtime.status()
     task = runtime.lea.machine.task
-    idx = case.scenario.targets.index(next(x for x in case.scenario.targets if x.id == case.target_id))
     done = status.state == TaskState.DONE
+    # Truth scores the outcome: DONE counts only on the assigned target.
     right = status.truth_id == case.target_id
     return EpisodeResult(
         source=case.source, success=done and right, wrong_target=done and not right,
-        final_state=status.state.name, steps=status.steps, sim_time=round(t, 3),
+        final_state=status.state.name, success_noise_free=noise_free.confirmed,
+        steps=status.steps, sim_time=round(t, 3),
         start_confidence=task.start_confidence, best_confidence=task.best_confidence,
         start_expected=case.start_expected,
         end_expected=float(world.expected_confidence(0)[idx]),
@@ -98,14 +128,19 @@ def run_episode(case: LeaCase, policy: Policy, space: ActionSpace,
 
 def summarise(results: list[EpisodeResult]) -> dict:
     ok = [r for r in results if r.success]
+    mean_time = float(np.mean([r.sim_time for r in ok])) if ok else None
     return {
         'episodes': len(results),
         'success_rate': len(ok) / len(results),
+        'success_rate_noise_free': sum(r.success_noise_free for r in results) / len(results),
+        # Simulated seconds from the assignment to the DONE frame, over the successes (None:
+        # nothing succeeded, there is no mean to report).
+        'mean_time_to_success_s': mean_time,
         'wrong_target': sum(r.wrong_target for r in results),
         'mean_steps': float(np.mean([r.steps for r in results])),
         # None (JSON null) when nothing succeeded: there is no mean to report.
         'mean_steps_successful': float(np.mean([r.steps for r in ok])) if ok else None,
-        'mean_sim_time_successful': float(np.mean([r.sim_time for r in ok])) if ok else None,
+        'mean_sim_time_successful': mean_time,   # the same, under its earlier name
         'mean_start_expected': float(np.mean([r.start_expected for r in results])),
         'mean_end_expected': float(np.mean([r.end_expected for r in results])),
         'mean_confidence_gain': float(np.mean([r.end_expected - r.start_expected for r in results])),
@@ -115,18 +150,42 @@ def summarise(results: list[EpisodeResult]) -> dict:
     }
 
 
+def case_ceiling(case: LeaCase) -> float:
+    """Best noise-free confidence the case's camera can reach on its target (targets frozen)."""
+    from ptz_sim_node.ceiling import target_ceiling
+    return target_ceiling(case.scenario, [x.id for x in case.scenario.targets].index(case.target_id))
+
+
+def ceiling_summary(cases_by_kind: dict, threshold: float) -> dict:
+    per_kind = {}
+    for kind, cases in cases_by_kind.items():
+        best = [case_ceiling(c) for c in cases]
+        per_kind[kind] = {'fraction': sum(b >= threshold for b in best) / len(best),
+                          'reachable': sum(b >= threshold for b in best), 'cases': len(best),
+                          'unreachable': [c.source for c, b in zip(cases, best) if b < threshold]}
+    total = sum(k['cases'] for k in per_kind.values())
+    reach = sum(k['reachable'] for k in per_kind.values())
+    return {'fraction': reach / total if total else None, 'reachable': reach, 'cases': total,
+            'threshold': threshold, 'per_kind': per_kind,
+            'method': "ptz_sim_node.ceiling.target_ceiling on each case's single-camera scenario "
+                      '(noise-free, targets frozen at their start, any pan/tilt/zoom)'}
+
+
 def evaluate(policies, kinds, count: int, seed: int, weights: str | None = None,
              max_steps: int = EVAL_CONFIG.max_steps, details: bool = False,
-             features: bool = True) -> dict:
+             features: bool = True, suite: str = 'base', ceiling: bool = True) -> dict:
     cfg = replace(EVAL_CONFIG, max_steps=max_steps)
     cfg.validate()
     space = cfg.action_space()
-    out = {'seed': seed, 'cases': count, 'max_steps': cfg.max_steps,
-           'done_confidence': cfg.done_confidence, 'settle_time': cfg.settle_time,
-           'features': features, 'results': {}}
+    out = {'suite': suite, 'seed': seed, 'cases': count, 'max_steps': cfg.max_steps,
+           'done_confidence': cfg.done_confidence, 'confirm_frames': cfg.confirm_frames,
+           'settle_time': cfg.settle_time, 'features': features,
+           'weights': str(weights) if weights else 'shipped', 'ceiling': None, 'results': {}}
+    cases_by_kind = {}
     for kind in kinds:
         cases = make_cases(kind, count, seed, CaseConfig(done_confidence=cfg.done_confidence,
-                                                         features=features))
+                                                         features=features, suite=suite))
+        cases_by_kind[kind] = cases
         out['results'][kind] = {}
         for name in policies:
             policy = make_policy(name, space, weights, cfg.rule_zoom_time)
@@ -137,20 +196,30 @@ def evaluate(policies, kinds, count: int, seed: int, weights: str | None = None,
             if details:
                 summary['episodes_detail'] = [asdict(r) for r in res]
             out['results'][kind][name] = summary
+    if ceiling:
+        out['ceiling'] = ceiling_summary(cases_by_kind, cfg.done_confidence)
+        for kind, by_policy in out['results'].items():
+            frac = out['ceiling']['per_kind'][kind]['fraction']
+            for summary in by_policy.values():
+                summary['success_of_ceiling'] = summary['success_rate'] / frac if frac else None
     return out
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog='eval_lea', description=__doc__.split('\n\n')[0])
+    ap.add_argument('--suite', default='base', choices=SUITES, help='scenario suite (default base)')
     ap.add_argument('--cases', type=int, default=200, help='cases per kind (default 200)')
-    ap.add_argument('--seed', type=int, default=0, help='case seed (training uses >= 100)')
+    ap.add_argument('--seed', type=int, default=0,
+                    help='case seed: one training never uses (not 100..999, not 50; default 0)')
     ap.add_argument('--policies', default=','.join(POLICIES), help='comma list of ' + '/'.join(POLICIES))
     ap.add_argument('--kinds', default=','.join(KINDS), help='comma list of ' + '/'.join(KINDS))
-    ap.add_argument('--weights', default=None, help='trained weights (default: the shipped ones)')
+    ap.add_argument('--weights', default=None,
+                    help='trained weights, dqn or pdqn (default: the shipped ones)')
     ap.add_argument('--max-steps', type=int, default=EVAL_CONFIG.max_steps)
     ap.add_argument('--details', action='store_true', help='include every episode')
     ap.add_argument('--no-features', action='store_true',
                     help='no rendering: the comparator matches by position only')
+    ap.add_argument('--no-ceiling', action='store_true', help='skip the ceiling (top-level null)')
     ap.add_argument('--out', default=None, help='also write the JSON here')
     a = ap.parse_args(argv)
     policies = [p for p in a.policies.split(',') if p]
@@ -164,8 +233,12 @@ def main(argv=None) -> int:
     if a.cases < 1:
         ap.error('--cases must be >= 1')
     try:
+        check_evaluation_seed(a.seed)
+    except ValueError as exc:
+        ap.error(str(exc))
+    try:
         res = evaluate(policies, kinds, a.cases, a.seed, a.weights, a.max_steps, a.details,
-                       not a.no_features)
+                       not a.no_features, a.suite, not a.no_ceiling)
     except (ValueError, OSError) as exc:
         print(f'eval_lea: error: {exc}', file=sys.stderr)
         return 2
