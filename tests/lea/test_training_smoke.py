@@ -1,5 +1,5 @@
-"""train_lea runs end to end for a few hundred steps: weights, JSON log and curve are written,
-and the weights load into the policy the node uses."""
+"""train_lea (DQN) and train_lea_pdqn (P-DQN) run end to end for a few hundred steps: weights,
+JSON log and curve are written, and the weights load into the policy the node uses."""
 import json
 import subprocess
 
@@ -7,8 +7,10 @@ import pytest
 
 from harness import executable
 from ptz_lea_node.action import ActionConfig, ActionSpace
+from ptz_lea_node.pqnet import PDQNPolicy
 from ptz_lea_node.qnet import QPolicy, WeightsError
 from ptz_lea_node.state import NETWORK_INPUT_DIM
+from ptz_lea_node.weights import load_policy, read_weights
 
 
 @pytest.mark.slow
@@ -16,7 +18,7 @@ def test_train_lea_smoke(tmp_path):
     out = tmp_path / 'run'
     cmd = [str(executable('ptz_lea_node', 'train_lea')), '--total-timesteps', '400',
            '--num-envs', '4', '--learning-starts', '100', '--batch-size', '32',
-           '--eval-every', '200', '--eval-cases', '4', '--suite-seeds', '7',
+           '--eval-every', '200', '--eval-cases', '4', '--suite-seeds', '107',
            '--out-dir', str(out), '--seed', '3', '--progress', 'false',
            '--weights-out', str(tmp_path / 'copy.pt')]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
@@ -25,6 +27,7 @@ def test_train_lea_smoke(tmp_path):
     assert summary['wall_s'] > 0
     log = json.loads((out / 'training_log.json').read_text())
     assert log['args']['seed'] == 3 and log['args']['total_timesteps'] == 400
+    assert log['algorithm'] == 'dqn' and log['args']['suites'] == 'base,complex'
     assert len(log['validation']) == 2 and log['validation'][-1]['step'] == 400
     assert sum(log['curve']['episodes']) > 0 and log['curve']['bin_width'] == 5000
     assert (out / 'training_curve.png').stat().st_size > 5000
@@ -35,12 +38,41 @@ def test_train_lea_smoke(tmp_path):
         QPolicy.from_file(out / 'lea_dqn.pt', ActionSpace(ActionConfig(durations=(0.5, 1.0))))
 
 
+@pytest.mark.slow
+def test_train_lea_pdqn_smoke(tmp_path):
+    out = tmp_path / 'run'
+    cmd = [str(executable('ptz_lea_node', 'train_lea_pdqn')), '--total-timesteps', '400',
+           '--num-envs', '4', '--learning-starts', '100', '--batch-size', '32',
+           '--eval-every', '200', '--eval-cases', '4', '--suite-seeds', '107',
+           '--out-dir', str(out), '--seed', '3', '--progress', 'false',
+           '--weights-out', str(tmp_path / 'copy.pt')]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert json.loads(res.stdout)['decisions_per_s'] > 0
+    log = json.loads((out / 'training_log.json').read_text())
+    assert log['algorithm'] == 'pdqn' and log['duration_range'] == [0.2, 2.0]
+    assert len(log['validation']) == 2 and log['validation'][-1]['step'] == 400
+    assert (out / 'training_curve.png').stat().st_size > 5000
+    for weights in (out / 'lea_pdqn.pt', out / 'lea_pdqn_last.pt', tmp_path / 'copy.pt'):
+        assert read_weights(weights)['kind'] == 'pdqn'
+        assert isinstance(load_policy(weights, ActionSpace(ActionConfig())), PDQNPolicy)
+
+
 def test_train_lea_rejects_bad_arguments():
-    exe = str(executable('ptz_lea_node', 'train_lea'))
-    res = subprocess.run([exe, '--suite-seeds', '0'], capture_output=True, text=True, timeout=60)
-    assert res.returncode == 2 and 'suite-seeds' in res.stderr
-    res = subprocess.run([exe, '--gamma', '1.5'], capture_output=True, text=True, timeout=60)
-    assert res.returncode == 2 and 'gamma' in res.stderr
+    for name in ('train_lea', 'train_lea_pdqn'):
+        exe = str(executable('ptz_lea_node', name))
+        # Seeds outside 100..999 belong to evaluation (0, ...) or validation (50).
+        for seeds in ('0', '50', '7'):
+            res = subprocess.run([exe, '--suite-seeds', seeds], capture_output=True, text=True,
+                                 timeout=60)
+            assert res.returncode == 2 and 'suite-seeds' in res.stderr
+        res = subprocess.run([exe, '--gamma', '1.5'], capture_output=True, text=True, timeout=60)
+        assert res.returncode == 2 and 'gamma' in res.stderr
+        res = subprocess.run([exe, '--suites', 'base,scale'], capture_output=True, text=True,
+                             timeout=60)
+        assert res.returncode == 2 and 'suites' in res.stderr
+        res = subprocess.run([exe, '--help'], capture_output=True, text=True, timeout=60)
+        assert res.returncode == 0 and 'decision budget' in res.stdout   # field docstrings
 
 
 def test_weights_errors(tmp_path):
