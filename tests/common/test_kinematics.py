@@ -90,3 +90,129 @@ def test_axis_jog_slew_stop_and_limits():
         ax.slew(0.0, 0.0)
     with pytest.raises(ValueError, match='lo < hi'):
         Axis(1.0, 1.0)
+
+
+# ---------------------------------------------------------------------------------------------
+# Finite acceleration (the simulator's heads): exact piecewise-quadratic integration.
+
+from ptz_common import kinematics as K  # noqa: E402
+
+ACC = np.array([[0.5, 0.5, 5.0]])        # rad/s^2, rad/s^2, ln-zoom/s^2
+
+
+def test_velocity_move_ramps_runs_and_brakes_after_its_duration():
+    h = head()
+    apply_command(h, 0, HeadCommand.velocity(0.2, 0, 0, duration=2.0), LO, HI, MX, {})
+    advance(h, LO, HI, 0.2, ACC)                          # ramping: x = a t^2 / 2, v = a t
+    assert h.pos[0, 0] == pytest.approx(0.5 * 0.5 * 0.2 ** 2) and h.current[0, 0] == pytest.approx(0.1)
+    advance(h, LO, HI, 1.8, ACC)                          # the duration is over: still at speed
+    assert h.current[0, 0] == pytest.approx(0.2)
+    advance(h, LO, HI, 0.2, ACC)                          # braking, as a head told to stop
+    assert h.current[0, 0] == pytest.approx(0.1) and h.mode[0, 0] != AXIS_IDLE
+    advance(h, LO, HI, 5.0, ACC)
+    # Ramp-up loss equals braking overrun: the distance is rate x duration.
+    assert h.pos[0, 0] == pytest.approx(0.2 * 2.0, abs=1e-12) and h.current[0, 0] == 0.0
+    assert h.mode[0, 0] == AXIS_IDLE and h.still[0, 0] == pytest.approx(5.0 - 0.2)
+
+
+@pytest.mark.parametrize('distance, t_expected', [
+    (1.0, 1.0 / 0.2 + 0.2 / 0.5),                         # trapezoid: D / v + v / a
+    (0.05, 2 * math.sqrt(0.05 / 0.5)),                   # triangle: 2 sqrt(D / a)
+])
+def test_goto_is_trapezoidal_with_the_speed_cap(distance, t_expected):
+    h = head()
+    apply_command(h, 0, HeadCommand.absolute(distance, 0.0, 0.0), LO, HI, MX, {})
+    dt, t, pos, vmax = 0.001, 0.0, [0.0], 0.0
+    while h.mode[0, 0] != AXIS_IDLE and t < 20:
+        advance(h, LO, HI, dt, ACC)
+        t += dt
+        pos.append(h.pos[0, 0])
+        vmax = max(vmax, abs(h.current[0, 0]))
+    assert t == pytest.approx(t_expected, abs=2e-3) and h.pos[0, 0] == h.target[0, 0] == pytest.approx(distance)
+    assert vmax <= 0.2 + 1e-12
+    acc = np.diff(pos, 2) / dt ** 2
+    assert np.max(np.abs(acc)) <= 0.5 * 1.0001 + 1e-6
+
+
+def _random_heads(rng, n):
+    h = HeadArrays.at(np.zeros((n, 3)))
+    h.pos = rng.uniform(LO, HI, (n, 3))
+    h.current = rng.uniform(-0.3, 0.3, (n, 3)) * (rng.random((n, 3)) < 0.6)
+    lo, hi, mx = np.repeat(LO, n, 0), np.repeat(HI, n, 0), np.repeat(MX, n, 0)
+    for c in range(n):
+        k = rng.integers(4)
+        if k == 0:
+            cmd = HeadCommand.velocity(*rng.uniform(-0.3, 0.3, 2), rng.uniform(-1, 1), duration=rng.uniform(0.05, 3))
+        elif k == 1:
+            cmd = HeadCommand.absolute(rng.uniform(-3, 3), rng.uniform(-0.6, 0.6), rng.uniform(1, 30),
+                                       pan_rate=rng.uniform(0, 0.2))
+        elif k == 2:
+            cmd = HeadCommand.stop()
+        else:
+            cmd = HeadCommand.relative(rng.uniform(-0.5, 0.5), rng.uniform(-0.2, 0.2), rng.uniform(-3, 3))
+        apply_command(h, c, cmd, lo, hi, mx, {}, np.repeat(ACC, n, 0))
+    return h, lo, hi, np.repeat(ACC, n, 0)
+
+
+def test_one_long_advance_equals_many_short_ones_and_scalar_equals_vector():
+    rng = np.random.default_rng(1)
+    h, lo, hi, acc = _random_heads(rng, 40)             # 120 axes: the vectorised path
+    long_, short = h.copy(), h.copy()
+    advance(long_, lo, hi, 2.0, acc)
+    for _ in range(20):
+        advance(short, lo, hi, 0.1, acc)
+    np.testing.assert_allclose(long_.pos, short.pos, atol=1e-9)
+    np.testing.assert_allclose(long_.current, short.current, atol=1e-9)
+    assert np.array_equal(long_.mode, short.mode)
+    np.testing.assert_allclose(long_.still, short.still, atol=1e-9)
+    assert np.all(long_.pos >= lo - 1e-12) and np.all(long_.pos <= hi + 1e-12)
+    for c in range(40):                                 # one head at a time: the scalar path
+        one = HeadArrays(**{f: getattr(h, f)[c:c + 1].copy() for f in
+                            ('pos', 'mode', 'rate', 'remaining', 'target', 'current', 'still')})
+        advance(one, lo[c:c + 1], hi[c:c + 1], 2.0, acc[c:c + 1])
+        np.testing.assert_allclose(one.pos[0], long_.pos[c], atol=1e-9)
+        np.testing.assert_allclose(one.current[0], long_.current[c], atol=1e-9)
+        assert np.array_equal(one.mode[0], long_.mode[c])
+        np.testing.assert_allclose(one.still[0], long_.still[c], atol=1e-9)
+
+
+def test_infinite_acceleration_is_the_linear_integrator():
+    rng = np.random.default_rng(2)
+    for n in (3, 40):
+        h, lo, hi, _ = _random_heads(rng, n)
+        h.current[...] = 0.0
+        a, b = h.copy(), h.copy()
+        advance(a, lo, hi, 1.3)
+        advance(b, lo, hi, 1.3, np.full(lo.shape, math.inf))
+        np.testing.assert_allclose(a.pos, b.pos, atol=1e-12)
+        np.testing.assert_allclose(a.current, b.current, atol=1e-12)
+        assert np.array_equal(a.mode, b.mode)
+
+
+def test_velocity_into_a_limit_stalls_there_with_acceleration():
+    h = head()
+    apply_command(h, 0, HeadCommand.velocity(0.2, 0, 0, duration=100.0), LO, HI, MX, {})
+    advance(h, LO, HI, 100.0, ACC)
+    assert h.pos[0, 0] == 3.0 and h.current[0, 0] == 0.0 and h.mode[0, 0] == AXIS_IDLE
+
+
+def test_stop_brakes_with_finite_acceleration_and_axis_accel():
+    h = head()
+    apply_command(h, 0, HeadCommand.velocity(0.2, 0, 0, duration=5.0), LO, HI, MX, {})
+    advance(h, LO, HI, 1.0, ACC)
+    apply_command(h, 0, HeadCommand.stop(), LO, HI, MX, {}, ACC)
+    assert h.current[0, 0] == pytest.approx(0.2)         # still turning: it brakes
+    x = h.pos[0, 0]
+    advance(h, LO, HI, 1.0, ACC)
+    assert h.pos[0, 0] == pytest.approx(x + 0.2 ** 2 / (2 * 0.5)) and h.current[0, 0] == 0.0
+    ax = Axis(-10.0, 10.0, accel=2.0)
+    ax.jog(4.0)
+    ax.step(1.0)
+    assert ax.position == pytest.approx(1.0) and ax.moving
+    ax.stop()
+    ax.step(0.5)
+    assert ax.moving
+    ax.step(5.0)
+    assert not ax.moving and ax.position == pytest.approx(1.0 + 2.0 ** 2 / (2 * 2.0))   # brakes from 2/s
+    with pytest.raises(ValueError, match='accel'):
+        Axis(0.0, 1.0, accel=0.0)

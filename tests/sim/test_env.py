@@ -52,10 +52,12 @@ def test_action_is_a_velocity_command_with_duration():
     pan0 = env.world.head_state(0).pan
     env.step(np.array([0.5, 0.0, 0.0, 1.5], np.float32))
     st = env.world.head_state(0)
+    # Finite acceleration: ramp-up loss = braking overrun, so rate x duration once stopped; the
+    # frame is taken settle_time (0.2 s) after the deadline, when 5 deg/s has braked at 30 deg/s^2.
     assert st.pan == pytest.approx(pan0 + 0.5 * math.radians(10) * 1.5, abs=1e-6)
-    assert env.world.time == pytest.approx(1.5) and not st.moving
+    assert env.world.time == pytest.approx(1.5 + env.settle_time) and not st.moving
     env.step(np.array([0.0, 0.0, 0.0, 9.0], np.float32))         # duration clipped to d_max
-    assert env.world.time == pytest.approx(3.5)
+    assert env.world.time == pytest.approx(1.7 + 2.2)
     with pytest.raises(ValueError, match='action: must be 4 finite numbers'):
         env.step(np.array([np.nan, 0, 0, 1.0]))
 
@@ -67,7 +69,7 @@ def test_success_terminates_and_budget_truncates():
         calls.append((prev['confidence'], info['confidence']))
         return 42.0
     env = SingleCameraEnv([one_camera([person(0, 100.0, 0.0, difficulty=0.0)], tilt=-0.05)],
-                          reward_fn=reward, max_steps=3, terminate_on='expected')
+                          reward_fn=reward, max_steps=5, terminate_on='expected')
     env.reset(seed=0)
     # A rule that centres and zooms reaches the done threshold.
     w = env.world
@@ -75,15 +77,16 @@ def test_success_terminates_and_budget_truncates():
     w.command(0, HeadCommand.absolute(pan, tilt, 1.0))
     w.advance(5.0)
     _, r, term, trunc, info = env.step(np.array([0, 0, 1.0, 1.5], np.float32))
-    assert r == 42.0 and calls and info['expected_confidence'] >= 0.9
+    # Zoomed in, but the frame 0.2 s later is still out of focus (focus_time 0.5 s).
+    assert r == 42.0 and calls and info['expected_confidence'] < 0.9 and info['streak'] == 0
     # The one success rule: >= 0.9 on confirm_frames (3) consecutive frames, not on one.
-    assert info['streak'] == 1 and not term and not info['success']
-    for k in (2, 3):
-        _, r, term, trunc, info = env.step(np.array([0, 0, 0, 0.2], np.float32))
+    for k in (1, 2, 3):       # STAY 0.5 s: the frame 0.7 s after the zoom stopped is sharp
+        _, r, term, trunc, info = env.step(np.array([0, 0, 0, 0.5], np.float32))
+        assert info['expected_confidence'] >= 0.9
         assert info['streak'] == k and term == (k == 3) and info['success'] == (k == 3)
     assert not trunc
     env.reset(seed=0)
-    for k in range(3):
+    for k in range(env.max_steps):
         _, _, term, trunc, _ = env.step(np.array([0, 0, -1.0, 0.2], np.float32))
     assert not term and trunc
 
@@ -94,9 +97,11 @@ def test_multi_camera_env_commands_and_metrics():
     assert obs['confidence'].shape == (3, 4) and obs['target_mask'].sum() == 4
     assert info['metrics'].num_targets == 4
     obs, r, term, trunc, info = env.step([HeadCommand.velocity(pan_rate=0.1, duration=1.0), None, None])
-    assert env.world.head_state(0).pan == pytest.approx(generate('base', 0, 120).cameras[0].pan + 0.1)
+    pan0, accel = generate('base', 0, 120).cameras[0].pan, generate('base', 0, 120).cameras[0].max_pan_accel
+    # At the deadline the head starts braking: the ramp-up loss is still to be made up.
+    assert env.world.head_state(0).pan == pytest.approx(pan0 + 0.1 - 0.1 ** 2 / (2 * accel))
     assert 0 <= r <= 1 and len(info['detections']) == 3
     _, _, _, trunc, _ = env.step(np.tile(np.array([0, 0, 0, 0.5], np.float32), (3, 1)))
-    assert trunc
+    assert trunc and env.world.head_state(0).pan == pytest.approx(pan0 + 0.1)
     with pytest.raises(ValueError, match='same camera count'):
         MultiCameraEnv([generate('base', 0, 0), generate('scale', 0, 0)])

@@ -12,8 +12,13 @@ from simtools import DEG, one_camera, person
 MAX = 10 * DEG
 
 
+IDEAL = dict(max_pan_accel=math.inf, max_tilt_accel=math.inf, max_zoom_accel=math.inf, focus_time=0.0)
+
+
 def world(**cam):
-    return World(one_camera([person()], **cam), seed=0)
+    """A head with instant speed changes: these tests pin speeds, limits, durations and log
+    zoom exactly; test_dynamics.py covers the default finite acceleration and focus time."""
+    return World(one_camera([person()], **{**IDEAL, **cam}), seed=0)
 
 
 def test_velocity_runs_for_its_duration_then_stops():

@@ -3,16 +3,33 @@
 the emulated device's own units).
 
 Each axis is idle, running at a velocity for a remaining time (MODE_VELOCITY's deadman), or
-slewing to a target at a capped speed. Motion is integrated exactly (piecewise linear), so
-``advance(1.0)`` equals ten ``advance(0.1)``; a velocity that runs into a limit stops there, as a
-motor stalls at its mechanical stop. The simulator's zoom axis is ln(zoom), so the field of view
-shrinks by the same factor per second across the range and ``zoom_rate`` 1 traverses
-zoom_min..zoom_max in the head's zoom time.
+slewing to a target at a capped speed. Motion is integrated exactly, so ``advance(1.0)`` equals
+ten ``advance(0.1)``; a velocity that runs into a limit stops there, as a motor stalls at its
+mechanical stop. The simulator's zoom axis is ln(zoom), so the field of view shrinks by the same
+factor per second across the range and ``zoom_rate`` 1 traverses zoom_min..zoom_max in the
+head's zoom time.
+
+Acceleration. ``advance(..., accel=None)`` (the default, and what the device emulators use) has
+infinite acceleration: speeds change instantly and motion is piecewise linear, as before. With a
+finite ``accel`` per axis (the simulator's cameras) motion is piecewise quadratic, still exact:
+
+- a velocity move ramps up to its rate at ``accel``, runs, and when its ``duration`` is over
+  (the deadman, or a STOP, or a new command with another rate) brakes at ``accel`` from there,
+  as a real head does when it is told to stop: it cannot know in advance when that will be.
+  The distance covered is still rate x duration (the ramp-up loss equals the braking overrun);
+- a goto (ABSOLUTE/RELATIVE/preset) is time-optimal trapezoidal from the current speed: brake
+  if moving away, accelerate to the speed cap (or to the peak of a triangle), cruise, and
+  decelerate to stop on the target (overshooting and coming back only when it is already too
+  fast to stop in time);
+- an idle axis that still moves brakes to rest; limits stall the axis as before.
+
+``HeadArrays.still`` is the time each axis has been at rest (inf before it ever moved): the
+simulator's lens refocuses for a while after the zoom axis stops.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -36,25 +53,37 @@ class HeadArrays:
     remaining: np.ndarray   # s of velocity left (inf = until stopped)
     target: np.ndarray      # goto target
     current: np.ndarray     # signed axis speed at the end of the last advance
+    still: np.ndarray = field(default=None)   # s at rest at the end of the last advance (inf: never moved)
+
+    def __post_init__(self):
+        if self.still is None:
+            self.still = np.full(np.shape(self.pos), math.inf)
 
     @staticmethod
     def at(pos) -> 'HeadArrays':
         pos = np.array(pos, dtype=np.float64)
         z = np.zeros_like(pos)
         return HeadArrays(pos=pos, mode=np.zeros(pos.shape, dtype=np.int8), rate=z.copy(),
-                          remaining=z.copy(), target=pos.copy(), current=z.copy())
+                          remaining=z.copy(), target=pos.copy(), current=z.copy(),
+                          still=np.full(pos.shape, math.inf))
 
     def copy(self) -> 'HeadArrays':
         return HeadArrays(**{f.name: getattr(self, f.name).copy() for f in fields(self)})
 
 
-def advance(h: HeadArrays, lo, hi, dt) -> None:
+def advance(h: HeadArrays, lo, hi, dt, accel=None) -> None:
     """Integrate all axes by ``dt`` seconds in place (``dt`` scalar or broadcastable).
 
-    Relies on ``remaining`` being 0 on every axis that is not in AXIS_VELOCITY."""
+    ``accel``: maximum acceleration per axis (broadcastable to the axes; inf entries allowed),
+    None = infinite on every axis (piecewise-linear motion). Relies on ``remaining`` being 0 on
+    every axis that is not in AXIS_VELOCITY."""
+    if accel is not None:
+        _advance_accel(h, lo, hi, dt, accel)
+        return
     mode = h.mode
     if not np.count_nonzero(mode):      # count_nonzero: far cheaper than .any() on tiny arrays
         h.current[...] = 0.0
+        h.still = h.still + dt
         return
     rate = h.rate
     vel = mode == AXIS_VELOCITY
@@ -73,16 +102,307 @@ def advance(h: HeadArrays, lo, hi, dt) -> None:
         p_new = np.where(go, p_go, p_new)
         current = np.where(go_on, np.sign(d) * rate, current)
         new_mode[go_on] = AXIS_GOTO
+    # Time at rest: 0 if still moving, else since the move ended inside this dt (a velocity
+    # move ends after its remaining time or when it stalls at a limit; a goto on arrival).
+    with np.errstate(divide='ignore', invalid='ignore'):
+        t_stall = np.where(rate > 0, (hi - h.pos) / rate, np.where(rate < 0, (lo - h.pos) / rate, 0.0))
+        t_move = np.where(vel, np.minimum(t_act, np.maximum(t_stall, 0.0)), 0.0)
+        if np.count_nonzero(go):
+            t_move = np.where(go, np.minimum(np.abs(h.target - h.pos) / np.maximum(rate, 1e-300), dt), t_move)
+    moved = (mode != AXIS_IDLE) & (t_move > 0)
+    h.still = np.where(current != 0, 0.0, np.where(moved, dt - t_move, h.still + dt))
     h.pos, h.current, h.mode = p_new, current, new_mode
     h.remaining = np.where(vel_on, rem, 0.0)
 
 
+# ----------------------------------------------------------------------------------------------
+# Finite acceleration: exact piecewise-quadratic integration.
+#
+# Each pass computes, for every live axis, the phase it is in (constant acceleration ``acc`` for
+# ``tph`` s, ending at speed ``v_end``), cuts it at the end of ``dt`` or at a limit, and
+# integrates it in closed form; an axis needs at most a handful of phases per advance (brake,
+# accelerate, cruise, decelerate, and one overshoot-and-return). Every phase is defined from the
+# state alone (for instance the peak of a triangular goto, sqrt(a D + u^2 / 2), is the same from
+# any point on its ramp), so cutting a move into shorter advances changes nothing. Small counts
+# of moving axes (the single World: one to a few heads) take a scalar loop, large ones (BatchSim)
+# a vectorised one; ``tests/common/test_kinematics.py`` checks that the two agree.
+
+_EPS_P = 1e-12     # position tolerance of a goto's arrival
+_EPS_V = 1e-12     # speed tolerance
+_LAND = 1e-9      # relative band in which a braking goto lands exactly on its target
+_MAX_PHASES = 12
+_SCALAR_AXES = 24  # up to this many moving axes, the Python loop beats numpy's per-call cost
+
+
+def _phase(p, v, m, r, rem, tg, a):
+    """(v, acc, tph, v_end, done) of the phase an axis is in (scalars). ``v`` may be replaced:
+    with infinite acceleration the speed jumps to its phase value at once."""
+    inf_a = a == math.inf
+    if m == AXIS_VELOCITY:
+        vt = r if rem > 0 else 0.0
+        if inf_a:
+            v = vt
+        dv = vt - v
+        if abs(dv) > _EPS_V:
+            tph = abs(dv) / a
+            acc = math.copysign(a, dv)
+            if rem > 0 and rem < tph:       # the commanded speed changes first
+                return v, acc, rem, v + acc * rem, False
+            return v, acc, tph, vt, False
+        if rem > 0:
+            return vt, 0.0, rem, vt, False
+        return 0.0, 0.0, 0.0, 0.0, True
+    # AXIS_GOTO
+    d = tg - p
+    D = abs(d)
+    if D <= _EPS_P and (abs(v) <= _EPS_V or inf_a):
+        return 0.0, 0.0, 0.0, 0.0, True
+    sgn = 1.0 if d > 0 else -1.0 if d < 0 else -math.copysign(1.0, v)
+    if inf_a:
+        v = sgn * r
+        return v, 0.0, D / r, v, False
+    u = sgn * v
+    if u < -_EPS_V:                          # moving away: brake first
+        return v, sgn * a, -u / a, 0.0, False
+    sd = u * u / (2.0 * a)                   # stopping distance at full braking
+    if sd >= D * (1.0 - _LAND):              # brake now: onto the target, or past it
+        if sd <= D * (1.0 + _LAND):          # onto it: the deceleration that lands exactly
+            return v, -sgn * (u * u / (2.0 * D)), 2.0 * D / u, 0.0, False
+        return v, -sgn * a, u / a, 0.0, False
+    if u > r + _EPS_V:                       # above the cap (a slower goto replaced a fast one)
+        return v, -sgn * a, (u - r) / a, sgn * r, False
+    if u >= r - _EPS_V:                      # cruise until the braking point
+        v = sgn * r
+        return v, 0.0, (D - sd) / r, v, False
+    vp = math.sqrt(a * D + 0.5 * u * u)      # peak of the triangle from here
+    if vp >= r:
+        return v, sgn * a, (r - u) / a, sgn * r, False
+    return v, sgn * a, (vp - u) / a, sgn * vp, False
+
+
+def _hit(p, v, acc, lo, hi):
+    """Time >= 0 at which p + v t + acc t^2 / 2 first leaves [lo, hi] (inf if never)."""
+    best = math.inf
+    for bound, s in ((hi, 1.0), (lo, -1.0)):
+        q, w, b = s * (p - bound), s * v, s * acc      # leaving means q(t) rising through 0
+        if q >= 0.0 and (w > 0 or (w == 0 and b > 0)):
+            return 0.0
+        if b == 0.0:
+            t = -q / w if w > 0 else math.inf
+        else:
+            disc = w * w - 2.0 * b * q
+            if disc < 0:
+                continue
+            sq = math.sqrt(disc)
+            roots = [x for x in ((-w - sq) / b, (-w + sq) / b) if x >= 0 and w + b * x > 0]
+            t = min(roots) if roots else math.inf
+        best = min(best, t)
+    return best
+
+
+def _axis(p, v, m, r, rem, tg, a, lo, hi, dt):
+    """One axis over ``dt``: (p, v, mode, rem, time at rest at the end or None if never moved)."""
+    if m == AXIS_IDLE:
+        if v == 0.0:
+            return p, 0.0, m, 0.0, None
+        m, r, rem = AXIS_VELOCITY, 0.0, 0.0            # still moving: brake to rest
+    t, last = 0.0, 0.0 if v != 0.0 else None
+    for _ in range(_MAX_PHASES):
+        left = dt - t
+        if left <= 0.0:
+            break
+        v, acc, tph, v_end, done = _phase(p, v, m, r, rem, tg, a)
+        if done:
+            if m == AXIS_GOTO:
+                p = tg
+            m, v, rem = AXIS_IDLE, 0.0, 0.0
+            break
+        tau = min(tph, left)
+        th = _hit(p, v, acc, lo, hi)
+        if th < tau:                                  # stalls at a limit
+            vh = v + acc * th
+            p = hi if vh > 0 else lo if vh < 0 else min(max(p, lo), hi)
+            t += th
+            last = t
+            v = 0.0
+            if m == AXIS_VELOCITY:
+                m, rem = AXIS_IDLE, 0.0
+                break
+            continue
+        p = p + v * tau + 0.5 * acc * tau * tau
+        moving = v != 0.0 or acc != 0.0
+        v = v_end if tau == tph else v + acc * tau
+        if m == AXIS_VELOCITY:
+            rem = max(rem - tau, 0.0)
+        t += tau
+        if moving:
+            last = t
+    if m == AXIS_VELOCITY and rem == 0.0 and v == 0.0:
+        m = AXIS_IDLE
+    if m == AXIS_GOTO and abs(tg - p) <= _EPS_P and v == 0.0:
+        p, m = tg, AXIS_IDLE
+    return p, v, m, rem, (0.0 if v != 0.0 else None if last is None else dt - last)
+
+
+def _advance_accel(h: HeadArrays, lo, hi, dt, accel) -> None:
+    shape = h.pos.shape
+    live = (h.mode != AXIS_IDLE) | (h.current != 0)
+    n = int(np.count_nonzero(live))
+    still_dt = h.still + dt
+    if n == 0:
+        h.current[...] = 0.0
+        h.still = still_dt
+        return
+    if n > _SCALAR_AXES:
+        _advance_accel_vector(h, lo, hi, dt, accel, live, still_dt)
+        return
+    lo_b, hi_b = np.broadcast_to(lo, shape), np.broadcast_to(hi, shape)
+    a_b, dt_b = np.broadcast_to(accel, shape), np.broadcast_to(dt, shape)
+    still = np.array(still_dt, dtype=np.float64)
+    h.pos, h.current, h.mode, h.remaining = (h.pos.copy(), h.current.copy(), h.mode.copy(),
+                                             h.remaining.copy())
+    for i in zip(*np.nonzero(live)):
+        p, v, m, rem, rest = _axis(float(h.pos[i]), float(h.current[i]), int(h.mode[i]),
+                                   float(h.rate[i]), float(h.remaining[i]), float(h.target[i]),
+                                   float(a_b[i]), float(lo_b[i]), float(hi_b[i]), float(dt_b[i]))
+        h.pos[i], h.current[i], h.mode[i], h.remaining[i] = p, v, m, rem
+        if rest is not None:
+            still[i] = rest
+    h.still = still
+
+
+def _hit_vector(p, v, acc, lo, hi):
+    """``_hit`` over arrays."""
+    best = np.full(p.shape, math.inf)
+    for bound, s in ((hi, 1.0), (lo, -1.0)):
+        q, w, b = s * (p - bound), s * v, s * acc
+        now = (q >= 0) & ((w > 0) | ((w == 0) & (b > 0)))
+        with np.errstate(divide='ignore', invalid='ignore'):
+            t_lin = np.where(w > 0, -q / w, math.inf)
+            disc = w * w - 2.0 * b * q
+            sq = np.sqrt(np.maximum(disc, 0.0))
+            r1, r2 = (-w - sq) / b, (-w + sq) / b
+            ok1 = (disc >= 0) & (r1 >= 0) & (w + b * r1 > 0)
+            ok2 = (disc >= 0) & (r2 >= 0) & (w + b * r2 > 0)
+        t_q = np.minimum(np.where(ok1, r1, math.inf), np.where(ok2, r2, math.inf))
+        best = np.minimum(best, np.where(now, 0.0, np.where(b == 0, t_lin, t_q)))
+    return best
+
+
+def _advance_accel_vector(h: HeadArrays, lo, hi, dt, accel, live, still_dt) -> None:
+    """``_axis`` over the live axes at once (same phases, as masks)."""
+    shape = h.pos.shape
+    idx = np.flatnonzero(live)
+    flat = lambda x: np.broadcast_to(x, shape).reshape(-1)[idx].astype(np.float64)
+    p, v, r, rem, tg = flat(h.pos), flat(h.current), flat(h.rate), flat(h.remaining), flat(h.target)
+    m = h.mode.reshape(-1)[idx].astype(np.int8)
+    a, lo_, hi_, dtv = flat(accel), flat(lo), flat(hi), flat(dt)
+    idle = m == AXIS_IDLE                     # idle but still moving: brake to rest
+    m[idle] = AXIS_VELOCITY
+    r[idle] = 0.0
+    rem[idle] = 0.0
+    inf_a = np.isinf(a)
+    t = np.zeros_like(p)
+    last = np.where(v != 0, 0.0, -1.0)        # time of the last motion inside dt; -1: none
+    active = np.ones(p.shape, dtype=bool)
+    for _ in range(_MAX_PHASES):
+        left = dtv - t
+        active &= left > 0
+        if not active.any():
+            break
+        vel_m = m == AXIS_VELOCITY
+        with np.errstate(divide='ignore', invalid='ignore'):
+            # AXIS_VELOCITY: ramp to the commanded speed (0 once the duration is over), cruise.
+            vt = np.where(rem > 0, r, 0.0)
+            vv = np.where(inf_a, vt, v)
+            dv = vt - vv
+            ch = np.abs(dv) > _EPS_V
+            tph_ch = np.abs(dv) / a
+            acc_ch = np.copysign(a, dv)
+            cut = ch & (rem > 0) & (rem < tph_ch)
+            V_acc = np.where(ch, acc_ch, 0.0)
+            V_tph = np.where(ch, np.where(cut, rem, tph_ch), rem)
+            V_vend = np.where(cut, vv + acc_ch * rem, vt)
+            V_done = ~ch & (rem <= 0)
+            V_v = np.where(~ch & (rem > 0), vt, vv)
+            # AXIS_GOTO: trapezoid (brake if moving away, ramp, cruise, brake onto the target).
+            d = tg - p
+            D = np.abs(d)
+            G_done = (D <= _EPS_P) & ((np.abs(v) <= _EPS_V) | inf_a)
+            sgn = np.where(d > 0, 1.0, np.where(d < 0, -1.0, -np.copysign(1.0, v)))
+            u = sgn * v
+            sd = u * u / (2.0 * a)
+            away = u < -_EPS_V
+            brake = ~away & (sd >= D * (1.0 - _LAND))
+            land = brake & (sd <= D * (1.0 + _LAND))
+            above = ~away & ~brake & (u > r + _EPS_V)
+            cruise = ~away & ~brake & ~above & (u >= r - _EPS_V)
+            vp = np.sqrt(a * D + 0.5 * u * u)
+            capped = ~away & ~brake & ~above & ~cruise & (vp >= r)
+            G_acc = np.where(away, sgn * a, np.where(brake | above, -sgn * a, np.where(cruise, 0.0, sgn * a)))
+            G_acc = np.where(land, -sgn * (u * u / (2.0 * D)), G_acc)
+            G_tph = np.select([away, land, brake, above, cruise, capped],
+                              [-u / a, 2.0 * D / u, u / a, (u - r) / a, (D - sd) / r, (r - u) / a], (vp - u) / a)
+            G_vend = np.select([away | brake, above | cruise | capped], [0.0, sgn * r], sgn * vp)
+            G_v = np.where(cruise, sgn * r, v)
+            G_v = np.where(inf_a, sgn * r, G_v)
+            G_acc = np.where(inf_a, 0.0, G_acc)
+            G_tph = np.where(inf_a, D / r, G_tph)
+            G_vend = np.where(inf_a, sgn * r, G_vend)
+        done = np.where(vel_m, V_done, G_done) & active
+        if done.any():
+            p = np.where(done & ~vel_m, tg, p)
+            v = np.where(done, 0.0, v)
+            rem = np.where(done, 0.0, rem)
+            m = np.where(done, AXIS_IDLE, m).astype(np.int8)
+            active &= ~done
+        v = np.where(active, np.where(vel_m, V_v, G_v), v)
+        acc = np.where(active, np.where(vel_m, V_acc, G_acc), 0.0)
+        tph = np.where(vel_m, V_tph, G_tph)
+        vend = np.where(vel_m, V_vend, G_vend)
+        tau = np.minimum(tph, left)
+        th = _hit_vector(p, v, acc, lo_, hi_)
+        stall = active & (th < tau)
+        tau = np.where(stall, th, tau)
+        p_new = p + v * tau + 0.5 * acc * tau * tau
+        v_new = np.where(tau == tph, vend, v + acc * tau)
+        moving = (v != 0) | (acc != 0)
+        if stall.any():
+            vh = v + acc * np.where(stall, th, 0.0)
+            p_new = np.where(stall, np.where(vh > 0, hi_, np.where(vh < 0, lo_, np.clip(p, lo_, hi_))), p_new)
+            v_new = np.where(stall, 0.0, v_new)
+        p = np.where(active, p_new, p)
+        v = np.where(active, v_new, v)
+        rem = np.where(active & vel_m, np.maximum(rem - tau, 0.0), rem)
+        t = np.where(active, t + tau, t)
+        last = np.where(active & (moving | stall), t, last)
+        stop_v = stall & vel_m
+        if stop_v.any():
+            m = np.where(stop_v, AXIS_IDLE, m).astype(np.int8)
+            rem = np.where(stop_v, 0.0, rem)
+            active &= ~stop_v
+    m = np.where((m == AXIS_VELOCITY) & (rem == 0) & (v == 0), AXIS_IDLE, m).astype(np.int8)
+    arrived = (m == AXIS_GOTO) & (np.abs(tg - p) <= _EPS_P) & (v == 0)
+    p = np.where(arrived, tg, p)
+    m = np.where(arrived, AXIS_IDLE, m).astype(np.int8)
+    still = np.array(np.broadcast_to(still_dt, shape), dtype=np.float64)
+    rest = np.where(v != 0, 0.0, np.where(last >= 0, dtv - last, still.reshape(-1)[idx]))
+    # Fresh arrays, as the infinite-acceleration path returns: callers may hold the old ones.
+    for name, val in (('pos', p), ('current', v), ('mode', m), ('remaining', rem)):
+        out = np.array(getattr(h, name))
+        out.reshape(-1)[idx] = val
+        setattr(h, name, out)
+    still.reshape(-1)[idx] = rest
+    h.still = still
+
+
 def apply_command(h: HeadArrays, c: int, cmd: HeadCommand, lo: np.ndarray, hi: np.ndarray,
-                  max_rate: np.ndarray, presets: dict) -> None:
+                  max_rate: np.ndarray, presets: dict, accel: np.ndarray | None = None) -> None:
     """Start ``cmd`` on head ``c`` of arrays (C, 3) over [pan, tilt, ln zoom]; every axis's
     previous motion is replaced. Targets and rates are clamped to the head's limits; invalid
     commands raise CommandError and leave the head unchanged. ``presets`` maps preset
-    number -> position (3,). ``max_rate[c, 2]`` is the ln-zoom speed at zoom_rate 1."""
+    number -> position (3,). ``max_rate[c, 2]`` is the ln-zoom speed at zoom_rate 1.
+    ``accel`` (C, 3), as for ``advance``: with a finite one STOP brakes instead of halting."""
     validate_command(cmd)
     m = cmd.mode
     pos, lo_c, hi_c, mx = h.pos[c], lo[c], hi[c], max_rate[c]
@@ -98,7 +418,10 @@ def apply_command(h: HeadArrays, c: int, cmd: HeadCommand, lo: np.ndarray, hi: n
     if m == MODE_STOP:
         h.mode[c] = AXIS_IDLE
         h.remaining[c] = 0.0
-        h.current[c] = 0.0
+        if accel is None:
+            h.current[c] = 0.0
+        else:   # an idle axis that still moves brakes at its acceleration (instantly if inf)
+            h.current[c] = np.where(np.isfinite(accel[c]), h.current[c], 0.0)
         return
     if m == MODE_PRESET_SET:
         presets[cmd.preset] = pos.copy()
@@ -133,10 +456,15 @@ class Axis:
     (until stopped, a limit, or ``duration``) or slew to a target, hard limits ``lo`` < ``hi``.
     The unit is whatever the caller uses consistently (degrees, raw zoom, normalised)."""
 
-    def __init__(self, lo: float, hi: float, position: float = 0.0):
+    def __init__(self, lo: float, hi: float, position: float = 0.0, accel: float = math.inf):
+        """``accel``: maximum acceleration in the axis's units per s^2; inf (the default) keeps
+        the instant speed changes the emulators have always had."""
         if not lo < hi:
             raise ValueError(f'axis limits must satisfy lo < hi, got {lo}, {hi}')
+        if not accel > 0:
+            raise ValueError(f'axis accel must be > 0 (inf = instant), got {accel}')
         self.lo, self.hi = float(lo), float(hi)
+        self._accel = None if math.isinf(accel) else np.array([float(accel)])
         self._lo, self._hi = np.array([self.lo]), np.array([self.hi])
         self._h = HeadArrays.at([min(max(float(position), self.lo), self.hi)])
         self.travelled = 0.0     # total distance, for tests and logs
@@ -160,7 +488,7 @@ class Axis:
 
     @property
     def moving(self) -> bool:
-        return bool(self._h.mode[0] != AXIS_IDLE)
+        return bool(self._h.mode[0] != AXIS_IDLE or self._h.current[0] != 0)
 
     def jog(self, velocity: float, duration: float = math.inf) -> None:
         v = float(velocity)
@@ -186,5 +514,5 @@ class Axis:
         if dt <= 0:
             return
         start = self.position
-        advance(self._h, self._lo, self._hi, dt)
+        advance(self._h, self._lo, self._hi, dt, self._accel)
         self.travelled += abs(self.position - start)

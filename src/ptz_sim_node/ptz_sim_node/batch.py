@@ -72,6 +72,7 @@ class BatchSim:
         self.visibility_km = np.asarray([s.visibility_km for s in scenarios], dtype=np.float64)[:, None, None]
         self._head0 = np.asarray([[[c.pan, c.tilt, math.log(c.zoom)] for c in s.cameras] for s in scenarios])
         self._moving = bool(np.any(speed > 0))
+        self._accel = None if np.all(np.isinf(self.cam.accel)) else self.cam.accel
         self.rng = np.random.default_rng(seed)
         self.reset(seed)
 
@@ -120,9 +121,10 @@ class BatchSim:
         self._view = None
 
     def stop(self) -> None:
+        """Stop every head: axes brake at their acceleration (at once where it is infinite)."""
         self.head.mode[...] = AXIS_IDLE
         self.head.remaining[...] = 0.0
-        self.head.current[...] = 0.0
+        self.head.current = np.where(np.isinf(self.cam.accel), 0.0, self.head.current)
         self._view = None
 
     def advance(self, dt) -> None:
@@ -137,7 +139,7 @@ class BatchSim:
                 move_targets(self.xy, self.vel, self.heading, self.bounds, dth / n)
             self._geo = pair_geometry(self.cam, self.tgt, self.xy, self.heading)
             self._occluded = occluded_fraction(self.cam.position, self.xy, self.heading, self.tgt.size, self.occ)
-        advance_heads(self.head, self.cam.lo, self.cam.hi, dth)
+        advance_heads(self.head, self.cam.lo, self.cam.hi, dth, self._accel)
         self.time = self.time + dt
         self.steps += 1
         self._view = None

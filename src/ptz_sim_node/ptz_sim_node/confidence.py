@@ -15,7 +15,8 @@ vectorised function of how the target appears in the image.
 - truncation: ``inside^trunc_power`` of the fraction of the box area inside the image.
 - occlusion: ``(1 - occluded)^occlusion_power`` of the fraction of the target hidden.
 - blur: ``1 / (1 + (blur_px / (blur_half * h))^2)``: the smear during the exposure relative to
-  the target's size (head slew, zoom, target motion).
+  the target's size (head slew, zoom, target motion), plus defocus for the camera's
+  ``focus_time`` after a zoom change (``defocus_blur`` x h at first, fading to 0).
 
 Frame noise is Gaussian in logit space (``noise_sigma``), so noisy scores stay in (0, 1) and are
 tight near the extremes; a detection whose noisy score is below ``detect_threshold`` is missed.
@@ -44,6 +45,9 @@ class ConfidenceParams:
     occlusion_power: float = 1.5    # exponent on the visible fraction of the target
     exposure: float = 0.02          # s, exposure time that turns image speed into blur
     blur_half: float = 0.25         # blur / box height at which the blur term is 0.5
+    # Defocus right after a zoom change, as blur / box height, fading to 0 over the camera's
+    # focus_time: 0.2 gives a 0.61 blur term at first (a soft, hunting image), 1 once focused.
+    defocus_blur: float = 0.2
     # Exponent on 1 / contrast in the pixels needed (h50): 1 = a target at half the contrast
     # needs twice the pixel height for the same score (the detector's evidence is edge energy,
     # which scales with contrast times size).

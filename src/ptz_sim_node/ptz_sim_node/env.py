@@ -3,9 +3,10 @@
 ``SingleCameraEnv`` is the LEA's training ground: one camera, one *focus* target (the task the
 GPA would assign), a low-level action ``Box(4)`` = (pan rate, tilt rate, zoom rate as fractions
 of the head's maximum in [-1, 1], duration s in [d_min, d_max]) executed as a
-velocity-with-duration PtzCommand. The world advances by the duration and the observation is
-the detector's view of the focus target at the end (the head has stopped by then, as a real
-head would after its deadman time).
+velocity-with-duration PtzCommand. The world advances by the duration plus ``settle_time``
+(0.2 s, the LEA node's) and the observation is that one frame, the one the LEA would use: a head
+with finite acceleration may still be braking (motion blur) and a lens that zoomed may still be
+refocusing (defocus), as on a real camera.
 
 Observation (float32, ``OBS_FIELDS`` order):
     visible        1 if the focus target is detected in this frame, else 0
@@ -52,6 +53,7 @@ _LOW = np.array([0, -0.5, -0.5, 0, 0, 0, -1, -1, 0, -1, -1, -1, -1], dtype=np.fl
 _HIGH = np.array([1, 0.5, 0.5, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1], dtype=np.float32)
 
 _clip = getattr(np, '_core', np).umath.clip
+SETTLE_TIME = 0.2   # s, the LEA node's wait after a move before it uses a frame (its settle_time)
 RewardFn = Callable[[dict, dict, np.ndarray], float]
 
 
@@ -111,9 +113,13 @@ class SingleCameraEnv(gym.Env):
                  done_confidence: float = 0.9, terminate_on: str = 'observed',
                  params: conf_model.ConfidenceParams = conf_model.DEFAULT_PARAMS,
                  render_mode: str | None = None, render_size: tuple[int, int] = D.IMAGE_SIZE,
-                 rule: SuccessRule | None = None):
+                 rule: SuccessRule | None = None, settle_time: float = SETTLE_TIME):
         """``rule``: the success rule that ends an episode (default: ``SuccessRule`` with
-        ``done_confidence`` as its threshold and its 3 confirm frames)."""
+        ``done_confidence`` as its threshold and its 3 confirm frames). ``settle_time``: s after
+        an action's duration at which its frame is taken (the LEA node waits as long)."""
+        if not (math.isfinite(settle_time) and settle_time >= 0):
+            raise ValueError(f'settle_time: must be a finite number >= 0 s (got {settle_time})')
+        self.settle_time = float(settle_time)
         if terminate_on not in ('observed', 'expected'):
             raise ValueError(f'terminate_on: {terminate_on!r} must be "observed" or "expected"')
         if focus not in ('in_view', 'out_of_view', 'any'):
@@ -184,7 +190,8 @@ class SingleCameraEnv(gym.Env):
         pan, tilt, zoom = a[:3].tolist()
         mx = w.cam.max_rate[c]
         w.velocity(c, pan * float(mx[0]), tilt * float(mx[1]), zoom, duration)
-        w.advance(duration)
+        # One frame, taken when the LEA would take it: settle_time after the move's deadline.
+        w.advance(duration + self.settle_time)
         self.steps += 1
         obs, info = self._observe()
         reward = float(self.reward_fn(self._last_info, info, a))

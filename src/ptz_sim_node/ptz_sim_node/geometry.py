@@ -39,6 +39,8 @@ class CameraArrays:
     log_tan_slope: np.ndarray   # d ln tan(hfov/2) / d ln zoom
     sensor_w: np.ndarray        # px
     sensor_h: np.ndarray        # px
+    accel: np.ndarray           # (..., C, 3) max acceleration of pan, tilt (rad/s^2), ln zoom (1/s^2)
+    focus_time: np.ndarray      # s out of focus after the zoom axis stops
 
     @staticmethod
     def from_specs(cams: Sequence[CameraSpec]) -> 'CameraArrays':
@@ -54,7 +56,10 @@ class CameraArrays:
             max_rate=np.stack([f([c.max_pan_rate for c in cams]), f([c.max_tilt_rate for c in cams]),
                                (lz1 - lz0) / f([c.zoom_time for c in cams])], -1),
             log_tan_wide=law[:, 0], log_tan_slope=law[:, 1],
-            sensor_w=f([c.sensor_size[0] for c in cams]), sensor_h=f([c.sensor_size[1] for c in cams]))
+            sensor_w=f([c.sensor_size[0] for c in cams]), sensor_h=f([c.sensor_size[1] for c in cams]),
+            accel=np.stack([f([c.max_pan_accel for c in cams]), f([c.max_tilt_accel for c in cams]),
+                            f([c.max_zoom_accel for c in cams]) * (lz1 - lz0) / f([c.zoom_time for c in cams])], -1),
+            focus_time=f([c.focus_time for c in cams]))
 
     @staticmethod
     def stack(items: Sequence['CameraArrays']) -> 'CameraArrays':

@@ -29,6 +29,13 @@ from ptz_common.head import HeadLimits, Mount
 from ptz_common.optics import Optics
 
 DEG = D.DEG
+# Head dynamics the paper does not give, chosen for a typical surveillance PTZ: 30 deg/s^2 on
+# pan and tilt (10 deg/s reached in 1/3 s, so a head told to stop still turns ~1/6 deg), the
+# zoom motor at full speed after 0.2 s, and a contrast autofocus that needs 0.5 s after the
+# zoom stops (cameras quote 0.2-1 s).
+PAN_TILT_ACCEL = math.radians(30.0)   # rad/s^2
+ZOOM_ACCEL = 5.0                      # fractions of the full zoom speed per second
+FOCUS_TIME = 0.5                      # s
 TARGET_CLASSES = ('person', 'vehicle')
 OCCLUDER_KINDS = ('tree', 'rock', 'building')
 # Default footprint (length along heading, width) and height per class, metres.
@@ -56,6 +63,10 @@ class CameraSpec:
     max_tilt_rate: float = D.MAX_TILT_RATE   # rad/s
     zoom_limits: tuple[float, float] = D.ZOOM_LIMITS   # magnification
     zoom_time: float = D.ZOOM_TIME           # s, full traverse zoom_min -> zoom_max at zoom_rate 1
+    max_pan_accel: float = PAN_TILT_ACCEL    # rad/s^2 (inf = instant speed changes)
+    max_tilt_accel: float = PAN_TILT_ACCEL   # rad/s^2
+    max_zoom_accel: float = ZOOM_ACCEL       # zoom_rate per second (1 = full speed after 1 s)
+    focus_time: float = FOCUS_TIME           # s the image stays out of focus after the zoom stops
     hfov_wide: float = D.HFOV_WIDE           # rad, horizontal FOV at zoom_min
     hfov_tele: float = 0.0                   # rad, at zoom_max; 0 = ideal optical zoom (tan(hfov/2) / zoom)
     sensor_size: tuple[int, int] = D.SENSOR_SIZE   # px (width, height) the detector sees
@@ -235,6 +246,10 @@ def _parse_camera(d, path) -> CameraSpec:
         max_tilt_rate=_number(d, 'max_tilt_rate', path, default.max_tilt_rate, lo=0.0, lo_open=True, hi=10.0),
         zoom_limits=_limits(d, 'zoom_limits', path, default.zoom_limits, 1.0, 1000.0),
         zoom_time=_number(d, 'zoom_time', path, default.zoom_time, lo=0.0, lo_open=True, hi=60.0),
+        max_pan_accel=_number(d, 'max_pan_accel', path, default.max_pan_accel, lo=0.0, lo_open=True, allow_inf=True),
+        max_tilt_accel=_number(d, 'max_tilt_accel', path, default.max_tilt_accel, lo=0.0, lo_open=True, allow_inf=True),
+        max_zoom_accel=_number(d, 'max_zoom_accel', path, default.max_zoom_accel, lo=0.0, lo_open=True, allow_inf=True),
+        focus_time=_number(d, 'focus_time', path, default.focus_time, lo=0.0, hi=10.0),
         hfov_wide=_number(d, 'hfov_wide', path, default.hfov_wide, lo=0.0, lo_open=True, hi=170 * DEG),
         hfov_tele=_number(d, 'hfov_tele', path, 0.0, lo=0.0, hi=170 * DEG),
         sensor_size=_size(d, 'sensor_size', path, default.sensor_size),

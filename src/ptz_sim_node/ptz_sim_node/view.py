@@ -102,6 +102,11 @@ def compute_view(cam: CameraArrays, head: HeadArrays, tgt: TargetArrays, geo: Pa
 
     rx, ry, g2, distance = geo.rx, geo.ry, geo.g2, geo.distance
     rates = head.current
+    # Defocus: the lens hunts for focus for focus_time after the zoom stops, blurring the image
+    # by defocus_blur x the box height at first, fading linearly (exact 0 once focused).
+    with np.errstate(divide='ignore', invalid='ignore'):
+        defocus = _clip(1.0 - head.still[..., 2] / cam.focus_time, 0.0, 1.0)
+    defocus = np.where(cam.focus_time > 0, defocus, 0.0)
     if np.count_nonzero(rates) or np.count_nonzero(vel):
         # Image speed of the target: the head's rotation against the target's own bearing rate,
         # plus the radial smear of a zoom change.
@@ -113,6 +118,8 @@ def compute_view(cam: CameraArrays, head: HeadArrays, tgt: TargetArrays, geo: Pa
         blur_px = params.exposure * (np.hypot(ux, uy) + radial)
     else:
         blur_px = np.zeros_like(distance)
+    if np.count_nonzero(defocus):
+        blur_px = blur_px + (params.defocus_blur * defocus)[..., :, None] * full_h
 
     expected = conf_model.expected_confidence(
         full_h, full_h / H, x_off, y_off, inside, occluded, blur_px, distance,

@@ -144,6 +144,9 @@ class World:
         self._moving = bool(np.any(self.tgt.speed > 0))
         self._index = {cid: i for i, cid in enumerate(self.camera_ids)}
         self._max_rate = self.cam.max_rate.tolist()
+        # Finite head acceleration (CameraSpec.max_*_accel); None = every axis instant, the
+        # integrator's piecewise-linear path.
+        self._accel = None if np.all(np.isinf(self.cam.accel)) else self.cam.accel
         self._cam_pos = self.cam.position.tolist()
         # The static half of every PtzState (limits, mount, id), built once: head_state() runs
         # per camera per published frame and per env step.
@@ -200,7 +203,8 @@ class World:
         """Start ``cmd`` (a ``ptz_common.command.HeadCommand``) on a head, clamped to its limits.
         Raises CommandError (head unchanged) for invalid commands."""
         c = self.camera_index(cam_index)
-        apply_command(self.head, c, cmd, self.cam.lo, self.cam.hi, self.cam.max_rate, self.presets[c])
+        apply_command(self.head, c, cmd, self.cam.lo, self.cam.hi, self.cam.max_rate, self.presets[c],
+                      self._accel)
         if cmd.mode == MODE_STOP:
             self._view = None
             self._score = None
@@ -232,7 +236,7 @@ class World:
                 move_targets(self.xy, self.vel, self.heading, self.bounds, dt / n)
             self._geo = None
             self._occluded = self._compute_occlusion()
-        advance_heads(self.head, self.cam.lo, self.cam.hi, dt)
+        advance_heads(self.head, self.cam.lo, self.cam.hi, dt, self._accel)
         self.time += dt
         self.step_count += 1
         self._draw_noise(dt)
