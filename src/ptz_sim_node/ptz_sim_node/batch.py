@@ -26,7 +26,8 @@ from . import confidence as conf_model
 from .geometry import CameraArrays, TargetArrays
 from .occlusion import OccluderArrays, occluded_fraction
 from .scenario import Scenario
-from .view import View, compute_view, move_targets, pair_geometry
+from .motion import PathArrays, PathState, initial_velocity, move_paths, move_straight
+from .view import View, compute_view, pair_geometry
 
 _clip = getattr(np, '_core', np).umath.clip
 
@@ -69,6 +70,8 @@ class BatchSim:
         kmax = max(len(s.occluders) for s in scenarios)
         self.occ = OccluderArrays.stack([OccluderArrays.from_specs(s.occluders, pad_to=kmax) for s in scenarios])
         self.bounds = np.asarray([s.bounds for s in scenarios], dtype=np.float64)
+        self.paths = PathArrays.stack([PathArrays.from_specs(s.targets, pad_to=T) for s in scenarios])
+        self._straight = self.paths.count == 0
         self.visibility_km = np.asarray([s.visibility_km for s in scenarios], dtype=np.float64)[:, None, None]
         self._head0 = np.asarray([[[c.pan, c.tilt, math.log(c.zoom)] for c in s.cameras] for s in scenarios])
         self._moving = bool(np.any(speed > 0))
@@ -83,8 +86,9 @@ class BatchSim:
             self.rng = np.random.default_rng(seed)
         self.head = HeadArrays.at(self._head0)
         self.xy = self._xy0.copy()
-        self.heading = self._heading0.copy()
-        self.vel = self.tgt.speed[..., None] * np.stack([np.cos(self.heading), np.sin(self.heading)], -1)
+        self.speed = self.tgt.speed.copy()
+        self.vel, self.heading = initial_velocity(self.xy, self._heading0, self.speed, self.paths)
+        self._path_state = PathState.start(self.paths)
         self.time = np.zeros(self.N)
         self.steps = 0
         self._geo = pair_geometry(self.cam, self.tgt, self.xy, self.heading)
@@ -135,8 +139,11 @@ class BatchSim:
         dth = dt if dt.ndim == 0 else dt[:, None, None]
         if self._moving:
             n = max(1, int(math.ceil(float(dt.max()) / 0.5 - 1e-9)))
-            for _ in range(n):
-                move_targets(self.xy, self.vel, self.heading, self.bounds, dth / n)
+            if np.any(self._straight & (self.speed > 0)):
+                for _ in range(n):
+                    move_straight(self.xy, self.vel, self.heading, self.bounds, dth / n, self._straight)
+            move_paths(self.xy, self.vel, self.heading, self.speed, self.paths, self._path_state,
+                       dt if dt.ndim == 0 else dt[:, None])
             self._geo = pair_geometry(self.cam, self.tgt, self.xy, self.heading)
             self._occluded = occluded_fraction(self.cam.position, self.xy, self.heading, self.tgt.size, self.occ)
         advance_heads(self.head, self.cam.lo, self.cam.hi, dth, self._accel)

@@ -23,6 +23,7 @@ from ptz_common.success import DONE_CONFIDENCE
 
 from . import confidence as conf_model
 from .geometry import CameraArrays, TargetArrays
+from .motion import PathArrays, initial_velocity
 from .occlusion import OccluderArrays, occluded_fraction
 from .scenario import Scenario
 from .suites import SIZES, generate
@@ -48,7 +49,9 @@ def scenario_ceiling(scenario: Scenario,
         return np.zeros(0)
     cam, tgt = CameraArrays.from_specs(scenario.cameras), TargetArrays.from_specs(scenario.targets)
     xy = np.asarray([t.position for t in scenario.targets], dtype=np.float64)
-    heading = np.asarray([t.heading for t in scenario.targets], dtype=np.float64)
+    # Frozen where they start, facing as they start (a path target faces its first leg).
+    _, heading = initial_velocity(xy, np.asarray([t.heading for t in scenario.targets], dtype=np.float64),
+                                  tgt.speed, PathArrays.from_specs(scenario.targets))
     geo = pair_geometry(cam, tgt, xy, heading)
     occ = occluded_fraction(cam.position, xy, heading, tgt.size,
                             OccluderArrays.from_specs(scenario.occluders))

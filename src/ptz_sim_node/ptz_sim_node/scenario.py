@@ -106,7 +106,9 @@ class Appearance:
 
 @dataclass(frozen=True)
 class TargetSpec:
-    """A person or vehicle on the ground plane, static (speed 0) or moving straight."""
+    """A person or vehicle on the ground plane: static (speed 0), moving straight along
+    ``heading`` (bouncing off the bounds), or, with ``waypoints``, walking the loop start ->
+    waypoints -> start at ``speed``, pausing ``pause`` s at each waypoint (motion.py)."""
     id: int
     class_name: str = 'person'               # "person" or "vehicle"
     position: tuple[float, float] = (0.0, 0.0)   # m, footprint centre at t = 0
@@ -115,6 +117,7 @@ class TargetSpec:
     size: tuple[float, float, float] = (0.0, 0.0, 0.0)  # m (length, width, height); 0s = class default
     difficulty: float = 0.0                  # 0 easy .. 1 hard: a hard target needs more pixels
     appearance: Appearance = field(default_factory=Appearance)
+    waypoints: tuple[tuple[float, float, float], ...] = ()   # (x m, y m, pause s); YAML [x, y] or [x, y, pause]
 
     def __post_init__(self):
         if self.size == (0.0, 0.0, 0.0) and self.class_name in CLASS_SIZES:
@@ -223,6 +226,9 @@ def _parse_scenario(d: Mapping) -> Scenario:
         x, y = t.position
         if not (bounds[0] <= x <= bounds[2] and bounds[1] <= y <= bounds[3]):
             raise ScenarioError(f'targets[{i}].position: {list(t.position)} lies outside bounds {list(bounds)}')
+        for k, (wx, wy, _) in enumerate(t.waypoints):
+            if not (bounds[0] <= wx <= bounds[2] and bounds[1] <= wy <= bounds[3]):
+                raise ScenarioError(f'targets[{i}].waypoints[{k}]: [{wx:g}, {wy:g}] lies outside bounds {list(bounds)}')
     return Scenario(name=name, cameras=cameras, targets=targets, occluders=occluders,
                     visibility_km=visibility_km, bounds=bounds, dt=dt, description=description)
 
@@ -289,11 +295,22 @@ def _parse_target(d, path) -> TargetSpec:
     texture = app.get('texture', 0)
     if isinstance(texture, bool) or not isinstance(texture, int) or not 0 <= texture < NUM_TEXTURES:
         raise ScenarioError(f'{path}.appearance.texture: must be an integer 0..{NUM_TEXTURES - 1} (got {texture!r})')
+    speed = _number(d, 'speed', path, 0.0, lo=0.0, hi=50.0)
+    waypoints = []
+    for k, wp in enumerate(_list(d, 'waypoints', path)):
+        where = f'{path}.waypoints[{k}]'
+        if not isinstance(wp, (list, tuple)) or len(wp) not in (2, 3):
+            raise ScenarioError(f'{where}: must be [x, y] or [x, y, pause] (got {wp!r})')
+        x, y = _tuple({'position': list(wp[:2])}, 'position', where, 2, None)
+        pause = _number({'pause': wp[2]}, 'pause', where, 0.0, lo=0.0, hi=600.0) if len(wp) == 3 else 0.0
+        waypoints.append((x, y, pause))
+    if waypoints and not speed > 0:
+        raise ScenarioError(f'{path}.speed: a target with waypoints needs speed > 0 (got {speed:g})')
     return TargetSpec(
         id=tid, class_name=cls,
         position=_tuple(d, 'position', path, 2, None),
         heading=_number(d, 'heading', path, 0.0, lo=-2 * math.pi, hi=2 * math.pi),
-        speed=_number(d, 'speed', path, 0.0, lo=0.0, hi=50.0),
+        speed=speed, waypoints=tuple(waypoints),
         size=size,
         difficulty=_number(d, 'difficulty', path, 0.0, lo=0.0, hi=1.0),
         appearance=Appearance(color=tuple(int(c) for c in color), texture=texture))

@@ -12,8 +12,10 @@ task starts from "seen but not confident": wide-view scores of 0.3-0.85 that the
 raise past 0.9 by centring and zooming (see the README for the measured statistics).
 
 - base: 3 cameras, 2/3/4 targets (indices 0-49, 50-99, 100-149), static, no occluders, clear air.
-- complex: 3 cameras, 2/3/4 targets (0-33, 34-66, 67-99), 70 % of them moving (people
-  0.5-1.5 m/s, vehicles 2-5 m/s), 5-12 occluders (trees, rocks, buildings), visibility 0.7-1.
+- complex: 3 cameras, 2/3/4 targets (0-33, 34-66, 67-99), 70 % of them moving on piecewise
+  paths with turns and stops (people 0.5-2 m/s, vehicles 3-15 m/s; 2-4 waypoints, each a
+  40 % chance of a 1-6 s stop), 5-12 occluders (trees, rocks, buildings), meteorological
+  visibility 2-20 km.
 - scale: 8/16/32 cameras (indices 0-9, 10-19, 20-29) with twice as many targets, static,
   no occluders.
 """
@@ -33,6 +35,10 @@ SPACING = 150.0          # m between poles
 RANGE = (35.0, 200.0)    # m, ground distance of a target from the camera that starts seeing it
 EDGE_MARGIN = 4 * DEG    # rad, keep targets this far inside the starting wide view
 VISIBILITY_KM = (2.0, 20.0)   # km, complex suite haze range (log-uniform)
+SPEEDS = {'person': (0.5, 2.0), 'vehicle': (3.0, 15.0)}      # m/s, walking to jogging; town traffic
+LEG = {'person': (8.0, 40.0), 'vehicle': (30.0, 120.0)}      # m between waypoints
+WAYPOINTS = (2, 4)       # waypoints per moving target (the loop returns to the start)
+STOP_CHANCE, STOP_S = 0.4, (1.0, 6.0)   # a stop at a waypoint, and how long
 DEPTH = 320.0            # m, world bounds beyond the border line
 
 
@@ -75,6 +81,26 @@ def _visibility(rng) -> float:
     return round(float(math.exp(rng.uniform(math.log(lo), math.log(hi)))), 3)
 
 
+def _path(rng, start, heading, cls, bounds) -> tuple:
+    """Waypoints of a moving target: legs of LEG m, each turning 20-150 deg left or right, inside
+    the field (the band in front of the poles), with a stop at some of them."""
+    out, (x, y) = [], start
+    for _ in range(int(rng.integers(WAYPOINTS[0], WAYPOINTS[1] + 1))):
+        for _ in range(100):
+            h = heading + (rng.choice([-1.0, 1.0]) * rng.uniform(20, 150) * DEG if out else 0.0)
+            leg = rng.uniform(*LEG[cls])
+            nx, ny = x + leg * math.cos(h), y + leg * math.sin(h)
+            if bounds[0] + 5 < nx < bounds[2] - 5 and 20.0 < ny < bounds[3] - 5:
+                break
+            heading = float(rng.uniform(-math.pi, math.pi))
+        else:
+            nx, ny = x, min(max(y, 20.0), bounds[3] - 5)   # no room: a short step in place
+        pause = float(rng.uniform(*STOP_S)) if rng.uniform() < STOP_CHANCE else 0.0
+        out.append((round(nx, 3), round(ny, 3), round(pause, 3)))
+        x, y, heading = nx, ny, h
+    return tuple(out)
+
+
 def _palette(rng, n: int) -> list[Appearance]:
     """Colours spread around the hue circle (random rotation) and random textures, so that
     targets of one scenario are told apart by colour histograms."""
@@ -111,15 +137,17 @@ def _draw(rng, name: str, ncam: int, ntgt: int, moving: bool, occluders: bool) -
             raise RuntimeError(f'{name}: could not place target {k}')
         cls = 'person' if rng.uniform() < 0.6 else 'vehicle'
         heading = float(rng.uniform(-math.pi, math.pi))
-        speed = 0.0
+        speed, waypoints = 0.0, ()
         if moving and rng.uniform() < 0.7:
-            speed = float(rng.uniform(0.5, 1.5) if cls == 'person' else rng.uniform(2.0, 5.0))
+            speed = float(rng.uniform(*SPEEDS[cls]))
+            waypoints = _path(rng, (x, y), heading, cls, bounds)
+            heading = math.atan2(waypoints[0][1] - y, waypoints[0][0] - x)
         l, w, h = CLASS_SIZES[cls]
         scale = rng.uniform(0.9, 1.1)
         targets.append(TargetSpec(
             id=k, class_name=cls, position=(round(x, 3), round(y, 3)), heading=round(heading, 6),
             speed=round(speed, 3), size=(round(l * scale, 3), round(w * scale, 3), round(h * scale, 3)),
-            difficulty=round(float(rng.uniform(0, 1)), 3), appearance=apps[k]))
+            difficulty=round(float(rng.uniform(0, 1)), 3), appearance=apps[k], waypoints=waypoints))
     occs: list[OccluderSpec] = []
     if occluders:
         for _ in range(int(rng.integers(5, 13))):

@@ -128,18 +128,3 @@ def compute_view(cam: CameraArrays, head: HeadArrays, tgt: TargetArrays, geo: Pa
     return View(u0=cu0, u1=cu1, v0=cv0, v1=cv1, full_h=full_h, inside=inside, in_view=in_view,
                 truncated=truncated, x_off=x_off, y_off=y_off, area=area, distance=distance,
                 blur_px=blur_px, occluded=occluded, expected=expected)
-
-
-def move_targets(xy: np.ndarray, vel: np.ndarray, heading: np.ndarray, bounds: np.ndarray, dt) -> None:
-    """Straight-line motion with specular bounces off the world bounds, in place.
-    ``bounds`` (..., 4) = xmin, ymin, xmax, ymax; ``dt`` scalar or broadcastable to (..., T, 2)."""
-    xy += vel * dt
-    lo, hi = bounds[..., None, 0:2], bounds[..., None, 2:4]
-    below, above = xy < lo, xy > hi
-    bounced = below | above
-    if np.any(bounced):
-        xy[...] = np.where(below, 2 * lo - xy, np.where(above, 2 * hi - xy, xy))
-        xy[...] = np.clip(xy, lo, hi)
-        vel[...] = np.where(bounced, -vel, vel)
-        moving = np.any(bounced, axis=-1)
-        heading[...] = np.where(moving, np.arctan2(vel[..., 1], vel[..., 0]), heading)

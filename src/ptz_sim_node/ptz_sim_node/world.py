@@ -36,7 +36,8 @@ from . import confidence as conf_model
 from .geometry import CameraArrays, TargetArrays, focal_px
 from .occlusion import OccluderArrays, occluded_fraction
 from .scenario import Scenario
-from .view import View, compute_view, move_targets, pair_geometry
+from .motion import PathArrays, PathState, initial_velocity, move_paths, move_straight
+from .view import View, compute_view, pair_geometry
 
 __all__ = ['World', 'SimDetection', 'TruthTarget', 'Truth', 'Metrics']
 
@@ -141,6 +142,8 @@ class World:
         self.occ = OccluderArrays.from_specs(scenario.occluders)
         self.bounds = np.asarray(scenario.bounds, dtype=np.float64)
         self.image_sizes = [c.image_size for c in scenario.cameras]
+        self.paths = PathArrays.from_specs(scenario.targets)
+        self._straight = self.paths.count == 0
         self._moving = bool(np.any(self.tgt.speed > 0))
         self._index = {cid: i for i, cid in enumerate(self.camera_ids)}
         self._max_rate = self.cam.max_rate.tolist()
@@ -172,8 +175,10 @@ class World:
         self.head = HeadArrays.at([[c.pan, c.tilt, math.log(c.zoom)] for c in s.cameras])
         self.presets: list[dict] = [dict() for _ in s.cameras]
         self.xy = np.asarray([t.position for t in s.targets], dtype=np.float64).reshape(-1, 2)
-        self.heading = np.asarray([t.heading for t in s.targets], dtype=np.float64)
-        self.vel = self.tgt.speed[:, None] * np.stack([np.cos(self.heading), np.sin(self.heading)], -1)
+        self.speed = self.tgt.speed.copy()
+        self.vel, self.heading = initial_velocity(
+            self.xy, np.asarray([t.heading for t in s.targets], dtype=np.float64), self.speed, self.paths)
+        self._path_state = PathState.start(self.paths)
         self.time = 0.0
         self.step_count = 0
         self._geo = None
@@ -232,8 +237,10 @@ class World:
             raise ValueError(f'dt: must be a finite number >= 0 (got {dt!r})')
         if self._moving:
             n = max(1, math.ceil(dt / MAX_SUBSTEP - 1e-9))
-            for _ in range(n):
-                move_targets(self.xy, self.vel, self.heading, self.bounds, dt / n)
+            if np.any(self._straight & (self.speed > 0)):
+                for _ in range(n):
+                    move_straight(self.xy, self.vel, self.heading, self.bounds, dt / n, self._straight)
+            move_paths(self.xy, self.vel, self.heading, self.speed, self.paths, self._path_state, dt)
             self._geo = None
             self._occluded = self._compute_occlusion()
         advance_heads(self.head, self.cam.lo, self.cam.hi, dt, self._accel)
@@ -251,9 +258,13 @@ class World:
             self.xy[i] = position
         if heading is not None:
             self.heading[i] = heading
-        sp = float(np.hypot(*self.vel[i])) if speed is None else float(speed)
+        if speed is not None:
+            self.speed[i] = float(speed)
+        # A path target waiting at a waypoint stands still until its pause is over.
+        waiting = not self._straight[i] and self._path_state.wait[i] > 0
+        sp = 0.0 if waiting else float(self.speed[i])
         self.vel[i] = sp * np.array([math.cos(self.heading[i]), math.sin(self.heading[i])])
-        self._moving = bool(np.any(np.hypot(self.vel[:, 0], self.vel[:, 1]) > 0))
+        self._moving = bool(np.any(self.speed > 0))
         self._geo = None
         self._occluded = self._compute_occlusion()
         self._view = None
