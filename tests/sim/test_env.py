@@ -94,8 +94,15 @@ def test_success_terminates_and_budget_truncates():
 def test_multi_camera_env_commands_and_metrics():
     env = MultiCameraEnv('base', max_steps=2)
     obs, info = env.reset(seed=0, options={'scenario': 120})
-    assert obs['confidence'].shape == (3, 4) and obs['target_mask'].sum() == 4
+    assert obs['confidence'].shape == (3, 4) and 'target_mask' not in obs   # no truth count
     assert info['metrics'].num_targets == 4
+    # Slots hold each camera's detections left to right, with their rays.
+    for c, dets in enumerate(info['detections']):
+        assert obs['detected'][c].sum() == min(len(dets), 4)
+        assert [d.cx for d in dets] == sorted(d.cx for d in dets) and all(d.has_ray for d in dets)
+        for k, d in enumerate(dets[:4]):
+            assert obs['confidence'][c, k] == pytest.approx(d.confidence)
+            assert obs['bearing'][c, k] == pytest.approx(d.bearing / math.pi, abs=1e-6)
     obs, r, term, trunc, info = env.step([HeadCommand.velocity(pan_rate=0.1, duration=1.0), None, None])
     pan0, accel = generate('base', 0, 120).cameras[0].pan, generate('base', 0, 120).cameras[0].max_pan_accel
     # At the deadline the head starts braking: the ramp-up loss is still to be made up.
@@ -105,3 +112,31 @@ def test_multi_camera_env_commands_and_metrics():
     assert trunc and env.world.head_state(0).pan == pytest.approx(pan0 + 0.1)
     with pytest.raises(ValueError, match='same camera count'):
         MultiCameraEnv([generate('base', 0, 0), generate('scale', 0, 0)])
+
+
+def test_single_env_observation_uses_no_truth(monkeypatch):
+    """The observation is the same when the detections carry no truth id at all: the env finds
+    its target by class and bearing, as the executor does."""
+    import ptz_sim_node.env as env_mod
+
+    def trace():
+        env = SingleCameraEnv('complex')
+        obs, info = env.reset(seed=5)
+        out = [obs.tolist()]
+        for k in range(6):
+            obs, *_ = env.step(np.array([0.3 * (-1) ** k, 0.0, 0.4, 0.8], np.float32))
+            out.append(obs.tolist())
+        return out, info
+    plain, info = trace()
+    assert all(d.has_ray for d in info['detections'])
+    strip = env_mod.annotate_rays
+    monkeypatch.setattr(env_mod, 'annotate_rays', lambda head, dets: [d.with_(truth_id=-1) for d in strip(head, dets)])
+    assert trace()[0] == plain
+
+
+def test_single_env_follows_its_target_by_bearing():
+    env = SingleCameraEnv([one_camera([person(0, 120.0, 5.0)])], focus='any')
+    obs, info = env.reset(seed=0)
+    assert info['focus_detection'] is not None and info['focus_detection'].truth_id == 0
+    assert info['estimated_bearing'] == pytest.approx(info['focus_detection'].bearing)
+    assert info['truth_focus_detection'].truth_id == 0

@@ -8,8 +8,13 @@ velocity-with-duration PtzCommand. The world advances by the duration plus ``set
 with finite acceleration may still be braking (motion blur) and a lens that zoomed may still be
 refocusing (defocus), as on a real camera.
 
+The observation holds no truth: the env finds its target among the frame's detections as the
+executor does (class and believed bearing, ``_associate``), starting from the assignment's
+bearing at reset (the one truth an assignment stands for) and following its own sightings.
+Truth serves the reward, the termination and the ``info`` entries marked as truth.
+
 Observation (float32, ``OBS_FIELDS`` order):
-    visible        1 if the focus target is detected in this frame, else 0
+    visible        1 if the env's association found its target in this frame, else 0
     x_offset       (cx - W/2) / W of its box, [-0.5, 0.5] (0 when not visible)
     y_offset       (cy - H/2) / H
     area_ratio     box area / image area, [0, 1]
@@ -20,12 +25,14 @@ Observation (float32, ``OBS_FIELDS`` order):
     zoom           (ln zoom - ln zoom_min) / (ln zoom_max - ln zoom_min), [0, 1]
     x_trend        x_offset change since the last step (0 unless visible in both)
     y_trend        y_offset change
-    bearing_error  wrap(world bearing to the target - optical-axis yaw) / pi, [-1, 1]: what the
-                   GPA's assignment bearing tells the LEA, also when the target is out of view
-    elevation_error (elevation to the target - tilt) / (pi/2), [-1, 1]
+    bearing_error  wrap(believed world bearing of the target - optical-axis yaw) / pi, [-1, 1]:
+                   the assignment's bearing until the target is seen, then its last sighting's
+                   ray (stale once it moves out of view, as the executor's is)
+    elevation_error (believed elevation - tilt) / (pi/2), [-1, 1]
 
 ``MultiCameraEnv`` is the GPA-level env: all cameras at once, per-camera actions (or
-HeadCommands), per-camera detections in ``info``.
+HeadCommands); its observation is laid out by each camera's own detections (left to right),
+never by true target, and ``info`` carries the detections with rays.
 """
 from __future__ import annotations
 
@@ -39,12 +46,13 @@ from gymnasium import spaces
 from ptz_common import defaults as D
 from ptz_common.angles import wrap
 from ptz_common.command import HeadCommand
+from ptz_common.detection import Detection, annotate_rays
 from ptz_common.success import SuccessRule
 
 from . import confidence as conf_model
 from .scenario import Scenario
 from .suites import SIZES, generate
-from .world import SimDetection, World
+from .world import World
 
 OBS_FIELDS = ('visible', 'x_offset', 'y_offset', 'area_ratio', 'confidence', 'truncated', 'pan',
               'tilt', 'zoom', 'x_trend', 'y_trend', 'bearing_error', 'elevation_error')
@@ -54,6 +62,8 @@ _HIGH = np.array([1, 0.5, 0.5, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1], dtype=np.float32)
 
 _clip = getattr(np, '_core', np).umath.clip
 SETTLE_TIME = 0.2   # s, the LEA node's wait after a move before it uses a frame (its settle_time)
+GATE_MIN = math.radians(1.5)     # rad, smallest association gate around the believed bearing
+GATE_DRIFT = math.radians(5.0)   # rad/s the gate grows while the target is not seen (it moves)
 RewardFn = Callable[[dict, dict, np.ndarray], float]
 
 
@@ -172,6 +182,15 @@ class SingleCameraEnv(gym.Env):
             raise RuntimeError(f'reset: no scenario offered a {focus} focus target in 50 draws')
         self.world, (self.cam, self.focus_id) = world, choice
         self._focus_index = world.target_ids.index(self.focus_id)
+        # The task as the GPA would assign it: class and world bearing of the target now (the
+        # planner's fused estimate; taken from truth here because this env stands in for it).
+        # Everything after reset is the executor's own: it re-estimates from its detections.
+        ti = self._focus_index
+        self._focus_class = world.scenario.targets[ti].class_name
+        self._assigned = world.bearing_to(self.cam, (float(world.xy[ti, 0]), float(world.xy[ti, 1]),
+                                                     0.5 * float(world.tgt.size[ti, 2])))
+        self._est_bearing, self._est_elevation = self._assigned
+        self._est_time, self._gate_size = world.time, 0.0
         self.steps = 0
         self._prev_xy = None
         obs, info = self._observe()
@@ -240,13 +259,14 @@ class SingleCameraEnv(gym.Env):
 
     def _observe(self):
         w, c = self.world, self.cam
-        dets = w.detections(c)
-        det = next((d for d in dets if d.truth_id == self.focus_id), None)
+        sim_dets = w.detections(c)
+        # What the executor gets: the frame's detections with their rays (as sim_node publishes
+        # them); truth_id is carried for metrics only and never read below.
+        dets = annotate_rays(w.head_state(c), [d.to_detection() for d in sim_dets]) if sim_dets else []
+        det = self._associate(dets)
         # The pose straight from the head arrays: this runs every step, and a full HeadState
         # (world.head_state) costs as much as the rest of the observation's bookkeeping.
         pan, tilt, log_zoom = w.head.pos[c].tolist()
-        ti = self._focus_index
-        bearing, elevation = w.bearing_to(c, (float(w.xy[ti, 0]), float(w.xy[ti, 1]), 0.5 * float(w.tgt.size[ti, 2])))
         axis_yaw = float(w.cam.mount_yaw[c]) + pan
         lo, hi = w.cam.lo[c], w.cam.hi[c]
         obs = np.zeros(len(OBS_FIELDS), dtype=np.float32)
@@ -261,39 +281,74 @@ class SingleCameraEnv(gym.Env):
         obs[6] = pan / math.pi
         obs[7] = tilt / (math.pi / 2)
         obs[8] = (log_zoom - lo[2]) / max(hi[2] - lo[2], 1e-9)
-        obs[11] = wrap(bearing - axis_yaw) / math.pi
-        obs[12] = (elevation - tilt) / (math.pi / 2)
+        # The bearing the executor believes in: the assignment's, then its last sighting's.
+        obs[11] = wrap(self._est_bearing - axis_yaw) / math.pi
+        obs[12] = (self._est_elevation - tilt) / (math.pi / 2)
         _clip(obs, _LOW, _HIGH, out=obs)
+        # ---- truth below: reward, termination and info entries named truth_* / expected ----
+        ti = self._focus_index
+        bearing, elevation = w.bearing_to(c, (float(w.xy[ti, 0]), float(w.xy[ti, 1]), 0.5 * float(w.tgt.size[ti, 2])))
         expected = float(w.view().expected[c, ti])
+        truth_det = next((d for d in sim_dets if d.truth_id == self.focus_id), None)
         conf = det.confidence if det is not None else 0.0
-        # Truth (termination): the world's success-rule streak of this camera on the focus
-        # target, on observed scores ('observed') or on noise-free ones ('expected').
+        # Termination: the world's success-rule streak of this camera on the focus target, on
+        # observed scores ('observed') or on noise-free ones ('expected').
         streak = int(w.streaks(noise_free=self.terminate_on == 'expected')[c, ti])
         info = {
             'scenario': w.scenario.name, 'camera_index': c, 'camera_id': w.camera_ids[c],
             'focus_id': self.focus_id, 'detections': dets, 'focus_detection': det,
-            'visible': det is not None, 'confidence': conf, 'expected_confidence': expected,
-            'focus_bearing': bearing, 'focus_elevation': elevation,
+            'visible': det is not None, 'confidence': conf,
+            'assigned_bearing': self._assigned[0], 'assigned_elevation': self._assigned[1],
+            'estimated_bearing': self._est_bearing, 'estimated_elevation': self._est_elevation,
             'steps': self.steps, 'streak': streak, 'success': bool(self.rule.confirmed(streak)),
+            # Truth: for rewards, metrics and tests only.
+            'expected_confidence': expected, 'focus_bearing': bearing, 'focus_elevation': elevation,
+            'sim_detections': sim_dets, 'truth_focus_detection': truth_det,
+            'truth_visible': truth_det is not None,
         }
         return obs, info
+
+    def _associate(self, dets: list) -> 'Detection | None':
+        """The detection the executor would take for its target, from what it knows: the class
+        and the bearing of the assignment or of its last sighting (the nearest ray of the same
+        class inside a gate that grows with the time since that sighting, as the target may
+        have moved). No truth: a look-alike close by can be taken instead."""
+        best, best_d = None, math.inf
+        t_since = self.world.time - self._est_time
+        gate = max(self._gate_size, GATE_MIN) + GATE_DRIFT * t_since
+        for d in dets:
+            if d.class_name != self._focus_class or not d.has_ray:
+                continue
+            ang = math.hypot(wrap(d.bearing - self._est_bearing), d.elevation - self._est_elevation)
+            if ang < gate and ang < best_d:
+                best, best_d = d, ang
+        if best is not None:
+            self._est_bearing, self._est_elevation = best.bearing, best.elevation
+            self._est_time = self.world.time
+            # Angular size of the box: a far, small target is gated tighter than a near one.
+            axes, fx, fy, iw, ih = self.world.optics(self.cam)
+            self._gate_size = 2.0 * math.atan(0.5 * math.hypot(best.width / fx, best.height / fy))
+        return best
 
 
 class MultiCameraEnv(gym.Env):
     """All cameras of a scenario at once, for the GPA and for joint evaluation.
 
-    Observation (Dict, arrays padded to ``max_targets``, scenario target order):
+    Observation (Dict): per camera, T detection slots (T = the most targets of a scenario),
+    filled with that camera's detections of this frame ordered left to right - as gpa_node
+    receives them, with no knowledge of which true target a box is:
         heads       (C, 3)  pan / pi, tilt / (pi/2), normalised ln zoom
-        detected    (C, T)  1 where the camera detects the target this frame
-        confidence  (C, T)  noisy detector score (0 where not detected)
+        detected    (C, T)  1 where slot k of camera c holds a detection
+        confidence  (C, T)  its noisy detector score (0 in empty slots)
         offsets     (C, T, 2) box centre offsets
         area        (C, T)  box area ratio
-        target_mask (T,)    1 for real targets, 0 for padding
+        bearing     (C, T)  world bearing of the box-centre ray / pi
     Action: Box(C, 4), one low-level action per camera (as SingleCameraEnv), or - outside the
     gymnasium checker - a list of HeadCommand / None (keep) per camera with ``command_dt``.
     The world advances by the longest duration. Reward: the paper's eq. 10 with lambda 0.5,
     ``0.5 * coverage + 0.5 * mean best score of the covered targets``; terminated when every
-    target was enhanced (>= done_confidence), truncated after ``max_steps``."""
+    target was enhanced (the success rule, ``world.enhanced()``), truncated after
+    ``max_steps``. Reward and termination use truth (the world's metrics); observations do not."""
 
     metadata = {'render_modes': ['rgb_array'], 'render_fps': 5}
 
@@ -330,7 +385,7 @@ class MultiCameraEnv(gym.Env):
             'confidence': spaces.Box(0, 1, (C, T), np.float32),
             'offsets': spaces.Box(-0.5, 0.5, (C, T, 2), np.float32),
             'area': spaces.Box(0, 1, (C, T), np.float32),
-            'target_mask': spaces.Box(0, 1, (T,), np.float32),
+            'bearing': spaces.Box(-1, 1, (C, T), np.float32),
         })
         self.world: World | None = None
 
@@ -394,7 +449,8 @@ class MultiCameraEnv(gym.Env):
         conf = np.zeros((C, T), np.float32)
         offsets = np.zeros((C, T, 2), np.float32)
         area = np.zeros((C, T), np.float32)
-        dets_all: list[list[SimDetection]] = []
+        bearing = np.zeros((C, T), np.float32)
+        dets_all: list[list[Detection]] = []
         # The pose straight from the head arrays: a full HeadState per camera per step would
         # cost more than the rest of this loop.
         pos, lo, hi = w.head.pos, w.cam.lo, w.cam.hi
@@ -402,18 +458,21 @@ class MultiCameraEnv(gym.Env):
         heads[:, 1] = pos[:, 1] / (math.pi / 2)
         heads[:, 2] = (pos[:, 2] - lo[:, 2]) / np.maximum(hi[:, 2] - lo[:, 2], 1e-9)
         for c in range(C):
-            dets = w.detections(c)
+            sim = w.detections(c)
+            dets = annotate_rays(w.head_state(c), [d.to_detection() for d in sim]) if sim else []
+            # Slots in image order (left to right): the camera's own ordering, not truth's.
+            dets.sort(key=lambda d: (d.cx, d.cy))
             dets_all.append(dets)
-            for d in dets:
-                t = w.target_ids.index(d.truth_id)
-                detected[c, t] = 1.0
-                conf[c, t] = d.confidence
-                offsets[c, t] = (d.x_offset, d.y_offset)
-                area[c, t] = d.area_ratio
-        mask = np.zeros(T, np.float32)
-        mask[:w.num_targets] = 1.0
+            for k, d in enumerate(dets[:T]):
+                detected[c, k] = 1.0
+                conf[c, k] = d.confidence
+                offsets[c, k] = (d.x_offset, d.y_offset)
+                area[c, k] = d.area_ratio
+                bearing[c, k] = d.bearing / math.pi
         obs = {'heads': np.clip(heads, self.observation_space['heads'].low, 1.0), 'detected': detected,
-               'confidence': conf, 'offsets': np.clip(offsets, -0.5, 0.5), 'area': area, 'target_mask': mask}
+               'confidence': conf, 'offsets': np.clip(offsets, -0.5, 0.5), 'area': area,
+               'bearing': np.clip(bearing, -1.0, 1.0)}
+        # Truth: 'metrics' (VERA with the success rule, coverage) for reward and termination only.
         info = {'scenario': w.scenario.name, 'camera_ids': w.camera_ids, 'target_ids': w.target_ids,
                 'detections': dets_all, 'metrics': w.metrics(), 'steps': self.steps}
         return obs, info
