@@ -58,3 +58,22 @@ def test_occlusion_follows_moving_targets():
         w.advance(1.0)
         seen.append(float(w.view().occluded[0, 0]))
     assert seen[0] == 0.0 and max(seen) == 1.0 and seen[-1] == 0.0
+
+
+def test_cache_culls_exactly():
+    """OcclusionCache (static poles and occluders cached, only candidate occluders tested) gives
+    exactly the full test's fractions, also when only the moving targets are recomputed."""
+    import numpy as np
+    from ptz_sim_node.batch import BatchSim
+    from ptz_sim_node.occlusion import OcclusionCache, occluded_fraction
+    from ptz_sim_node.suites import generate
+    b = BatchSim([generate('complex', 0, i) for i in range(0, 100, 2)], seed=0)
+    cache = OcclusionCache(b.cam.position, b.occ)
+    prev = cache.fraction(b.xy, b.heading, b.tgt.size)
+    for _ in range(4):
+        b.advance(2.5)
+        full = occluded_fraction(b.cam.position, b.xy, b.heading, b.tgt.size, b.occ)
+        assert (full > 0).any()
+        np.testing.assert_array_equal(cache.fraction(b.xy, b.heading, b.tgt.size), full)
+        prev = cache.fraction(b.xy, b.heading, b.tgt.size, prev, b.speed > 0)
+        np.testing.assert_array_equal(prev, full)

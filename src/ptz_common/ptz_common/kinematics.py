@@ -289,10 +289,76 @@ def _hit_vector(p, v, acc, lo, hi):
     return best
 
 
+def _velocity_closed_form(p, v0, r, R, a, dt):
+    """Velocity-mode axes (ramp to r, cruise until the deadline R, brake) in closed form: the
+    phases of ``_axis`` without a loop. Returns (p, v, t_last) with t_last the time inside dt
+    the axis last moved (0 if it never did) and p_turn, the extreme position of a reversal."""
+    T = np.minimum(R, dt)                               # commanded speed r until T
+    dv = r - v0
+    s1 = np.sign(dv)
+    t_ramp = np.abs(dv) / a
+    t1 = np.minimum(t_ramp, T)                          # ramp
+    v1 = np.where(t1 == t_ramp, r, v0 + s1 * a * t1)
+    t2 = T - t1                                         # cruise at v1 (= r unless cut)
+    sb = np.sign(v1)
+    t_brake = np.abs(v1) / a
+    t3 = np.minimum(np.maximum(dt - T, 0.0), t_brake)   # braking after the deadline
+    v3 = np.where(t3 == t_brake, 0.0, v1 - sb * a * t3)
+    p_end = p + v0 * t1 + 0.5 * s1 * a * t1 * t1 + v1 * t2 + v1 * t3 - 0.5 * sb * a * t3 * t3
+    # A reversal (v0 against r) turns where v crosses 0 inside the ramp.
+    t_star = np.abs(v0) / a
+    turns = (v0 * dv < 0) & (v0 * r < 0) & (t_star < t1)
+    p_turn = np.where(turns, p + 0.5 * v0 * t_star, p)
+    moved = (v0 != 0) | (t1 + t2 + t3 > 0) & ((v1 != 0) | (v0 != 0))
+    t_last = np.where(moved, t1 + t2 + t3, 0.0)
+    return p_end, v3, t_last, p_turn, moved
+
+
 def _advance_accel_vector(h: HeadArrays, lo, hi, dt, accel, live, still_dt) -> None:
-    """``_axis`` over the live axes at once (same phases, as masks)."""
+    """``_axis`` over the live axes at once (same phases, as masks). Velocity moves that stay
+    inside the limits take the closed form; gotos, stalls and infinite accelerations the loop."""
     shape = h.pos.shape
+    still = np.array(np.broadcast_to(still_dt, shape), dtype=np.float64)
+    flat = lambda x: np.broadcast_to(x, shape).reshape(-1)
     idx = np.flatnonzero(live)
+    mode = h.mode.reshape(-1)[idx]
+    a_all = flat(accel)[idx].astype(np.float64)
+    vel = ((mode == AXIS_VELOCITY) | (mode == AXIS_IDLE)) & np.isfinite(a_all)
+    if np.count_nonzero(vel):
+        vi = idx[vel]
+        p0, v0 = flat(h.pos)[vi], flat(h.current)[vi]
+        idle = flat(h.mode)[vi] == AXIS_IDLE
+        r = np.where(idle, 0.0, flat(h.rate)[vi])
+        R = np.where(idle, 0.0, flat(h.remaining)[vi])
+        dtv, lo_v, hi_v = flat(dt)[vi], flat(lo)[vi], flat(hi)[vi]
+        with np.errstate(divide='ignore', invalid='ignore'):
+            p_end, v_end, t_last, p_turn, moved = _velocity_closed_form(p0, v0, r, R, a_all[vel], dtv)
+        inside = (p_end >= lo_v) & (p_end <= hi_v) & (p_turn >= lo_v) & (p_turn <= hi_v)
+        ok = vi[inside]
+        if ok.size:
+            rem = np.maximum(R - dtv, 0.0)[inside]
+            ve = v_end[inside]
+            new_mode = np.where((rem > 0) | (ve != 0), AXIS_VELOCITY, AXIS_IDLE).astype(np.int8)
+            rest = np.where(ve != 0, 0.0, np.where(moved[inside], dtv[inside] - t_last[inside],
+                                                     still.reshape(-1)[ok]))
+            for name, val in (('pos', p_end[inside]), ('current', ve), ('mode', new_mode), ('remaining', rem)):
+                out = np.array(getattr(h, name))
+                out.reshape(-1)[ok] = val
+                setattr(h, name, out)
+            still.reshape(-1)[ok] = rest
+            rest_live = live.copy()
+            rest_live.reshape(-1)[ok] = False
+            live = rest_live
+            idx = np.flatnonzero(live)
+            if idx.size == 0:
+                h.still = still
+                return
+    h.still = still
+    _advance_loop_vector(h, lo, hi, dt, accel, idx, still)
+
+
+def _advance_loop_vector(h: HeadArrays, lo, hi, dt, accel, idx, still) -> None:
+    shape = h.pos.shape
     flat = lambda x: np.broadcast_to(x, shape).reshape(-1)[idx].astype(np.float64)
     p, v, r, rem, tg = flat(h.pos), flat(h.current), flat(h.rate), flat(h.remaining), flat(h.target)
     m = h.mode.reshape(-1)[idx].astype(np.int8)
@@ -385,7 +451,6 @@ def _advance_accel_vector(h: HeadArrays, lo, hi, dt, accel, live, still_dt) -> N
     arrived = (m == AXIS_GOTO) & (np.abs(tg - p) <= _EPS_P) & (v == 0)
     p = np.where(arrived, tg, p)
     m = np.where(arrived, AXIS_IDLE, m).astype(np.int8)
-    still = np.array(np.broadcast_to(still_dt, shape), dtype=np.float64)
     rest = np.where(v != 0, 0.0, np.where(last >= 0, dtv - last, still.reshape(-1)[idx]))
     # Fresh arrays, as the infinite-acceleration path returns: callers may hold the old ones.
     for name, val in (('pos', p), ('current', v), ('mode', m), ('remaining', rem)):

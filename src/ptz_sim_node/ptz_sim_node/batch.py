@@ -24,7 +24,7 @@ from ptz_common.success import DEFAULT_RULE, SuccessRule
 
 from . import confidence as conf_model
 from .geometry import CameraArrays, TargetArrays
-from .occlusion import OccluderArrays, occluded_fraction
+from .occlusion import OccluderArrays, OcclusionCache
 from .scenario import Scenario
 from .motion import PathArrays, PathState, initial_velocity, move_paths, move_straight
 from .view import View, compute_view, pair_geometry
@@ -69,6 +69,7 @@ class BatchSim:
         self.tgt = TargetArrays(size=size, difficulty=diff, speed=speed, is_vehicle=veh)
         kmax = max(len(s.occluders) for s in scenarios)
         self.occ = OccluderArrays.stack([OccluderArrays.from_specs(s.occluders, pad_to=kmax) for s in scenarios])
+        self._occ_cache = OcclusionCache(self.cam.position, self.occ)   # poles and occluders are static
         self.bounds = np.asarray([s.bounds for s in scenarios], dtype=np.float64)
         self.paths = PathArrays.stack([PathArrays.from_specs(s.targets, pad_to=T) for s in scenarios])
         self._straight = self.paths.count == 0
@@ -92,7 +93,7 @@ class BatchSim:
         self.time = np.zeros(self.N)
         self.steps = 0
         self._geo = pair_geometry(self.cam, self.tgt, self.xy, self.heading)
-        self._occluded = occluded_fraction(self.cam.position, self.xy, self.heading, self.tgt.size, self.occ)
+        self._occluded = self._occ_cache.fraction(self.xy, self.heading, self.tgt.size)
         self._view = None
         self._noise = self.rng.standard_normal((self.N, self.C, self.T))
         self._noise_time = None          # sim time of the last observed frame (None: none yet)
@@ -145,7 +146,9 @@ class BatchSim:
             move_paths(self.xy, self.vel, self.heading, self.speed, self.paths, self._path_state,
                        dt if dt.ndim == 0 else dt[:, None])
             self._geo = pair_geometry(self.cam, self.tgt, self.xy, self.heading)
-            self._occluded = occluded_fraction(self.cam.position, self.xy, self.heading, self.tgt.size, self.occ)
+            # Only moving targets change their occlusion; the cache culls the occluders.
+            self._occluded = self._occ_cache.fraction(self.xy, self.heading, self.tgt.size,
+                                                      self._occluded, self.speed > 0)
         advance_heads(self.head, self.cam.lo, self.cam.hi, dth, self._accel)
         self.time = self.time + dt
         self.steps += 1

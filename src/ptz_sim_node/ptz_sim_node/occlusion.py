@@ -121,3 +121,89 @@ def occluded_fraction(cam_pos: np.ndarray, xy: np.ndarray, heading: np.ndarray, 
     zmin = np.minimum(az + t0 * (bz - az), az + t1 * (bz - az))
     blocked = np.any(hit & (zmin <= ex(occ.height)), axis=-1)                # (..., C, T, S)
     return blocked.mean(axis=-1)
+
+
+class OcclusionCache:
+    """Occlusion for moving targets without testing every sight line against every occluder.
+
+    What depends only on the static poles and occluders is computed once: the bearing and the
+    angular half-width of each occluder's bounding circle seen from each camera, and its nearest
+    distance. A sight line to a target can only be blocked by an occluder whose angular interval
+    overlaps the target's (its own bounding circle) and that is nearer than the target's far
+    side, so only those (camera, target) pairs, with only those occluders, go through the exact
+    test of ``occluded_fraction``. The cull is conservative: the result is exactly the full test's.
+    """
+
+    def __init__(self, cam_pos: np.ndarray, occ: OccluderArrays):
+        self.cam_pos, self.occ = cam_pos, occ
+        self.empty = occ.count == 0 or not np.any(occ.height > 0)
+        if self.empty:
+            return
+        dx = occ.center[..., None, :, 0] - cam_pos[..., :, None, 0]          # (..., C, K)
+        dy = occ.center[..., None, :, 1] - cam_pos[..., :, None, 1]
+        d = np.hypot(dx, dy)
+        rad = np.where(occ.is_box, np.hypot(occ.half[..., 0], occ.half[..., 1]), occ.radius)[..., None, :]
+        # Direction (unit vector) and angular half-width (as cos, sin) of each occluder's
+        # bounding circle from each camera; a camera inside the circle can be blocked anywhere.
+        with np.errstate(divide='ignore', invalid='ignore'):
+            self.ux, self.uy = np.where(d > 0, dx / d, 1.0), np.where(d > 0, dy / d, 0.0)
+            self.sin = np.where(d > rad, rad / d, 1.0)
+        self.cos = np.sqrt(1.0 - self.sin * self.sin)
+        self.inside = (d <= rad) & (occ.height > 0)[..., None, :]
+        self.near = np.where(occ.height[..., None, :] > 0, np.maximum(d - rad, 0.0), np.inf)
+
+    def fraction(self, xy: np.ndarray, heading: np.ndarray, size: np.ndarray,
+                 previous: np.ndarray | None = None, targets: np.ndarray | None = None) -> np.ndarray:
+        """(..., C, T) occluded fractions, equal to ``occluded_fraction``. With ``previous`` and
+        a ``targets`` mask (..., T), only those targets are recomputed (the others did not move)."""
+        cam_pos, occ = self.cam_pos, self.occ
+        lead = np.broadcast_shapes(cam_pos.shape[:-2], xy.shape[:-2])
+        C, T = cam_pos.shape[-2], xy.shape[-2]
+        out = np.zeros(lead + (C, T)) if previous is None else previous.copy()
+        if self.empty or T == 0:
+            return out
+        rx = xy[..., None, :, 0] - cam_pos[..., :, None, 0]                  # (..., C, T)
+        ry = xy[..., None, :, 1] - cam_pos[..., :, None, 1]
+        dist = np.hypot(rx, ry)
+        rad_t = 0.5 * np.hypot(size[..., 0], size[..., 1])[..., None, :]
+        with np.errstate(divide='ignore', invalid='ignore'):
+            tx, ty = np.where(dist > 0, rx / dist, 1.0), np.where(dist > 0, ry / dist, 0.0)
+            sin_t = np.where(dist > rad_t, rad_t / dist, 1.0)
+        cos_t = np.sqrt(1.0 - sin_t * sin_t)
+        # Angular overlap without angles: cos(angle between the directions) >= cos(sum of
+        # the half-widths) (both half-widths <= 90 deg), with a hair of slack for rounding.
+        e = lambda x: x[..., :, None, :]          # occluder arrays (..., C, K) -> (..., C, 1, K)
+        f = lambda x: x[..., None]                # target arrays (..., C, T) -> (..., C, T, 1)
+        dot = f(tx) * e(self.ux) + f(ty) * e(self.uy)
+        cos_sum = f(cos_t) * e(self.cos) - f(sin_t) * e(self.sin)
+        cand = ((dot >= cos_sum - 1e-9) | e(self.inside)) & (e(self.near) < f(dist + rad_t))
+        todo = cand.any(axis=-1)
+        if targets is not None:
+            todo &= targets[..., None, :]
+            out[np.broadcast_to(targets[..., None, :], out.shape) & ~todo] = 0.0
+        else:
+            out[...] = 0.0
+        if not todo.any():
+            return out
+        L = int(np.prod(lead)) if lead else 1
+        sel = np.nonzero(todo.reshape(L, C, T))
+        l, c, t = sel
+        K = occ.count
+        flat = lambda x, tail: np.broadcast_to(x, lead + tail).reshape((L,) + tail)
+        cams = flat(cam_pos, (C, 3))[l, c][:, None, :]
+        pts = flat(xy, (T, 2))[l, t][:, None, :]
+        hd = flat(heading, (T,))[l, t][:, None]
+        sz = flat(size, (T, 3))[l, t][:, None, :]
+        keep = cand.reshape(L, C, T, K)[l, c, t]                             # (P, K)
+        # Only the candidates: the first kc of each pair (kc = the most any pair has).
+        kc = int(keep.sum(axis=1).max())
+        order = np.argsort(~keep, axis=1, kind='stable')[:, :kc]
+        kept = np.take_along_axis(keep, order, 1)
+        pick = lambda x, tail: np.take_along_axis(flat(x, (K,) + tail)[l], order.reshape(order.shape + (1,) * len(tail)), 1)
+        sub = OccluderArrays(center=pick(occ.center, (2,)),
+                             height=np.where(kept, pick(occ.height, ()), -1.0),
+                             is_box=pick(occ.is_box, ()), radius=pick(occ.radius, ()),
+                             half=pick(occ.half, (2,)), yaw=pick(occ.yaw, ()))
+        res = occluded_fraction(cams, pts, hd, sz, sub)[:, 0, 0]
+        out.reshape(L, C, T)[l, c, t] = res
+        return out

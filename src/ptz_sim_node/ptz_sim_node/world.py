@@ -34,7 +34,7 @@ from ptz_common.success import DEFAULT_RULE, SuccessRule
 
 from . import confidence as conf_model
 from .geometry import CameraArrays, TargetArrays, focal_px
-from .occlusion import OccluderArrays, occluded_fraction
+from .occlusion import OccluderArrays, OcclusionCache
 from .scenario import Scenario
 from .motion import PathArrays, PathState, initial_velocity, move_paths, move_straight
 from .view import View, compute_view, pair_geometry
@@ -140,6 +140,7 @@ class World:
         self.cam = CameraArrays.from_specs(scenario.cameras)
         self.tgt = TargetArrays.from_specs(scenario.targets)
         self.occ = OccluderArrays.from_specs(scenario.occluders)
+        self._occ_cache = OcclusionCache(self.cam.position, self.occ)   # poles and occluders are static
         self.bounds = np.asarray(scenario.bounds, dtype=np.float64)
         self.image_sizes = [c.image_size for c in scenario.cameras]
         self.paths = PathArrays.from_specs(scenario.targets)
@@ -242,7 +243,7 @@ class World:
                     move_straight(self.xy, self.vel, self.heading, self.bounds, dt / n, self._straight)
             move_paths(self.xy, self.vel, self.heading, self.speed, self.paths, self._path_state, dt)
             self._geo = None
-            self._occluded = self._compute_occlusion()
+            self._occluded = self._compute_occlusion(moving_only=True)
         advance_heads(self.head, self.cam.lo, self.cam.hi, dt, self._accel)
         self.time += dt
         self.step_count += 1
@@ -270,8 +271,11 @@ class World:
         self._view = None
         self._score = None
 
-    def _compute_occlusion(self) -> np.ndarray:
-        return occluded_fraction(self.cam.position, self.xy, self.heading, self.tgt.size, self.occ)
+    def _compute_occlusion(self, moving_only: bool = False) -> np.ndarray:
+        if moving_only:     # static targets keep their occlusion: only moving ones are redone
+            return self._occ_cache.fraction(self.xy, self.heading, self.tgt.size, self._occluded,
+                                            self.speed > 0)
+        return self._occ_cache.fraction(self.xy, self.heading, self.tgt.size)
 
     def _draw_noise(self, dt: float) -> None:
         # [score, cx, cy, width, height] per pair, one block per frame, AR(1) over the frame
