@@ -77,3 +77,15 @@ def test_cache_culls_exactly():
         np.testing.assert_array_equal(cache.fraction(b.xy, b.heading, b.tgt.size), full)
         prev = cache.fraction(b.xy, b.heading, b.tgt.size, prev, b.speed > 0)
         np.testing.assert_array_equal(prev, full)
+
+
+def test_world_keeps_occlusion_exact_while_targets_move():
+    import numpy as np
+    from ptz_sim_node.occlusion import occluded_fraction
+    from ptz_sim_node.suites import generate
+    for i in range(0, 100, 11):
+        w = World(generate('complex', 0, i), seed=0)
+        for _ in range(25):
+            w.advance(0.7)
+            full = occluded_fraction(w.cam.position, w.xy, w.heading, w.tgt.size, w.occ)
+            np.testing.assert_array_equal(w.view().occluded, full)

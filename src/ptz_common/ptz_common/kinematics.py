@@ -218,7 +218,11 @@ def _axis(p, v, m, r, rem, tg, a, lo, hi, dt):
             m, v, rem = AXIS_IDLE, 0.0, 0.0
             break
         tau = min(tph, left)
-        th = _hit(p, v, acc, lo, hi)
+        # A limit can only be reached if the phase's end or its turning point lies beyond one.
+        p_end = p + v * tau + 0.5 * acc * tau * tau
+        v_tau = v + acc * tau
+        p_ext = p - 0.5 * v * v / acc if acc != 0.0 and v * v_tau < 0.0 else p_end
+        th = _hit(p, v, acc, lo, hi) if not (lo < p_end < hi and lo < p_ext < hi) else math.inf
         if th < tau:                                  # stalls at a limit
             vh = v + acc * th
             p = hi if vh > 0 else lo if vh < 0 else min(max(p, lo), hi)
@@ -229,9 +233,9 @@ def _axis(p, v, m, r, rem, tg, a, lo, hi, dt):
                 m, rem = AXIS_IDLE, 0.0
                 break
             continue
-        p = p + v * tau + 0.5 * acc * tau * tau
+        p = p_end
         moving = v != 0.0 or acc != 0.0
-        v = v_end if tau == tph else v + acc * tau
+        v = v_end if tau == tph else v_tau
         if m == AXIS_VELOCITY:
             rem = max(rem - tau, 0.0)
         t += tau
@@ -256,19 +260,22 @@ def _advance_accel(h: HeadArrays, lo, hi, dt, accel) -> None:
     if n > _SCALAR_AXES:
         _advance_accel_vector(h, lo, hi, dt, accel, live, still_dt)
         return
-    lo_b, hi_b = np.broadcast_to(lo, shape), np.broadcast_to(hi, shape)
-    a_b, dt_b = np.broadcast_to(accel, shape), np.broadcast_to(dt, shape)
-    still = np.array(still_dt, dtype=np.float64)
-    h.pos, h.current, h.mode, h.remaining = (h.pos.copy(), h.current.copy(), h.mode.copy(),
-                                             h.remaining.copy())
-    for i in zip(*np.nonzero(live)):
-        p, v, m, rem, rest = _axis(float(h.pos[i]), float(h.current[i]), int(h.mode[i]),
-                                   float(h.rate[i]), float(h.remaining[i]), float(h.target[i]),
-                                   float(a_b[i]), float(lo_b[i]), float(hi_b[i]), float(dt_b[i]))
-        h.pos[i], h.current[i], h.mode[i], h.remaining[i] = p, v, m, rem
+    # Plain Python floats: on a few axes the per-call cost of numpy scalars dominates.
+    fl = lambda x: (x if np.shape(x) == shape else np.broadcast_to(x, shape)).reshape(-1).tolist()
+    P, V, M, R = fl(h.pos), fl(h.current), fl(h.mode), fl(h.remaining)
+    rate, tgt, acc, lo_l, hi_l = fl(h.rate), fl(h.target), fl(accel), fl(lo), fl(hi)
+    dts = [float(dt)] * len(P) if np.ndim(dt) == 0 else fl(dt)
+    S = np.asarray(still_dt, dtype=np.float64).reshape(-1).tolist() if np.ndim(still_dt) else [float(still_dt)] * len(P)
+    for i in np.flatnonzero(live).tolist():
+        p, v, m, rem, rest = _axis(P[i], V[i], M[i], rate[i], R[i], tgt[i], acc[i], lo_l[i], hi_l[i], dts[i])
+        P[i], V[i], M[i], R[i] = p, v, m, rem
         if rest is not None:
-            still[i] = rest
-    h.still = still
+            S[i] = rest
+    h.pos = np.array(P).reshape(shape)
+    h.current = np.array(V).reshape(shape)
+    h.mode = np.array(M, dtype=np.int8).reshape(shape)
+    h.remaining = np.array(R).reshape(shape)
+    h.still = np.array(S).reshape(shape)
 
 
 def _hit_vector(p, v, acc, lo, hi):

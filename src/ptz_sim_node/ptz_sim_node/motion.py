@@ -9,6 +9,7 @@ BatchSim share this code as they share the view.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -17,6 +18,7 @@ import numpy as np
 from .scenario import TargetSpec
 
 _MAX_EVENTS = 64    # arrivals and pause ends resolved inside one advance
+_SCALAR_TARGETS = 16   # up to this many path targets (one World), a Python loop beats numpy
 
 
 @dataclass
@@ -83,6 +85,10 @@ def move_paths(xy, vel, heading, speed, paths: PathArrays, state: PathState, dt)
     on = (paths.count > 0) & (speed > 0)
     if not np.any(on):
         return
+    if on.ndim == 1 and np.ndim(dt) == 0 and np.count_nonzero(on) <= _SCALAR_TARGETS:
+        for i in np.flatnonzero(on).tolist():
+            _move_one(xy, vel, heading, float(speed[i]), paths, state, i, float(dt))
+        return
     left = np.where(on, np.broadcast_to(np.asarray(dt, dtype=np.float64), on.shape), 0.0)
     sp = np.where(on, speed, 1.0)
     count = np.maximum(paths.count, 1)
@@ -116,6 +122,41 @@ def move_paths(xy, vel, heading, speed, paths: PathArrays, state: PathState, dt)
     going = on & (state.wait <= 0)
     v = speed[..., None] * np.stack([np.cos(heading), np.sin(heading)], -1)
     vel[...] = np.where(on[..., None], np.where(going[..., None], v, 0.0), vel)
+
+
+def _move_one(xy, vel, heading, sp, paths: PathArrays, state: PathState, i: int, dt: float) -> None:
+    """``move_paths`` for one target of a single world, as scalars (the same events in order)."""
+    x, y = float(xy[i, 0]), float(xy[i, 1])
+    leg, wait, n = int(state.leg[i]), float(state.wait[i]), int(paths.count[i])
+    pts, pause = paths.points[i].tolist(), paths.pause[i].tolist()
+    left = dt
+    for _ in range(_MAX_EVENTS):
+        if left <= 0:
+            break
+        if wait > 0:
+            tw = min(wait, left)
+            wait -= tw
+            left -= tw
+            continue
+        gx, gy = pts[leg]
+        dx, dy = gx - x, gy - y
+        dist = math.hypot(dx, dy)
+        t_arrive = dist / sp
+        if t_arrive <= left:
+            x, y = gx, gy
+            left -= t_arrive
+            wait = pause[leg]
+            leg = (leg + 1) % n
+        else:
+            x, y = x + dx / dist * sp * left, y + dy / dist * sp * left
+            left = 0.0
+    gx, gy = pts[leg]
+    if gx != x or gy != y:
+        heading[i] = math.atan2(gy - y, gx - x)
+    xy[i, 0], xy[i, 1] = x, y
+    state.leg[i], state.wait[i] = leg, wait
+    v = sp if wait <= 0 else 0.0
+    vel[i, 0], vel[i, 1] = v * math.cos(heading[i]), v * math.sin(heading[i])
 
 
 def move_straight(xy: np.ndarray, vel: np.ndarray, heading: np.ndarray, bounds: np.ndarray, dt,

@@ -88,35 +88,47 @@ def occluded_fraction(cam_pos: np.ndarray, xy: np.ndarray, heading: np.ndarray, 
     axr, ayr = ax * cy + ay * sy, -ax * sy + ay * cy
     bxr, byr = bx * cy + by * sy, -bx * sy + by * cy
     dx, dy = bxr - axr, byr - ayr
-    # Cylinder: solve |a + t d| = r.
-    r = ex(occ.radius)
-    qa = dx * dx + dy * dy
-    qb = 2 * (axr * dx + ayr * dy)
-    qc = axr * axr + ayr * ayr - r * r
-    disc = qb * qb - 4 * qa * qc
-    sq = np.sqrt(np.maximum(disc, 0.0))
-    qa_s = np.maximum(qa, 1e-12)
-    c0, c1 = (-qb - sq) / (2 * qa_s), (-qb + sq) / (2 * qa_s)
-    c_hit = disc > 0
-    # Box: slab test on both axes.
-    hx, hy = ex(occ.half[..., 0]), ex(occ.half[..., 1])
-    with np.errstate(divide='ignore', invalid='ignore'):
-        tx0, tx1 = (-hx - axr) / dx, (hx - axr) / dx
-        ty0, ty1 = (-hy - ayr) / dy, (hy - ayr) / dy
-    big = 1e18
-    par_x = np.abs(dx) < 1e-12
-    par_y = np.abs(dy) < 1e-12
-    inx = np.abs(axr) <= hx
-    iny = np.abs(ayr) <= hy
-    lx = np.where(par_x, np.where(inx, -big, big), np.minimum(tx0, tx1))
-    ux = np.where(par_x, np.where(inx, big, -big), np.maximum(tx0, tx1))
-    ly = np.where(par_y, np.where(iny, -big, big), np.minimum(ty0, ty1))
-    uy = np.where(par_y, np.where(iny, big, -big), np.maximum(ty0, ty1))
-    b0, b1 = np.maximum(lx, ly), np.minimum(ux, uy)
-    is_box = ex(occ.is_box)
-    t0 = np.clip(np.where(is_box, b0, c0), 0.0, 1.0)
-    t1 = np.clip(np.where(is_box, b1, c1), 0.0, 1.0)
-    hit = np.where(is_box, True, c_hit) & (t1 > t0)
+    # Only the kinds present are tested (a world of trees alone skips the slab test).
+    any_box = bool(np.any(occ.is_box & (occ.height > 0)))
+    any_cyl = bool(np.any(~occ.is_box & (occ.height > 0)))
+    if any_cyl:
+        # Cylinder: solve |a + t d| = r.
+        r = ex(occ.radius)
+        qa = dx * dx + dy * dy
+        qb = 2 * (axr * dx + ayr * dy)
+        qc = axr * axr + ayr * ayr - r * r
+        disc = qb * qb - 4 * qa * qc
+        sq = np.sqrt(np.maximum(disc, 0.0))
+        qa_s = np.maximum(qa, 1e-12)
+        c0, c1 = (-qb - sq) / (2 * qa_s), (-qb + sq) / (2 * qa_s)
+        c_hit = disc > 0
+    if any_box:
+        # Box: slab test on both axes.
+        hx, hy = ex(occ.half[..., 0]), ex(occ.half[..., 1])
+        with np.errstate(divide='ignore', invalid='ignore'):
+            tx0, tx1 = (-hx - axr) / dx, (hx - axr) / dx
+            ty0, ty1 = (-hy - ayr) / dy, (hy - ayr) / dy
+        big = 1e18
+        par_x = np.abs(dx) < 1e-12
+        par_y = np.abs(dy) < 1e-12
+        inx = np.abs(axr) <= hx
+        iny = np.abs(ayr) <= hy
+        lx = np.where(par_x, np.where(inx, -big, big), np.minimum(tx0, tx1))
+        ux = np.where(par_x, np.where(inx, big, -big), np.maximum(tx0, tx1))
+        ly = np.where(par_y, np.where(iny, -big, big), np.minimum(ty0, ty1))
+        uy = np.where(par_y, np.where(iny, big, -big), np.maximum(ty0, ty1))
+        b0, b1 = np.maximum(lx, ly), np.minimum(ux, uy)
+    if any_box and any_cyl:
+        is_box = ex(occ.is_box)
+        t0 = np.clip(np.where(is_box, b0, c0), 0.0, 1.0)
+        t1 = np.clip(np.where(is_box, b1, c1), 0.0, 1.0)
+        hit = np.where(is_box, True, c_hit) & (t1 > t0)
+    elif any_box:
+        t0, t1 = np.clip(b0, 0.0, 1.0), np.clip(b1, 0.0, 1.0)
+        hit = t1 > t0
+    else:
+        t0, t1 = np.clip(c0, 0.0, 1.0), np.clip(c1, 0.0, 1.0)
+        hit = c_hit & (t1 > t0)
     az, bz = a[..., 2], b[..., 2]
     zmin = np.minimum(az + t0 * (bz - az), az + t1 * (bz - az))
     blocked = np.any(hit & (zmin <= ex(occ.height)), axis=-1)                # (..., C, T, S)
@@ -184,6 +196,18 @@ class OcclusionCache:
         else:
             out[...] = 0.0
         if not todo.any():
+            return out
+        if not lead:
+            # One world: the exact test on the targets and occluders concerned, without the
+            # per-pair gathering that only pays off over many worlds.
+            ts = np.flatnonzero(todo.any(axis=0))
+            ks = np.flatnonzero(cand[:, ts].any(axis=(0, 1)))
+            sub = OccluderArrays(center=occ.center[ks], height=occ.height[ks], is_box=occ.is_box[ks],
+                                 radius=occ.radius[ks], half=occ.half[ks], yaw=occ.yaw[ks])
+            res = occluded_fraction(cam_pos, xy[ts], heading[ts], size[ts], sub)
+            block = out[:, ts]
+            block[todo[:, ts]] = res[todo[:, ts]]
+            out[:, ts] = block
             return out
         L = int(np.prod(lead)) if lead else 1
         sel = np.nonzero(todo.reshape(L, C, T))
