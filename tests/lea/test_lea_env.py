@@ -30,10 +30,9 @@ def test_check_env_and_seeding():
     assert env.observation_space.contains(a)
 
 
-def test_zooming_in_centred_target_finishes_and_panning_away_loses_it():
+def test_the_rule_controller_finishes_and_panning_away_loses_it():
     env = LeaEnv(SCENARIOS, LeaEnvConfig(random_start_probability=0.0))
     env.reset(seed=1)
-    zoom = env.space.index(LeaAction(ActionType.ZOOM_IN, 0.5))
     away = env.space.index(LeaAction(ActionType.LEFT, 2.0))
     outcomes = set()
     for seed in range(12):
@@ -45,25 +44,30 @@ def test_zooming_in_centred_target_finishes_and_panning_away_loses_it():
                 outcomes.add(('away', term, info['success'], r < 0))
                 break
     assert ('away', True, False, True) in outcomes
-    hold = env.space.index(LeaAction(ActionType.STAY, 0.2))
+    # The rule controller, fed the env's own state, enhances some targets: the success rule
+    # (confirm_frames consecutive frames at >= 0.9) is reachable through this env.
+    from ptz_lea_node.policy import RulePolicy
+    rule = RulePolicy(env.space)
     successes = 0
-    for seed in range(6):
+    for seed in range(8):
         _, info = env.reset(seed=seed)
         rewards = []
         for _ in range(env.cfg.max_steps):
-            # Zoom in until the detector is sure, then hold the view: the success rule wants
-            # confirm_frames consecutive frames at >= 0.9, which a zoom that goes on would lose.
-            obs, r, term, trunc, info = env.step(zoom if info['confidence'] < 0.9 else hold)
+            a = rule.act(env.state, env.sim.world.head_state(env.sim.cam))
+            obs, r, term, trunc, info = env.step(env.space.index(a))
             rewards.append(r)
             if term or trunc:
                 break
         assert term or trunc
         if info['success']:
             successes += 1
-            # The done bonus (2, less the potential given up) dwarfs every shaping reward.
-            assert rewards[-1] > 0.5 and rewards[-1] == max(rewards)
-    assert successes >= 1   # zooming in alone enhances some centred-enough targets
-    assert info['streak'] >= 0
+            assert info['streak'] >= env.cfg.confirm_frames
+            # The done bonus (2, less the potential a terminal state gives up: at most
+            # 1 + 0.3 + 0.3, and the step's costs) is the episode's largest reward.
+            c = env.cfg.reward
+            floor = c.done_bonus - (c.w_confidence + c.w_center + c.w_size) - 0.1
+            assert rewards[-1] > floor and rewards[-1] == max(rewards)
+    assert successes >= 2
 
 
 def _rollout(env, seed, actions):

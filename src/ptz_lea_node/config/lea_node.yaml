@@ -19,7 +19,7 @@
     # --- policy and task ----------------------------------------------------------------
     policy: trained            # trained (the shipped weights) | rule (centre, then zoom)
                                # | zoom_only (zoom in/out, never pan or tilt: a baseline) | noop
-    policy_weights: ''         # '' = ptz_lea_node/weights/lea_dqn.pt inside the package; a dqn
+    policy_weights: ''         # '' = ptz_lea_node/weights/lea.pt inside the package; a dqn
                                # (duration grid) or pdqn (continuous duration) file, told by its kind
     durations: [0.2, 0.5, 1.0, 2.0]  # s, the action-duration grid of dqn weights (must match
                                # them); pdqn weights need its first and last value as their range

@@ -115,7 +115,8 @@ class LeaEnv(gym.Env):
         return Observation.from_detection(det, zoom_fraction(head.zoom, head.zoom_limits)), det
 
     def _vector(self, o: Observation) -> np.ndarray:
-        return self.builder.build(o).network_input(self.d_max)
+        self.state = self.builder.build(o)     # the LeaState behind the observation (tests, tools)
+        return self.state.network_input(self.d_max)
 
     def _assignment(self, rng: np.random.Generator) -> TaskSpec:
         """The planner's assignment for the drawn focus target. Simulator truth builds it, as
