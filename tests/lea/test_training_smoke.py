@@ -72,7 +72,7 @@ def test_train_lea_rejects_bad_arguments():
                              timeout=60)
         assert res.returncode == 2 and 'suites' in res.stderr
         res = subprocess.run([exe, '--help'], capture_output=True, text=True, timeout=60)
-        assert res.returncode == 0 and 'decision budget' in res.stdout   # field docstrings
+        assert res.returncode == 0 and 'decision budget' in ' '.join(res.stdout.split())   # field docs
 
 
 def test_weights_errors(tmp_path):
