@@ -5,8 +5,11 @@
 
 (a) confidence vs box height in sensor pixels, per target difficulty, with the frame-noise band;
 (b) confidence vs head angular speed (pan) for a person 100 m away at several zooms;
-(c) confidence vs zoom for a centred person at several distances (what enhancement buys).
-Panels (b) and (c) run the World itself (projection, blur, framing), not just the formula."""
+(c) confidence vs zoom for a centred person at several distances (what enhancement buys);
+(d) confidence vs zoom for a centred person at 200 m in haze (meteorological visibility): haze
+raises the pixels needed, and zooming in wins the score back.
+Panels (b)-(d) run the World itself (projection, blur, framing, haze), not just the formula;
+(b) on an ideal head (instant speed changes) so the speed on the axis is the one plotted."""
 from __future__ import annotations
 
 import argparse
@@ -28,8 +31,10 @@ ROOT = Path(__file__).resolve().parents[1]
 P = cm.DEFAULT_PARAMS
 
 
-def world(distance, difficulty=0.3):
-    s = Scenario(name='plot', cameras=(CameraSpec(id='cam0'),),
+def world(distance, difficulty=0.3, ideal=False, visibility_km=math.inf):
+    cam = CameraSpec(id='cam0', **(dict(max_pan_accel=math.inf, max_tilt_accel=math.inf,
+                                         max_zoom_accel=math.inf, focus_time=0.0) if ideal else {}))
+    s = Scenario(name='plot', cameras=(cam,), visibility_km=visibility_km,
                  targets=(TargetSpec(id=0, class_name='person', position=(distance, 0.0), difficulty=difficulty),))
     w = World(s, seed=0)
     pan, tilt = w.pan_tilt_towards(0, w.target_center(0))
@@ -47,7 +52,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('--out', default=str(ROOT / 'src' / 'ptz_sim_node' / 'doc' / 'confidence.png'))
     args = ap.parse_args()
-    fig, ax = plt.subplots(1, 3, figsize=(16, 4.6))
+    fig, ax = plt.subplots(1, 4, figsize=(21, 4.6))
 
     sensor_h = D.SENSOR_SIZE[1]
     h = np.geomspace(3, sensor_h, 300)
@@ -69,7 +74,7 @@ def main() -> None:
 
     speeds = np.linspace(0, 10, 41)
     for zoom, colour in ((1, 'tab:green'), (5, 'tab:blue'), (15, 'tab:red')):
-        w = world(100.0)
+        w = world(100.0, ideal=True)
         at_zoom(w, zoom)
         out = []
         for sp in speeds:
@@ -96,6 +101,18 @@ def main() -> None:
     ax[2].set(xscale='log', xlabel='zoom (magnification)', ylabel='expected confidence', ylim=(0, 1),
               title='(c) zooming on a centred person, difficulty 0.5')
     ax[2].legend(fontsize=8)
+
+    for vis, colour in ((1.5, 'tab:red'), (3.0, 'tab:orange'), (8.0, 'tab:blue'), (math.inf, 'tab:green')):
+        w = world(200.0, difficulty=0.5, visibility_km=vis)
+        out = []
+        for z in zooms:
+            at_zoom(w, float(z))
+            out.append(float(w.expected_confidence(0)[0]))
+        ax[3].plot(zooms, out, color=colour, label='clear' if math.isinf(vis) else f'visibility {vis:g} km')
+    ax[3].axhline(0.9, color='k', ls='--', lw=0.8)
+    ax[3].set(xscale='log', xlabel='zoom (magnification)', ylabel='expected confidence', ylim=(0, 1),
+              title='(d) haze: person at 200 m, difficulty 0.5')
+    ax[3].legend(fontsize=8)
     fig.tight_layout()
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(args.out, dpi=110)

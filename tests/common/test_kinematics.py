@@ -216,3 +216,29 @@ def test_stop_brakes_with_finite_acceleration_and_axis_accel():
     assert not ax.moving and ax.position == pytest.approx(1.0 + 2.0 ** 2 / (2 * 2.0))   # brakes from 2/s
     with pytest.raises(ValueError, match='accel'):
         Axis(0.0, 1.0, accel=0.0)
+
+
+def test_vector_and_scalar_agree_on_stalls_and_reversals_near_the_limits():
+    rng = np.random.default_rng(7)
+    n = 60
+    h = HeadArrays.at(np.zeros((n, 3)))
+    lo, hi, mx, acc = np.repeat(LO, n, 0), np.repeat(HI, n, 0), np.repeat(MX, n, 0), np.repeat(ACC, n, 0)
+    near_hi = rng.random((n, 3)) < 0.5
+    h.pos = np.where(near_hi, hi - rng.uniform(0, 0.05, (n, 3)), lo + rng.uniform(0, 0.05, (n, 3)))
+    h.pos[:5] = np.where(near_hi[:5], hi[:5], lo[:5])                  # some exactly at a stop
+    h.current = rng.uniform(-0.3, 0.3, (n, 3))                          # reversals and overshoots
+    for c in range(n):
+        apply_command(h, c, HeadCommand.velocity(*rng.uniform(-0.3, 0.3, 2), rng.uniform(-1, 1),
+                                                 duration=rng.uniform(0.05, 2)), lo, hi, mx, {}, acc)
+    for dt in (0.05, 0.4, 3.0):
+        vec = h.copy()
+        advance(vec, lo, hi, dt, acc)
+        assert np.all(vec.pos >= lo) and np.all(vec.pos <= hi)
+        for c in range(n):
+            one = HeadArrays(**{f: getattr(h, f)[c:c + 1].copy() for f in
+                                ('pos', 'mode', 'rate', 'remaining', 'target', 'current', 'still')})
+            advance(one, lo[c:c + 1], hi[c:c + 1], dt, acc[c:c + 1])
+            np.testing.assert_allclose(one.pos[0], vec.pos[c], atol=1e-9)
+            np.testing.assert_allclose(one.current[0], vec.current[c], atol=1e-9)
+            assert np.array_equal(one.mode[0], vec.mode[c])
+            np.testing.assert_allclose(one.still[0], vec.still[c], atol=1e-9)

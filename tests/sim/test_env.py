@@ -129,8 +129,9 @@ def test_single_env_observation_uses_no_truth(monkeypatch):
         return out, info
     plain, info = trace()
     assert all(d.has_ray for d in info['detections'])
-    strip = env_mod.annotate_rays
-    monkeypatch.setattr(env_mod, 'annotate_rays', lambda head, dets: [d.with_(truth_id=-1) for d in strip(head, dets)])
+    strip = env_mod.World.detections_with_rays
+    monkeypatch.setattr(env_mod.World, 'detections_with_rays',
+                        lambda self, c, size=None: [d.with_(truth_id=-1) for d in strip(self, c, size)])
     assert trace()[0] == plain
 
 
@@ -140,3 +141,21 @@ def test_single_env_follows_its_target_by_bearing():
     assert info['focus_detection'] is not None and info['focus_detection'].truth_id == 0
     assert info['estimated_bearing'] == pytest.approx(info['focus_detection'].bearing)
     assert info['truth_focus_detection'].truth_id == 0
+
+
+def test_detections_with_rays_are_what_sim_node_publishes():
+    from ptz_common.detection import annotate_rays
+    from ptz_sim_node.world import World
+    w = World(generate('complex', 0, 80), seed=0)
+    w.advance(1.0)
+    for c in range(3):
+        for size in (None, (1920, 1080)):
+            ref = annotate_rays(w.head_state(c), [d.to_detection(size) for d in w.detections(c)])
+            got = w.detections_with_rays(c, size)
+            assert len(got) == len(ref)
+            for a, b in zip(got, ref):
+                assert (a.bearing, a.elevation) == pytest.approx((b.bearing, b.elevation), abs=1e-9)
+                assert (a.ground is None) == (b.ground is None)
+                if a.ground is not None:
+                    assert a.ground == pytest.approx(b.ground, abs=1e-6)
+                assert (a.cx, a.confidence, a.truth_id) == (b.cx, b.confidence, b.truth_id)

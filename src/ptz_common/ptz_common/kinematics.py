@@ -206,6 +206,28 @@ def _axis(p, v, m, r, rem, tg, a, lo, hi, dt):
         if v == 0.0:
             return p, 0.0, m, 0.0, None
         m, r, rem = AXIS_VELOCITY, 0.0, 0.0            # still moving: brake to rest
+    if m == AXIS_VELOCITY and a != math.inf:
+        # The closed form of ramp, cruise and braking (as _velocity_closed_form), when the
+        # move stays inside the limits; otherwise the phase loop below finds the stall.
+        T = min(rem, dt)
+        dv = r - v
+        s1 = 1.0 if dv > 0 else -1.0 if dv < 0 else 0.0
+        t_ramp = abs(dv) / a
+        t1 = min(t_ramp, T)
+        v1 = r if t1 == t_ramp else v + s1 * a * t1
+        t2 = T - t1
+        sb = 1.0 if v1 > 0 else -1.0 if v1 < 0 else 0.0
+        t_brake = abs(v1) / a
+        t3 = min(max(dt - T, 0.0), t_brake)
+        v3 = 0.0 if t3 == t_brake else v1 - sb * a * t3
+        p_end = p + v * t1 + 0.5 * s1 * a * t1 * t1 + v1 * t2 + v1 * t3 - 0.5 * sb * a * t3 * t3
+        t_star = abs(v) / a
+        p_turn = p + 0.5 * v * t_star if (v * dv < 0 and v * r < 0 and t_star < t1) else p
+        if lo <= p_end <= hi and lo <= p_turn <= hi:
+            rem_end = max(rem - dt, 0.0)
+            moved = v != 0 or (t1 + t2 + t3 > 0 and (v1 != 0 or v != 0))
+            rest = 0.0 if v3 != 0.0 else (dt - (t1 + t2 + t3) if moved else None)
+            return p_end, v3, (AXIS_VELOCITY if rem_end > 0 or v3 != 0 else AXIS_IDLE), rem_end, rest
     t, last = 0.0, 0.0 if v != 0.0 else None
     for _ in range(_MAX_PHASES):
         left = dt - t
@@ -318,12 +340,40 @@ def _velocity_closed_form(p, v0, r, R, a, dt):
     p_turn = np.where(turns, p + 0.5 * v0 * t_star, p)
     moved = (v0 != 0) | (t1 + t2 + t3 > 0) & ((v1 != 0) | (v0 != 0))
     t_last = np.where(moved, t1 + t2 + t3, 0.0)
-    return p_end, v3, t_last, p_turn, moved
+    phases = (s1, t1, v1, t2, sb, T, turns)
+    return p_end, v3, t_last, p_turn, moved, phases
+
+
+def _reach(P, V, A, L, s):
+    """First time >= 0 at which P + V t + A t^2 / 2 reaches L, moving towards it (s = +1 for an
+    upper bound, -1 for a lower one); the stable root, exact to rounding like ``_hit``."""
+    D, Vs, As = s * (L - P), s * V, s * A
+    den = Vs + np.sqrt(np.maximum(Vs * Vs + 2.0 * As * D, 0.0))
+    return np.where(D <= 0, 0.0, 2.0 * D / den)
+
+
+def _velocity_stall(p, v0, a, lo, hi, p_end, p_turn, phases):
+    """Where and when a closed-form velocity move that leaves [lo, hi] stalls: (limit, t_hit).
+    A reversal whose turning point lies beyond the limit behind it stalls there, during the
+    ramp; otherwise the move crosses the limit on its final side once, in the ramp, the cruise
+    or the braking."""
+    s1, t1, v1, t2, sb, T, turns = phases
+    back = turns & (((v0 > 0) & (p_turn > hi)) | ((v0 < 0) & (p_turn < lo)))
+    side = np.where(back, np.sign(v0), np.where(p_end > hi, 1.0, -1.0))
+    L = np.where(side > 0, hi, lo)
+    e1 = p + v0 * t1 + 0.5 * s1 * a * t1 * t1
+    e2 = e1 + v1 * t2
+    in1 = back | (side * e1 > side * L)
+    in2 = ~in1 & (side * e2 > side * L)
+    t_ramp = _reach(p, v0, s1 * a, L, side)
+    t_cruise = t1 + _reach(e1, v1, 0.0, L, side)
+    t_brake = T + _reach(e2, v1, -sb * a, L, side)
+    return L, np.where(in1, t_ramp, np.where(in2, t_cruise, t_brake))
 
 
 def _advance_accel_vector(h: HeadArrays, lo, hi, dt, accel, live, still_dt) -> None:
-    """``_axis`` over the live axes at once (same phases, as masks). Velocity moves that stay
-    inside the limits take the closed form; gotos, stalls and infinite accelerations the loop."""
+    """``_axis`` over the live axes at once. Velocity moves (and idle axes braking) take the
+    closed form, stalls at a limit included; gotos and infinite accelerations the phase loop."""
     shape = h.pos.shape
     still = np.array(np.broadcast_to(still_dt, shape), dtype=np.float64)
     flat = lambda x: np.broadcast_to(x, shape).reshape(-1)
@@ -339,16 +389,23 @@ def _advance_accel_vector(h: HeadArrays, lo, hi, dt, accel, live, still_dt) -> N
         R = np.where(idle, 0.0, flat(h.remaining)[vi])
         dtv, lo_v, hi_v = flat(dt)[vi], flat(lo)[vi], flat(hi)[vi]
         with np.errstate(divide='ignore', invalid='ignore'):
-            p_end, v_end, t_last, p_turn, moved = _velocity_closed_form(p0, v0, r, R, a_all[vel], dtv)
-        inside = (p_end >= lo_v) & (p_end <= hi_v) & (p_turn >= lo_v) & (p_turn <= hi_v)
-        ok = vi[inside]
+            p_end, v_end, t_last, p_turn, moved, phases = _velocity_closed_form(p0, v0, r, R, a_all[vel], dtv)
+            inside = (p_end >= lo_v) & (p_end <= hi_v) & (p_turn >= lo_v) & (p_turn <= hi_v)
+            rem = np.maximum(R - dtv, 0.0)
+            ve = v_end
+            rest = np.where(ve != 0, 0.0, np.where(moved, dtv - t_last, still.reshape(-1)[vi]))
+            if not inside.all():
+                # Stalls at a limit: the axis stops there and its move is over.
+                L, t_hit = _velocity_stall(p0, v0, a_all[vel], lo_v, hi_v, p_end, p_turn, phases)
+                out = ~inside
+                p_end = np.where(out, L, p_end)
+                ve = np.where(out, 0.0, ve)
+                rem = np.where(out, 0.0, rem)
+                rest = np.where(out, dtv - t_hit, rest)
+        ok = vi
         if ok.size:
-            rem = np.maximum(R - dtv, 0.0)[inside]
-            ve = v_end[inside]
             new_mode = np.where((rem > 0) | (ve != 0), AXIS_VELOCITY, AXIS_IDLE).astype(np.int8)
-            rest = np.where(ve != 0, 0.0, np.where(moved[inside], dtv[inside] - t_last[inside],
-                                                     still.reshape(-1)[ok]))
-            for name, val in (('pos', p_end[inside]), ('current', ve), ('mode', new_mode), ('remaining', rem)):
+            for name, val in (('pos', p_end), ('current', ve), ('mode', new_mode), ('remaining', rem)):
                 out = np.array(getattr(h, name))
                 out.reshape(-1)[ok] = val
                 setattr(h, name, out)

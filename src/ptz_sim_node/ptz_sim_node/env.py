@@ -46,7 +46,7 @@ from gymnasium import spaces
 from ptz_common import defaults as D
 from ptz_common.angles import wrap
 from ptz_common.command import HeadCommand
-from ptz_common.detection import Detection, annotate_rays
+from ptz_common.detection import Detection
 from ptz_common.success import SuccessRule
 
 from . import confidence as conf_model
@@ -262,7 +262,7 @@ class SingleCameraEnv(gym.Env):
         sim_dets = w.detections(c)
         # What the executor gets: the frame's detections with their rays (as sim_node publishes
         # them); truth_id is carried for metrics only and never read below.
-        dets = annotate_rays(w.head_state(c), [d.to_detection() for d in sim_dets]) if sim_dets else []
+        dets = w.detections_with_rays(c)
         det = self._associate(dets)
         # The pose straight from the head arrays: this runs every step, and a full HeadState
         # (world.head_state) costs as much as the rest of the observation's bookkeeping.
@@ -326,7 +326,7 @@ class SingleCameraEnv(gym.Env):
             self._est_bearing, self._est_elevation = best.bearing, best.elevation
             self._est_time = self.world.time
             # Angular size of the box: a far, small target is gated tighter than a near one.
-            axes, fx, fy, iw, ih = self.world.optics(self.cam)
+            fx, fy = self.world.focal_lengths(self.cam)
             self._gate_size = 2.0 * math.atan(0.5 * math.hypot(best.width / fx, best.height / fy))
         return best
 
@@ -458,8 +458,7 @@ class MultiCameraEnv(gym.Env):
         heads[:, 1] = pos[:, 1] / (math.pi / 2)
         heads[:, 2] = (pos[:, 2] - lo[:, 2]) / np.maximum(hi[:, 2] - lo[:, 2], 1e-9)
         for c in range(C):
-            sim = w.detections(c)
-            dets = annotate_rays(w.head_state(c), [d.to_detection() for d in sim]) if sim else []
+            dets = w.detections_with_rays(c)
             # Slots in image order (left to right): the camera's own ordering, not truth's.
             dets.sort(key=lambda d: (d.cx, d.cy))
             dets_all.append(dets)

@@ -104,9 +104,11 @@ def compute_view(cam: CameraArrays, head: HeadArrays, tgt: TargetArrays, geo: Pa
     rates = head.current
     # Defocus: the lens hunts for focus for focus_time after the zoom stops, blurring the image
     # by defocus_blur x the box height at first, fading linearly (exact 0 once focused).
-    with np.errstate(divide='ignore', invalid='ignore'):
-        defocus = _clip(1.0 - head.still[..., 2] / cam.focus_time, 0.0, 1.0)
-    defocus = np.where(cam.focus_time > 0, defocus, 0.0)
+    still_z = head.still[..., 2]
+    defocus = None
+    if np.count_nonzero(still_z < cam.focus_time):       # some lens is still refocusing
+        with np.errstate(divide='ignore', invalid='ignore'):
+            defocus = np.where(cam.focus_time > 0, _clip(1.0 - still_z / cam.focus_time, 0.0, 1.0), 0.0)
     if np.count_nonzero(rates) or np.count_nonzero(vel):
         # Image speed of the target: the head's rotation against the target's own bearing rate,
         # plus the radial smear of a zoom change.
@@ -118,7 +120,7 @@ def compute_view(cam: CameraArrays, head: HeadArrays, tgt: TargetArrays, geo: Pa
         blur_px = params.exposure * (np.hypot(ux, uy) + radial)
     else:
         blur_px = np.zeros_like(distance)
-    if np.count_nonzero(defocus):
+    if defocus is not None:
         blur_px = blur_px + (params.defocus_blur * defocus)[..., :, None] * full_h
 
     expected = conf_model.expected_confidence(

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ptz_common.angles import bearing_to_point, wrap
-from ptz_common.camera_model import basis, pixel_rays, project_points
+from ptz_common.camera_model import pixel_rays, project_points
 from ptz_common.command import MODE_STOP, CommandError, HeadCommand
 from ptz_common.detection import Detection
 from ptz_common.head import STATUS_OK, HeadState
@@ -33,7 +33,7 @@ from ptz_common.optics import tan_half_hfov_loglinear
 from ptz_common.success import DEFAULT_RULE, SuccessRule
 
 from . import confidence as conf_model
-from .geometry import CameraArrays, TargetArrays, focal_px
+from .geometry import CameraArrays, TargetArrays
 from .occlusion import OccluderArrays, OcclusionCache
 from .scenario import Scenario
 from .motion import PathArrays, PathState, initial_velocity, move_paths, move_straight
@@ -193,6 +193,7 @@ class World:
         self._enhanced_nf = np.zeros(T, dtype=bool)
         # Stationary start: the first frame's noise is a plain standard-normal draw.
         self._noise = self.rng.standard_normal((C, T, 5))
+        self._det_cache: dict = {}      # camera -> (view, detections) of the current frame
         self._view = None
         self._account()
 
@@ -366,10 +367,14 @@ class World:
         """This frame's modelled detections: noisy scores and boxes, misses below the threshold."""
         c = self.camera_index(cam_index)
         v, p = self.view(), self.params
+        cached = self._det_cache.get(c)
+        if cached is not None and cached[0] is v:       # same frame, same view: same boxes
+            return list(cached[1])
         n = self._noise[c]
         score = self._frame_scores()[c]
         hit = np.flatnonzero(v.in_view[c] & (score >= p.detect_threshold))
         if hit.size == 0:
+            self._det_cache[c] = (v, [])
             return []
         iw, ih = self.image_sizes[c]
         sx = iw / self.cam.sensor_w[c]
@@ -396,6 +401,31 @@ class World:
                 truncated=bool(v.truncated[c, i]), image_width=iw, image_height=ih,
                 x_offset=cxk / iw - 0.5, y_offset=cyk / ih - 0.5, area_ratio=w_ * h_ / (iw * ih),
                 expected_confidence=float(v.expected[c, i]), occluded=float(v.occluded[c, i])))
+        self._det_cache[c] = (v, out)
+        return list(out)
+
+    def detections_with_rays(self, cam_index: int | str, image_size: tuple[int, int] | None = None) -> list[Detection]:
+        """This frame's detections as the workspace's ``Detection`` with rays: what sim_node
+        publishes (``to_detection`` + ``ptz_common.detection.annotate_rays`` on the head state),
+        computed in one vectorised ray cast instead of one per box (the envs' hot path)."""
+        c = self.camera_index(cam_index)
+        sims = self.detections(c)
+        if not sims:
+            return []
+        dets = [d.to_detection(image_size) for d in sims]
+        iw, ih = dets[0].image_width, dets[0].image_height
+        n = len(dets)
+        u = np.empty(2 * n)
+        v = np.empty(2 * n)
+        for k, d in enumerate(dets):
+            u[k] = u[n + k] = d.cx
+            v[k], v[n + k] = d.cy, d.cy + d.height / 2
+        b, e, g, hits = self.pixel_ray(c, u, v, (iw, ih))
+        out = []
+        for k, d in enumerate(dets):
+            # A box cut by the bottom border has no reliable foot (as annotate_rays).
+            foot = (float(g[n + k, 0]), float(g[n + k, 1]), 0.0) if v[n + k] < ih - 1.0 and hits[n + k] else None
+            out.append(d.with_(bearing=float(b[k]), elevation=float(e[k]), ground=foot))
         return out
 
     def visible_matrix(self) -> np.ndarray:
@@ -443,10 +473,24 @@ class World:
         to that size, so fx != fy only when the aspect ratios differ."""
         c = self.camera_index(cam_index)
         iw, ih = image_size or self.image_sizes[c]
-        pos = self.head.pos[c]
-        axes = basis(self.cam.mount_yaw[c] + pos[0], pos[1])
-        f = float(focal_px(self.cam, self.head.pos[:, 2], None)[c])
-        return axes, f * iw / self.cam.sensor_w[c], f * ih / self.cam.sensor_h[c], iw, ih
+        pan, tilt = float(self.head.pos[c, 0]), float(self.head.pos[c, 1])
+        # ptz_common.camera_model.basis, written out for one head (numpy's per-call cost on
+        # scalars would dominate every ray cast of the envs).
+        yaw = float(self.cam.mount_yaw[c]) + pan
+        cy, sy, ct, st = math.cos(yaw), math.sin(yaw), math.cos(tilt), math.sin(tilt)
+        axes = np.array([[sy, -cy, 0.0], [st * cy, st * sy, -ct], [ct * cy, ct * sy, st]])
+        fx, fy = self.focal_lengths(c, (iw, ih))
+        return axes, fx, fy, iw, ih
+
+    def focal_lengths(self, cam_index: int | str, image_size: tuple[int, int] | None = None) -> tuple[float, float]:
+        """(fx, fy) in pixels of an image of ``image_size`` (default: the topic image) now, as
+        ``optics`` gives them, without building the axes (scalar maths for hot paths)."""
+        c = self.camera_index(cam_index)
+        iw, ih = image_size or self.image_sizes[c]
+        ltw, slope, lz0 = self._fov_law[c]
+        th = float(tan_half_hfov_loglinear(ltw, slope, float(self.head.pos[c, 2]), lz0))
+        f = 0.5 * float(self.cam.sensor_w[c]) / th
+        return f * iw / float(self.cam.sensor_w[c]), f * ih / float(self.cam.sensor_h[c])
 
     def project(self, cam_index: int, points, image_size: tuple[int, int] | None = None):
         """World points (..., 3) -> (u, v, in_front) pixels of the camera's image (or ``image_size``)."""
