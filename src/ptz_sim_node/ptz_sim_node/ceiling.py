@@ -37,7 +37,7 @@ AIM_OFFSETS = (-0.3, -0.15, 0.0, 0.15, 0.3)   # fractions of the half field of v
 def _best(scenario: Scenario, params, pos: np.ndarray, cam, tgt, geo, occluded) -> np.ndarray:
     """Expected confidence (K, C, T) of head poses ``pos`` (K, C, 3) on a still, focused head."""
     head = HeadArrays.at(pos)
-    vel = np.zeros((len(scenario.targets), 2))
+    vel = np.zeros((tgt.size.shape[0], 2))
     return compute_view(cam, head, tgt, geo, vel, occluded, scenario.visibility_km, params).expected
 
 
@@ -52,9 +52,13 @@ def scenario_ceiling(scenario: Scenario,
     # Frozen where they start, facing as they start (a path target faces its first leg).
     _, heading = initial_velocity(xy, np.asarray([t.heading for t in scenario.targets], dtype=np.float64),
                                   tgt.speed, PathArrays.from_specs(scenario.targets))
-    geo = pair_geometry(cam, tgt, xy, heading)
     occ = occluded_fraction(cam.position, xy, heading, tgt.size,
                             OccluderArrays.from_specs(scenario.occluders))
+    # One target at a time (its own geometry only), so memory stays small on large layouts.
+    sub = [(TargetArrays(size=tgt.size[t:t + 1], difficulty=tgt.difficulty[t:t + 1],
+                         speed=tgt.speed[t:t + 1], is_vehicle=tgt.is_vehicle[t:t + 1]), t)
+           for t in range(T)]
+    geos = [pair_geometry(cam, tg, xy[t:t + 1], heading[t:t + 1]) for tg, t in sub]
     lo, hi = cam.lo, cam.hi
     # Aim of every camera at every target's box centre: (C, T) pan, tilt.
     aim = np.empty((C, T, 2))
@@ -64,16 +68,13 @@ def scenario_ceiling(scenario: Scenario,
                                     (xy[t, 0], xy[t, 1], 0.5 * tgt.size[t, 2]))
             aim[c, t] = (min(max(wrap(b - cam.mount_yaw[c]), lo[c, 0]), hi[c, 0]),
                          min(max(e, lo[c, 1]), hi[c, 1]))
-    cols = np.arange(T)
-
     def evaluate(pan, tilt, lz):
         """pan/tilt/lz (K, C, T) candidate poses per (camera, target) -> scores (K, C, T)."""
-        K = pan.shape[0]
-        # One world-pose per (k, t): stack targets into the candidate axis, keep the diagonal.
-        pos = np.stack([pan, tilt, lz], -1)                       # (K, C, T, 3)
-        pos = np.moveaxis(pos, 2, 1).reshape(K * T, C, 3)         # (K*T, C, 3)
-        e = _best(scenario, params, pos, cam, tgt, geo, occ).reshape(K, T, C, T)
-        return e[:, cols, :, cols].transpose(1, 2, 0)             # (K, C, T)
+        out = np.empty(pan.shape)
+        for (tg, t), geo in zip(sub, geos):
+            pos = np.stack([pan[..., t], tilt[..., t], lz[..., t]], -1)     # (K, C, 3)
+            out[..., t] = _best(scenario, params, pos, cam, tg, geo, occ[:, t:t + 1])[..., 0]
+        return out
 
     zgrid = np.linspace(lo[:, 2], hi[:, 2], ZOOM_GRID)            # (Z, C)
     Z = zgrid.shape[0]
