@@ -75,10 +75,12 @@ def test_sim_node_over_topics_in_lockstep(ros, launch):
     t0 = sim.truth[-1]
     assert t0.scenario == 'single_camera' and [t.visible_in for t in t0.targets] == [['cam0'], []]
 
-    # Velocity with a 1 s deadman: ten 0.1 s steps move exactly 0.1 rad, then the head stops.
+    # Velocity with a 1 s deadman: the head ramps up at its 30 deg/s^2 (the ramp-up costs
+    # v^2 / 2a), runs, brakes from the deadline, and covers exactly 0.1 rad in all.
+    accel = math.radians(30)
     sim.send(mode=PtzCommand.MODE_VELOCITY, pan_rate=0.1, duration=1.0)
     sim.step(5)
-    assert sim.states[-1].moving and sim.states[-1].pan == pytest.approx(s0.pan + 0.05)
+    assert sim.states[-1].moving and sim.states[-1].pan == pytest.approx(s0.pan + 0.05 - 0.1 ** 2 / (2 * accel))
     sim.step(5)
     sim.step(5)
     assert sim.states[-1].pan == pytest.approx(s0.pan + 0.1) and not sim.states[-1].moving
@@ -86,6 +88,7 @@ def test_sim_node_over_topics_in_lockstep(ros, launch):
     # Speed limit: a request for 1 rad/s runs at 10 deg/s.
     sim.send(mode=PtzCommand.MODE_VELOCITY, pan_rate=-1.0, duration=1.0)
     sim.step(10)
+    sim.step(5)
     assert sim.states[-1].pan == pytest.approx(s0.pan + 0.1 - math.radians(10))
 
     # Invalid commands are rejected with a logged error; the head does not move.
