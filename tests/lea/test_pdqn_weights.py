@@ -11,7 +11,8 @@ from ptz_lea_node.qnet import QNetwork, QPolicy, save_weights
 from ptz_lea_node.state import NETWORK_INPUT_DIM, Observation, StateBuilder
 from ptz_lea_node.train_common import ReplayBuffer
 from ptz_lea_node.train_pdqn import pdqn_update
-from ptz_lea_node.weights import WeightsError, load_policy, read_weights
+from ptz_lea_node.policies import load_policy
+from ptz_lea_node.weights import WeightsError, read_weights
 
 SPACE = ActionSpace(ActionConfig())
 

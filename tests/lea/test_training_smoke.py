@@ -10,7 +10,8 @@ from ptz_lea_node.action import ActionConfig, ActionSpace
 from ptz_lea_node.pqnet import PDQNPolicy
 from ptz_lea_node.qnet import QPolicy, WeightsError
 from ptz_lea_node.state import NETWORK_INPUT_DIM
-from ptz_lea_node.weights import load_policy, read_weights
+from ptz_lea_node.policies import load_policy
+from ptz_lea_node.weights import read_weights
 
 
 @pytest.mark.slow

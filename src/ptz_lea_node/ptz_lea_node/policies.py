@@ -19,7 +19,7 @@ def make_policy(name: str, space: ActionSpace, weights: str | None = None,
     weights shipped in the package);
     ``zoom_time``: the rule controller's zoom traverse time (s, not in PtzState)."""
     if name == 'trained':
-        from .weights import DEFAULT_WEIGHTS, load_policy
+        from .weights import DEFAULT_WEIGHTS
         return load_policy(weights or DEFAULT_WEIGHTS, space)
     if name == 'rule':
         return RulePolicy(space, zoom_time)
@@ -28,3 +28,13 @@ def make_policy(name: str, space: ActionSpace, weights: str | None = None,
     if name == 'noop':
         return NoopPolicy(duration=1.0)
     raise ValueError(f'unknown policy {name!r}; expected one of {POLICIES}')
+
+
+def load_policy(path, space: ActionSpace | None = None) -> Policy:
+    """The greedy policy of a weights file of either kind (``weights`` documents the format)."""
+    from .weights import read_weights
+    if read_weights(path)['kind'] == 'pdqn':
+        from .pqnet import PDQNPolicy
+        return PDQNPolicy.from_file(path, space)
+    from .qnet import QPolicy
+    return QPolicy.from_file(path, space)

@@ -14,9 +14,10 @@ A file is a ``torch.save``d dict:
     actor_state_dict pdqn: the duration actor
     meta            seed, budget, algorithm, validation (free-form, for people)
 
-``load_policy`` reads either kind into the ``Policy`` lea_node and evaluation run, and refuses a
-file that does not fit the running configuration with a message instead of driving the head
-with a mismatched action table.
+``policies.load_policy`` reads either kind into the ``Policy`` lea_node and evaluation run, and
+refuses a file that does not fit the running configuration with a message instead of driving the
+head with a mismatched action table. (The loader lives in ``policies`` so that this module, which
+``qnet`` and ``pqnet`` import, imports neither of them.)
 """
 from __future__ import annotations
 
@@ -25,8 +26,6 @@ from pathlib import Path
 
 import torch
 
-from .action import ActionSpace
-from .policy import Policy
 from .state import NETWORK_INPUT_DIM
 
 WEIGHTS_DIR = Path(__file__).resolve().parent / 'weights'
@@ -67,13 +66,3 @@ def save(path, blob: dict) -> None:
         raise WeightsError(f'weights kind must be one of {KINDS}, got {blob.get("kind")!r}')
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     torch.save({**blob, 'n_inputs': NETWORK_INPUT_DIM}, str(path))
-
-
-def load_policy(path=DEFAULT_WEIGHTS, space: ActionSpace | None = None) -> Policy:
-    """The greedy policy of a weights file of either kind."""
-    kind = read_weights(path)['kind']
-    if kind == 'pdqn':
-        from .pqnet import PDQNPolicy
-        return PDQNPolicy.from_file(path, space)
-    from .qnet import QPolicy
-    return QPolicy.from_file(path, space)
