@@ -199,7 +199,10 @@ class SimNode(Node):
         if timeout <= 0:
             return
         for c in range(self.world.num_cameras):
-            jogging = bool((self.world.head.mode[c] == AXIS_VELOCITY).any())
+            # A move whose duration has run out is only braking (finite acceleration): it is
+            # stopping by itself, so the deadman has nothing to stop.
+            h = self.world.head
+            jogging = bool(((h.mode[c] == AXIS_VELOCITY) & (h.remaining[c] > 0)).any())
             if jogging and self.world.time - self.last_cmd_time[c] >= timeout:
                 self.world.command(c, HeadCommand.stop())
                 self.get_logger().warning(
