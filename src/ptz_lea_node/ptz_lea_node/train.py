@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
-import shutil
 import sys
 import time
 from dataclasses import dataclass
@@ -38,9 +36,10 @@ from .lea_env import LeaEnv, LeaEnvConfig
 from .qnet import QNetwork, QPolicy, save_weights
 from .reward import RewardConfig
 from .state import NETWORK_INPUT_DIM
-from .train_common import (EpisodeLog, ReplayBuffer, common_problems, finish_log, linear_schedule,
-                           parse_dataclass_args, parse_seeds, parse_suites, seed_everything,
-                           training_scenarios, validate, validation_cases, validation_key)
+from .train_common import (EpisodeLog, ReplayBuffer, common_problems, linear_schedule,
+                           parse_dataclass_args, parse_seeds, parse_suites, run_main,
+                           seed_everything, training_scenarios, validate, validation_cases,
+                           validation_key, wrap_up)
 
 
 @dataclass
@@ -194,29 +193,12 @@ def train(args: Args) -> dict:
     envs.close()
     save_weights(out / 'lea_dqn_last.pt', q, env_cfg.action, args.hidden,
                  {**meta, 'step': n_iters * args.num_envs})
-    log['wall_s'] = round(time.perf_counter() - t0, 1)
-    log['decisions_per_s'] = round(n_iters * args.num_envs / max(log['wall_s'], 1e-9), 1)
-    # Throughput of training alone (validations excluded): what a longer budget scales with.
-    train_s = log['wall_s'] - sum(v['validation_wall_s'] for v in log['validation'])
-    log['training_decisions_per_s'] = round(n_iters * args.num_envs / max(train_s, 1e-9), 1)
-    log['best'] = {'step': best_step, 'success_rate': best_key[0],
-                   'mean_time_to_success_s': -best_key[1] if best_key[1] != -float('inf') else None}
-    log['torch_threads'] = args.threads
-    finish_log(log, episodes, args, Args, 'train_lea', out, 'LEA double DQN (duration grid)')
-    if args.weights_out:
-        Path(args.weights_out).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(out / 'lea_dqn.pt', args.weights_out)
-    return log
+    return wrap_up(log, episodes, args, Args, 'train_lea', out, 'LEA double DQN (duration grid)',
+                   t0, n_iters * args.num_envs, best_key, best_step, 'lea_dqn.pt')
 
 
 def main(argv=None) -> int:
-    args = parse_args(argv)
-    log = train(args)
-    print(json.dumps({'out_dir': os.path.abspath(args.out_dir), 'wall_s': log['wall_s'],
-                      'decisions_per_s': log['decisions_per_s'],
-                      'training_decisions_per_s': log['training_decisions_per_s'], 'best': log['best'],
-                      'last_validation': log['validation'][-1]}, indent=2))
-    return 0
+    return run_main(parse_args, train, argv)
 
 
 if __name__ == '__main__':

@@ -10,6 +10,9 @@ import ast
 import dataclasses
 import inspect
 import json
+import os
+import shutil
+import time
 from pathlib import Path
 
 import numpy as np
@@ -266,13 +269,44 @@ def finish_log(log: dict, episodes: EpisodeLog, args, defaults, prog: str, out: 
     log['curve'] = bin_episodes(episodes.rows, 5000)
     log['command'] = prog + ' ' + ' '.join(
         f'--{k.replace("_", "-")} {v}' for k, v in dataclasses.asdict(args).items()
-        if v != getattr(defaults, k))
+        if v != getattr(defaults, k) or k == 'seed')   # the seed always: it is the experiment
     with open(out / 'training_log.json', 'w') as f:
         json.dump(log, f)
     plot_curve(log, out / 'training_curve.png', title)
 
 
+def wrap_up(log: dict, episodes: EpisodeLog, args, defaults, prog: str, out: Path, title: str,
+            t0: float, decisions: int, best_key, best_step: int, best_file: str) -> dict:
+    """The end of a training run, the same for both trainers: wall time and throughput, the best
+    validation, the log and curve files, and the best weights copied to ``args.weights_out``."""
+    log['wall_s'] = round(time.perf_counter() - t0, 1)
+    log['decisions_per_s'] = round(decisions / max(log['wall_s'], 1e-9), 1)
+    # Throughput of training alone (validations excluded): what a longer budget scales with.
+    train_s = log['wall_s'] - sum(v['validation_wall_s'] for v in log['validation'])
+    log['training_decisions_per_s'] = round(decisions / max(train_s, 1e-9), 1)
+    log['best'] = {'step': best_step, 'success_rate': best_key[0] if best_key else None,
+                   'mean_time_to_success_s': -best_key[1] if best_key and best_key[1] != -float('inf')
+                   else None}
+    log['torch_threads'] = args.threads
+    finish_log(log, episodes, args, defaults, prog, out, title)
+    if args.weights_out:
+        Path(args.weights_out).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(out / best_file, args.weights_out)
+    return log
+
+
+def run_main(parse_args, train, argv=None) -> int:
+    """A trainer's command line: parse, train, print the summary as JSON."""
+    args = parse_args(argv)
+    log = train(args)
+    print(json.dumps({'out_dir': os.path.abspath(args.out_dir), 'wall_s': log['wall_s'],
+                      'decisions_per_s': log['decisions_per_s'],
+                      'training_decisions_per_s': log['training_decisions_per_s'], 'best': log['best'],
+                      'last_validation': log['validation'][-1]}, indent=2))
+    return 0
+
+
 __all__ = ['TRAINING_SEEDS', 'parse_dataclass_args', 'common_problems', 'parse_seeds',
            'parse_suites', 'training_scenarios', 'validation_cases', 'validate', 'validation_key',
            'ReplayBuffer', 'linear_schedule', 'seed_everything', 'EpisodeLog', 'bin_episodes',
-           'plot_curve', 'finish_log']
+           'plot_curve', 'finish_log', 'wrap_up', 'run_main']
