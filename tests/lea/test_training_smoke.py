@@ -9,21 +9,27 @@ from harness import executable
 from ptz_lea_node.action import ActionConfig, ActionSpace
 from ptz_lea_node.pqnet import PDQNPolicy
 from ptz_lea_node.qnet import QPolicy, WeightsError
-from ptz_lea_node.state import NETWORK_INPUT_DIM
 from ptz_lea_node.policies import load_policy
+from ptz_lea_node.state import NETWORK_INPUT_DIM
 from ptz_lea_node.weights import read_weights
 
 
-@pytest.mark.slow
-def test_train_lea_smoke(tmp_path):
+def run_trainer(exe: str, tmp_path):
+    """A few hundred decisions of one trainer; its output folder and finished process."""
     out = tmp_path / 'run'
-    cmd = [str(executable('ptz_lea_node', 'train_lea')), '--total-timesteps', '400',
+    cmd = [str(executable('ptz_lea_node', exe)), '--total-timesteps', '400',
            '--num-envs', '4', '--learning-starts', '100', '--batch-size', '32',
            '--eval-every', '200', '--eval-cases', '4', '--suite-seeds', '107',
            '--out-dir', str(out), '--seed', '3', '--progress', 'false',
            '--weights-out', str(tmp_path / 'copy.pt')]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
     assert res.returncode == 0, res.stderr[-3000:]
+    return out, res
+
+
+@pytest.mark.slow
+def test_train_lea_smoke(tmp_path):
+    out, res = run_trainer('train_lea', tmp_path)
     summary = json.loads(res.stdout)
     assert summary['wall_s'] > 0
     log = json.loads((out / 'training_log.json').read_text())
@@ -41,14 +47,7 @@ def test_train_lea_smoke(tmp_path):
 
 @pytest.mark.slow
 def test_train_lea_pdqn_smoke(tmp_path):
-    out = tmp_path / 'run'
-    cmd = [str(executable('ptz_lea_node', 'train_lea_pdqn')), '--total-timesteps', '400',
-           '--num-envs', '4', '--learning-starts', '100', '--batch-size', '32',
-           '--eval-every', '200', '--eval-cases', '4', '--suite-seeds', '107',
-           '--out-dir', str(out), '--seed', '3', '--progress', 'false',
-           '--weights-out', str(tmp_path / 'copy.pt')]
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
-    assert res.returncode == 0, res.stderr[-3000:]
+    out, res = run_trainer('train_lea_pdqn', tmp_path)
     assert json.loads(res.stdout)['decisions_per_s'] > 0
     log = json.loads((out / 'training_log.json').read_text())
     assert log['algorithm'] == 'pdqn' and log['duration_range'] == [0.2, 2.0]
