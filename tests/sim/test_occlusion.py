@@ -88,4 +88,7 @@ def test_world_keeps_occlusion_exact_while_targets_move():
         for _ in range(25):
             w.advance(0.7)
             full = occluded_fraction(w.cam.position, w.xy, w.heading, w.tgt.size, w.occ)
-            np.testing.assert_array_equal(w.view().occluded, full)
+            # The frame computes occlusion only where it matters, for the pairs in view.
+            v = w.view()
+            np.testing.assert_array_equal(v.occluded[v.in_view], full[v.in_view])
+            np.testing.assert_array_equal(w.occluded_fraction(), full)

@@ -1,6 +1,7 @@
 """Gymnasium environments on the simulated world.
 
-``SingleCameraEnv`` is the LEA's training ground: one camera, one *focus* target (the task the
+``SingleCameraEnv`` is the LEA's training ground: one camera (its world holds only that one of the
+scenario's cameras), one *focus* target (the task the
 GPA would assign), a low-level action ``Box(4)`` = (pan rate, tilt rate, zoom rate as fractions
 of the head's maximum in [-1, 1], duration s in [d_min, d_max]) executed as a
 velocity-with-duration PtzCommand. The world advances by the duration plus ``settle_time``
@@ -36,6 +37,7 @@ never by true target, and ``info`` carries the detections with rays.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Callable
 
@@ -154,7 +156,8 @@ class SingleCameraEnv(gym.Env):
                                        np.array([1, 1, 1, self.d_max], dtype=np.float32), dtype=np.float32)
         self.observation_space = spaces.Box(_LOW, _HIGH, dtype=np.float32)
         self.world: World | None = None
-        self.cam = 0
+        self.cam = 0                    # index in self.world, which holds only the driven camera
+        self.camera_index, self.camera_id = 0, ""   # that camera in the scenario
         self.focus_id = -1
 
     # ------------------------------------------------------------------ gymnasium API
@@ -170,8 +173,8 @@ class SingleCameraEnv(gym.Env):
             else:
                 idx = int(scen) if scen is not None else int(self.np_random.integers(self.source.n))
                 scenario = self.source.get(idx)
-            world = World(scenario, seed=int(self.np_random.integers(2 ** 31)), params=self.params,
-                          rule=self.rule)
+            world_seed = int(self.np_random.integers(2 ** 31))
+            world = World(scenario, seed=world_seed, params=self.params, rule=self.rule)
             choice = self._choose(world, options.get('camera', self.camera), focus, options.get('focus_id'))
             if choice is not None:
                 break
@@ -180,7 +183,15 @@ class SingleCameraEnv(gym.Env):
                                  f'for camera {options.get("camera", self.camera)}')
         else:
             raise RuntimeError(f'reset: no scenario offered a {focus} focus target in 50 draws')
-        self.world, (self.cam, self.focus_id) = world, choice
+        cam, self.focus_id = choice
+        # The env simulates only the camera it drives: the others neither see for it nor change
+        # what it sees, and simulating them would cost two thirds of every step.
+        self.camera_index, self.camera_id = cam, world.camera_ids[cam]
+        if world.num_cameras > 1:
+            world = World(dataclasses.replace(world.scenario, cameras=(world.scenario.cameras[cam],)),
+                          seed=world_seed, params=self.params, rule=self.rule)
+            cam = 0
+        self.world, self.cam = world, cam
         self._focus_index = world.target_ids.index(self.focus_id)
         # The task as the GPA would assign it: class and world bearing of the target now (the
         # planner's fused estimate; taken from truth here because this env stands in for it).
@@ -295,7 +306,7 @@ class SingleCameraEnv(gym.Env):
         # observed scores ('observed') or on noise-free ones ('expected').
         streak = int(w.streaks(noise_free=self.terminate_on == 'expected')[c, ti])
         info = {
-            'scenario': w.scenario.name, 'camera_index': c, 'camera_id': w.camera_ids[c],
+            'scenario': w.scenario.name, 'camera_index': self.camera_index, 'camera_id': self.camera_id,
             'focus_id': self.focus_id, 'detections': dets, 'focus_detection': det,
             'visible': det is not None, 'confidence': conf,
             'assigned_bearing': self._assigned[0], 'assigned_elevation': self._assigned[1],

@@ -165,15 +165,25 @@ class OcclusionCache:
         self.near = np.where(occ.height[..., None, :] > 0, np.maximum(d - rad, 0.0), np.inf)
 
     def fraction(self, xy: np.ndarray, heading: np.ndarray, size: np.ndarray,
-                 previous: np.ndarray | None = None, targets: np.ndarray | None = None) -> np.ndarray:
+                 previous: np.ndarray | None = None, targets: np.ndarray | None = None,
+                 pairs: np.ndarray | None = None) -> np.ndarray:
         """(..., C, T) occluded fractions, equal to ``occluded_fraction``. With ``previous`` and
-        a ``targets`` mask (..., T), only those targets are recomputed (the others did not move)."""
+        a ``targets`` mask (..., T), only those targets are recomputed (the others did not move);
+        with a ``pairs`` mask (..., C, T), only those camera-target pairs."""
         cam_pos, occ = self.cam_pos, self.occ
         lead = np.broadcast_shapes(cam_pos.shape[:-2], xy.shape[:-2])
         C, T = cam_pos.shape[-2], xy.shape[-2]
         out = np.zeros(lead + (C, T)) if previous is None else previous.copy()
         if self.empty or T == 0:
             return out
+        if pairs is not None and not lead and targets is None:
+            # One world, a few pairs: cull only the targets concerned.
+            ts = np.flatnonzero(pairs.any(axis=0))
+            if len(ts) == 0:
+                return out
+            if len(ts) < T:
+                out[:, ts] = self.fraction(xy[ts], heading[ts], size[ts], out[:, ts], pairs=pairs[:, ts])
+                return out
         rx = xy[..., None, :, 0] - cam_pos[..., :, None, 0]                  # (..., C, T)
         ry = xy[..., None, :, 1] - cam_pos[..., :, None, 1]
         dist = np.hypot(rx, ry)
@@ -190,9 +200,14 @@ class OcclusionCache:
         cos_sum = f(cos_t) * e(self.cos) - f(sin_t) * e(self.sin)
         cand = ((dot >= cos_sum - 1e-9) | e(self.inside)) & (e(self.near) < f(dist + rad_t))
         todo = cand.any(axis=-1)
+        redo = None
         if targets is not None:
-            todo &= targets[..., None, :]
-            out[np.broadcast_to(targets[..., None, :], out.shape) & ~todo] = 0.0
+            redo = np.broadcast_to(targets[..., None, :], out.shape)
+        if pairs is not None:
+            redo = pairs if redo is None else redo & pairs
+        if redo is not None:
+            todo &= redo
+            out[redo & ~todo] = 0.0
         else:
             out[...] = 0.0
         if not todo.any():

@@ -29,7 +29,7 @@ class View:
     area: np.ndarray        # visible box area / image area
     distance: np.ndarray    # m, optical centre to target centre
     blur_px: np.ndarray     # smear during the exposure, px
-    occluded: np.ndarray    # fraction hidden by occluders
+    occluded: np.ndarray    # fraction hidden by occluders (exact where in view; see compute_view)
     expected: np.ndarray    # noise-free confidence (0 out of view)
 
 
@@ -59,10 +59,15 @@ def pair_geometry(cam: CameraArrays, tgt: TargetArrays, xy: np.ndarray, heading:
 
 
 def compute_view(cam: CameraArrays, head: HeadArrays, tgt: TargetArrays, geo: PairGeometry,
-                 vel: np.ndarray, occluded: np.ndarray, visibility_km,
+                 vel: np.ndarray, occluded, visibility_km,
                  params: conf_model.ConfidenceParams) -> View:
     """Everything about the current frame. Written with plain elementwise numpy because the
-    single world calls it once per step on tiny arrays, where per-call overhead dominates."""
+    single world calls it once per step on tiny arrays, where per-call overhead dominates.
+
+    ``occluded`` is the (..., C, T) occluded fraction, or a function ``occluded(in_view)`` that
+    returns it given the pairs in view: occlusion only changes the confidence of a pair in view,
+    so the single World computes it only for those (the exact test is the costliest part of a
+    step on the complex suite), and the view's ``occluded`` is exact where ``in_view``."""
     pos = head.pos
     yaw = cam.mount_yaw + pos[..., 0]
     tilt = pos[..., 1]
@@ -93,6 +98,8 @@ def compute_view(cam: CameraArrays, head: HeadArrays, tgt: TargetArrays, geo: Pa
     full = hi - lo
     full_h = full[..., 1, :]
     in_view = front & (vis_area > 0)
+    if callable(occluded):
+        occluded = occluded(in_view)
     inside = np.where(in_view, vis_area / np.maximum(full[..., 0, :] * full_h, 1e-9), 0.0)
     truncated = in_view & (inside < 1.0 - 1e-9)
     off_xy = np.where(in_view[..., None, :], 0.5 * (clo + chi) / size - 0.5, 0.0)

@@ -184,6 +184,7 @@ class World:
         self.step_count = 0
         self._geo = None
         self._occluded = self._compute_occlusion()
+        self._occ_stale = np.zeros(self._occluded.shape, dtype=bool)
         self.best = np.zeros(self.num_targets)
         self._coverage_sum = 0.0
         C, T = self.num_cameras, self.num_targets
@@ -244,7 +245,8 @@ class World:
                     move_straight(self.xy, self.vel, self.heading, self.bounds, dt / n, self._straight)
             move_paths(self.xy, self.vel, self.heading, self.speed, self.paths, self._path_state, dt)
             self._geo = None
-            self._occluded = self._compute_occlusion(moving_only=True)
+            # Moved targets' occlusion is redone lazily, for the pairs some frame shows.
+            self._occ_stale |= (self.speed > 0)[None, :]
         advance_heads(self.head, self.cam.lo, self.cam.hi, dt, self._accel)
         self.time += dt
         self.step_count += 1
@@ -269,14 +271,26 @@ class World:
         self._moving = bool(np.any(self.speed > 0))
         self._geo = None
         self._occluded = self._compute_occlusion()
+        self._occ_stale[:] = False
         self._view = None
         self._score = None
 
-    def _compute_occlusion(self, moving_only: bool = False) -> np.ndarray:
-        if moving_only:     # static targets keep their occlusion: only moving ones are redone
-            return self._occ_cache.fraction(self.xy, self.heading, self.tgt.size, self._occluded,
-                                            self.speed > 0)
+    def _compute_occlusion(self) -> np.ndarray:
         return self._occ_cache.fraction(self.xy, self.heading, self.tgt.size)
+
+    def _occlusion_for(self, pairs: np.ndarray) -> np.ndarray:
+        """(C, T) occluded fractions, exact on ``pairs``: the stale ones (a target moved since
+        they were computed) among them are redone, the others keep their value."""
+        todo = pairs & self._occ_stale
+        if todo.any():
+            self._occluded = self._occ_cache.fraction(self.xy, self.heading, self.tgt.size,
+                                                      self._occluded, pairs=todo)
+            self._occ_stale &= ~todo
+        return self._occluded
+
+    def occluded_fraction(self) -> np.ndarray:
+        """(C, T) fraction of each target hidden from each camera now, every pair exact."""
+        return self._occlusion_for(np.ones_like(self._occ_stale)).copy()
 
     def _draw_noise(self, dt: float) -> None:
         # [score, cx, cy, width, height] per pair, one block per frame, AR(1) over the frame
@@ -342,7 +356,7 @@ class World:
             if self._geo is None:
                 self._geo = pair_geometry(self.cam, self.tgt, self.xy, self.heading)
             self._view = compute_view(self.cam, self.head, self.tgt, self._geo, self.vel,
-                                      self._occluded, self.scenario.visibility_km, self.params)
+                                      self._occlusion_for, self.scenario.visibility_km, self.params)
         return self._view
 
     def head_state(self, cam_index: int | str) -> HeadState:
