@@ -92,6 +92,16 @@ def _column(g) -> torch.Tensor:
     return torch.arange(g.pair_cam.numel()) - _row_start(g)[g.pair_cam]
 
 
+def _pair_of(chosen: torch.Tensor, g) -> torch.Tensor:
+    """Flat pair index of each camera's choice; P (one past the last pair) for NO_TARGET."""
+    return torch.where(chosen == NO_TARGET, g.pair_cam.numel(), _row_start(g) + chosen)
+
+
+def _padded(values: torch.Tensor) -> torch.Tensor:
+    """A per-pair tensor with one zero / False appended, where _pair_of sends NO_TARGET."""
+    return torch.cat([values, values.new_zeros(1)])
+
+
 def greedy_choice(q: torch.Tensor, g) -> tuple[torch.Tensor, torch.Tensor]:
     """Eq. 6 per camera: (choice [C_total] long, its Q [C_total]). A camera with no feasible
     target gets NO_TARGET and Q 0. Ties go to the lowest target index."""
@@ -104,9 +114,7 @@ def greedy_choice(q: torch.Tensor, g) -> tuple[torch.Tensor, torch.Tensor]:
     col = torch.where(at_best, _column(g), torch.full_like(g.pair_cam, big))
     chosen = torch.full((ncam,), big).scatter_reduce(0, g.pair_cam, col, 'amin')
     chosen = torch.where(has, chosen, torch.full_like(chosen, NO_TARGET))
-    idx = (_row_start(g) + chosen.clamp_min(0)).clamp_max(max(q.numel() - 1, 0))
-    value = torch.where(has, q[idx] if q.numel() else q.new_zeros(ncam), q.new_zeros(ncam))
-    return chosen, value
+    return chosen, _padded(q)[_pair_of(chosen, g)]
 
 
 def joint_q(q: torch.Tensor, chosen: torch.Tensor, g) -> torch.Tensor:
@@ -119,11 +127,10 @@ def joint_q(q: torch.Tensor, chosen: torch.Tensor, g) -> torch.Tensor:
     active = chosen != NO_TARGET
     if bool(((chosen < NO_TARGET) | (chosen >= g.cam_ntgt)).any()):
         raise ValueError('joint_q: a choice is outside its graph\'s targets')
-    idx = _row_start(g) + chosen.clamp_min(0)
-    if bool((active & ~g.feasible[idx.clamp_max(max(q.numel() - 1, 0))]).any()):
+    idx = _pair_of(chosen, g)
+    if bool((active & ~_padded(g.feasible)[idx]).any()):
         raise ValueError('joint_q: a choice is infeasible for its camera')
-    per_cam = torch.where(active, q[idx] if q.numel() else q.new_zeros(ncam), q.new_zeros(ncam))
-    return _graph_mean(per_cam, active, g)
+    return _graph_mean(_padded(q)[idx], active, g)
 
 
 def max_joint_q(q: torch.Tensor, g) -> torch.Tensor:
