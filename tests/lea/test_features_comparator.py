@@ -102,3 +102,43 @@ def test_comparator_track_continuity_breaks_ties():
     assert comp.find(q, dets).detection.truth_id == 7
     with pytest.raises(ValueError, match='appearance_weight'):
         FeatureComparator(ComparatorConfig(appearance_weight=2.0))
+
+
+def test_tracker_follows_a_target_that_crosses_the_view():
+    """A target crossing at 0.1 rad/s, seen every 0.5 s and then missed for 1.5 s: the tracker's
+    motion estimate carries the expected direction on, so it is found again where it went, while
+    a query that stays where the target was last seen would have lost it."""
+    from ptz_common.head import HeadState
+    from ptz_lea_node.task import TaskSpec
+    from ptz_lea_node.tracker import TargetTracker
+    tr = TargetTracker(FeatureComparator())
+    head = lambda t: HeadState(zoom=4.0, hfov=0.26, stamp=t)
+    tr.start(TaskSpec(target_id=1, bearing=0.0, elevation=-0.05, class_name='person'), head(0.0))
+    for k in range(5):
+        t = 0.5 * k
+        assert tr.find([det_at(0.1 * t, -0.05)], head(t)) is not None
+    assert tr.apparent_rate()[0] == pytest.approx(0.1, rel=0.05)
+    # Missed for 1.5 s: the prediction has moved on with it ...
+    assert tr.find([], head(3.5)) is None
+    assert tr.predict(4.0).bearing == pytest.approx(0.4, abs=0.01)
+    assert tr.predict(4.0).age == pytest.approx(2.0)
+    m = tr.find([det_at(0.40, -0.05, truth=1), det_at(0.20, -0.05, truth=2)], head(4.0))
+    assert m is not None and m.detection.truth_id == 1
+    # ... and a look-alike where it was last seen is not taken for it.
+    tr2 = TargetTracker(FeatureComparator())
+    tr2.start(TaskSpec(target_id=1, bearing=0.0, elevation=-0.05, class_name='person'), head(0.0))
+    for k in range(5):
+        tr2.find([det_at(0.05 * k, -0.05)], head(0.5 * k))
+    assert tr2.find([det_at(0.20, -0.05)], head(4.0)) is None
+    # Once lost (widened) it no longer drives the head: no feed-forward on a guess.
+    tr.widen()
+    assert tr.apparent_rate() == (0.0, 0.0)
+
+
+def test_feed_forward_keeps_pace_within_the_head_limits():
+    from ptz_common.head import HeadState
+    from ptz_lea_node.action import VelocityRequest
+    h = HeadState(max_pan_rate=0.5, max_tilt_rate=0.3)
+    stay = VelocityRequest(0.0, 0.0, 0.0, 0.5)
+    assert stay.rates(h, (0.1, -0.02)) == pytest.approx((0.1, -0.02, 0.0))
+    assert VelocityRequest(1.0, -1.0, 0.5, 0.5).rates(h, (0.1, -0.1)) == pytest.approx((0.5, -0.3, 0.5))

@@ -79,10 +79,16 @@ class VelocityRequest:
     zoom_fraction: float         # -1..1 of the zoom speed
     duration: float              # s
 
-    def rates(self, head: HeadState) -> tuple[float, float, float]:
-        """(pan_rate rad/s, tilt_rate rad/s, zoom_rate fraction) for a PtzCommand."""
-        return (self.pan_fraction * head.max_pan_rate, self.tilt_fraction * head.max_tilt_rate,
-                self.zoom_fraction)
+    def rates(self, head: HeadState, follow: tuple[float, float] = (0.0, 0.0)
+              ) -> tuple[float, float, float]:
+        """(pan_rate rad/s, tilt_rate rad/s, zoom_rate fraction) for a PtzCommand. ``follow``
+        (rad/s): the target's estimated apparent motion (world bearing and elevation rates),
+        added so that the head keeps pace with a moving target whatever the action (STAY holds
+        it where it is in the picture); clamped to the head's top rates."""
+        pan = self.pan_fraction * head.max_pan_rate + follow[0]
+        tilt = self.tilt_fraction * head.max_tilt_rate + follow[1]
+        return (min(max(pan, -head.max_pan_rate), head.max_pan_rate),
+                min(max(tilt, -head.max_tilt_rate), head.max_tilt_rate), self.zoom_fraction)
 
 
 class DurationScale:

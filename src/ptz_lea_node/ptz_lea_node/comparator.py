@@ -36,6 +36,9 @@ class ComparatorConfig:
     appearance_gate: float = 0.2     # ... to this many rad around the assignment's bearing
     track_bonus: float = 0.15        # added for the same track id as last time (continuity)
     class_must_match: bool = True    # a vehicle is never taken for a person
+    gate_growth: float = 0.05        # rad per s since the target was last seen: how far it may
+                                     # have strayed from where its motion predicts it
+    max_age: float = 6.0             # s: the gates stop growing (a stale guess is only a guess)
 
     def validate(self) -> None:
         if not 0.0 <= self.appearance_weight <= 1.0:
@@ -55,6 +58,7 @@ class TargetQuery:
     tracking: bool = False              # bearing is where it was last seen, not the assignment's
     distance: float = math.nan          # m, from the mount (assignment), nan if unknown
     origin: tuple[float, float, float] | None = None   # m, the mount, to range ground points
+    age: float = 0.0                    # s since bearing/distance were measured (0: just now)
 
     @property
     def has_feature(self) -> bool:
@@ -100,6 +104,8 @@ class FeatureComparator:
             gate = max(c.position_gate, c.appearance_gate)
         else:
             gate = c.position_gate
+        age = min(max(query.age, 0.0), c.max_age)
+        gate += c.gate_growth * age
         if use_pos and ang > gate:
             return None
         pos_term = math.exp(-0.5 * (ang / c.position_sigma) ** 2) if use_pos else math.nan

@@ -141,10 +141,11 @@ class LocalExecutor:
         reached = before == TaskState.SLEWING and self._pointing_at_target(head)
         state = self.machine.observe(seen, conf, reached)
         if state == TaskState.SEARCHING and self._search_anchor is None:
-            # After a slew this is the assignment's bearing; after losing the target, where it
-            # was last seen (used only once widening in place has not found it again).
-            self._search_anchor = (self.query.bearing, self.query.elevation) \
-                if self.query.has_position else (head.yaw, head.tilt)
+            # After a slew this is the assignment's bearing; after losing the target, where its
+            # motion since it was last seen takes it (used only once widening in place has not
+            # found it again).
+            q = self.tracker.predict(head.stamp)
+            self._search_anchor = (q.bearing, q.elevation) if q.has_position else (head.yaw, head.tilt)
             self._search_index = 0
             self._widen = before == TaskState.ENHANCING
             self.tracker.widen()
@@ -218,7 +219,7 @@ class LocalExecutor:
                 self.builder.record(action)
             self._set_last(action)
             v = self.space.velocity(action, head.hfov)
-            pr, tr, zr = v.rates(head)
+            pr, tr, zr = v.rates(head, self.tracker.apparent_rate())
             return HeadCommand.velocity(pr, tr, zr, v.duration)
         return None
 

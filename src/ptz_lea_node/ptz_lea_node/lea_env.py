@@ -136,7 +136,7 @@ class LeaEnv(gym.Env):
         on (end + settle, head still); returns the simulated seconds it took."""
         w, c = self.sim.world, self.sim.cam
         head = w.head_state(c)
-        pr, tr, zr = self.space.velocity(action, head.hfov).rates(head)
+        pr, tr, zr = self.space.velocity(action, head.hfov).rates(head, self.tracker.apparent_rate())
         t0 = w.time
         w.command(c, HeadCommand.velocity(pr, tr, zr, action.duration))
         w.advance(action.duration + self.cfg.settle_time)
