@@ -1,0 +1,283 @@
+"""Which detection is which global target: the cost of a (detection, track) pair and the
+assignment of one camera frame's detections to the planner's tracks.
+
+The cost mixes two cues, each scaled to [0, 1] inside its gate:
+
+- **ground position**: the distance between the detection's foot point (``Detection.ground``)
+  and the track's predicted position, over a gate ``gate_floor + gate_per_metre * range``
+  (plus the track's own predicted uncertainty). The foot point comes from a ray that grazes
+  the ground: a one-pixel error of the box's bottom edge moves it along the ray by about
+  range^2 / (height * focal length), and a vehicle's "foot" is its near edge, not its centre,
+  so a fixed gate is either too tight far away or swallows neighbours close by.
+- **appearance**: the cosine distance of L2-normalised features; below ``min_similarity``
+  the pair is infeasible. A missing feature gives the neutral ``missing_appearance`` term.
+
+A class mismatch is infeasible. Detections without a ground point (the ray through the box's
+bottom is above the horizon, or the box is cut by the bottom border) cannot be placed on the
+ground; they join by **bearing consistency + appearance**:
+
+- against a track with a position: the angle between the detection's bearing and the bearing
+  from the detection's camera to the track, within ``bearing_gate`` plus the angle the
+  position gate subtends at that range, and (when both have features) a cosine of at least
+  ``ray_min_similarity``, stricter than ``min_similarity`` because a ray alone does not say
+  how far along it the target stands;
+- against a *position-unknown* track (one born from such detections): the bearing it was last
+  seen at from the same camera, widened by ``bearing_rate`` per second of coasting, and the
+  same stricter appearance test; from a camera that never saw it only appearance can tell,
+  so both features are then required.
+
+A detection that joins nothing starts a new track (position-unknown when it has no ground
+point). Pairs are chosen per camera frame with ``scipy.optimize.linear_sum_assignment`` over
+the cost matrix padded with one "new track" column per detection (cost ``new_track_cost``),
+so a detection is only forced onto a track when that is cheaper than starting one, and every
+track takes at most one detection of the frame: two boxes of one image are two targets.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import Mapping, Sequence
+
+import numpy as np
+from ptz_common.angles import wrap
+from ptz_common.detection import Detection
+from scipy.optimize import linear_sum_assignment
+
+INFEASIBLE = math.inf
+
+
+@dataclass(frozen=True)
+class AssociationConfig:
+    # m per class: how far behind the foot point (along the camera's line of sight) the
+    # target's centre lies. The ray through the box's bottom edge meets the ground at the
+    # target's nearest point; for a footprint of length L and width W seen from a random
+    # direction the centre is on average (L + W) / pi further: 2.0 m for a 4.5 x 1.8 m car,
+    # 0.3 m for a person. Classes not listed are taken at the foot point.
+    centre_depth: tuple[tuple[str, float], ...] = (('person', 0.3), ('vehicle', 2.0))
+    # m: the position gate never shrinks below this; covers what is left of a vehicle's
+    # foot-point bias (its near corner depends on its heading) and box jitter close by.
+    gate_floor: float = 3.0
+    # m of gate per m of range from the detecting camera: foot-point error grows with range
+    # (measured 95th percentile in the simulator: 1.5-4.6 % of the range).
+    gate_per_metre: float = 0.05
+    # Multiples of the track's predicted 1-sigma position error added to the gate: a track
+    # that coasts (unseen, predicted by its velocity) is searched for in a wider area.
+    gate_sigmas: float = 3.0
+    # Fraction of the distance a track travelled since it was last seen (estimated speed x
+    # time) added to the gate: the CV model does not know of turns, and a simulated vehicle
+    # at 15 m/s turning 150 deg at a waypoint is 14 m off its prediction half a second later.
+    turn_allowance: float = 1.5
+    # m: the gate never exceeds this, however long a track coasted.
+    max_gate: float = 30.0
+    # Re-identification of a lost track beyond its gate: after reid_after s unseen, a
+    # detection of its class within reach (max_speed x time unseen) whose feature has a
+    # cosine >= reid_similarity with the track's may take it. Cosines of different targets
+    # reach 0.72 in 1 of 1000 pairs in the simulator, the same target's 0.9 in most.
+    reid_after: float = 1.0         # s
+    reid_similarity: float = 0.9
+    # m/s per class: the fastest a target of the class is assumed to move (reach of re-id).
+    max_speed: tuple[tuple[str, float], ...] = (('person', 3.0), ('vehicle', 20.0))
+    # Cosine similarity under which two features are never the same target (simulator: the
+    # 1st percentile of one target's pairs is ~0.6; different targets reach 0.8 at worst).
+    min_similarity: float = 0.15
+    # Stricter cosine for a detection without ground point (position along the ray unknown).
+    ray_min_similarity: float = 0.7
+    # Share of the appearance term in the cost; the rest is the position (or bearing) term.
+    appearance_weight: float = 0.5
+    # Appearance term when a feature is missing: neutral, neither for nor against a pair.
+    missing_appearance: float = 0.5
+    # rad: bearing tolerance of a ground-less detection (box centre jitter, head readout).
+    bearing_gate: float = 0.03
+    # rad/s: how fast a position-unknown track's bearing may drift while it is not seen
+    # (a person at 2 m/s crosses 0.02 rad/s at 100 m).
+    bearing_rate: float = 0.03
+    # Cost of leaving a detection unmatched (it starts a track); feasible pairs cost 0..1, so
+    # any feasible pair is preferred to a birth unless it displaces a better one.
+    new_track_cost: float = 1.0
+
+    def validate(self) -> None:
+        for name in _TABLES:
+            for cls, v in getattr(self, name):
+                if not (isinstance(cls, str) and math.isfinite(v) and v >= 0):
+                    raise ValueError(f'association {name} must be (class, number >= 0) pairs, '
+                                     f'got {(cls, v)!r}')
+        for f in fields(self):
+            if f.name in _TABLES:
+                continue
+            v = getattr(self, f.name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f'association {f.name} must be a finite number >= 0, got {v!r}')
+        if self.gate_floor <= 0 or self.max_gate < self.gate_floor:
+            raise ValueError(f'association gate_floor must be > 0 and <= max_gate '
+                             f'(got {self.gate_floor}, {self.max_gate})')
+        for name in ('min_similarity', 'ray_min_similarity', 'reid_similarity', 'appearance_weight',
+                     'missing_appearance'):
+            if getattr(self, name) > 1:
+                raise ValueError(f'association {name} must be in [0, 1], got {getattr(self, name)}')
+        if max(self.min_similarity, self.ray_min_similarity, self.reid_similarity) >= 1:
+            raise ValueError('association min_similarity, ray_min_similarity and reid_similarity '
+                             'must be < 1')
+
+    def speed_limit(self, class_name: str) -> float:
+        table = dict(self.max_speed)
+        return table.get(class_name, max(table.values(), default=0.0))
+
+
+_TABLES = ('centre_depth', 'max_speed')
+
+
+@dataclass(frozen=True)
+class TrackCue:
+    """What association knows of one track at the time of a frame."""
+    class_name: str
+    position: tuple[float, float] | None = None  # m, predicted to the frame; None = unknown
+    position_sigma: float = 0.0                  # m, 1-sigma of the predicted position
+    speed: float = 0.0                           # m/s, estimated
+    age: float = 0.0                             # s since it was last seen
+    feature: np.ndarray | None = None            # L2-normalised fused appearance
+    # Last world bearing (rad) from each camera that saw it, and how long ago (s): the only
+    # geometry of a position-unknown track.
+    bearings: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+
+
+def range_gate(cfg: AssociationConfig, range_m: float, position_sigma: float = 0.0,
+               travelled: float = 0.0) -> float:
+    """m: how far a foot point seen from ``range_m`` may lie from a track's prediction, for
+    a track with a predicted 1-sigma error ``position_sigma`` that moved ``travelled`` m
+    since it was last seen."""
+    return min(cfg.max_gate, cfg.gate_floor + cfg.gate_per_metre * range_m +
+               cfg.gate_sigmas * position_sigma + cfg.turn_allowance * travelled)
+
+
+def measured_position(cfg: AssociationConfig, det: Detection,
+                      origin: tuple[float, float]) -> tuple[float, float] | None:
+    """m: where ``det`` (seen from ``origin``) puts its target's centre on the ground: the
+    foot point moved ``centre_depth`` further along the line of sight; None without a foot."""
+    if det.ground is None:
+        return None
+    gx, gy = float(det.ground[0]), float(det.ground[1])
+    depth = dict(cfg.centre_depth).get(det.class_name, 0.0)
+    dx, dy = gx - origin[0], gy - origin[1]
+    r = math.hypot(dx, dy)
+    if depth == 0.0 or r < 1e-6:
+        return gx, gy
+    return gx + depth * dx / r, gy + depth * dy / r
+
+
+def similarity(a: np.ndarray | None, b: np.ndarray | None) -> float:
+    """Cosine similarity of two features, NaN when either is missing. Lengths are checked by
+    the tracker's input validation, not here."""
+    if a is None or b is None:
+        return math.nan
+    na, nb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
+    if na < 1e-12 or nb < 1e-12:
+        return math.nan
+    return float(np.dot(a, b)) / (na * nb)
+
+
+def _appearance_term(cfg: AssociationConfig, sim: float, threshold: float) -> float:
+    if math.isnan(sim):
+        return cfg.missing_appearance
+    if sim < threshold:
+        return INFEASIBLE
+    return (1.0 - sim) / (1.0 - threshold)
+
+
+def pair_cost(cfg: AssociationConfig, det: Detection, camera_id: str,
+              origin: tuple[float, float], track: TrackCue) -> float:
+    """Cost in [0, 1] of ``det`` (seen by ``camera_id`` mounted at ``origin`` x, y) being
+    ``track``; INFEASIBLE outside the gates or for another class."""
+    return pair_match(cfg, det, camera_id, origin, track)[0]
+
+
+def pair_match(cfg: AssociationConfig, det: Detection, camera_id: str,
+               origin: tuple[float, float], track: TrackCue) -> tuple[float, bool]:
+    """(cost, reacquired): ``pair_cost`` and whether the pair lies beyond the track's
+    position gate, a lost track found again by its look (its filter should restart there)."""
+    if det.class_name != track.class_name:
+        return INFEASIBLE, False
+    reacquired = False
+    sim = similarity(det.feature, track.feature)
+    measured = measured_position(cfg, det, origin)
+    if measured is not None and track.position is not None:
+        gx, gy = measured
+        gate = range_gate(cfg, math.hypot(gx - origin[0], gy - origin[1]), track.position_sigma,
+                          track.speed * track.age)
+        d = math.hypot(gx - track.position[0], gy - track.position[1])
+        if d <= gate:
+            geometric, threshold = d / gate, cfg.min_similarity
+        elif (track.age >= cfg.reid_after and not math.isnan(sim)
+              and d <= gate + cfg.speed_limit(det.class_name) * track.age):
+            geometric, threshold, reacquired = 1.0, cfg.reid_similarity, True
+        else:
+            return INFEASIBLE, False
+    else:
+        threshold = cfg.ray_min_similarity
+        if track.position is not None:
+            # The bearing from this camera to the predicted track, and the angle its position
+            # gate subtends there.
+            dx, dy = track.position[0] - origin[0], track.position[1] - origin[1]
+            r = max(math.hypot(dx, dy), 1e-6)
+            gate = range_gate(cfg, r, track.position_sigma, track.speed * track.age)
+            allowed = cfg.bearing_gate + math.atan2(gate, r)
+            off = abs(wrap(det.bearing - math.atan2(dy, dx)))
+        elif camera_id in track.bearings:
+            bearing, age = track.bearings[camera_id]
+            allowed = cfg.bearing_gate + cfg.bearing_rate * max(age, 0.0)
+            off = abs(wrap(det.bearing - bearing))
+        else:
+            # A position-unknown track never seen from this camera: appearance alone decides,
+            # so it must be there on both sides.
+            if math.isnan(sim):
+                return INFEASIBLE, False
+            allowed, off = 1.0, 1.0
+        if off > allowed:
+            return INFEASIBLE, False
+        geometric = off / allowed
+    app = _appearance_term(cfg, sim, threshold)
+    if app == INFEASIBLE:
+        return INFEASIBLE, False
+    w = cfg.appearance_weight
+    return (1.0 - w) * geometric + w * app, reacquired
+
+
+def cost_matrix(cfg: AssociationConfig, detections: Sequence[Detection], camera_id: str,
+                origin: tuple[float, float], tracks: Sequence[TrackCue]) -> np.ndarray:
+    """(detections, tracks) costs of one camera frame; INFEASIBLE where a pair is gated out."""
+    out = np.full((len(detections), len(tracks)), INFEASIBLE)
+    for i, det in enumerate(detections):
+        for j, track in enumerate(tracks):
+            out[i, j] = pair_match(cfg, det, camera_id, origin, track)[0]
+    return out
+
+
+@dataclass(frozen=True)
+class Assignment:
+    matches: tuple[tuple[int, int], ...]   # (detection index, track index)
+    unmatched: tuple[int, ...]             # detection indices that start tracks
+    reacquired: frozenset[int] = frozenset()   # matched detections that re-identify a lost track
+
+
+def assign(cost: np.ndarray, new_track_cost: float) -> Assignment:
+    """The cheapest one-to-one choice for one frame: each detection takes one track or starts
+    one, each track takes at most one detection."""
+    n, m = cost.shape
+    if n == 0:
+        return Assignment((), ())
+    # One private "new track" column per detection: a birth costs new_track_cost, so the
+    # solver weighs a mediocre pair against leaving the detection to start a track.
+    birth = np.full((n, n), INFEASIBLE)
+    np.fill_diagonal(birth, new_track_cost)
+    rows, cols = linear_sum_assignment(np.hstack([cost, birth]))
+    matches = tuple((int(i), int(j)) for i, j in zip(rows, cols) if j < m)
+    matched = {i for i, _ in matches}
+    return Assignment(matches, tuple(i for i in range(n) if i not in matched))
+
+
+def associate(cfg: AssociationConfig, detections: Sequence[Detection], camera_id: str,
+              origin: tuple[float, float], tracks: Sequence[TrackCue]) -> Assignment:
+    """Cost and assignment of one camera frame in one call, re-identifications marked."""
+    a = assign(cost_matrix(cfg, detections, camera_id, origin, tracks), cfg.new_track_cost)
+    re = frozenset(i for i, j in a.matches
+                   if pair_match(cfg, detections[i], camera_id, origin, tracks[j])[1])
+    return Assignment(a.matches, a.unmatched, re)

@@ -1,0 +1,167 @@
+"""How well the planner's tracker associates, scored against the simulator's truth with
+motmetrics (IDF1, MOTA, id switches, precision, recall), ROS-free.
+
+Detections are made the way the LEA makes them (``ptz_lea_node.sim_adapter.frame_detections``:
+the simulator's modelled detector, world rays from the head state, appearance features from
+the rendered frame), every camera's frame at the same instant, one tracker update per
+``period``. The cameras scan: each pans back and forth around its start pan at ``scan_rate``,
+so targets leave a view and come back (the tracker must keep or recover their ids), and
+blurred frames of a moving head are part of the input. The complex suite adds moving targets
+on paths with turns and stops (the CV model's test), occluders and haze.
+
+**Truth is used here only, for scoring**: the tracker never sees it (``truth_id`` rides on the
+detections because the simulator's detector sets it, and the tracker does not read it).
+Per decision the ground truth is the set of targets some camera detected in this decision's
+frames, at their true positions (``World.truth()``); the hypotheses are the tracks sighted in
+this decision that have a ground position. A target no camera detects is not scored (no
+association could find it), nor is a coasting track (it is a memory, not a claim that the
+target is there now). A track matches a target within ``match_distance`` m (default 3 m: half
+the simulator's minimum start spacing of 6 m between targets, so a matched track is about that
+target and not its neighbour, and above the foot point's typical error at 100-200 m).
+Distance matrices are built here (motmetrics' ``distances`` helpers call ``np.asfarray``,
+which numpy 2 removed).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+
+import motmetrics as mm
+import numpy as np
+from ptz_common.command import HeadCommand
+from ptz_lea_node.features import FeatureExtractor
+from ptz_lea_node.sim_adapter import frame_detections
+from ptz_sim_node.scenario import Scenario
+from ptz_sim_node.suites import SIZES, generate
+from ptz_sim_node.world import World
+
+from .observation import CameraObservation, PlannerInput
+from .tracks import GlobalTracker, TrackerConfig
+
+DEG = math.pi / 180.0
+METRICS = ('idf1', 'idp', 'idr', 'mota', 'motp', 'num_switches', 'precision', 'recall',
+           'num_false_positives', 'num_misses', 'num_objects', 'num_frames',
+           'num_unique_objects', 'mostly_tracked', 'num_fragmentations')
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    duration: float = 60.0          # s of simulated time per scenario
+    period: float = 0.5             # s between tracker updates (planner decisions)
+    scan: bool = True               # cameras pan back and forth (False: they keep the start pose)
+    scan_rate: float = 3.0 * DEG    # rad/s, slow enough for the detector to keep up (blur)
+    scan_amplitude: float = 30.0 * DEG   # rad either side of the start pan
+    match_distance: float = 3.0     # m, see the module docstring
+    tracker: TrackerConfig = field(default_factory=TrackerConfig)
+
+
+def scenario_indices(suite: str, count: int) -> list[int]:
+    """``count`` indices spread evenly over the suite, so every target count (2/3/4) is in."""
+    n = SIZES[suite]
+    if not 1 <= count <= n:
+        raise ValueError(f'scenarios: {count} not in 1..{n} for suite {suite!r}')
+    return sorted({int(i * n / count) for i in range(count)})
+
+
+class _Scanner:
+    """Pans every head between start pan +- amplitude, reversing at the ends."""
+
+    def __init__(self, world: World, cfg: EvalConfig):
+        self.cfg = cfg
+        self.lo, self.hi, self.sign = [], [], []
+        for c, spec in enumerate(world.scenario.cameras):
+            self.lo.append(max(spec.pan_limits[0], spec.pan - cfg.scan_amplitude))
+            self.hi.append(min(spec.pan_limits[1], spec.pan + cfg.scan_amplitude))
+            self.sign.append(1.0 if c % 2 == 0 else -1.0)   # neighbours sweep opposite ways
+
+    def command(self, world: World) -> None:
+        for c in range(world.num_cameras):
+            pan = world.head_state(c).pan
+            if pan >= self.hi[c]:
+                self.sign[c] = -1.0
+            elif pan <= self.lo[c]:
+                self.sign[c] = 1.0
+            world.command(c, HeadCommand.velocity(pan_rate=self.sign[c] * self.cfg.scan_rate,
+                                                  duration=self.cfg.period + 0.05))
+
+
+def planner_input(world: World, features: FeatureExtractor | None) -> PlannerInput:
+    """What gpa_node would hear now: every camera's head state and this frame's detections."""
+    cams = tuple(CameraObservation(camera_id=cid, head=world.head_state(c),
+                                   detections=tuple(frame_detections(world, c, features)),
+                                   detections_stamp=world.time)
+                 for c, cid in enumerate(world.camera_ids))
+    return PlannerInput(stamp=world.time, cameras=cams)
+
+
+def run_scenario(scenario: Scenario, seed: int, cfg: EvalConfig,
+                 features: FeatureExtractor | None) -> tuple[mm.MOTAccumulator, dict]:
+    """One scenario: the accumulator of every decision, and counts of tracks and targets."""
+    world = World(scenario, seed=seed)
+    tracker = GlobalTracker(cfg.tracker)
+    scanner = _Scanner(world, cfg) if cfg.scan else None
+    acc = mm.MOTAccumulator(auto_id=True)
+    ids_seen, targets_seen = set(), set()
+    steps = int(round(cfg.duration / cfg.period))
+    for _ in range(steps + 1):
+        inp = planner_input(world, features)
+        targets = tracker.update(inp)
+        # Scoring only from here: the truth ids of what was detected, the truth positions.
+        truth = {t.id: t.position for t in world.truth().targets}
+        gt = sorted({d.truth_id for c in inp.cameras for d in c.detections})
+        hyp = [t for t in targets if t.sightings and t.position_known]
+        dist = np.full((len(gt), len(hyp)), np.nan)
+        for i, tid in enumerate(gt):
+            for j, h in enumerate(hyp):
+                d = math.hypot(truth[tid][0] - h.position[0], truth[tid][1] - h.position[1])
+                if d <= cfg.match_distance:
+                    dist[i, j] = d
+        acc.update(gt, [h.id for h in hyp], dist)
+        ids_seen.update(t.id for t in targets)
+        targets_seen.update(gt)
+        if scanner is not None:
+            scanner.command(world)
+        world.advance(cfg.period)
+    return acc, {'tracks_started': len(ids_seen), 'targets_detected': len(targets_seen)}
+
+
+def evaluate(suite: str, seed: int, count: int, cfg: EvalConfig = EvalConfig()) -> dict:
+    """Metrics of ``count`` scenarios of ``suite`` (drawn with ``seed``): overall and per
+    scenario, as plain JSON-ready numbers."""
+    features = FeatureExtractor()
+    accs, names, extra = [], [], {}
+    start = time.perf_counter()
+    for index in scenario_indices(suite, count):
+        scenario = generate(suite, seed, index)
+        acc, counts = run_scenario(scenario, seed * 100003 + index, cfg, features)
+        accs.append(acc)
+        names.append(scenario.name)
+        extra[scenario.name] = counts
+    summary = mm.metrics.create().compute_many(accs, metrics=list(METRICS), names=names,
+                                               generate_overall=True)
+    rows = {name: _row(summary.loc[name]) for name in summary.index}
+    overall = rows.pop('OVERALL')
+    overall['tracks_started'] = sum(e['tracks_started'] for e in extra.values())
+    overall['targets_detected'] = sum(e['targets_detected'] for e in extra.values())
+    for name, counts in extra.items():
+        rows[name].update(counts)
+    return {'suite': suite, 'seed': seed, 'scenarios': names, 'overall': overall,
+            'per_scenario': rows, 'wall_s': round(time.perf_counter() - start, 2)}
+
+
+def _row(series) -> dict:
+    out = {}
+    for k in METRICS:
+        v = float(series[k])
+        out[k] = int(v) if k.startswith('num_') or k == 'mostly_tracked' else \
+            (round(v, 4) if math.isfinite(v) else None)
+    return out
+
+
+def config_dict(cfg: EvalConfig) -> dict:
+    """The configuration as JSON-ready numbers (angles in degrees)."""
+    d = asdict(cfg)
+    d['scan_rate_deg_s'] = round(d.pop('scan_rate') / DEG, 6)
+    d['scan_amplitude_deg'] = round(d.pop('scan_amplitude') / DEG, 6)
+    return d
