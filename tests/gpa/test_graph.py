@@ -22,9 +22,12 @@ def hand_built():
     position (a bearing only)."""
     heads = [head(i, x) for i, x in enumerate((-150.0, 0.0, 150.0))]
     t3_seen = Sighting('cam2', 0.4, 80 * DEG, -3 * DEG)
-    targets = [GlobalTarget(0, 'person', True, (-150.0, 100.0), sightings=(sighting(heads[0], (-150, 100)),)),
-               GlobalTarget(1, 'vehicle', True, (-140.0, 120.0), sightings=(sighting(heads[0], (-140, 120)),)),
-               GlobalTarget(2, 'person', True, (10.0, 90.0), sightings=(sighting(heads[1], (10, 90)),)),
+
+    def known(j, cls, xy, cam):
+        return GlobalTarget(j, cls, True, xy, sightings=(sighting(heads[cam], xy),))
+
+    targets = [known(0, 'person', (-150.0, 100.0), 0), known(1, 'vehicle', (-140.0, 120.0), 0),
+               known(2, 'person', (10.0, 90.0), 1),
                GlobalTarget(3, 'person', False, sightings=(t3_seen,))]
     return heads, targets, planner_input(heads)
 
@@ -39,7 +42,8 @@ def test_hand_built_edges_types_and_weights():
     heads, targets, inp = hand_built()
     g = build_graph(inp, targets)
     C = 3
-    assert g.num_nodes == 7 and g.cam_node.tolist() == [0, 1, 2] and g.tgt_node.tolist() == [3, 4, 5, 6]
+    assert g.num_nodes == 7
+    assert g.cam_node.tolist() == [0, 1, 2] and g.tgt_node.tolist() == [3, 4, 5, 6]
     assert g.target_ids.tolist() == [0, 1, 2, 3] and g.camera_ids == ('cam0', 'cam1', 'cam2')
     assert g.edge_attr.shape == (g.edge_index.shape[1], len(EDGE_FEATURES))
     assert torch.equal(g.edge_attr[:, :4].argmax(1), g.edge_type)
@@ -54,7 +58,8 @@ def test_hand_built_edges_types_and_weights():
     # (152.97 m, nearer than t0 at 160.31 m); t3 has no position, so no cross link.
     cross = edges_of(g, CROSS)
     assert set(cross) == {(C + 0, C + 2), (C + 2, C + 0), (C + 1, C + 2), (C + 2, C + 1)}
-    assert float(cross[(C + 1, C + 2)][E_WEIGHT]) == pytest.approx(1 / math.hypot(150, 30), rel=1e-6)
+    assert float(cross[(C + 1, C + 2)][E_WEIGHT]) == pytest.approx(1 / math.hypot(150, 30),
+                                                                   rel=1e-6)
 
     cam_cam = edges_of(g, CAM_CAM)  # k = 2 of 3 cameras: all linked
     assert set(cam_cam) == {(a, b) for a in range(3) for b in range(3) if a != b}
@@ -93,7 +98,8 @@ def test_feasibility_pan_tilt_range_unknown_and_fault():
     at = lambda deg, r: (r * math.cos((90 + deg) * DEG), r * math.sin((90 + deg) * DEG))  # noqa
     pts = [at(50, 100), at(70, 100), at(0, 3), at(0, 340), at(0, 360)]
     targets = [GlobalTarget(j, 'person', True, p) for j, p in enumerate(pts)]
-    targets.append(GlobalTarget(9, 'person', False, sightings=(Sighting('cam1', 0.5, 95 * DEG, -4 * DEG),)))
+    bearing_only = Sighting('cam1', 0.5, 95 * DEG, -4 * DEG)
+    targets.append(GlobalTarget(9, 'person', False, sightings=(bearing_only,)))
     g = build_graph(planner_input(heads), targets)
     m = g.mask_matrix()
     # cam0: 50 deg in, 70 deg out of pan; 3 m away needs 63 deg of depression (> 35); 340 m in
@@ -104,7 +110,8 @@ def test_feasibility_pan_tilt_range_unknown_and_fault():
     cam_tgt = {(int(s), int(d)) for s, d, t in zip(*g.edge_index, g.edge_type) if t == CAM_TARGET}
     assert cam_tgt == {(c, 3 + t) for c, t in m.nonzero().tolist()} | \
         {(3 + t, c) for c, t in m.nonzero().tolist()}
-    assert not build_graph(planner_input(heads), targets, GraphConfig(max_range=330)).mask_matrix()[0, 3]
+    shorter = build_graph(planner_input(heads), targets, GraphConfig(max_range=330))
+    assert not shorter.mask_matrix()[0, 3]
 
 
 def test_features_layout_and_values():
@@ -153,7 +160,8 @@ def test_batch_of_sizes_keeps_indices_global():
     assert b.cam_x.shape[0] == 12 and b.tgt_x.shape[0] == 20 and b.num_nodes == 32
     assert b.pair_cam.numel() == 0 + 12 + 128
     assert b.cam_graph.tolist() == [0] + [1] * 3 + [2] * 8
-    assert torch.equal(b.batch[b.cam_node], b.cam_graph) and torch.equal(b.batch[b.tgt_node], b.tgt_graph)
+    assert torch.equal(b.batch[b.cam_node], b.cam_graph)
+    assert torch.equal(b.batch[b.tgt_node], b.tgt_graph)
     assert torch.all(b.node_type[b.cam_node] == 0) and torch.all(b.node_type[b.tgt_node] == 1)
     assert torch.equal(b.cam_graph[b.pair_cam], b.tgt_graph[b.pair_tgt])    # pairs stay in-graph
     assert torch.equal(b.batch[b.edge_index[0]], b.batch[b.edge_index[1]])
@@ -176,3 +184,18 @@ def test_graph_is_float32_and_finite():
     for t in (g.cam_x, g.tgt_x, g.edge_attr):
         assert t.dtype == torch.float32 and bool(torch.isfinite(t).all())
     assert np.isfinite(g.edge_attr.numpy()).all()
+
+
+def test_cam_target_k_keeps_the_nearest_in_angle_and_the_sighted():
+    inp, targets = random_scene(6, 20, seed=5)
+    full = build_graph(inp, targets)
+    g = build_graph(inp, targets, GraphConfig(cam_target_k=3))
+    assert torch.equal(g.feasible, full.feasible)                  # Q still covers every pair
+    kept, every = edges_of(g, CAM_TARGET), edges_of(full, CAM_TARGET)
+    for c in range(6):
+        mine = {d - 6: float(a[E_WEIGHT]) for (s, d), a in kept.items() if s == c}
+        angles = sorted(float(a[E_WEIGHT]) for (s, d), a in every.items() if s == c)
+        sighted = {d - 6 for (s, d), a in every.items() if s == c and a[E_SIGHTED] == 1}
+        assert sighted <= set(mine) and len(mine) <= 3 + len(sighted)
+        assert sorted(mine.values())[:min(3, len(angles))] == angles[:3]
+    assert all((d, s) in kept for s, d in kept)

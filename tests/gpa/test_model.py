@@ -1,5 +1,5 @@
 """GpaNet and the joint-action helpers: variable sizes in one batch, batch == per graph, target
-permutation equivariance, the feasibility mask in choices and probabilities, eq. 11-12, gradients."""
+permutation equivariance, the mask in choices and probabilities, eq. 11-12, gradients."""
 import math
 
 import pytest
@@ -61,7 +61,8 @@ def test_choices_and_probabilities_respect_the_mask(net):
     heads = [c.head for c in inp.cameras]
     heads[0] = head(0, heads[0].mount_x, pan_min=-30 * DEG, pan_max=30 * DEG)
     heads[3] = head(3, heads[3].mount_x, status=STATUS_FAULT)
-    far = [GlobalTarget(50 + k, 'person', True, (-200.0 + 130 * k, 360.0 + 40 * k)) for k in range(4)]
+    far = [GlobalTarget(50 + k, 'person', True, (-200.0 + 130 * k, 360.0 + 40 * k))
+           for k in range(4)]
     g = build_graph(planner_input(heads), targets + far)
     m = g.mask_matrix()
     assert not m.all() and not m[3].any() and not m[0].all()

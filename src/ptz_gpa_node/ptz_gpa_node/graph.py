@@ -10,10 +10,10 @@ directions, one row of ``edge_attr`` [E, len(EDGE_FEATURES)] each, ``edge_type``
 - INTRA, targets seen by a common camera: weight 1 / max(d, min_distance), d the ground distance
   in m; when either position is unknown, d = (smallest angle between the two sightings in a
   common camera) * fallback_range.
-- CAM_TARGET, every (camera, target) pair that is feasible (see below): weight = the relative
-  angle (rad, great circle) between the camera's current optical axis and the direction to the
-  target (the target's ground point, or the camera's own sighting ray when the position is
-  unknown).
+- CAM_TARGET, every (camera, target) pair that is feasible (see below; with cam_target_k only
+  the k nearest in angle and the sighted ones): weight = the relative angle (rad, great circle)
+  between the camera's current optical axis and the direction to the target (the target's
+  ground point, or the camera's own sighting ray when the position is unknown).
 - CAM_CAM, neighbouring mounts: the k nearest mounts of each camera plus every mount within
   neighbour_radius, symmetrised; weight cam_cam_weight.
 - CROSS, each target with a known position to the nearest other known-position target that is
@@ -108,6 +108,10 @@ class GraphConfig:
     neighbours_k: int = 2             # each camera links to its k nearest mounts ...
     neighbour_radius: float = 0.0     # ... and to every mount within this (m; 0 = none)
     cam_cam_weight: float = 1.0       # the fixed weight of camera-camera edges
+    cam_target_k: int = 0             # > 0: a camera's CAM_TARGET edges go only to its k feasible
+                                      # targets of smallest relative angle plus those it sees
+                                      # (message-passing cost; Q still covers every feasible
+                                      # pair); 0 = every feasible pair
     classes: tuple[str, ...] = ('person', 'vehicle')   # class one-hot order (+ 'other')
 
     def __post_init__(self):
@@ -115,8 +119,9 @@ class GraphConfig:
                      'max_range', 'min_distance', 'fallback_range'):
             if not getattr(self, name) > 0:
                 raise ValueError(f'GraphConfig.{name} must be > 0, got {getattr(self, name)}')
-        if self.neighbours_k < 0 or self.neighbour_radius < 0:
-            raise ValueError('GraphConfig.neighbours_k and neighbour_radius must be >= 0')
+        if self.neighbours_k < 0 or self.neighbour_radius < 0 or self.cam_target_k < 0:
+            raise ValueError('GraphConfig.neighbours_k, neighbour_radius and cam_target_k must '
+                             'be >= 0')
 
 
 class PlannerGraph(Data):
@@ -266,7 +271,13 @@ def build_graph(inp: PlannerInput, targets: list[GlobalTarget],
 
     target_block(INTRA, common)
     target_block(CROSS, cross)
-    ci, tj = np.nonzero(feasible)
+    linked = feasible
+    if 0 < cfg.cam_target_k < T:
+        order = np.argsort(np.where(feasible, rel_angle, np.inf), axis=1, kind='stable')
+        rank = np.empty_like(order)
+        np.put_along_axis(rank, order, np.arange(T)[None].repeat(C, 0), axis=1)
+        linked = feasible & ((rank < cfg.cam_target_k) | seen)
+    ci, tj = np.nonzero(linked)
     a = np.zeros((len(ci), ne))
     a[:, CAM_TARGET] = 1.0
     a[:, E_WEIGHT] = rel_angle[ci, tj]

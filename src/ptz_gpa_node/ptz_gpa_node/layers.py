@@ -8,6 +8,7 @@ j -> i).
 from __future__ import annotations
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 from torch_geometric.nn import MessagePassing
 from torch_geometric.nn.aggr import SoftmaxAggregation
@@ -50,10 +51,18 @@ class RAEdgeConv(MessagePassing):
 
     def forward(self, x: torch.Tensor, edge_index: torch.Tensor,
                 edge_attr: torch.Tensor) -> torch.Tensor:
-        return self.propagate(edge_index, x=x, edge_attr=edge_attr) + self.root(x)
+        # The MLP's first layer W [x_i, x_j - x_i, e] = (W1 - W2) x_i + W2 x_j + W3 e, so it is
+        # applied per node, not per edge: edges outnumber nodes ~10x (16k camera-target pairs at
+        # 64 x 256), and this makes the layer ~3x cheaper with the same function.
+        first = self.message_mlp[0]
+        w1, w2, w3 = first.weight.split([self.in_channels, self.in_channels, self.edge_dim], 1)
+        m = self.propagate(edge_index, dst_part=F.linear(x, w1 - w2, first.bias),
+                           src_part=F.linear(x, w2), edge_part=F.linear(edge_attr, w3))
+        return m + self.root(x)
 
-    def message(self, x_i: torch.Tensor, x_j: torch.Tensor, edge_attr: torch.Tensor):
-        return self.message_mlp(torch.cat([x_i, x_j - x_i, edge_attr], dim=-1))
+    def message(self, dst_part_i: torch.Tensor, src_part_j: torch.Tensor,
+                edge_part: torch.Tensor) -> torch.Tensor:
+        return self.message_mlp[2](self.message_mlp[1](dst_part_i + src_part_j + edge_part))
 
     def __repr__(self) -> str:
         return (f'{type(self).__name__}({self.in_channels}, {self.out_channels}, '
@@ -91,9 +100,13 @@ class EAGCN(MessagePassing):
 
     def edge_weights(self, x: torch.Tensor, edge_index: torch.Tensor,
                      edge_attr: torch.Tensor) -> torch.Tensor:
+        """w [E]. The MLP's first layer is split into its edge and per-node parts (as in
+        RAEdgeConv), so endpoint features cost one projection per node."""
         src, dst = edge_index
-        z = torch.cat([edge_attr, x[dst], x[src]], dim=-1)
-        return torch.sigmoid(self.weight_mlp(z)).squeeze(-1)
+        first, act, last = self.weight_mlp
+        we, wi, wj = first.weight.split([self.edge_dim, self.in_channels, self.in_channels], 1)
+        z = F.linear(edge_attr, we, first.bias) + F.linear(x, wi)[dst] + F.linear(x, wj)[src]
+        return torch.sigmoid(last(act(z))).squeeze(-1)
 
     def forward(self, x: torch.Tensor, edge_index: torch.Tensor, edge_attr: torch.Tensor,
                 return_weights: bool = False):
