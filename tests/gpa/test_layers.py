@@ -54,6 +54,8 @@ def test_eagcn_is_normalised_weighted_adjacency():
         layer.bias.uniform_()
     out, w = layer(x, ei, ea, return_weights=True)
     assert w.shape == (ei.shape[1],) and bool(((w > 0) & (w < 1)).all())
+    direct = torch.sigmoid(layer.weight_mlp(torch.cat([ea, x[ei[1]], x[ei[0]]], -1))).squeeze(-1)
+    assert torch.allclose(w, direct, atol=1e-6)            # w_ij = sigma(MLP([e_ij, x_i, x_j]))
     a = torch.eye(6)
     a[ei[1], ei[0]] = w                     # row i: weights of messages into i
     d = a.sum(1).rsqrt()
