@@ -40,10 +40,10 @@ class GpaNetConfig:
 
 
 class GpaNet(nn.Module):
-    """Encoders per node type -> 2 x RAEdgeConv -> EAGCN (each as x <- LayerNorm(x + relu(layer(x))))
-    -> camera and target heads (linear); the score of
-    camera d and target t is the inner product of their embeddings (eq. 5's s_{d,t}), used as
-    Q^d(s, t). ``forward`` returns the flat pair scores [P] with infeasible pairs at -inf."""
+    """Encoders per node type -> 2 x RAEdgeConv -> EAGCN, each stage as
+    x <- LayerNorm(x + relu(layer(x))) -> linear camera and target heads. The score of camera d
+    and target t is the inner product of their embeddings (eq. 5's s_{d,t}), used as Q^d(s, t).
+    ``forward`` returns the flat pair scores [P] with infeasible pairs at -inf."""
 
     def __init__(self, cfg: GpaNetConfig = GpaNetConfig()):
         super().__init__()
