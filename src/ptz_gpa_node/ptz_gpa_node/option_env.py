@@ -14,7 +14,10 @@ command plus settle time, or settle time after an absolute move, then frame by f
 head is still, as ``sim_adapter.run_task`` does for one camera). The world advances to the
 earliest such moment, never past it, every camera due then takes its frame and sends its
 command, and so on. Heads that are not deciding keep executing their commands: the World
-integrates all of them in each ``advance``.
+integrates all of them in each ``advance``. The World only advances to moments some LEA looks
+at a frame (and to a step's end); the frames a waiting LEA would merely pass over are found on
+a copy of its head's kinematics instead (``_next_look``), so the World's frames, and the
+per-frame success rule it keeps (``World.enhanced``), are those moments.
 
 **When a step ends.** A camera *works* in a step if its LEA runs a task in it (a new one or one
 it keeps). The step ends at the first moment some working camera's LEA is no longer busy (DONE,
@@ -50,10 +53,11 @@ confidence* at a step's end is the mean over all the scenario's targets of
   no camera detects it now).
 All targets, not only the detected ones, so that an episode cannot end by never finding one.
 The current score for targets still to do is what makes "two consecutive steps" mean
-something: the rest must be seen well on both. Measured with a nearest-target planner, the
-plain best-so-far mean (monotone) ended 4-target base episodes after 2-3 steps with only 64 %
-of the targets enhanced (this rule: 82 %, the same as running all 10 steps), and the plain
-current mean could never end a 4-target episode (3 zoomed cameras cannot hold 4 targets).
+something: the rest must be seen well on both. Measured with a nearest-target planner on 60
+base episodes: the plain best-so-far mean (monotone) ended 3- and 4-target episodes after 2-3
+steps with 69 % and 63 % of their targets enhanced (this rule: 89 % and 80 %; all 10 steps:
+89 % and 82 %), and the plain current mean never ended a 4-target episode (three zoomed
+cameras cannot hold four targets).
 """
 from __future__ import annotations
 
