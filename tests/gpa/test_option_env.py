@@ -15,6 +15,7 @@ from ptz_gpa_node.assignments import make_assignments
 from ptz_gpa_node.observation import LEA_IDLE, GlobalTarget, PlannerInput
 from ptz_gpa_node.option_env import (OptionEnv, OptionEnvConfig, camera_confidences, coverage,
                                      episode_done, reward)
+from ptz_lea_node.config import LeaNodeConfig
 from ptz_sim_node.scenario import Appearance, CameraSpec, Scenario, TargetSpec
 from ptz_sim_node.suites import generate
 
@@ -267,7 +268,8 @@ def test_max_step_time_bounds_a_step():
 
 
 @pytest.mark.parametrize('bad', [dict(suite='nope'), dict(coverage_weight=1.5),
-                                 dict(max_step_time=0.0), dict(max_steps=0)])
+                                 dict(max_step_time=0.0), dict(max_steps=0),
+                                 dict(lea=LeaNodeConfig(standalone=True))])
 def test_bad_config_is_refused(bad):
     with pytest.raises(ValueError):
         OptionEnv(OptionEnvConfig(**bad))

@@ -112,6 +112,9 @@ class OptionEnvConfig:
             problems.append(f'idle_step_time must be >= 0, got {self.idle_step_time}')
         if self.max_steps < 1 or self.done_steps < 1:
             problems.append('max_steps and done_steps must be >= 1')
+        if self.lea.standalone:
+            # The runtime would pick its own targets whenever a step outlasts the timeout.
+            problems.append('lea.standalone must be False: the env is the planner')
         if problems:
             raise ValueError('option env: ' + '; '.join(problems))
         self.lea.validate()
