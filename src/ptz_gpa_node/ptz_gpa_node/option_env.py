@@ -276,7 +276,7 @@ class OptionEnv:
             'coverage': cov, 'coverage_noise_free': coverage(w.visible_matrix()),
             'confidence': float(np.mean(confs)) if len(confs) else 0.0,
             'camera_confidence': dict(zip(w.camera_ids, confs.tolist())),
-            'mean_confidence': self.mean_confidence,
+            'mean_confidence': self.history[-1],
             'best_confidence': tuple(self.best.tolist()), 'target_ids': w.target_ids,
             'current_confidence': tuple(observed.max(axis=0).tolist()) if w.num_targets else (),
             'enhanced': tuple(bool(x) for x in enhanced),
