@@ -21,6 +21,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'train_gpa = ptz_gpa_node.train:main',
         ],
     },
 )

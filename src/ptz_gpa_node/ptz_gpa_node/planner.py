@@ -1,0 +1,118 @@
+"""The Global Planner Agent, ROS-free: tracker -> graph joint state -> GNN Q -> assignments.
+
+One ``observe`` per PlannerInput (the tracker must see each input once, in order), then
+``decide`` on the graph it returned. The DQN trainer, the evaluation and gpa_node all drive
+this one class, so the planner that is trained is the planner that runs.
+
+A camera whose LEA is busy on a planner task keeps it (paper figure 4): its entry is repeated
+locked by ``make_assignments`` and its choice is recorded as NO_TARGET, which leaves it out of
+the joint Q (eq. 11) - the planner did not choose it. Exploration (training only) is
+epsilon-greedy per choosing camera over its feasible targets.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+from ptz_common.assignment import AssignmentSet
+
+from .assignments import make_assignments
+from .graph import GraphConfig, PlannerGraph, build_graph
+from .model import NO_TARGET, GpaNet, GpaNetConfig, greedy_choice, probabilities, q_matrices
+from .observation import GlobalTarget, PlannerInput
+from .tracks import GlobalTracker, TrackerConfig
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    graph: GraphConfig = field(default_factory=GraphConfig)        # joint-state layout
+    tracker: TrackerConfig = field(default_factory=TrackerConfig)  # detection fusion
+    hidden: int = 64                                               # GNN embedding size
+
+    def net_config(self) -> GpaNetConfig:
+        return GpaNetConfig.for_graph(self.graph, hidden=self.hidden)
+
+
+@dataclass
+class Decision:
+    """One planner decision and what the DQN stores of it."""
+    assignments: AssignmentSet
+    graph: PlannerGraph
+    choice: torch.Tensor          # [C] column of the chosen target per camera, NO_TARGET if none/locked
+    targets: list[GlobalTarget]
+    explored: bool = False        # some camera's choice was random
+
+
+class GpaPlanner:
+    def __init__(self, net: GpaNet | None = None, cfg: PlannerConfig = PlannerConfig()):
+        self.cfg = cfg
+        self.net = net if net is not None else GpaNet(cfg.net_config())
+        self.tracker = GlobalTracker(cfg.tracker)
+        self._targets: list[GlobalTarget] = []
+        self._inp: PlannerInput | None = None
+
+    def reset(self) -> None:
+        """A new episode: the tracker forgets every target."""
+        self.tracker.reset()
+        self._targets, self._inp = [], None
+
+    def observe(self, inp: PlannerInput) -> PlannerGraph:
+        """Fuse this input's detections into the tracks and build the joint-state graph."""
+        self._targets = self.tracker.update(inp)
+        self._inp = inp
+        return build_graph(inp, self._targets, self.cfg.graph)
+
+    def decide(self, graph: PlannerGraph, decision_step: int, epsilon: float = 0.0,
+               rng: np.random.Generator | None = None) -> Decision:
+        """Assign every camera on the graph of the last ``observe``: greedy on Q (eq. 6), or a
+        random feasible target with probability ``epsilon`` per camera."""
+        inp, targets = self._inp, self._targets
+        if inp is None:
+            raise RuntimeError('GpaPlanner.decide: observe() a planner input first')
+        with torch.no_grad():
+            q = self.net(graph)
+            choice, _ = greedy_choice(q, graph)
+            probs = q_matrices(probabilities(q, graph), graph)[0].numpy()
+        mask = graph.mask_matrix().numpy()
+        explored = False
+        choice = choice.clone()
+        for c, cam in enumerate(inp.cameras):
+            if cam.lea.busy and cam.lea.target_id >= 0:
+                choice[c] = NO_TARGET             # locked: not the planner's choice
+                continue
+            if epsilon > 0 and rng is not None and rng.random() < epsilon:
+                feasible = np.flatnonzero(mask[c])
+                if len(feasible):
+                    choice[c] = int(rng.choice(feasible))
+                    explored = True
+        ids = {cam.camera_id: (targets[int(k)].id if k != NO_TARGET else NO_TARGET)
+               for cam, k in zip(inp.cameras, choice.tolist())}
+        assignments = make_assignments(inp, targets, ids, decision_step,
+                                       probabilities=probs if len(targets) else None)
+        return Decision(assignments=assignments, graph=graph, choice=choice, targets=targets,
+                        explored=explored)
+
+
+def save_planner(path, planner: GpaPlanner, meta: dict | None = None) -> None:
+    """Weights plus the configuration needed to rebuild the net (and what produced them)."""
+    torch.save({'state_dict': planner.net.state_dict(), 'hidden': planner.cfg.hidden,
+                'net': vars(planner.net.cfg), 'meta': meta or {}}, path)
+
+
+def load_planner(path, cfg: PlannerConfig | None = None) -> GpaPlanner:
+    """A planner with the weights at ``path``; raises ValueError naming what does not fit."""
+    blob = torch.load(path, map_location='cpu', weights_only=False)
+    if not isinstance(blob, dict) or 'state_dict' not in blob:
+        raise ValueError(f'{path}: not a GPA weights file (no state_dict)')
+    cfg = cfg or PlannerConfig(hidden=int(blob.get('hidden', 64)))
+    net_cfg = cfg.net_config()
+    saved = blob.get('net', {})
+    for key in ('hidden', 'cam_dim', 'tgt_dim', 'edge_dim'):
+        if key in saved and saved[key] != getattr(net_cfg, key):
+            raise ValueError(f'{path}: {key} {saved[key]} does not match this build\'s {getattr(net_cfg, key)}')
+    net = GpaNet(net_cfg)
+    net.load_state_dict(blob['state_dict'])
+    net.eval()
+    return GpaPlanner(net, cfg)

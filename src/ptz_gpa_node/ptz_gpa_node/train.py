@@ -1,0 +1,211 @@
+"""Train the GPA: DQN on the graph joint state (paper section 3.3, eq. 11-14, table 1), CleanRL
+style, against the option-level env with the shipped LEA in the loop.
+
+    train_gpa --seed 1 --out-dir out/gpa_train/s1
+
+Every planner step assigns all cameras (busy LEAs keep their tasks and are left out of the joint
+Q); the env returns when a subset of LEAs finished. The joint Q is the mean over the choosing
+cameras of Q^d(s, a_d) (eq. 11); the target is r + gamma * max_a' Q_target(s', a') (eq. 12,
+the joint max is every camera's own max, as eq. 11 is a mean); the loss is Smooth-L1 (eq. 13-14).
+The reward is eq. 8-10 with lambda = ``coverage_weight`` (0.5; 1.0 is table 4's coverage-only
+ablation). Writes ``log.json`` (args, per-episode reward and metrics, wall time), ``curve.png``
+and ``gpa.pt`` into ``--out-dir``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+import time
+from collections import deque
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch_geometric.data import Batch
+from tqdm import tqdm
+
+from ptz_lea_node.train_common import linear_schedule, parse_dataclass_args, seed_everything
+
+from .model import GpaNet, joint_q, max_joint_q
+from .option_env import OptionEnv, OptionEnvConfig
+from .planner import GpaPlanner, PlannerConfig, save_planner
+
+
+@dataclass(frozen=True)
+class Args:
+    seed: int = 1
+    """seed of the network init, exploration and the scenario draws"""
+    episodes: int = 1000
+    """training episodes (table 1)"""
+    learning_rate: float = 1e-3
+    """Adam learning rate (table 1)"""
+    gamma: float = 0.9
+    """discount per planner step (table 1)"""
+    buffer_size: int = 5000
+    """replay memory, in planner steps (table 1)"""
+    batch_size: int = 256
+    """transitions per gradient step (table 1)"""
+    target_update_episodes: int = 5
+    """episodes between target-network copies (table 1)"""
+    epsilon_start: float = 1.0
+    """exploration at the first episode"""
+    epsilon_end: float = 0.1
+    """exploration after epsilon_episodes (table 1)"""
+    epsilon_episodes: int = 150
+    """episodes of the linear epsilon decay (table 1)"""
+    learning_starts: int = 256
+    """transitions in memory before the first gradient step"""
+    coverage_weight: float = 0.5
+    """lambda of eq. 10 (1.0 = coverage only, the table 4 ablation)"""
+    suite: str = 'base'
+    """training scenarios: base | complex (suite seed 100, never an evaluation seed)"""
+    suite_seed: int = 100
+    """the training suite's generator seed (evaluation uses others)"""
+    hidden: int = 64
+    """GNN embedding size"""
+    features: bool = True
+    """render decision frames for appearance features, as lea_node does"""
+    threads: int = 1
+    """torch threads"""
+    out_dir: str = 'out/gpa_train'
+    """where log.json, curve.png and gpa.pt go"""
+
+
+def check(a: Args) -> list[str]:
+    problems = []
+    if a.episodes < 1 or a.batch_size < 1 or a.buffer_size < a.batch_size:
+        problems.append('episodes and batch_size must be >= 1 and buffer_size >= batch_size')
+    if not (0 < a.learning_rate and 0 <= a.gamma <= 1 and 0 <= a.coverage_weight <= 1):
+        problems.append('learning_rate > 0, gamma and coverage_weight in [0, 1]')
+    if not 0 <= a.epsilon_end <= a.epsilon_start <= 1:
+        problems.append('0 <= epsilon_end <= epsilon_start <= 1')
+    if a.suite not in ('base', 'complex'):
+        problems.append(f'suite {a.suite!r} must be base or complex')
+    return problems
+
+
+def train(args: Args) -> dict:
+    rng = seed_everything(args.seed, args.threads)
+    out = Path(args.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    env = OptionEnv(OptionEnvConfig(suite=args.suite, suite_seed=args.suite_seed,
+                                    coverage_weight=args.coverage_weight, features=args.features))
+    env.rng = np.random.default_rng(args.seed)
+    cfg = PlannerConfig(hidden=args.hidden)
+    planner = GpaPlanner(GpaNet(cfg.net_config()), cfg)
+    q_net = planner.net
+    target_net = GpaNet(cfg.net_config())
+    target_net.load_state_dict(q_net.state_dict())
+    optimizer = torch.optim.Adam(q_net.parameters(), lr=args.learning_rate)
+    memory: deque = deque(maxlen=args.buffer_size)
+
+    episodes, losses = [], []
+    t0 = time.perf_counter()
+    decision = 0
+    bar = tqdm(range(args.episodes), desc=f'train_gpa seed {args.seed}', unit='ep', file=sys.stderr)
+    for ep in bar:
+        epsilon = linear_schedule(args.epsilon_start, args.epsilon_end, args.epsilon_episodes, ep)
+        obs, info = env.reset()
+        planner.reset()
+        graph = planner.observe(obs)
+        ep_reward, ep_len, done, last = 0.0, 0, False, info
+        while not done:
+            decision += 1
+            d = planner.decide(graph, decision, epsilon, rng)
+            obs, reward, terminated, truncated, last = env.step(d.assignments)
+            next_graph = planner.observe(obs)
+            # Truncation at max_steps is a time limit, not a terminal state: bootstrap through it.
+            memory.append((graph, d.choice, float(reward), next_graph, float(terminated)))
+            graph, done = next_graph, terminated or truncated
+            ep_reward += reward
+            ep_len += 1
+            if len(memory) >= args.learning_starts:
+                losses.append(_update(q_net, target_net, optimizer, memory, args, rng))
+        if (ep + 1) % args.target_update_episodes == 0:
+            target_net.load_state_dict(q_net.state_dict())
+        episodes.append({'episode': ep, 'reward': round(ep_reward, 4),
+                         'mean_reward': round(ep_reward / ep_len, 4), 'steps': ep_len,
+                         'epsilon': round(epsilon, 3), 'targets': len(last['target_ids']),
+                         'vera': last['vera'], 'coverage': round(last['coverage'], 4),
+                         'sim_time': round(last['sim_time'], 2),
+                         'loss': round(float(np.mean(losses[-ep_len:])), 5) if losses else None})
+        recent = episodes[-50:]
+        bar.set_postfix(reward=f'{np.mean([e["mean_reward"] for e in recent]):.3f}',
+                        vera=f'{np.mean([e["vera"] for e in recent]):.2f}', eps=f'{epsilon:.2f}')
+    wall = time.perf_counter() - t0
+    log = {'args': dataclasses.asdict(args), 'wall_s': round(wall, 1),
+           'planner_steps': env.total_steps, 'lea_decisions': env.total_decisions,
+           'command': command_line(args), 'episodes': episodes,
+           'final_mean_reward_last100': round(float(np.mean([e['mean_reward'] for e in episodes[-100:]])), 4),
+           'final_vera_last100': round(float(np.mean([e['vera'] for e in episodes[-100:]])), 4)}
+    save_planner(out / 'gpa.pt', planner, meta={'args': dataclasses.asdict(args),
+                                                'command': log['command'], 'wall_s': log['wall_s']})
+    (out / 'log.json').write_text(json.dumps(log, indent=1))
+    plot_curve(log, out / 'curve.png')
+    return log
+
+
+def _update(q_net, target_net, optimizer, memory, args: Args, rng) -> float:
+    batch = [memory[i] for i in rng.choice(len(memory), args.batch_size, replace=False)]
+    g = Batch.from_data_list([b[0] for b in batch])
+    g_next = Batch.from_data_list([b[3] for b in batch])
+    chosen = torch.cat([b[1] for b in batch])
+    r = torch.tensor([b[2] for b in batch])
+    terminal = torch.tensor([b[4] for b in batch])
+    with torch.no_grad():
+        y = r + args.gamma * (1.0 - terminal) * max_joint_q(target_net(g_next), g_next)   # eq. 12
+    q_sa = joint_q(q_net(g), chosen, g)                                                # eq. 11
+    loss = F.smooth_l1_loss(q_sa, y)                                                   # eq. 13-14
+    optimizer.zero_grad()
+    loss.backward()
+    optimizer.step()
+    return float(loss.detach())
+
+
+def command_line(args: Args) -> str:
+    defaults = Args()
+    flags = [f'--{k.replace("_", "-")} {v}' for k, v in dataclasses.asdict(args).items()
+             if v != getattr(defaults, k) or k == 'seed']
+    return 'train_gpa ' + ' '.join(flags)
+
+
+def plot_curve(log: dict, path: Path) -> None:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    eps = log['episodes']
+    x = np.array([e['episode'] for e in eps])
+    fig, ax = plt.subplots(1, 2, figsize=(11, 3.8))
+    for a, key, title in ((ax[0], 'mean_reward', 'mean reward per planner step (eq. 10)'),
+                          (ax[1], 'vera', 'VERA at episode end (success rule)')):
+        y = np.array([e[key] for e in eps], dtype=float)
+        a.plot(x, y, alpha=0.25, lw=0.8)
+        k = min(50, len(y))
+        if k:
+            a.plot(x[k - 1:], np.convolve(y, np.ones(k) / k, mode='valid'), lw=1.8,
+                   label=f'moving mean of {k}')
+        a.set(title=title, xlabel='episode')
+        a.grid(alpha=0.3)
+        a.legend(loc='lower right', fontsize=8)
+    fig.suptitle(f'GPA DQN, seed {log["args"]["seed"]}, lambda {log["args"]["coverage_weight"]}, '
+                 f'{log["wall_s"]:.0f} s wall', fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    args = parse_dataclass_args(Args, argv, 'train_gpa', __doc__.splitlines()[0], check)
+    log = train(args)
+    print(json.dumps({'out_dir': str(Path(args.out_dir).resolve()), 'wall_s': log['wall_s'],
+                      'planner_steps': log['planner_steps'],
+                      'final_mean_reward_last100': log['final_mean_reward_last100'],
+                      'final_vera_last100': log['final_vera_last100']}, indent=2))
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
