@@ -341,9 +341,10 @@ class OptionEnv:
             result = rt.on_frame(now, self._frame(c), now)
             for cmd in result.commands:
                 w.command(c, cmd)
-            # report: the executor decided on the frame (False: it only took an assignment
-            # that keeps its running task, or nothing changed).
-            log.append((now, w.camera_ids[c], result.commands, result.report))
+            # Decided: the executor stepped its task on the frame (not: it only took a repeat
+            # of its running task, or it has no task).
+            decided = result.report and rt.lea.machine.task is not None
+            log.append((now, w.camera_ids[c], result.commands, decided))
         if not sa.busy(rt):
             return None
         return self._next_look(c, end)
