@@ -9,6 +9,9 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ptz_interfaces</exec_depend>
+  <exec_depend>ptz_common</exec_depend>
+  <exec_depend>ptz_sim_node</exec_depend>
+  <exec_depend>ptz_lea_node</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

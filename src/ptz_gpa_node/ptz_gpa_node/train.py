@@ -17,21 +17,21 @@ import dataclasses
 import json
 import sys
 import time
-from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
 import torch.nn.functional as F
-from torch_geometric.data import Batch
 from tqdm import tqdm
 
 from ptz_lea_node.train_common import linear_schedule, parse_dataclass_args, seed_everything
 
-from .model import GpaNet, joint_q, max_joint_q
+from .graph import CAMERA_FEATURES
+from .model import NO_TARGET, GpaNet, greedy_choice, joint_q
 from .option_env import OptionEnv, OptionEnvConfig
 from .planner import GpaPlanner, PlannerConfig, save_planner
+from .replay import ReplayMemory
 
 
 @dataclass(frozen=True)
@@ -100,7 +100,7 @@ def train(args: Args) -> dict:
     target_net = GpaNet(cfg.net_config())
     target_net.load_state_dict(q_net.state_dict())
     optimizer = torch.optim.Adam(q_net.parameters(), lr=args.learning_rate)
-    memory: deque = deque(maxlen=args.buffer_size)
+    memory = ReplayMemory(args.buffer_size)
 
     episodes, losses = [], []
     t0 = time.perf_counter()
@@ -118,7 +118,7 @@ def train(args: Args) -> dict:
             obs, reward, terminated, truncated, last = env.step(d.assignments)
             next_graph = planner.observe(obs)
             # Truncation at max_steps is a time limit, not a terminal state: bootstrap through it.
-            memory.append((graph, d.choice, float(reward), next_graph, float(terminated)))
+            memory.add(graph, d.choice, reward, next_graph, terminated)
             graph, done = next_graph, terminated or truncated
             ep_reward += reward
             ep_len += 1
@@ -149,20 +149,26 @@ def train(args: Args) -> dict:
 
 
 def _update(q_net, target_net, optimizer, memory, args: Args, rng) -> float:
-    batch = [memory[i] for i in rng.choice(len(memory), args.batch_size, replace=False)]
-    g = Batch.from_data_list([b[0] for b in batch])
-    g_next = Batch.from_data_list([b[3] for b in batch])
-    chosen = torch.cat([b[1] for b in batch])
-    r = torch.tensor([b[2] for b in batch])
-    terminal = torch.tensor([b[4] for b in batch])
+    g, chosen, r, g_next, terminal = memory.sample(args.batch_size, rng)
     with torch.no_grad():
-        y = r + args.gamma * (1.0 - terminal) * max_joint_q(target_net(g_next), g_next)   # eq. 12
+        y = r + args.gamma * (1.0 - terminal) * choosing_max_q(target_net(g_next), g_next)   # eq. 12
     q_sa = joint_q(q_net(g), chosen, g)                                                # eq. 11
     loss = F.smooth_l1_loss(q_sa, y)                                                   # eq. 13-14
     optimizer.zero_grad()
     loss.backward()
     optimizer.step()
     return float(loss.detach())
+
+
+_BUSY = CAMERA_FEATURES.index('lea_busy')
+
+
+def choosing_max_q(q, g):
+    """Eq. 12's max over the next joint action: the cameras that will choose take their best
+    target; busy LEAs keep their tasks, so (as in the stored choices) they are left out."""
+    chosen, _ = greedy_choice(q, g)
+    chosen = torch.where(g.cam_x[:, _BUSY] > 0.5, torch.full_like(chosen, NO_TARGET), chosen)
+    return joint_q(q, chosen, g)
 
 
 def command_line(args: Args) -> str:
