@@ -1,0 +1,81 @@
+# Paper figure 10: two targets in cam0's view and none in cam1's or cam2's. An empty camera should take one of them, so both are enhanced at once.
+name: figure10_shared_view
+cameras:
+- id: cam0
+  position: [-150.0, 0.0]
+  height: 6.0
+  mount_yaw: 1.5707963267948966
+  pan: 0.0
+  tilt: -0.03490658503988659
+  zoom: 1.0
+  pan_limits: [-3.0543261909900767, 3.0543261909900767]
+  tilt_limits: [-0.6108652381980153, 0.6108652381980153]
+  max_pan_rate: 0.17453292519943295
+  max_tilt_rate: 0.17453292519943295
+  zoom_limits: [1.0, 30.0]
+  zoom_time: 3.5
+  hfov_wide: 1.0471975511965976
+  hfov_tele: 0.03848526714759594
+  sensor_size: [1920, 1080]
+  image_size: [640, 360]
+- id: cam1
+  position: [0.0, 0.0]
+  height: 6.0
+  mount_yaw: 1.5707963267948966
+  pan: 0.0
+  tilt: -0.03490658503988659
+  zoom: 1.0
+  pan_limits: [-3.0543261909900767, 3.0543261909900767]
+  tilt_limits: [-0.6108652381980153, 0.6108652381980153]
+  max_pan_rate: 0.17453292519943295
+  max_tilt_rate: 0.17453292519943295
+  zoom_limits: [1.0, 30.0]
+  zoom_time: 3.5
+  hfov_wide: 1.0471975511965976
+  hfov_tele: 0.03848526714759594
+  sensor_size: [1920, 1080]
+  image_size: [640, 360]
+- id: cam2
+  position: [150.0, 0.0]
+  height: 6.0
+  mount_yaw: 1.5707963267948966
+  pan: 0.0
+  tilt: -0.03490658503988659
+  zoom: 1.0
+  pan_limits: [-3.0543261909900767, 3.0543261909900767]
+  tilt_limits: [-0.6108652381980153, 0.6108652381980153]
+  max_pan_rate: 0.17453292519943295
+  max_tilt_rate: 0.17453292519943295
+  zoom_limits: [1.0, 30.0]
+  zoom_time: 3.5
+  hfov_wide: 1.0471975511965976
+  hfov_tele: 0.03848526714759594
+  sensor_size: [1920, 1080]
+  image_size: [640, 360]
+targets:
+- id: 0
+  class_name: person
+  position: [-165.0, 120.0]
+  heading: 0.0
+  speed: 0.0
+  size: [0.5, 0.5, 1.7]
+  difficulty: 0.4
+  appearance:
+    color: [220, 40, 40]
+    texture: 0
+- id: 1
+  class_name: person
+  position: [-130.0, 135.0]
+  heading: 0.0
+  speed: 0.0
+  size: [0.5, 0.5, 1.7]
+  difficulty: 0.4
+  appearance:
+    color: [40, 80, 220]
+    texture: 1
+occluders: []
+visibility_km: .inf
+bounds: [-300.0, -20.0, 300.0, 320.0]
+dt: 0.1
+description: 'Paper figure 10: two targets in cam0''s view and none in cam1''s or
+  cam2''s. An empty camera should take one of them, so both are enhanced at once.'
