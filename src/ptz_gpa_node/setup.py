@@ -13,8 +13,11 @@ setup(
         ('share/' + package_name, ['package.xml', 'README.md']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
     ],
+    # The trained weights (weights/gpa.pt) are installed with the package.
+    package_data={package_name: ['weights/*.pt']},
+    include_package_data=True,
     install_requires=['setuptools'],
-    zip_safe=True,
+    zip_safe=False,
     maintainer='PTZ-HRL developers',
     maintainer_email='dev@ptz-hrl.invalid',
     description='Global Planner Agent: target association, camera-target graph, GNN layers, DQN training, evaluation and gpa_node.',
@@ -22,6 +25,7 @@ setup(
     entry_points={
         'console_scripts': [
             'train_gpa = ptz_gpa_node.train:main',
+            'gpa_node = ptz_gpa_node.gpa_node:main',
         ],
     },
 )

@@ -12,6 +12,7 @@ epsilon-greedy per choosing camera over its feasible targets.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -23,6 +24,10 @@ from .graph import GraphConfig, PlannerGraph, build_graph
 from .model import NO_TARGET, GpaNet, GpaNetConfig, greedy_choice, probabilities, q_matrices
 from .observation import GlobalTarget, PlannerInput
 from .tracks import GlobalTracker, TrackerConfig
+
+
+# The shipped weights (train_gpa's output for seed 1; scripts/gpa_train.sh reproduces them).
+SHIPPED_WEIGHTS = Path(__file__).resolve().parent / 'weights' / 'gpa.pt'
 
 
 @dataclass(frozen=True)
@@ -101,9 +106,15 @@ def save_planner(path, planner: GpaPlanner, meta: dict | None = None) -> None:
                 'net': vars(planner.net.cfg), 'meta': meta or {}}, path)
 
 
-def load_planner(path, cfg: PlannerConfig | None = None) -> GpaPlanner:
+def load_planner(path=SHIPPED_WEIGHTS, cfg: PlannerConfig | None = None) -> GpaPlanner:
     """A planner with the weights at ``path``; raises ValueError naming what does not fit."""
-    blob = torch.load(path, map_location='cpu', weights_only=False)
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f'GPA weights file {str(path)!r} does not exist')
+    try:
+        blob = torch.load(path, map_location='cpu', weights_only=True)
+    except Exception as exc:  # a truncated or foreign file: say which, not a pickle traceback
+        raise ValueError(f'cannot read GPA weights {str(path)!r}: {str(exc).strip()[:200]}') from None
     if not isinstance(blob, dict) or 'state_dict' not in blob:
         raise ValueError(f'{path}: not a GPA weights file (no state_dict)')
     cfg = cfg or PlannerConfig(hidden=int(blob.get('hidden', 64)))
@@ -113,6 +124,9 @@ def load_planner(path, cfg: PlannerConfig | None = None) -> GpaPlanner:
         if key in saved and saved[key] != getattr(net_cfg, key):
             raise ValueError(f'{path}: {key} {saved[key]} does not match this build\'s {getattr(net_cfg, key)}')
     net = GpaNet(net_cfg)
-    net.load_state_dict(blob['state_dict'])
+    try:
+        net.load_state_dict(blob['state_dict'])
+    except RuntimeError as exc:
+        raise ValueError(f'{path}: weights do not fit the network: {str(exc).splitlines()[0]}') from None
     net.eval()
     return GpaPlanner(net, cfg)

@@ -1,0 +1,66 @@
+"""The paper's qualitative cases (figures 9-12) with the shipped GPA and the shipped LEA, on the
+shipped scenarios of those figures. Truth is read only here, to name which target each
+assignment went to (the nearest true target to the assignment's fused position)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ptz_common.assignment import NO_TARGET
+from ptz_gpa_node.option_env import OptionEnv, OptionEnvConfig
+from ptz_gpa_node.planner import SHIPPED_WEIGHTS, load_planner
+from ptz_sim_node.catalog import resolve
+
+pytestmark = pytest.mark.skipif(not SHIPPED_WEIGHTS.is_file(), reason='no shipped GPA weights')
+
+
+def episode(name: str, seed: int = 0, steps: int | None = None):
+    """Run the figure's scenario with the shipped planner; returns (per decision: camera id ->
+    true target index or None, the last info)."""
+    env = OptionEnv(OptionEnvConfig(scenarios=(resolve(name),)))
+    obs, info = env.reset(seed=seed, options={'scenario': 0})
+    planner = load_planner()
+    planner.reset()
+    graph = planner.observe(obs)
+    truth = np.array([t.position for t in env.world.scenario.targets])
+    decisions, done, step = [], False, 0
+    while not done and (steps is None or step < steps):
+        step += 1
+        d = planner.decide(graph, step)
+        row = {}
+        for a in d.assignments.assignments:
+            if a.target_id == NO_TARGET or a.world_position is None:
+                row[a.camera_id] = None
+            else:
+                row[a.camera_id] = int(np.argmin(np.linalg.norm(truth - np.array(a.world_position[:2]), axis=1)))
+        decisions.append(row)
+        obs, _, terminated, truncated, info = env.step(d.assignments)
+        graph = planner.observe(obs)
+        done = terminated or truncated
+    return decisions, info
+
+
+def test_figure9_three_spread_targets_one_per_camera():
+    first = episode('figure9_spread', steps=1)[0][0]
+    assert first == {'cam0': 0, 'cam1': 1, 'cam2': 2}
+
+
+def test_figure10_the_empty_camera_takes_one_of_two_in_one_view():
+    first = episode('figure10_shared_view', steps=1)[0][0]
+    assert {first[c] for c in first} >= {0, 1}, first
+
+
+def test_figure11_idle_cameras_double_up():
+    first = episode('figure11_two_targets', steps=1)[0][0]
+    assert None not in first.values(), first
+    assert set(first.values()) == {0, 1}, first
+
+
+def test_figure12_the_fourth_target_is_enhanced_in_turn():
+    decisions, info = episode('figure12_four_targets')
+    first = decisions[0]
+    assert len(set(first.values()) - {None}) == 3, first
+    fourth = ({0, 1, 2, 3} - set(first.values())).pop()
+    # Later decisions send a camera to the fourth target, and it is enhanced by the end.
+    assert any(fourth in d.values() for d in decisions[1:]), decisions
+    assert info['enhanced'][fourth], info['enhanced']
