@@ -78,17 +78,44 @@ def test_detection_without_ray_and_bad_detections():
 def test_assignment_round_trip_and_unknown_position():
     a = Assignment('cam1', 4, feature=np.array([1.0, 0.0], dtype=np.float32), bearing=0.5,
                    elevation=-0.1, world_position=(10.0, 5.0, 0.0), probabilities=(0.25, 0.75),
-                   locked=True)
+                   locked=True, class_name='vehicle', distance=5.0)
     s = AssignmentSet(decision_step=3, target_ids=(4, 5), assignments=(a, Assignment('cam2')),
                       stamp=1.25)
-    back = ra.assignments_from_msg(ra.assignments_to_msg(s))
+    msg = ra.assignments_to_msg(s)
+    m = msg.assignments[0]
+    assert m.has_bearing and m.position_known and m.distance == 5.0 and m.class_name == 'vehicle'
+    assert not msg.assignments[1].has_bearing and not msg.assignments[1].position_known
+    back = ra.assignments_from_msg(msg)
     assert back.decision_step == 3 and back.target_ids == (4, 5) and back.stamp == 1.25
     b = back.for_camera('cam1')[0]
     assert (b.target_id, b.bearing, b.world_position, b.locked) == (4, 0.5, (10.0, 5.0, 0.0), True)
+    assert (b.class_name, b.distance) == ('vehicle', 5.0) and b.position_known
     assert b.probabilities == pytest.approx((0.25, 0.75))
     assert np.array_equal(b.feature, a.feature)
     idle = back.for_camera('cam2')[0]
     assert idle.idle and not idle.has_bearing and idle.world_position is None
+    assert math.isnan(idle.distance) and idle.class_name == ''
     assert b.distance_from((7.0, 1.0, 6.0)) == pytest.approx(5.0)
     with pytest.raises(MessageError, match='bearing is not finite'):
         ra.assignment_from_msg(AssignmentMsg(bearing=math.inf))
+    with pytest.raises(MessageError, match='distance'):
+        ra.assignment_from_msg(AssignmentMsg(position_known=True, distance=-1.0))
+    with pytest.raises(MessageError, match='distance'):   # a position needs its distance
+        ra.assignment_to_msg(Assignment('cam0', 1, world_position=(1.0, 2.0, 0.0)))
+
+
+def test_assignment_flags_not_zero_fields_say_what_is_known():
+    """A target exactly on the world origin, or straight east at elevation 0, is a real
+    position and bearing: the flags say so, not the values."""
+    a = Assignment('cam0', 2, bearing=0.0, elevation=0.0, world_position=(0.0, 0.0, 0.0),
+                   distance=0.0)
+    b = ra.assignment_from_msg(ra.assignment_to_msg(a))
+    assert b.has_bearing and (b.bearing, b.elevation) == (0.0, 0.0)
+    assert b.world_position == (0.0, 0.0, 0.0) and b.distance == 0.0
+    # Bearing known, position not (a sighting ray without a foot point).
+    c = ra.assignment_from_msg(ra.assignment_to_msg(Assignment('cam0', 2, bearing=1.0,
+                                                               elevation=-0.2)))
+    assert c.has_bearing and not c.position_known and math.isnan(c.distance)
+    # Fields a flag marks invalid are ignored.
+    d = ra.assignment_from_msg(AssignmentMsg(global_target_id=3, bearing=0.4, distance=9.0))
+    assert not d.has_bearing and math.isnan(d.distance) and d.world_position is None

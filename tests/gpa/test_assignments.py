@@ -38,6 +38,9 @@ def test_bearing_and_elevation_from_each_mount_to_the_box_centre():
     assert a1.elevation == pytest.approx(math.atan2(z - 6.0, math.hypot(70, 40)))
     assert a0.world_position == (30.0, 40.0, 0.0)
     assert a0.distance_from(inp.cameras[0].head.mount_position) == pytest.approx(50.0)
+    # The distance travels with the assignment: from each camera's own mount.
+    assert a0.distance == pytest.approx(50.0) and a1.distance == pytest.approx(math.hypot(70, 40))
+    assert a0.class_name == a1.class_name == 'person' and a0.position_known
     assert a0.feature is t.feature and not a0.locked and not a0.idle
 
 
@@ -48,6 +51,7 @@ def test_unknown_position_uses_this_cameras_sighting_else_nan():
     a0, a1 = a.for_camera('cam0')[0], a.for_camera('cam1')[0]
     assert (a1.bearing, a1.elevation) == (1.2, -0.1) and a1.world_position is None
     assert not a0.has_bearing and a0.world_position is None   # cam0 never saw it: search there
+    assert math.isnan(a0.distance) and math.isnan(a1.distance) and a1.class_name == 'person'
 
 
 def test_missing_choice_is_idle_and_probabilities_are_rows_per_camera():

@@ -14,10 +14,12 @@ VEHICLE = (-140.0, 60.0, 0.75)
 
 
 def assignment(target_id, point, step=1):
-    a = Assignment(camera_id='cam0', global_target_id=target_id)
+    a = Assignment(camera_id='cam0', global_target_id=target_id, has_bearing=True,
+                   position_known=True)
     a.bearing = math.atan2(point[1], point[0])
     a.elevation = math.atan2(point[2] - 6.0, math.hypot(point[0], point[1]))
     a.world_position.x, a.world_position.y, a.world_position.z = point
+    a.distance = math.hypot(point[0], point[1])   # cam0's mount is at the origin
     return AssignmentArray(decision_step=step, target_ids=[target_id], assignments=[a])
 
 

@@ -60,8 +60,16 @@ def test_assignment_to_spec():
     # Position unknown to the planner: no bearing and no distance, search where it is.
     unknown = spec_from_assignment(Assignment(camera_id='cam0', target_id=3), 1, head)
     assert not unknown.has_bearing and unknown.feature is None and math.isnan(unknown.distance)
-    # No head state yet: the distance from the mount is unknown too.
+    # The planner's class goes to the comparator; the planner's distance is taken as it is.
+    assert spec.class_name == ''
+    given = spec_from_assignment(Assignment(camera_id='cam0', target_id=7, class_name='vehicle',
+                                            world_position=(10.0, 100.0, 0.0), distance=99.0),
+                                 1, head)
+    assert given.class_name == 'vehicle' and given.distance == 99.0
+    # No head state yet: a position without a distance has none; the planner's distance stays.
     assert math.isnan(spec_from_assignment(a, 12, None).distance)
+    assert spec_from_assignment(Assignment(camera_id='cam0', target_id=7, distance=99.0,
+                                           world_position=(10.0, 100.0, 0.0)), 1, None).distance == 99.0
     assert spec_from_assignment(Assignment(camera_id='cam0', target_id=NO_TARGET), 1, head) is None
 
 

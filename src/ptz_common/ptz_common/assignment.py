@@ -1,7 +1,8 @@
 """The Global Planner's task for one camera, ROS-free: mirrors of ptz_interfaces/msg/Assignment
-and AssignmentArray. Where the planner does not know a target's position, ``bearing`` and
-``elevation`` are NaN and ``world_position`` is None (the message's all-zero convention is
-translated by ``ptz_common.ros.assignment``)."""
+and AssignmentArray. Where the planner does not know where to look, ``bearing`` and
+``elevation`` are NaN; where it does not know the target's position, ``world_position`` is None
+and ``distance`` NaN (the message's ``has_bearing`` / ``position_known`` flags, translated by
+``ptz_common.ros.assignment``)."""
 from __future__ import annotations
 
 import math
@@ -22,6 +23,9 @@ class Assignment:
     world_position: tuple[float, float, float] | None = None   # m, fused position
     probabilities: tuple[float, ...] = ()      # this camera's row, columns = target_ids
     locked: bool = False                       # repeats a running task
+    class_name: str = ''                       # the target's class; '' = unknown
+    distance: float = math.nan                 # m, ground distance from this camera's mount to
+                                               # world_position; NaN if unknown
 
     @property
     def idle(self) -> bool:
@@ -30,6 +34,10 @@ class Assignment:
     @property
     def has_bearing(self) -> bool:
         return math.isfinite(self.bearing) and math.isfinite(self.elevation)
+
+    @property
+    def position_known(self) -> bool:
+        return self.world_position is not None
 
     def distance_from(self, origin) -> float:
         """Ground distance from ``origin`` (x, y[, z]) to the fused position; NaN if unknown."""

@@ -2,9 +2,9 @@
 
 The planner picks one global target per camera (``choice``: camera id -> target id, or
 NO_TARGET); ``make_assignments`` turns that into each camera's task: the target's fused
-appearance feature (eq. 7, what the LEA's comparator looks for), where to look from *that*
-camera's mount, the fused ground position (the LEA takes the distance, and with it its search
-zoom, from it) and the camera's row of probabilities.
+appearance feature (eq. 7, what the LEA's comparator looks for) and class, where to look from
+*that* camera's mount, the fused ground position and its ground distance from that mount (the
+LEA's search zoom and range gate come from it) and the camera's row of probabilities.
 
 Figure 4 of the paper: an LEA still working keeps its task. A camera whose LeaReport is busy
 gets its running target back with ``locked=True`` whatever the planner chose, and
@@ -109,11 +109,14 @@ def make_assignments(inp: PlannerInput, targets: Sequence[GlobalTarget], choice:
                                   locked=True))
             continue
         bearing, elevation = aim_from(cam, target)
-        pos = (float(target.position[0]), float(target.position[1]), 0.0) \
-            if target.position_known else None
+        pos, distance = None, math.nan
+        if target.position_known:
+            pos = (float(target.position[0]), float(target.position[1]), 0.0)
+            distance = math.hypot(pos[0] - cam.head.mount_x, pos[1] - cam.head.mount_y)
         out.append(Assignment(camera_id=cam.camera_id, target_id=tid, feature=target.feature,
                               bearing=bearing, elevation=elevation, world_position=pos,
-                              probabilities=row, locked=locked))
+                              probabilities=row, locked=locked, class_name=target.class_name,
+                              distance=distance))
     return AssignmentSet(decision_step=int(decision_step),
                          target_ids=tuple(t.id for t in targets), assignments=tuple(out),
                          stamp=float(inp.stamp))

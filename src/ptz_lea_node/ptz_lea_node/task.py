@@ -64,17 +64,20 @@ def spec_from_assignment(a: Assignment, decision_step: int,
                          head: HeadState | None) -> TaskSpec | None:
     """The task of this camera's row of a planner decision, or None for NO_TARGET (go idle).
 
-    The bearing and elevation are the planner's (NaN where it does not know where the target
-    is); the distance is from this camera's mount, as the head state reports it, to the fused
-    world position on the ground plane (NaN without a position or before the first state).
+    The bearing, elevation and class are the planner's (NaN / '' where it does not know them).
+    The distance is the planner's (from this camera's mount to the fused position); an
+    assignment with a position but no distance gets it from the mount the head state reports
+    (NaN without a position, or without a distance before the first state).
     """
     if a.idle:
         return None
-    distance = a.distance_from(head.mount_position) if head is not None else math.nan
+    distance = a.distance
+    if not math.isfinite(distance):
+        distance = a.distance_from(head.mount_position) if head is not None else math.nan
     return TaskSpec(target_id=int(a.target_id), decision_step=int(decision_step),
                     feature=a.feature, bearing=a.bearing if a.has_bearing else math.nan,
                     elevation=a.elevation if a.has_bearing else math.nan, distance=distance,
-                    locked=bool(a.locked))
+                    locked=bool(a.locked), class_name=a.class_name)
 
 
 @dataclass(frozen=True)

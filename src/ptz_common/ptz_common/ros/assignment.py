@@ -1,7 +1,8 @@
 """Assignment / AssignmentArray <-> ptz_common Assignment / AssignmentSet.
 
-The message has no "position known" flag yet: an all-zero bearing, elevation and
-world_position means unknown, and becomes NaN / None here (and back)."""
+The message says what is known with two flags: ``has_bearing`` (bearing and elevation valid)
+and ``position_known`` (world_position and distance valid). Fields a flag marks invalid are
+zero in the message and NaN / None here. A non-finite number anywhere is a bad message."""
 from __future__ import annotations
 
 import math
@@ -18,29 +19,43 @@ from .ptz import sec_to_stamp, stamp_to_sec
 def assignment_from_msg(a: AssignmentMsg) -> Assignment:
     p = a.world_position
     for name, v in (('bearing', a.bearing), ('elevation', a.elevation), ('world_position.x', p.x),
-                    ('world_position.y', p.y), ('world_position.z', p.z)):
+                    ('world_position.y', p.y), ('world_position.z', p.z),
+                    ('distance', a.distance)):
         if not math.isfinite(v):
             raise MessageError(f'Assignment.{name} is not finite ({v})')
+    if a.position_known and a.distance < 0:
+        raise MessageError(f'Assignment.distance must be >= 0 when position_known, got {a.distance}')
     feature = np.asarray(a.feature, dtype=np.float32) if len(a.feature) else None
     if feature is not None and not np.all(np.isfinite(feature)):
         raise MessageError('Assignment.feature has non-finite values')
-    known = any((a.bearing, a.elevation, p.x, p.y, p.z))
+    probabilities = tuple(float(v) for v in a.probabilities)
+    if not all(math.isfinite(v) for v in probabilities):
+        raise MessageError('Assignment.probabilities has non-finite values')
     return Assignment(camera_id=a.camera_id, target_id=int(a.global_target_id), feature=feature,
-                      bearing=float(a.bearing) if known else math.nan,
-                      elevation=float(a.elevation) if known else math.nan,
-                      world_position=(float(p.x), float(p.y), float(p.z)) if (p.x or p.y or p.z) else None,
-                      probabilities=tuple(float(v) for v in a.probabilities),
-                      locked=bool(a.locked))
+                      bearing=float(a.bearing) if a.has_bearing else math.nan,
+                      elevation=float(a.elevation) if a.has_bearing else math.nan,
+                      world_position=(float(p.x), float(p.y), float(p.z)) if a.position_known else None,
+                      probabilities=probabilities, locked=bool(a.locked),
+                      class_name=a.class_name,
+                      distance=float(a.distance) if a.position_known else math.nan)
 
 
 def assignment_to_msg(a: Assignment) -> AssignmentMsg:
+    """The message of ``a``; a known world_position needs a finite distance (MessageError)."""
     m = AssignmentMsg(camera_id=a.camera_id, global_target_id=int(a.target_id),
-                      locked=bool(a.locked), probabilities=[float(v) for v in a.probabilities])
+                      class_name=a.class_name, locked=bool(a.locked),
+                      probabilities=[float(v) for v in a.probabilities])
     if a.has_bearing:
+        m.has_bearing = True
         m.bearing, m.elevation = float(a.bearing), float(a.elevation)
     if a.world_position is not None:
+        if not (math.isfinite(a.distance) and a.distance >= 0):
+            raise MessageError(f'Assignment of {a.camera_id}: a world_position needs its distance '
+                               f'from the mount (finite, >= 0), got {a.distance}')
+        m.position_known = True
         m.world_position = Point(x=float(a.world_position[0]), y=float(a.world_position[1]),
                                  z=float(a.world_position[2]))
+        m.distance = float(a.distance)
     if a.feature is not None:
         m.feature = np.asarray(a.feature, dtype=np.float32).tolist()
     return m
