@@ -58,6 +58,9 @@ class Args:
     """episodes of the linear epsilon decay (table 1)"""
     learning_starts: int = 256
     """transitions in memory before the first gradient step"""
+    train_frequency: int = 2
+    """planner steps per gradient step (not in table 1; every second step halves the CPU
+    cost, and each transition is still sampled ~100 times while it is in memory)"""
     coverage_weight: float = 0.5
     """lambda of eq. 10 (1.0 = coverage only, the table 4 ablation)"""
     suite: str = 'base'
@@ -76,6 +79,8 @@ class Args:
 
 def check(a: Args) -> list[str]:
     problems = []
+    if a.train_frequency < 1:
+        problems.append('train_frequency must be >= 1')
     if a.episodes < 1 or a.batch_size < 1 or a.buffer_size < a.batch_size:
         problems.append('episodes and batch_size must be >= 1 and buffer_size >= batch_size')
     if not (0 < a.learning_rate and 0 <= a.gamma <= 1 and 0 <= a.coverage_weight <= 1):
@@ -122,7 +127,7 @@ def train(args: Args) -> dict:
             graph, done = next_graph, terminated or truncated
             ep_reward += reward
             ep_len += 1
-            if len(memory) >= args.learning_starts:
+            if len(memory) >= args.learning_starts and decision % args.train_frequency == 0:
                 losses.append(_update(q_net, target_net, optimizer, memory, args, rng))
         if (ep + 1) % args.target_update_episodes == 0:
             target_net.load_state_dict(q_net.state_dict())

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from typing import Callable
 
+import cv2
 import numpy as np
 from ptz_common.detection import Detection
 from ptz_sim_node.world import World
@@ -42,7 +43,9 @@ def frame_detections(world: World, cam: int, features: FeatureExtractor | None =
     if features is not None and dets:
         from ptz_sim_node.render import render
         w, h = world.image_sizes[cam]
-        image = np.ascontiguousarray(render(world, cam, w, h)[:, :, ::-1])  # RGB -> BGR
+        # RGB -> BGR as lea_node receives it; cvtColor, because numpy's reversed-stride copy
+        # costs 3 ms a frame, as much as drawing it.
+        image = cv2.cvtColor(render(world, cam, w, h), cv2.COLOR_RGB2BGR)
     return annotate(head, dets, image, features)
 
 
