@@ -1,0 +1,260 @@
+"""Hand-made planners to compare the learned GPA against (issue 11): what an engineer would
+deploy without learning. ROS-free.
+
+Every planner here has GpaPlanner's shape - ``reset()``, ``observe(inp) -> PlannerGraph``,
+``decide(graph, decision_step) -> planner.Decision`` - and sees exactly what the GPA sees: the
+same ``GlobalTracker`` fuses the detections, the same ``build_graph`` gives the feasibility mask
+(pan/tilt limits, range, faulted heads, position-unknown targets only for the cameras sighting
+them), and nothing reads simulator truth. A camera whose LEA is busy on a planner task keeps it
+(``make_assignments`` locks it) and its choice is recorded as NO_TARGET, as in planner.py.
+
+- ``hungarian``: the optimal one-to-one assignment (``scipy.optimize.linear_sum_assignment``)
+  on a hand-made cost per camera x target (``HungarianCost``); cameras left over when there are
+  more cameras than targets double up on their cheapest feasible target, and when there are
+  more targets than cameras the rest wait for later decisions (enhanced targets cost more, so
+  the others are enhanced in turn).
+- ``greedy``: cameras in input order each take their nearest unclaimed feasible target, or the
+  nearest claimed one when every feasible target is claimed.
+- ``static``: no control; every camera gets NO_TARGET (busy LEAs still keep their tasks).
+
+The LEAs' standalone mode (``lea_only`` of the evaluation) is not a planner: there no planner
+message is sent at all, so it lives in the evaluation, not here.
+
+``make_planner(name, weights)`` builds any of these or the GNN ('gnn', from a weights file).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from os import PathLike
+
+import numpy as np
+import torch
+from scipy.optimize import linear_sum_assignment
+
+from ptz_common.angles import wrap_array
+
+from .assignments import make_assignments
+from .graph import GraphConfig, PlannerGraph, build_graph
+from .model import NO_TARGET, GpaNet
+from .observation import GlobalTarget, PlannerInput
+from .planner import Decision, GpaPlanner, PlannerConfig, load_planner
+from .tracks import GlobalTracker
+
+PLANNERS = ('gnn', 'hungarian', 'greedy', 'static')
+
+
+@dataclass(frozen=True)
+class HungarianCost:
+    """The hand-made cost of sending camera c to target t, in seconds of work (lower is
+    better); weights chosen by reasoning about the task, not tuned on the evaluation:
+
+        cost = max(pan travel / max_pan_rate, tilt travel / max_tilt_rate)   (slew time, s)
+             + zoom_time * |log(z_need / zoom)| / log(zoom_max / zoom_min)    (zoom travel, s)
+             + range_weight * distance / max_range      (far = small in the image, lower
+                                                         confidence at any zoom)
+             + confidence_weight * best_confidence      (low best confidence = more to gain)
+             + enhanced_penalty * enhanced              (done targets only when nothing else)
+             + busy_penalty * busy LEAs already on it   (one camera per target first)
+
+    Pan travel is measured in the head's pan coordinate (it cannot wrap through its stops);
+    z_need = clip(distance / metres_per_zoom, zoom_min, zoom_max) is the zoom that keeps a
+    target's image size about constant with distance. Infeasible pairs cost ``infeasible`` and
+    are never chosen."""
+    zoom_time: float = 3.5              # s, zoom_min -> zoom_max (ptz_common.defaults.ZOOM_TIME)
+    metres_per_zoom: float = 10.0       # m per unit of magnification that the task wants
+    range_weight: float = 3.0           # s-equivalent of a target at max_range
+    confidence_weight: float = 5.0      # s-equivalent of best confidence 1 vs 0
+    # Larger than any slew (a 350 deg pan at 10 deg/s is 35 s) plus the other terms, so every
+    # not-yet-enhanced feasible target is preferred to an enhanced one.
+    enhanced_penalty: float = 60.0
+    busy_penalty: float = 10.0          # s-equivalent per busy LEA already working on it
+    infeasible: float = 1e9
+
+
+class _TrackedPlanner:
+    """Tracker + feasibility graph shared by the baselines; a subclass picks the targets."""
+
+    name = ''
+
+    def __init__(self, cfg: PlannerConfig = PlannerConfig()):
+        self.cfg = cfg
+        self.tracker = GlobalTracker(cfg.tracker)
+        self._targets: list[GlobalTarget] = []
+        self._inp: PlannerInput | None = None
+
+    def reset(self) -> None:
+        """A new episode: the tracker forgets every target."""
+        self.tracker.reset()
+        self._targets, self._inp = [], None
+
+    def observe(self, inp: PlannerInput) -> PlannerGraph:
+        """Fuse this input's detections into the tracks; the graph carries the feasibility
+        mask the GPA uses, so every planner chooses among the same pairs."""
+        self._targets = self.tracker.update(inp)
+        self._inp = inp
+        return build_graph(inp, self._targets, self.cfg.graph)
+
+    def decide(self, graph: PlannerGraph, decision_step: int) -> Decision:
+        inp, targets = self._inp, self._targets
+        if inp is None:
+            raise RuntimeError(f'{type(self).__name__}.decide: observe() a planner input first')
+        mask = graph.mask_matrix().numpy()
+        free = np.array([not (cam.lea.busy and cam.lea.target_id >= 0) for cam in inp.cameras],
+                        dtype=bool)
+        choice = np.full(len(inp.cameras), NO_TARGET, dtype=np.int64)
+        if len(targets):
+            choice = self._choose(inp, targets, mask, free)
+        choice[~free] = NO_TARGET                 # locked: not the planner's choice
+        ids = {cam.camera_id: (targets[int(k)].id if k != NO_TARGET else NO_TARGET)
+               for cam, k in zip(inp.cameras, choice.tolist())}
+        # No probability rows: these planners have no distribution over targets to report.
+        assignments = make_assignments(inp, targets, ids, decision_step)
+        return Decision(assignments=assignments, graph=graph, choice=torch.from_numpy(choice),
+                        targets=targets)
+
+    def _choose(self, inp: PlannerInput, targets: list[GlobalTarget], mask: np.ndarray,
+                free: np.ndarray) -> np.ndarray:
+        """[C] column of each camera's target or NO_TARGET (only free cameras are read)."""
+        raise NotImplementedError
+
+
+def _geometry(inp: PlannerInput, targets: list[GlobalTarget], fallback_range: float):
+    """(pan needed [C, T] in each head's pan coordinate, elevation [C, T], ground distance
+    [C, T]) from each mount to each target: to its fused ground point when known, else along
+    the camera's own sighting ray (NaN where the camera does not see it; such pairs are
+    infeasible anyway) at ``fallback_range``."""
+    C, T = len(inp.cameras), len(targets)
+    heads = [cam.head for cam in inp.cameras]
+    m = np.array([[h.mount_x, h.mount_y, h.mount_z, h.mount_yaw] for h in heads]).reshape(C, 4)
+    known = np.array([t.position_known for t in targets], dtype=bool)
+    pos = np.array([t.position for t in targets], dtype=np.float64).reshape(T, 2)
+    s_bear = np.full((C, T), np.nan)
+    s_elev = np.full((C, T), np.nan)
+    col = {cam.camera_id: i for i, cam in enumerate(inp.cameras)}
+    for j, t in enumerate(targets):
+        for s in t.sightings:
+            i = col.get(s.camera_id)
+            if i is not None:
+                s_bear[i, j], s_elev[i, j] = s.bearing, s.elevation
+    dx = pos[None, :, 0] - m[:, None, 0]
+    dy = pos[None, :, 1] - m[:, None, 1]
+    ground = np.hypot(dx, dy)
+    bearing = np.where(known[None], np.arctan2(dy, dx), s_bear)
+    elevation = np.where(known[None], np.arctan2(-m[:, 2:3], ground), s_elev)
+    ground = np.where(known[None], ground, fallback_range)
+    return wrap_array(bearing - m[:, 3:4]), elevation, ground
+
+
+def hungarian_costs(inp: PlannerInput, targets: list[GlobalTarget], mask: np.ndarray,
+                    cost: HungarianCost = HungarianCost(),
+                    graph: GraphConfig = GraphConfig()) -> np.ndarray:
+    """[C, T] ``HungarianCost`` of every camera x target, ``cost.infeasible`` where ``mask``
+    is False. ``graph`` gives the range scale (max_range, beyond which nothing is feasible)
+    and the distance assumed for a position-unknown target (fallback_range), as the GPA's
+    graph uses them."""
+    heads = [cam.head for cam in inp.cameras]
+    C, T = len(heads), len(targets)
+    hv = np.array([[h.pan, h.tilt, h.zoom, h.zoom_min, h.zoom_max, h.max_pan_rate,
+                    h.max_tilt_rate] for h in heads], dtype=np.float64).reshape(C, 7)
+    pan, tilt, zoom, zmin, zmax, pan_rate, tilt_rate = (v[:, None] for v in hv.T)
+    need_pan, elevation, ground = _geometry(inp, targets, graph.fallback_range)
+    with np.errstate(invalid='ignore'):     # NaN rays of unsighted position-unknown pairs
+        slew = np.maximum(np.abs(need_pan - pan) / pan_rate, np.abs(elevation - tilt) / tilt_rate)
+        z_need = np.clip(ground / cost.metres_per_zoom, zmin, zmax)
+        zoom_s = cost.zoom_time * np.abs(np.log(z_need / zoom)) / np.log(zmax / zmin)
+    best = np.array([t.best_confidence for t in targets], dtype=np.float64)
+    enhanced = np.array([t.enhanced for t in targets], dtype=np.float64)
+    ids = np.array([t.id for t in targets], dtype=np.int64)
+    busy_on = np.array([cam.lea.target_id for cam in inp.cameras if cam.lea.busy], dtype=np.int64)
+    n_busy = (ids[:, None] == busy_on[None]).sum(1).astype(np.float64)
+    total = (slew + zoom_s + cost.range_weight * ground / graph.max_range
+             + (cost.confidence_weight * best + cost.enhanced_penalty * enhanced
+                + cost.busy_penalty * n_busy)[None])
+    return np.where(mask & np.isfinite(total), total, cost.infeasible)
+
+
+def optimal_choice(cost: np.ndarray, mask: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """[C] target column per camera, NO_TARGET for cameras not free or with no feasible target.
+
+    The free cameras with some feasible target get the one-to-one assignment of least total
+    cost (``linear_sum_assignment``; rectangular: min(C, T) pairs). A camera it leaves without a
+    feasible target (more cameras than targets, or it lost a contested target) doubles up on
+    its cheapest feasible target. Targets left over wait for later decisions."""
+    C = cost.shape[0]
+    choice = np.full(C, NO_TARGET, dtype=np.int64)
+    rows = np.flatnonzero(free & mask.any(axis=1))
+    if len(rows) == 0:
+        return choice
+    r, k = linear_sum_assignment(cost[rows])
+    ok = mask[rows[r], k]
+    choice[rows[r[ok]]] = k[ok]
+    for c in rows[choice[rows] == NO_TARGET]:
+        choice[c] = int(np.argmin(np.where(mask[c], cost[c], np.inf)))
+    return choice
+
+
+class HungarianPlanner(_TrackedPlanner):
+    """Optimal assignment on ``HungarianCost`` (see ``optimal_choice``)."""
+
+    name = 'hungarian'
+
+    def __init__(self, cfg: PlannerConfig = PlannerConfig(), cost: HungarianCost = HungarianCost()):
+        super().__init__(cfg)
+        self.cost = cost
+
+    def _choose(self, inp, targets, mask, free):
+        cost = hungarian_costs(inp, targets, mask, self.cost, self.cfg.graph)
+        return optimal_choice(cost, mask, free)
+
+
+class GreedyPlanner(_TrackedPlanner):
+    """Nearest target first, cameras in input order (the order decides contested targets)."""
+
+    name = 'greedy'
+
+    def _choose(self, inp, targets, mask, free):
+        _, _, dist = _geometry(inp, targets, self.cfg.graph.fallback_range)
+        col = {t.id: j for j, t in enumerate(targets)}
+        claimed = np.zeros(len(targets), dtype=bool)
+        for cam in inp.cameras:                   # busy LEAs' targets are already taken
+            if cam.lea.busy and cam.lea.target_id in col:
+                claimed[col[cam.lea.target_id]] = True
+        choice = np.full(len(inp.cameras), NO_TARGET, dtype=np.int64)
+        for c in np.flatnonzero(free):
+            if not mask[c].any():
+                continue
+            pool = mask[c] & ~claimed
+            if not pool.any():
+                pool = mask[c]                    # everything feasible is taken: double up
+            choice[c] = int(np.argmin(np.where(pool, dist[c], np.inf)))
+            claimed[choice[c]] = True
+        return choice
+
+
+class StaticPlanner(_TrackedPlanner):
+    """No control: no camera is ever sent anywhere (the tracker still runs, so the evaluation
+    sees the same targets)."""
+
+    name = 'static'
+
+    def _choose(self, inp, targets, mask, free):
+        return np.full(len(inp.cameras), NO_TARGET, dtype=np.int64)
+
+
+def make_planner(name: str, weights: str | PathLike | GpaNet | None = None,
+                 cfg: PlannerConfig | None = None):
+    """A planner by name: 'gnn' (``weights`` a GPA weights file for ``load_planner``, or a
+    GpaNet), 'hungarian', 'greedy' or 'static' (no weights). Raises ValueError otherwise; the
+    GNN never silently runs with untrained weights."""
+    if name == 'gnn':
+        if weights is None:
+            raise ValueError("make_planner('gnn') needs weights: a gpa.pt path or a GpaNet")
+        if isinstance(weights, GpaNet):
+            return GpaPlanner(weights, cfg or PlannerConfig())
+        return load_planner(weights, cfg)
+    classes = {'hungarian': HungarianPlanner, 'greedy': GreedyPlanner, 'static': StaticPlanner}
+    if name not in classes:
+        raise ValueError(f'unknown planner {name!r}; choose one of {", ".join(PLANNERS)}')
+    if weights is not None:
+        raise ValueError(f'planner {name!r} takes no weights')
+    return classes[name](cfg or PlannerConfig())
