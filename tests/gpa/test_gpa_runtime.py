@@ -1,0 +1,242 @@
+"""gpa_node's ROS-free parts: its parameter file documents exactly its config with the same
+defaults, bad parameters and weights are refused by name; the runtime decides on the paper's
+trigger (a working LEA finished), re-sends the standing decision, plans without stale cameras,
+and counts bad input by kind without ever stopping."""
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import torch
+import yaml
+
+from harness import INSTALL, ROOT
+from ptz_gpa_node.node_config import PACKAGE_WEIGHTS, GpaNodeConfig, load_node_planner
+from ptz_gpa_node.node_runtime import BAD_KINDS, GpaRuntime
+from ptz_gpa_node.observation import LEA_DONE, LEA_ENHANCING, LEA_IDLE, LeaReport
+
+from gpa.gpa_inputs import CAMERAS, frame, head, idle, weights
+
+CONFIG = ROOT / 'src' / 'ptz_gpa_node' / 'config' / 'gpa.yaml'
+T0 = 1000.0
+
+
+def test_yaml_documents_every_parameter_with_its_default():
+    params = yaml.safe_load(CONFIG.read_text())['/**']['ros__parameters']
+    defaults = GpaNodeConfig.defaults()
+    assert set(params) == set(defaults)
+    for name, value in defaults.items():
+        assert params[name] == value, name
+    text = CONFIG.read_text()
+    for name in defaults:
+        line = next(l for l in text.splitlines() if l.strip().startswith(name + ':'))
+        assert '#' in line, name
+    readme = (ROOT / 'src' / 'ptz_gpa_node' / 'README.md').read_text()
+    for name in defaults:
+        assert f'`{name}`' in readme, f'README.md does not document {name}'
+    assert (INSTALL / 'ptz_gpa_node' / 'share' / 'ptz_gpa_node' / 'config' / 'gpa.yaml').exists()
+
+
+def test_config_coerces_and_names_bad_parameters():
+    cfg = GpaNodeConfig.from_values({'stale_timeout': 3, 'camera_ids': ['a', 'b'], 'max_range': 100})
+    assert cfg.stale_timeout == 3.0 and isinstance(cfg.stale_timeout, float)
+    pc = cfg.planner_config(hidden=32)
+    assert pc.graph.max_range == 100.0 and pc.hidden == 32 and pc.tracker.max_coast == 30.0
+    assert GpaNodeConfig().weights_path == PACKAGE_WEIGHTS
+    with pytest.raises(ValueError, match='parameter feature_dim: expected int'):
+        GpaNodeConfig.from_values({'feature_dim': 'long'})
+    with pytest.raises(ValueError, match='stale_timeout must be a finite number > 0') as exc:
+        GpaNodeConfig.from_values({'stale_timeout': -1.0, 'camera_ids': ['cam0', 'cam0']})
+    assert 'repeat a camera' in str(exc.value)
+    with pytest.raises(ValueError, match='not namespace names'):
+        GpaNodeConfig.from_values({'camera_ids': ['cam 0']})
+    with pytest.raises(ValueError, match='unknown'):
+        GpaNodeConfig.from_values({'period': 1.0})
+
+
+def test_weights_refused_when_missing_or_mismatched(tmp_path):
+    with pytest.raises(ValueError, match='does not exist'):
+        load_node_planner(GpaNodeConfig(weights=str(tmp_path / 'none.pt')))
+    text = tmp_path / 'text.pt'
+    text.write_text('not weights')
+    with pytest.raises(ValueError, match='not a GPA weights file'):
+        load_node_planner(GpaNodeConfig(weights=str(text)))
+    good = weights(tmp_path / 'gpa.pt')
+    assert load_node_planner(GpaNodeConfig(weights=good)).cfg.graph.max_range == 350.0
+    blob = torch.load(good, weights_only=False)
+    blob['net']['tgt_dim'] += 1
+    torch.save(blob, tmp_path / 'other.pt')
+    with pytest.raises(ValueError, match='tgt_dim'):
+        load_node_planner(GpaNodeConfig(weights=str(tmp_path / 'other.pt')))
+    blob = torch.load(good, weights_only=False)
+    blob['net'] = {}
+    blob['state_dict'] = {k: v[:1] if v.dim() else v for k, v in blob['state_dict'].items()}
+    torch.save(blob, tmp_path / 'shape.pt')
+    with pytest.raises(ValueError, match='do not fit the network'):
+        load_node_planner(GpaNodeConfig(weights=str(tmp_path / 'shape.pt')))
+
+
+@pytest.fixture(scope='module')
+def weights_file(tmp_path_factory):
+    return weights(tmp_path_factory.mktemp('gpa') / 'gpa.pt')
+
+
+def runtime(weights_file, **params) -> GpaRuntime:
+    cfg = GpaNodeConfig.from_values({'weights': weights_file, **params})
+    return GpaRuntime(cfg, load_node_planner(cfg), T0)
+
+
+def feed(rt, now, cams=tuple(CAMERAS), leas=None, truth_id=-1, dets=True):
+    """Every camera's three topics at ``now``."""
+    for c in cams:
+        assert rt.on_state(c, head(c, now), now)
+        assert rt.on_lea(c, c, (leas or {}).get(c, idle(now)), now)
+        assert rt.on_detections(c, c, now, frame(c, truth_id) if dets else [], [], now)
+
+
+def lea(state, target, step, now):
+    return LeaReport(state=state, target_id=target, decision_step=step, confidence=0.5, stamp=now)
+
+
+def test_first_decision_assigns_every_camera_an_existing_target(weights_file):
+    rt = runtime(weights_file)
+    feed(rt, T0 + 0.1, cams=('cam0', 'cam1'))
+    assert rt.tick(T0 + 0.1).decision is None          # cam2 not heard yet
+    feed(rt, T0 + 0.2)
+    out = rt.tick(T0 + 0.2)
+    d = out.decision
+    assert out.reason == 'first decision' and d.assignments.decision_step == 1
+    rows = d.assignments.assignments
+    assert [a.camera_id for a in rows] == list(CAMERAS)
+    assert len(d.targets) == 3 and d.assignments.target_ids == tuple(t.id for t in d.targets)
+    for a in rows:
+        assert a.target_id in d.assignments.target_ids and not a.locked
+        assert a.class_name == 'person' and a.position_known and a.distance > 0
+        assert len(a.probabilities) == 3 and abs(sum(a.probabilities) - 1) < 1e-5
+    assert rt.bad.total == 0
+
+
+def test_truth_ids_do_not_change_the_decision(weights_file):
+    a, b = runtime(weights_file), runtime(weights_file)
+    feed(a, T0 + 0.1)
+    feed(b, T0 + 0.1, truth_id=7)
+    da, db = a.tick(T0 + 0.1).decision, b.tick(T0 + 0.1).decision
+    assert [(x.camera_id, x.target_id) for x in da.assignments.assignments] == \
+        [(x.camera_id, x.target_id) for x in db.assignments.assignments]
+    assert all(d.truth_id == -1 for c in b.cameras.values() for d in c.detections)
+
+
+def test_decides_when_a_working_lea_finishes_and_republishes_between(weights_file):
+    rt = runtime(weights_file, republish_period=1.0, min_decision_interval=0.5)
+    feed(rt, T0 + 0.1)
+    d1 = rt.tick(T0 + 0.1).decision
+    task = {a.camera_id: a.target_id for a in d1.assignments.assignments}
+    # The LEAs have not heard the decision yet: an earlier DONE does not end the new task.
+    old = {c: lea(LEA_DONE, task[c], 0, T0 + 0.6) for c in CAMERAS}
+    feed(rt, T0 + 0.6, leas=old)
+    assert rt.tick(T0 + 0.6).decision is None
+    # They took it: busy, no decision; the standing one is re-sent every republish_period.
+    busy = {c: lea(LEA_ENHANCING, task[c], 1, T0 + 1.0) for c in CAMERAS}
+    feed(rt, T0 + 1.0, leas=busy)
+    assert rt.tick(T0 + 1.0).decision is None
+    out = rt.tick(T0 + 1.15)
+    assert out.republish is d1.assignments and out.decision is None
+    assert rt.tick(T0 + 1.5).republish is None
+    # One of them finishes: a decision, in which the busy ones keep their tasks, locked.
+    busy['cam1'] = lea(LEA_DONE, task['cam1'], 1, T0 + 1.6)
+    feed(rt, T0 + 1.6, leas=busy)
+    out = rt.tick(T0 + 1.6)
+    assert out.reason == 'cam1 finished' and out.decision.assignments.decision_step == 2
+    rows = {a.camera_id: a for a in out.decision.assignments.assignments}
+    assert rows['cam0'].locked and rows['cam2'].locked and not rows['cam1'].locked
+    assert rows['cam0'].target_id == task['cam0']
+    # A locked task was taken already (its step is the LEA's); an LEA restarted (IDLE) finishes.
+    assert rt.tasks['cam0'].taken and rt.tasks['cam0'].step == 1
+    busy['cam0'] = LeaReport(state=LEA_IDLE, stamp=T0 + 2.5)
+    feed(rt, T0 + 2.5, leas=busy)
+    assert rt.tick(T0 + 2.5).reason == 'cam0 finished'
+
+
+def test_decide_on_finished_waits_for_a_subset(weights_file):
+    rt = runtime(weights_file, decide_on_finished=2, max_decision_period=30.0)
+    feed(rt, T0 + 0.1)
+    task = {a.camera_id: a.target_id for a in rt.tick(T0 + 0.1).decision.assignments.assignments}
+    leas = {c: lea(LEA_ENHANCING, task[c], 1, T0 + 1.0) for c in CAMERAS}
+    leas['cam0'] = lea(LEA_DONE, task['cam0'], 1, T0 + 1.0)
+    feed(rt, T0 + 1.0, leas=leas)
+    assert rt.tick(T0 + 1.0).decision is None
+    leas['cam2'] = lea(LEA_DONE, task['cam2'], 1, T0 + 1.5)
+    feed(rt, T0 + 1.5, leas=leas)
+    assert rt.tick(T0 + 1.5).reason == 'cam0, cam2 finished'
+
+
+def test_idle_and_max_periods(weights_file):
+    rt = runtime(weights_file, idle_decision_period=1.0, max_decision_period=3.0)
+    feed(rt, T0 + 0.1, dets=False)                        # nothing in view: nobody works
+    d = rt.tick(T0 + 0.1).decision
+    assert all(a.idle for a in d.assignments.assignments) and not d.targets
+    feed(rt, T0 + 0.9, dets=False)
+    assert rt.tick(T0 + 0.9).decision is None
+    feed(rt, T0 + 1.2, dets=False)
+    assert rt.tick(T0 + 1.2).reason == 'no camera has a task'
+    feed(rt, T0 + 1.4)
+    d = rt.tick(T0 + 2.2)
+    assert d.reason == 'no camera has a task' and rt.tasks
+    for t in (3.0, 4.0, 5.3):
+        feed(rt, T0 + t, leas={c: lea(LEA_ENHANCING, rt.tasks[c].target_id, 3, T0 + t)
+                                 for c in rt.tasks})
+        out = rt.tick(T0 + t)
+    assert out.reason.startswith('max_decision_period')
+
+
+def test_stale_camera_is_planned_without(weights_file):
+    rt = runtime(weights_file, stale_timeout=1.0)
+    feed(rt, T0 + 0.1)
+    assert rt.tick(T0 + 0.1).decision is not None
+    for t in (0.6, 1.0, 1.4):
+        feed(rt, T0 + t, cams=('cam0', 'cam1'))
+    assert rt.live(T0 + 1.4) == ['cam0', 'cam1']
+    assert rt.cameras['cam2'].missing(T0 + 1.4, 1.0) == ['ptz/state', 'detections', 'lea/status']
+    out = rt.tick(T0 + 1.4)
+    assert out.reason == "cameras changed: stale ['cam2']"
+    assert [a.camera_id for a in out.decision.assignments.assignments] == ['cam0', 'cam1']
+    feed(rt, T0 + 2.0)
+    assert rt.tick(T0 + 2.0).reason == "cameras changed: back ['cam2']"
+
+
+def test_bad_inputs_are_counted_by_kind_and_never_stop_the_planner(weights_file):
+    rt = runtime(weights_file, warn_hold=5.0)
+    now = T0 + 0.1
+    feed(rt, now)
+    assert rt.tick(now).decision is not None and not rt.warning(now)
+    now = T0 + 0.6
+    good = frame('cam0')
+    nan_ray = dataclasses.replace(good[0], bearing=math.nan)
+    short = dataclasses.replace(good[0], feature=np.ones(64, np.float32) / 8.0)
+    nan_feature = dataclasses.replace(good[0], feature=np.full(128, np.nan, np.float32))
+    # A frame with a NaN ray, a short feature, a NaN feature and one conversion error keeps
+    # only its good detection.
+    assert rt.on_detections('cam0', 'cam0', now, [nan_ray, short, nan_feature, good[0]],
+                            ['detection 4: Detection: detection cx is not finite: nan'], now)
+    assert len(rt.cameras['cam0'].detections) == 1
+    assert not rt.on_detections('cam1', 'cam7', now, frame('cam1'), [], now)     # unknown camera
+    assert not rt.on_state('cam1', head('cam2', now), now)                       # another's state
+    assert not rt.on_state('cam1', dataclasses.replace(head('cam1', now), mount_x=math.inf), now)
+    assert not rt.on_detections('cam2', 'cam2', T0 + 0.05, frame('cam2'), [], now)  # out of order
+    assert not rt.on_state('cam2', head('cam2', now + 5.0), now)                 # in the future
+    assert not rt.on_lea('cam2', 'cam2', idle(now - 60.0), now)                  # 60 s old
+    c = rt.bad.counts
+    assert c['invalid_value'] == 4 and c['feature_length'] == 1 and c['unknown_camera'] == 2
+    assert c['stamp'] == 3 and rt.warning(now) and set(c) <= set(BAD_KINDS)
+    events = rt.take_events()
+    assert len(events) == 4 and all(level == 'warn' for level, _ in events)   # one per kind
+    assert "PtzState on /cam1 says camera_id 'cam2'" in rt.bad.last['unknown_camera'][0]
+    # A planner input the tracker refuses (here smuggled past the checks) skips one decision
+    # and drops the detections; the next decision goes ahead.
+    rt.cameras['cam1'].detections = (dataclasses.replace(good[0], confidence=2.0),)
+    rt.decided_at = -math.inf
+    rt.tasks = {}
+    assert rt.tick(now).decision is None and c['tracker_input'] == 1
+    feed(rt, T0 + 2.0)
+    assert rt.tick(T0 + 2.0).decision is not None
+    assert not rt.warning(T0 + 5.7)
