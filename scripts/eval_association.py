@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
 """The Global Planner's target association against simulator truth, as JSON on stdout: IDF1,
-MOTA, id switches, precision and recall (motmetrics) per suite, overall and per scenario
+MOTA, id switches, precision and recall (motmetrics) per suite: overall, per seed, per scenario
 (``ptz_gpa_node.association_eval``; truth is used for scoring only).
 
     source scripts/env.sh && OMP_NUM_THREADS=1 python scripts/eval_association.py \\
-        --suite base,complex --seed 0 --scenarios 12 --duration 60 \\
+        --suite base,complex --seed 0,1,2 --scenarios 20 --duration 60 \\
         > src/ptz_gpa_node/doc/association.json
 
 Scanning cameras by default (``--static`` keeps every head at its start pose)."""
@@ -23,9 +23,10 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     p.add_argument('--suite', default='base,complex',
                    help=f'comma-separated suites out of {",".join(SIZES)} (default base,complex)')
-    p.add_argument('--seed', type=int, default=0, help='suite seed (default 0)')
-    p.add_argument('--scenarios', type=int, default=12,
-                   help='scenarios per suite, spread evenly over it (default 12)')
+    p.add_argument('--seed', default='0',
+                   help='suite seed, or comma-separated seeds pooled per suite (default 0)')
+    p.add_argument('--scenarios', type=int, default=20,
+                   help='scenarios per suite, spread evenly over it (default 20)')
     p.add_argument('--duration', type=float, default=60.0, help='simulated s per scenario (default 60)')
     p.add_argument('--period', type=float, default=0.5, help='s between tracker updates (default 0.5)')
     p.add_argument('--static', action='store_true', help='cameras keep their start pose (no scan)')
@@ -36,12 +37,18 @@ def main(argv=None) -> int:
         p.error(f'--suite: {bad or a.suite!r} not in {list(SIZES)}')
     if a.duration <= 0 or a.period <= 0:
         p.error('--duration and --period must be > 0')
+    try:
+        seeds = [int(x) for x in a.seed.split(',') if x]
+    except ValueError:
+        p.error(f'--seed: {a.seed!r} is not a comma-separated list of integers')
+    if not seeds or min(seeds) < 0:
+        p.error('--seed: give one or more seeds >= 0')
     cfg = dataclasses.replace(EvalConfig(), duration=a.duration, period=a.period, scan=not a.static)
     out = {'command': 'python scripts/eval_association.py ' + ' '.join(sys.argv[1:] if argv is None else argv),
            'config': config_dict(cfg), 'suites': {}}
     for s in suites:
         try:
-            out['suites'][s] = evaluate(s, a.seed, a.scenarios, cfg)
+            out['suites'][s] = evaluate(s, seeds, a.scenarios, cfg)
         except ValueError as e:
             p.error(str(e))
     json.dump(out, sys.stdout, indent=1)

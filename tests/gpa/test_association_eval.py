@@ -23,24 +23,27 @@ from ptz_sim_node.world import World
 
 SHORT = EvalConfig(duration=30.0)
 
-# Measured with this config on base seed 0, scenarios 0/50/100 (2/3/4 targets), 30 s each:
-# see the test below; the floor leaves a margin for changes that should not matter.
-IDF1_FLOOR = 0.95
+# Measured with SHORT on seed 0, scenarios at indices 0/50/100 (base) and 0/33/66 (complex),
+# i.e. 2/3/4 targets, 30 s each with scanning cameras: IDF1 1.000 (base) and 0.987 (complex);
+# seeds 1 and 2 gave 0.994/0.993 and 0.994/0.980. The floors leave a margin for changes that
+# should not matter; without the foot point's centre-depth correction base drops to ~0.93.
+IDF1_FLOOR = {'base': 0.95, 'complex': 0.90}
 
 
 def test_scenario_indices_cover_the_target_counts():
     assert scenario_indices('base', 3) == [0, 50, 100]
-    assert scenario_indices('complex', 4) == [0, 25, 50, 75]
+    assert scenario_indices('complex', 3) == [0, 33, 66]
     with pytest.raises(ValueError):
         scenario_indices('base', 0)
 
 
-def test_base_suite_association_keeps_identities():
-    res = evaluate('base', 0, 3, SHORT)
+@pytest.mark.parametrize('suite', ['base', 'complex'])
+def test_association_keeps_identities(suite):
+    res = evaluate(suite, 0, 3, SHORT)
     o = res['overall']
     assert o['num_objects'] > 100                    # it scored something
-    assert o['idf1'] >= IDF1_FLOOR, o
-    assert o['recall'] >= 0.8 and o['precision'] >= 0.8, o
+    assert o['idf1'] >= IDF1_FLOOR[suite], o
+    assert o['recall'] >= 0.9 and o['precision'] >= 0.9, o
     assert set(res['per_scenario']) == set(res['scenarios'])
 
 

@@ -127,7 +127,7 @@ def test_moving_target_keeps_its_id_through_a_gap():
             assert out[0].position[0] == pytest.approx(-20.0 + vx * t, abs=2.0)
     assert set(seen) == {seen[0]}
     # Without the velocity the gap would not be bridged: a static model loses the target.
-    static = GlobalTracker(TrackerConfig(initial_speed_sigma=1e-3, accel_sigma=1e-3))
+    static = GlobalTracker(TrackerConfig(initial_speed_sigma=1e-3, accel_sigma=(('person', 1e-3),)))
     for k in range(30):
         dets = [] if 12 <= k < 24 else [det('cam0', -20.0 + vx * 0.5 * k, 110.0, look=None)]
         out = static.update(frame(0.5 * k, {'cam0': dets}))

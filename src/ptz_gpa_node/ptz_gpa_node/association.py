@@ -3,18 +3,24 @@ assignment of one camera frame's detections to the planner's tracks.
 
 The cost mixes two cues, each scaled to [0, 1] inside its gate:
 
-- **ground position**: the distance between the detection's foot point (``Detection.ground``)
-  and the track's predicted position, over a gate ``gate_floor + gate_per_metre * range``
-  (plus the track's own predicted uncertainty). The foot point comes from a ray that grazes
-  the ground: a one-pixel error of the box's bottom edge moves it along the ray by about
-  range^2 / (height * focal length), and a vehicle's "foot" is its near edge, not its centre,
-  so a fixed gate is either too tight far away or swallows neighbours close by.
+- **ground position**: where the detection puts the target (its foot point
+  ``Detection.ground``, moved ``centre_depth`` further along the line of sight: the box's
+  bottom edge is the target's near edge, not its centre) against the track's predicted
+  position, within a gate ``gate_floor + gate_per_metre * range`` plus the track's predicted
+  uncertainty and a turn allowance. The foot point comes from a ray that grazes the ground: a
+  one-pixel error of the box's bottom edge moves it along the ray by about
+  range^2 / (height * focal length), so a fixed gate is either too tight far away or swallows
+  neighbours close by.
 - **appearance**: the cosine distance of L2-normalised features; below ``min_similarity``
   the pair is infeasible. A missing feature gives the neutral ``missing_appearance`` term.
 
-A class mismatch is infeasible. Detections without a ground point (the ray through the box's
-bottom is above the horizon, or the box is cut by the bottom border) cannot be placed on the
-ground; they join by **bearing consistency + appearance**:
+A class mismatch is infeasible. A track lost for a while (``reid_after``) may be found again
+beyond its gate, within the distance its class can travel in the time, by a strong look alone
+(``reid_similarity``); the tracker then restarts its filter there.
+
+Detections without a ground point (the ray through the box's bottom is above the horizon, or
+the box is cut by the bottom border) cannot be placed on the ground; they join by **bearing
+consistency + appearance**:
 
 - against a track with a position: the angle between the detection's bearing and the bearing
   from the detection's camera to the track, within ``bearing_gate`` plus the angle the
@@ -27,10 +33,11 @@ ground; they join by **bearing consistency + appearance**:
   so both features are then required.
 
 A detection that joins nothing starts a new track (position-unknown when it has no ground
-point). Pairs are chosen per camera frame with ``scipy.optimize.linear_sum_assignment`` over
-the cost matrix padded with one "new track" column per detection (cost ``new_track_cost``),
-so a detection is only forced onto a track when that is cheaper than starting one, and every
-track takes at most one detection of the frame: two boxes of one image are two targets.
+point; a later foot point of the same target gives it its position). Pairs are chosen per
+camera frame with ``scipy.optimize.linear_sum_assignment`` over the cost matrix padded with one
+"new track" column per detection (cost ``new_track_cost``), so a detection is only forced onto
+a track when that is cheaper than starting one, and every track takes at most one detection of
+the frame: two boxes of one image are two targets.
 """
 from __future__ import annotations
 
@@ -71,16 +78,20 @@ class AssociationConfig:
     max_gate: float = 30.0
     # Re-identification of a lost track beyond its gate: after reid_after s unseen, a
     # detection of its class within reach (max_speed x time unseen) whose feature has a
-    # cosine >= reid_similarity with the track's may take it. Cosines of different targets
-    # reach 0.72 in 1 of 1000 pairs in the simulator, the same target's 0.9 in most.
+    # cosine >= reid_similarity with the track's may take it. In the simulator (40 scenarios,
+    # scanning cameras) 0.04 % of different-target pairs of one scene pass 0.8, and 17 % of
+    # the same target's pairs (other camera, range, haze) fall below it.
     reid_after: float = 1.0         # s
-    reid_similarity: float = 0.9
+    reid_similarity: float = 0.8
     # m/s per class: the fastest a target of the class is assumed to move (reach of re-id).
     max_speed: tuple[tuple[str, float], ...] = (('person', 3.0), ('vehicle', 20.0))
-    # Cosine similarity under which two features are never the same target (simulator: the
-    # 1st percentile of one target's pairs is ~0.6; different targets reach 0.8 at worst).
+    # Cosine similarity under which two features are never the same target. Looks overlap
+    # (the same target seen from another camera falls below 0.41 in 1 % of pairs, different
+    # targets pass 0.62 in 1 %), so this only rules out what is plainly different (0.1 % of
+    # the same target's pairs are below 0.2); above it appearance weighs in the cost.
     min_similarity: float = 0.15
-    # Stricter cosine for a detection without ground point (position along the ray unknown).
+    # Stricter cosine for a detection without ground point (position along the ray unknown):
+    # 0.2 % of different-target pairs pass 0.7.
     ray_min_similarity: float = 0.7
     # Share of the appearance term in the cost; the rest is the position (or bearing) term.
     appearance_weight: float = 0.5

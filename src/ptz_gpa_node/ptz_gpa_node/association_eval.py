@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import asdict, dataclass, field
+from typing import Sequence
 
 import motmetrics as mm
 import numpy as np
@@ -126,28 +127,42 @@ def run_scenario(scenario: Scenario, seed: int, cfg: EvalConfig,
     return acc, {'tracks_started': len(ids_seen), 'targets_detected': len(targets_seen)}
 
 
-def evaluate(suite: str, seed: int, count: int, cfg: EvalConfig = EvalConfig()) -> dict:
-    """Metrics of ``count`` scenarios of ``suite`` (drawn with ``seed``): overall and per
-    scenario, as plain JSON-ready numbers."""
+def evaluate(suite: str, seeds: int | Sequence[int], count: int, cfg: EvalConfig = EvalConfig()) -> dict:
+    """Metrics of ``count`` scenarios of ``suite`` drawn with each of ``seeds``: overall (all
+    seeds' decisions pooled), per seed and per scenario, as plain JSON-ready numbers."""
+    seeds = [seeds] if isinstance(seeds, int) else list(seeds)
     features = FeatureExtractor()
-    accs, names, extra = [], [], {}
+    accs, names, extra, by_seed = [], [], {}, {}
     start = time.perf_counter()
-    for index in scenario_indices(suite, count):
-        scenario = generate(suite, seed, index)
-        acc, counts = run_scenario(scenario, seed * 100003 + index, cfg, features)
-        accs.append(acc)
-        names.append(scenario.name)
-        extra[scenario.name] = counts
-    summary = mm.metrics.create().compute_many(accs, metrics=list(METRICS), names=names,
-                                               generate_overall=True)
+    for seed in seeds:
+        for index in scenario_indices(suite, count):
+            scenario = generate(suite, seed, index)
+            acc, counts = run_scenario(scenario, seed * 100003 + index, cfg, features)
+            accs.append(acc)
+            names.append(scenario.name)
+            extra[scenario.name] = counts
+            by_seed.setdefault(seed, []).append(len(accs) - 1)
+    mh = mm.metrics.create()
+    summary = mh.compute_many(accs, metrics=list(METRICS), names=names, generate_overall=True)
     rows = {name: _row(summary.loc[name]) for name in summary.index}
-    overall = rows.pop('OVERALL')
-    overall['tracks_started'] = sum(e['tracks_started'] for e in extra.values())
-    overall['targets_detected'] = sum(e['targets_detected'] for e in extra.values())
+    overall = _with_counts(rows.pop('OVERALL'), [extra[n] for n in names])
     for name, counts in extra.items():
         rows[name].update(counts)
-    return {'suite': suite, 'seed': seed, 'scenarios': names, 'overall': overall,
-            'per_scenario': rows, 'wall_s': round(time.perf_counter() - start, 2)}
+    per_seed = {}
+    if len(seeds) > 1:
+        for seed, idx in by_seed.items():
+            sub = mh.compute_many([accs[i] for i in idx], metrics=list(METRICS),
+                                  names=[names[i] for i in idx], generate_overall=True)
+            per_seed[str(seed)] = _with_counts(_row(sub.loc['OVERALL']), [extra[names[i]] for i in idx])
+    return {'suite': suite, 'seeds': seeds, 'scenarios': names, 'overall': overall,
+            'per_seed': per_seed, 'per_scenario': rows,
+            'wall_s': round(time.perf_counter() - start, 2)}
+
+
+def _with_counts(row: dict, counts: list[dict]) -> dict:
+    row['tracks_started'] = sum(c['tracks_started'] for c in counts)
+    row['targets_detected'] = sum(c['targets_detected'] for c in counts)
+    return row
 
 
 def _row(series) -> dict:

@@ -9,7 +9,8 @@ grows with range, as the foot point's error does). One ``update`` is one planner
    changes nothing;
 2. the cameras' new frames are taken in stamp order; for each, every track is predicted to the
    frame's stamp and the frame's detections are assigned (``association``); matched tracks are
-   updated at once, unmatched detections start tracks. Doing it frame by frame (rather than one
+   updated at once (a lost track re-identified far from its prediction restarts its filter
+   there), unmatched detections start tracks. Doing it frame by frame (rather than one
    assignment over all cameras) lets a second camera join the track the first camera's frame
    just started, and keeps a track to one detection per frame;
 3. a frame already processed (same camera, same stamp: gpa_node hands the latest messages of
@@ -48,14 +49,18 @@ class TrackerConfig:
     measurement_sigma_floor: float = 0.7
     # m per m of range: the foot-point error's growth with range (grazing ray).
     measurement_sigma_per_metre: float = 0.008
-    # m/s^2: 1-sigma white-noise acceleration of the CV model; people stop and turn, vehicles
-    # turn at waypoints, so velocity must be able to change within a few seconds.
-    accel_sigma: float = 1.5
+    # m/s^2 per class: 1-sigma white-noise acceleration of the CV model. People stop and
+    # turn at walking pace; vehicles turn at waypoints at up to 15 m/s, which a smaller value
+    # follows a second or two late (tracks several metres off after each turn).
+    accel_sigma: tuple[tuple[str, float], ...] = (('person', 1.5), ('vehicle', 5.0))
+    # m/s^2 for a class not in accel_sigma.
+    default_accel_sigma: float = 3.0
     # m/s: 1-sigma of the unknown velocity of a new track (between walking and driving).
     initial_speed_sigma: float = 5.0
-    # s: a track not seen for longer than this is deleted (long enough to be remembered while
-    # no camera looks at it, short enough that a moving target's prediction still means much).
-    max_coast: float = 20.0
+    # s: a track not seen for longer than this is deleted: long enough to be remembered (and
+    # re-identified by its look) while no camera looks at it (a scanning camera comes back
+    # within ~20-40 s), short enough not to keep ghosts of targets that left for good.
+    max_coast: float = 30.0
     # Frames with a sighting before a track is reported; 1 reports a target at its first frame
     # (the planner decides seconds apart and should not wait for a second look).
     confirm_hits: int = 1
@@ -67,7 +72,10 @@ class TrackerConfig:
 
     def validate(self) -> None:
         self.association.validate()
-        for name in ('measurement_sigma_floor', 'accel_sigma', 'initial_speed_sigma', 'max_coast',
+        for cls, v in self.accel_sigma:
+            if not (isinstance(cls, str) and math.isfinite(v) and v > 0):
+                raise ValueError(f'tracker accel_sigma must be (class, m/s^2 > 0) pairs, got {(cls, v)!r}')
+        for name in ('measurement_sigma_floor', 'default_accel_sigma', 'initial_speed_sigma', 'max_coast',
                      'tentative_coast'):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
@@ -77,6 +85,9 @@ class TrackerConfig:
                              f'got {self.measurement_sigma_per_metre!r}')
         if self.confirm_hits < 1 or self.feature_memory < 1:
             raise ValueError('tracker confirm_hits and feature_memory must be >= 1')
+
+    def accel(self, class_name: str) -> float:
+        return dict(self.accel_sigma).get(class_name, self.default_accel_sigma)
 
 
 class _Track:
@@ -189,7 +200,7 @@ class GlobalTracker:
             dt = ts - tr.t
             F = np.eye(4)
             F[0, 2] = F[1, 3] = dt
-            tr.kf.predict(F=F, Q=Q_discrete_white_noise(dim=2, dt=dt, var=self.cfg.accel_sigma ** 2,
+            tr.kf.predict(F=F, Q=Q_discrete_white_noise(dim=2, dt=dt, var=self.cfg.accel(tr.class_name) ** 2,
                                                         block_size=2, order_by_dim=False))
             tr.t = ts
         position = (float(tr.kf.x[0]), float(tr.kf.x[1])) if tr.kf is not None else None
