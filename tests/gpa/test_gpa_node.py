@@ -190,7 +190,8 @@ def test_bad_parameters_and_weights_fail_clearly(launch, tmp_path):
              ({'weights': str(text)}, 'not a GPA weights file'),
              ({'weights': good, 'stale_timeout': -1.0}, 'stale_timeout must be a finite number > 0'),
              ({'weights': good, 'camera_ids': 'cam0'}, 'parameter camera_ids: expected a list'),
-             ({'weights': good, 'camera_ids': ['cam0', 'cam0']}, 'repeat a camera')]
+             ({'weights': good, 'camera_ids': ['cam0', 'cam0']}, 'repeat a camera'),
+             ({'weights': good, 'camera_ids': []}, 'camera_ids must name at least one camera')]
     procs = [launch('ptz_gpa_node', 'gpa_node', params=p, name=f'bad{k}') for k, (p, _) in enumerate(cases)]
     for proc, (params, text_) in zip(procs, cases):
         assert proc.popen.wait(timeout=90) == 2, (params, proc.log())

@@ -39,8 +39,11 @@ from .ros.convert import global_targets_to_msg, lea_report_from_msg, planner_det
 def declare_config(node: Node) -> GpaNodeConfig:
     """Declare every GpaNodeConfig field as a parameter (config/gpa.yaml documents them)."""
     descriptor = ParameterDescriptor(dynamic_typing=True)
-    values = {name: node.declare_parameter(name, default, descriptor).value
-              for name, default in GpaNodeConfig.defaults().items()}
+    values = {}
+    for name, default in GpaNodeConfig.defaults().items():
+        value = node.declare_parameter(name, default, descriptor).value
+        # rclpy cannot type an empty list (camera_ids:=[]) and leaves the parameter unset.
+        values[name] = [] if value is None and isinstance(default, list) else value
     return GpaNodeConfig.from_values(values)
 
 

@@ -28,14 +28,12 @@ def assignment_from_msg(a: AssignmentMsg) -> Assignment:
     feature = np.asarray(a.feature, dtype=np.float32) if len(a.feature) else None
     if feature is not None and not np.all(np.isfinite(feature)):
         raise MessageError('Assignment.feature has non-finite values')
-    probabilities = tuple(float(v) for v in a.probabilities)
-    if not all(math.isfinite(v) for v in probabilities):
-        raise MessageError('Assignment.probabilities has non-finite values')
     return Assignment(camera_id=a.camera_id, target_id=int(a.global_target_id), feature=feature,
                       bearing=float(a.bearing) if a.has_bearing else math.nan,
                       elevation=float(a.elevation) if a.has_bearing else math.nan,
                       world_position=(float(p.x), float(p.y), float(p.z)) if a.position_known else None,
-                      probabilities=probabilities, locked=bool(a.locked),
+                      probabilities=tuple(float(v) for v in a.probabilities),
+                      locked=bool(a.locked),
                       class_name=a.class_name,
                       distance=float(a.distance) if a.position_known else math.nan)
 
