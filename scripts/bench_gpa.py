@@ -21,10 +21,15 @@ decisions; cameras the GNN assigned at the previous decision report their LEA bu
 (half of them) or done. Both planners see the identical inputs.
 
 Also reported: the GNN with ``GraphConfig.cam_target_k = 8`` (``gnn_k8_*``: message edges capped
-per camera; its tracker time is the GNN's own update of that decision, the same work), the
-median parts of a GNN decision (``parts_ms``), graph sizes, and the machine. Latency does not
-depend on the weights' values: without ``--weights`` a freshly initialised GpaNet is timed and
-the JSON says ``"weights": "random-init"``. The machine may be shared: compare medians.
+per camera; its tracker time is the GNN's own update of that decision, the same work); the
+median parts of both planners' decisions (``parts_ms``: tracker, graph, forward + choice +
+assignments; Hungarian's graph + cost + assignment); mean graph sizes (``graph``); graph build +
+forward alone on a dense border (``dense_64x256_ms``: poles 20 m apart, ~7k feasible pairs) with
+cam_target_k 0 and 8; the thread CPU time per decision (``*_cpu_p50``: the wall-clock numbers
+include waiting for a core on a shared machine, these do not); and the machine. 60 timed decisions per size after 10 warm-up ones, 30 at
+64x256 (``latency_ms[...]["decisions"]``), 8 in the dense block. Latency does not depend on the
+weights' values: without ``--weights`` a freshly initialised GpaNet is timed and the JSON says
+``"weights": "random-init"``. The machine may be shared: compare medians of one run.
 
 Targets (issue 10): gnn p50 <= 5 ms at 3x4 and <= 50 ms at 64x256.
 """
@@ -228,29 +233,30 @@ def bench_size(n_cam: int, n_tgt: int, net: GpaNet, decisions: int, warmup: int,
     hun_track_t: list[float] = []
     gnn.tracker.update = _timed(gnn.tracker.update, track_t)
     hun.tracker.update = _timed(hun.tracker.update, hun_track_t)
-    t = {'gnn': [], 'gnn_k8': [], 'hungarian': [], 'observe': [], 'decide': []}
+    t = {'gnn': [], 'gnn_k8': [], 'hungarian': [], 'observe': [], 'decide': [], 'gnn_cpu': [],
+         'hungarian_cpu': []}
     sizes = {'targets': [], 'feasible_pairs': [], 'edges': [], 'edges_k8': []}
     prev = None
     for k in range(warmup + decisions):
         inp = scene.next_input(prev)
 
         def run_gnn():
-            t0 = time.perf_counter()
+            c0, t0 = time.thread_time(), time.perf_counter()
             g = gnn.observe(inp)
             t1 = time.perf_counter()
             d = gnn.decide(g, k)
-            t2 = time.perf_counter()
-            return d, t1 - t0, t2 - t1
+            t2, c2 = time.perf_counter(), time.thread_time()
+            return d, t1 - t0, t2 - t1, c2 - c0
 
         def run_hun():
-            t0 = time.perf_counter()
+            c0, t0 = time.thread_time(), time.perf_counter()
             dh = hun.decide(hun.observe(inp), k)
-            return dh, time.perf_counter() - t0
+            return dh, time.perf_counter() - t0, time.thread_time() - c0
 
         if k % 2 == 0:
-            (d, obs, dec), (dh, th) = run_gnn(), run_hun()
+            (d, obs, dec, cg), (dh, th, ch) = run_gnn(), run_hun()
         else:
-            (dh, th), (d, obs, dec) = run_hun(), run_gnn()
+            (dh, th, ch), (d, obs, dec, cg) = run_hun(), run_gnn()
         same.targets = d.targets
         t0 = time.perf_counter()
         gk = k8.observe(inp)
@@ -260,7 +266,7 @@ def bench_size(n_cam: int, n_tgt: int, net: GpaNet, decisions: int, warmup: int,
         if k < warmup:
             continue
         for key, v in (('gnn', obs + dec), ('hungarian', th), ('gnn_k8', tk), ('observe', obs),
-                       ('decide', dec)):
+                       ('decide', dec), ('gnn_cpu', cg), ('hungarian_cpu', ch)):
             t[key].append(v)
         sizes['targets'].append(len(d.targets))
         sizes['feasible_pairs'].append(int(d.graph.feasible.sum()))
@@ -269,6 +275,10 @@ def bench_size(n_cam: int, n_tgt: int, net: GpaNet, decisions: int, warmup: int,
     tracker = track_t[warmup:]
     latency = {f'{m}_{p}': round(_pct(t[m], q), 3) for m in ('gnn', 'hungarian', 'gnn_k8')
                for p, q in (('p50', 50), ('p95', 95))}
+    # CPU time of the deciding thread: what the decision costs without the wait for a core
+    # that a shared machine adds to the wall-clock numbers above.
+    for m in ('gnn_cpu', 'hungarian_cpu'):
+        latency[f'{m}_p50'] = round(_pct(t[m], 50), 3)
     latency['decisions'] = decisions
     parts = {'gnn_tracker': round(_pct(tracker, 50), 3),
              'gnn_graph': round(_pct(np.subtract(t['observe'], tracker), 50), 3),
@@ -319,11 +329,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--weights', help='gpa.pt to time (default: a fresh GpaNet, seed 0)')
     ap.add_argument('--decisions', type=int, default=60, help='timed decisions per size')
-    ap.add_argument('--decisions-large', type=int, default=None,
-                    help='timed decisions at 64x256 (default: --decisions)')
+    # The tracker takes most of a second per decision at 64x256 on a loaded 2-core machine
+    # (twice: GNN and Hungarian), so fewer decisions there keep the whole run near 2 minutes.
+    ap.add_argument('--decisions-large', type=int, default=30,
+                    help='timed decisions at 64x256 and larger (0: same as --decisions)')
     ap.add_argument('--warmup', type=int, default=10,
                     help='untimed decisions first (the tracker fills up over ~20 s of scene)')
-    ap.add_argument('--dense-decisions', type=int, default=15,
+    ap.add_argument('--dense-decisions', type=int, default=8,
                     help='decisions of the dense 64x256 graph+forward block (0: skip)')
     ap.add_argument('--seed', type=int, default=0)
     ap.add_argument('--sizes', default=','.join(f'{c}x{t}' for c, t in SIZES),

@@ -64,8 +64,9 @@ class HungarianCost:
     metres_per_zoom: float = 10.0       # m per unit of magnification that the task wants
     range_weight: float = 3.0           # s-equivalent of a target at max_range
     confidence_weight: float = 5.0      # s-equivalent of best confidence 1 vs 0
-    # Larger than any slew (a 350 deg pan at 10 deg/s is 35 s) plus the other terms, so every
-    # not-yet-enhanced feasible target is preferred to an enhanced one.
+    # Larger than the longest slew (a 350 deg pan at 10 deg/s is 35 s) plus the zoom, range,
+    # confidence and one busy_penalty, so a not-yet-enhanced feasible target is preferred to an
+    # enhanced one unless two or more busy LEAs already work on it.
     enhanced_penalty: float = 60.0
     busy_penalty: float = 10.0          # s-equivalent per busy LEA already working on it
     infeasible: float = 1e9
