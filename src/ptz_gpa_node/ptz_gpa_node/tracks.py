@@ -160,7 +160,8 @@ class GlobalTracker:
         for cam in inp.cameras:
             self._apply_lea(cam.lea)
         self._drop_stale(inp.stamp)
-        return [self._report(tr, inp.stamp, order) for tr in sorted(self._tracks.values(), key=lambda t: t.id)
+        return [self._report(tr, inp.stamp, order)
+                for tr in sorted(self._tracks.values(), key=lambda t: t.id)
                 if tr.hits >= self.cfg.confirm_hits]
 
     # ------------------------------------------------------------------ one frame
