@@ -76,7 +76,7 @@ def test_dqn_step_lowers_the_loss_on_a_fixed_batch():
 def test_train_gpa_end_to_end(tmp_path):
     from ptz_gpa_node.train import Args, train
     out = tmp_path / 'run'
-    log = train(Args(seed=3, episodes=3, batch_size=4, buffer_size=50, learning_starts=4,
+    log = train(Args(seed=3, episodes=3, batch_size=4, buffer_size=50, learning_starts=4, eval_every=2, eval_episodes=1,
                      features=False, out_dir=str(out)))
     assert (out / 'curve.png').stat().st_size > 10_000
     saved = json.loads((out / 'log.json').read_text())
@@ -84,6 +84,7 @@ def test_train_gpa_end_to_end(tmp_path):
     assert all(0.0 <= e['vera'] <= 1.0 for e in saved['episodes'])
     assert saved['command'].startswith('train_gpa --seed 3')
     assert any(e['loss'] is not None for e in saved['episodes'])
+    assert [v['episode'] for v in saved['validation']] == [0, 1] and saved['cpu_s'] > 0
     planner = load_planner(out / 'gpa.pt')
     assert isinstance(planner, GpaPlanner)
     for a, b in zip(planner.net.state_dict().values(), torch.load(out / 'gpa.pt')['state_dict'].values()):

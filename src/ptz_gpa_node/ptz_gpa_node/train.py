@@ -58,6 +58,11 @@ class Args:
     """episodes of the linear epsilon decay (table 1)"""
     learning_starts: int = 256
     """transitions in memory before the first gradient step"""
+    bootstrap_at_end: bool = True
+    """bootstrap through the episode's success termination as through its 10-step limit: the
+    cameras keep watching after an episode ends, and with rewards that are positive every step
+    a terminal value of 0 would teach the planner to put success off (measured: greedy VERA fell
+    below the random policy's within 200 episodes)"""
     train_frequency: int = 2
     """planner steps per gradient step (not in table 1; every second step halves the CPU
     cost, and each transition is still sampled ~100 times while it is in memory)"""
@@ -69,6 +74,10 @@ class Args:
     """the training suite's generator seed (evaluation uses others)"""
     hidden: int = 64
     """GNN embedding size"""
+    eval_every: int = 100
+    """episodes between greedy validations (0 = none)"""
+    eval_episodes: int = 12
+    """validation episodes, the same scenarios each time (suite seed 50, never trained on)"""
     features: bool = True
     """render decision frames for appearance features, as lea_node does"""
     threads: int = 1
@@ -107,8 +116,10 @@ def train(args: Args) -> dict:
     optimizer = torch.optim.Adam(q_net.parameters(), lr=args.learning_rate)
     memory = ReplayMemory(args.buffer_size)
 
-    episodes, losses = [], []
-    t0 = time.perf_counter()
+    val_env = OptionEnv(OptionEnvConfig(suite=args.suite, suite_seed=VALIDATION_SUITE_SEED,
+                                        coverage_weight=args.coverage_weight, features=args.features))
+    episodes, losses, validation = [], [], []
+    t0, cpu0 = time.perf_counter(), time.process_time()
     decision = 0
     bar = tqdm(range(args.episodes), desc=f'train_gpa seed {args.seed}', unit='ep', file=sys.stderr)
     for ep in bar:
@@ -122,8 +133,9 @@ def train(args: Args) -> dict:
             d = planner.decide(graph, decision, epsilon, rng)
             obs, reward, terminated, truncated, last = env.step(d.assignments)
             next_graph = planner.observe(obs)
-            # Truncation at max_steps is a time limit, not a terminal state: bootstrap through it.
-            memory.add(graph, d.choice, reward, next_graph, terminated)
+            # Truncation at max_steps is a time limit, not a terminal state: bootstrap through it
+            # (and through success too, with bootstrap_at_end; see Args).
+            memory.add(graph, d.choice, reward, next_graph, terminated and not args.bootstrap_at_end)
             graph, done = next_graph, terminated or truncated
             ep_reward += reward
             ep_len += 1
@@ -137,11 +149,14 @@ def train(args: Args) -> dict:
                          'vera': last['vera'], 'coverage': round(last['coverage'], 4),
                          'sim_time': round(last['sim_time'], 2),
                          'loss': round(float(np.mean(losses[-ep_len:])), 5) if losses else None})
+        if args.eval_every and ((ep + 1) % args.eval_every == 0 or ep == 0):
+            validation.append({'episode': ep, **validate(planner, val_env, args.eval_episodes)})
         recent = episodes[-50:]
         bar.set_postfix(reward=f'{np.mean([e["mean_reward"] for e in recent]):.3f}',
                         vera=f'{np.mean([e["vera"] for e in recent]):.2f}', eps=f'{epsilon:.2f}')
     wall = time.perf_counter() - t0
     log = {'args': dataclasses.asdict(args), 'wall_s': round(wall, 1),
+           'cpu_s': round(time.process_time() - cpu0, 1), 'validation': validation,
            'planner_steps': env.total_steps, 'lea_decisions': env.total_decisions,
            'command': command_line(args), 'episodes': episodes,
            'final_mean_reward_last100': round(float(np.mean([e['mean_reward'] for e in episodes[-100:]])), 4),
@@ -151,6 +166,28 @@ def train(args: Args) -> dict:
     (out / 'log.json').write_text(json.dumps(log, indent=1))
     plot_curve(log, out / 'curve.png')
     return log
+
+
+VALIDATION_SUITE_SEED = 50
+
+
+def validate(planner: GpaPlanner, env: OptionEnv, count: int) -> dict:
+    """Greedy episodes on the same ``count`` scenarios and noise streams every time."""
+    vera, reward, steps = [], [], []
+    for k in range(count):
+        obs, _ = env.reset(seed=1000 + k, options={'scenario': k})
+        planner.reset()
+        graph, done, total, n, info = planner.observe(obs), False, 0.0, 0, {}
+        while not done:
+            n += 1
+            d = planner.decide(graph, n)
+            obs, r, terminated, truncated, info = env.step(d.assignments)
+            graph, done, total = planner.observe(obs), terminated or truncated, total + r
+        vera.append(info['vera'])
+        reward.append(total / n)
+        steps.append(n)
+    return {'vera': round(float(np.mean(vera)), 4), 'mean_reward': round(float(np.mean(reward)), 4),
+            'steps': round(float(np.mean(steps)), 2)}
 
 
 def _update(q_net, target_net, optimizer, memory, args: Args, rng) -> float:
@@ -198,6 +235,10 @@ def plot_curve(log: dict, path: Path) -> None:
         if k:
             a.plot(x[k - 1:], np.convolve(y, np.ones(k) / k, mode='valid'), lw=1.8,
                    label=f'moving mean of {k}')
+        v = log.get('validation') or []
+        if v:
+            a.plot([e['episode'] for e in v], [e[key] for e in v], 'o-', color='k', ms=4,
+                   label='greedy validation')
         a.set(title=title, xlabel='episode')
         a.grid(alpha=0.3)
         a.legend(loc='lower right', fontsize=8)
