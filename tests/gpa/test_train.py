@@ -98,3 +98,16 @@ def test_bad_arguments_are_refused(capsys):
         main(['--suite', 'nowhere'])
     assert e.value.code == 2
     assert 'suite' in capsys.readouterr().err
+
+
+def test_train_gpa_is_reproducible_for_a_seed(tmp_path):
+    """The shipped curves are reproducible: the same seed gives the same episodes and weights."""
+    from ptz_gpa_node.train import Args, train
+    runs = []
+    for k in range(2):
+        log = train(Args(seed=5, episodes=3, batch_size=4, buffer_size=50, learning_starts=4,
+                         eval_every=0, features=False, out_dir=str(tmp_path / f'r{k}')))
+        runs.append(log)
+    assert runs[0]['episodes'] == runs[1]['episodes']
+    a, b = (torch.load(tmp_path / f'r{k}' / 'gpa.pt')['state_dict'] for k in range(2))
+    assert all(torch.equal(a[k], b[k]) for k in a)
