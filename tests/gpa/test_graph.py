@@ -199,3 +199,21 @@ def test_cam_target_k_keeps_the_nearest_in_angle_and_the_sighted():
         assert sighted <= set(mine) and len(mine) <= 3 + len(sighted)
         assert sorted(mine.values())[:min(3, len(angles))] == angles[:3]
     assert all((d, s) in kept for s, d in kept)
+
+
+def test_enhanced_targets_are_chosen_only_when_nothing_else_is_left():
+    from dataclasses import replace as _replace
+    from ptz_gpa_node.graph import GraphConfig as _Cfg
+    inp, targets = random_scene(3, 4, seed=1, unknown=0.0)
+    base = build_graph(inp, targets, _Cfg(mask_enhanced=False)).mask_matrix()
+    done = [_replace(t, enhanced=(k == 0)) for k, t in enumerate(targets)]
+    m = build_graph(inp, done, _Cfg()).mask_matrix()
+    assert bool(base[:, 0].any()) and bool(base[:, 1:].any())
+    others = base[:, 1:].any(dim=1)
+    assert not bool((m[:, 0] & others).any())          # target 0 only where nothing else is
+    assert bool((m[:, 1:] == base[:, 1:]).all())
+    all_done = [_replace(t, enhanced=True) for t in targets]
+    assert bool((build_graph(inp, all_done, _Cfg()).mask_matrix() == base).all())
+    # The edges still describe every geometrically feasible pair.
+    g0, g1 = build_graph(inp, targets, _Cfg(mask_enhanced=False)), build_graph(inp, done, _Cfg())
+    assert g0.edge_index.shape == g1.edge_index.shape

@@ -25,6 +25,11 @@ elevation (the ground point seen from mount_z: a depression) within [tilt_min, t
 ground distance is at most max_range. A target with unknown position is feasible only for the
 cameras sighting it (pan/tilt checked on the sighting ray; no range check: the range is unknown)
 - no one else can aim at it. A faulted head (status FAULT) has no feasible target.
+With ``mask_enhanced`` (default), the choice mask that ``feasible`` holds also leaves out, for
+each camera, the targets already enhanced (an LEA reported DONE on them) as long as it has a
+feasible target still to do: an enhanced target needs no more work, and without the rule the
+paper's reward (eq. 9 pays a camera for the confidence it sees, not for confidence gained) makes
+re-assigning finished targets pay. The CAM_TARGET edges keep every geometrically feasible pair.
 
 Batching: ``torch_geometric.data.Batch.from_data_list`` concatenates graphs of any size; the
 index fields below are incremented per graph by ``PlannerGraph.__inc__`` so they stay global.
@@ -113,6 +118,8 @@ class GraphConfig:
                                       # (message-passing cost; Q still covers every feasible
                                       # pair); 0 = every feasible pair
     classes: tuple[str, ...] = ('person', 'vehicle')   # class one-hot order (+ 'other')
+    mask_enhanced: bool = True        # enhanced targets are chosen only by cameras that have
+                                      # nothing else feasible to do (module docstring)
 
     def __post_init__(self):
         for name in ('scene_scale', 'height_scale', 'speed_scale', 'count_scale', 'age_scale',
@@ -277,6 +284,11 @@ def build_graph(inp: PlannerInput, targets: list[GlobalTarget],
         rank = np.empty_like(order)
         np.put_along_axis(rank, order, np.arange(T)[None].repeat(C, 0), axis=1)
         linked = feasible & ((rank < cfg.cam_target_k) | seen)
+    choosable = feasible
+    if cfg.mask_enhanced and T:
+        done = np.array([t.enhanced for t in targets], dtype=bool)
+        todo = feasible & ~done[None]
+        choosable = np.where(todo.any(axis=1, keepdims=True), todo, feasible)
     ci, tj = np.nonzero(linked)
     a = np.zeros((len(ci), ne))
     a[:, CAM_TARGET] = 1.0
@@ -362,7 +374,7 @@ def build_graph(inp: PlannerInput, targets: list[GlobalTarget],
         cam_node=as_l(np.arange(C)), tgt_node=as_l(np.arange(C, n)),
         cam_graph=as_l(np.zeros(C)), tgt_graph=as_l(np.zeros(T)),
         pair_cam=as_l(np.repeat(np.arange(C), T)), pair_tgt=as_l(np.tile(np.arange(T), C)),
-        feasible=torch.from_numpy(np.ascontiguousarray(feasible.reshape(-1))),
+        feasible=torch.from_numpy(np.ascontiguousarray(choosable.reshape(-1))),
         cam_ntgt=as_l(np.full(C, T)),
         num_cams=torch.tensor([C]), num_tgts=torch.tensor([T]),
         target_ids=as_l(ids), camera_ids=inp.camera_ids)
