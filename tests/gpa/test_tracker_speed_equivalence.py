@@ -1,19 +1,23 @@
 """The tracker's outputs stay those of the implementation the GPA network was trained on.
 
 ``data/tracker_reference.npz`` holds what ``GlobalTracker`` reported, decision by decision, on
-recorded input sequences when it was written (at a6b2603, the tracker and its association as
-of 04ea9e0, before they were vectorised): simulator runs (association_eval's way: base, complex and scale suite scenarios,
-scanning cameras, rendered features) and scripts/bench_gpa.py's synthetic scenes at 8x16 and
-32x64, one of them with ground-less detections, feature-less detections and repeated frames so
-that the bearing association, position-unknown tracks and the repeated-frame path are in. Any
-change to the tracker or its association must reproduce it: the same track ids, classes, flags
-and sightings exactly, positions, velocities, confidences and the fused feature to 1e-9.
+recorded input sequences when it was written (commit 5cdbbe3; tracks.py and association.py as
+of 04ea9e0, one filterpy filter per track and one Python call per pair): simulator runs
+(association_eval's way: base, complex and scale suite scenarios, scanning cameras, rendered
+features) and scripts/bench_gpa.py's synthetic scenes at 8x16 and 32x64 (stand-in decisions
+bring LEA busy / done reports), two of them with ground-less detections, feature-less
+detections and repeated frames, so that the bearing association, position-unknown tracks and
+the repeated-frame path are in. Any change to the tracker or its association must reproduce
+it: the same track ids, classes, flags and sightings exactly, positions, velocities,
+confidences and the fused feature to 1e-9. The vectorised filter is also checked against
+filterpy's ``KalmanFilter`` directly.
 
 The inputs are generated again here (seeded) rather than stored, which keeps the fixture small;
 a signature of each decision's input is stored with the outputs so that a change of the
 simulator or of the bench scene is reported as such and not as a tracker difference.
 
-Regenerate (only with a tracker whose outputs are the trained-on ones, e.g. at b94f614):
+Regenerate only with a tracker whose outputs are the trained-on ones (tracks.py and
+association.py of 04ea9e0 put back in place first):
 
     python tests/gpa/test_tracker_speed_equivalence.py --write
 """
@@ -196,12 +200,55 @@ def test_tracker_outputs_match_the_reference(name, reference):
 def test_the_reference_covers_the_paths_that_matter(reference):
     # Not a tracker check: the fixture itself must exercise what the vectorised code replaced.
     ints = np.concatenate([reference[f'{n}/ints'] for n in SEQUENCES])
-    assert (ints[:, 3] == 0).sum() > 20            # position-unknown tracks reported
-    assert (ints[:, 5] == 0).sum() > 20            # tracks without a feature
-    assert ints[:, 4].sum() > 100                  # enhanced through LEA reports
-    assert (ints[:, 6] == 0).sum() > 100           # coasting (predicted, unseen)
-    assert (ints[:, 6] > 1).sum() > 100            # fused from several cameras in one decision
+    # Rows (target x decision) as recorded: 130, 130, 2089, 2081, 338.
+    assert (ints[:, 3] == 0).sum() > 100           # position-unknown tracks reported
+    assert (ints[:, 5] == 0).sum() > 100           # tracks without a feature
+    assert ints[:, 4].sum() > 1000                 # enhanced through LEA reports
+    assert (ints[:, 6] == 0).sum() > 1000          # coasting (predicted, unseen)
+    assert (ints[:, 6] > 1).sum() > 200            # fused from several cameras in one decision
     assert max(len(np.unique(reference[f'{n}/ints'][:, 1])) for n in SEQUENCES) > 60
+
+
+def test_the_vectorised_filter_is_filterpys():
+    # The tracker's CV filter (all tracks at once) against filterpy's KalmanFilter, one filter
+    # per track, over 60 steps: gaps of 0-3 s (0 = not due, left as it is) and measurements on
+    # about half the tracks per step, chained (no re-synchronisation).
+    from filterpy.common import Q_discrete_white_noise
+    from filterpy.kalman import KalmanFilter
+    from ptz_gpa_node.tracks import cv_predict, cv_update
+
+    rng = np.random.default_rng(1)
+    k, H = 8, np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
+    var = rng.choice([1.5 ** 2, 5.0 ** 2], k)
+    kfs = []
+    for _ in range(k):
+        kf = KalmanFilter(dim_x=4, dim_z=2)
+        kf.x = np.array([rng.uniform(-3000, 3000), rng.uniform(0, 300), 0.0, 0.0])
+        s = rng.uniform(0.7, 3.0)
+        kf.P = np.diag([s * s, s * s, 25.0, 25.0])
+        kfs.append(kf)
+    x = np.array([kf.x for kf in kfs]).T.copy()
+    P = np.moveaxis(np.array([kf.P for kf in kfs]), 0, -1).copy()
+    for _ in range(60):
+        dt = rng.uniform(0.0, 3.0, k) * (rng.uniform(size=k) < 0.8)
+        for kf, step, v in zip(kfs, dt, var):
+            if step > 0:
+                F = np.eye(4)
+                F[0, 2] = F[1, 3] = step
+                kf.predict(F=F, Q=Q_discrete_white_noise(dim=2, dt=step, var=v, block_size=2,
+                                                         order_by_dim=False))
+        cv_predict(x, P, dt, var)
+        seen = np.flatnonzero(rng.uniform(size=k) < 0.5)
+        z = np.array([kfs[i].x[:2] + rng.normal(0.0, 3.0, 2) for i in seen]).T.reshape(2, -1)
+        r = rng.uniform(0.7, 3.0, seen.size) ** 2
+        for c, i in enumerate(seen):
+            kfs[i].update(z[:, c], R=np.eye(2) * r[c], H=H)
+        if seen.size:
+            x[:, seen], P[:, :, seen] = cv_update(x[:, seen], P[:, :, seen], z, r)
+        for i, kf in enumerate(kfs):
+            # Measured: ~1e-15 of the largest entry (BLAS sums in another order).
+            assert np.max(np.abs(x[:, i] - kf.x)) <= 1e-12 * np.max(np.abs(kf.x))
+            assert np.max(np.abs(P[:, :, i] - kf.P)) <= 1e-12 * np.max(np.abs(kf.P))
 
 
 def write_fixture() -> None:

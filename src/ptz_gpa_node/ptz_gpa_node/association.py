@@ -38,6 +38,11 @@ camera frame with ``scipy.optimize.linear_sum_assignment`` over the cost matrix 
 "new track" column per detection (cost ``new_track_cost``), so a detection is only forced onto
 a track when that is cheaper than starting one, and every track takes at most one detection of
 the frame: two boxes of one image are two targets.
+
+``match_matrix`` evaluates all pairs of a frame at once (numpy over detections x tracks, the
+tracks as a ``TrackTable`` of arrays): at 64 cameras x 256 targets a decision has ~28k pairs,
+and one Python call per pair was a third of the tracker's time. ``pair_match`` runs the same
+code on one pair, so there is one rule, not two.
 """
 from __future__ import annotations
 
@@ -46,7 +51,7 @@ from dataclasses import dataclass, field, fields
 from typing import Mapping, Sequence
 
 import numpy as np
-from ptz_common.angles import wrap
+from ptz_common.angles import wrap_array
 from ptz_common.detection import Detection
 from scipy.optimize import linear_sum_assignment
 
@@ -151,13 +156,13 @@ class TrackCue:
     bearings: Mapping[str, tuple[float, float]] = field(default_factory=dict)
 
 
-def range_gate(cfg: AssociationConfig, range_m: float, position_sigma: float = 0.0,
-               travelled: float = 0.0) -> float:
+def range_gate(cfg: AssociationConfig, range_m, position_sigma=0.0, travelled=0.0):
     """m: how far a foot point seen from ``range_m`` may lie from a track's prediction, for
     a track with a predicted 1-sigma error ``position_sigma`` that moved ``travelled`` m
-    since it was last seen."""
-    return min(cfg.max_gate, cfg.gate_floor + cfg.gate_per_metre * range_m +
-               cfg.gate_sigmas * position_sigma + cfg.turn_allowance * travelled)
+    since it was last seen. Numbers give a float, arrays broadcast (``match_matrix``)."""
+    gate = np.minimum(cfg.max_gate, cfg.gate_floor + cfg.gate_per_metre * range_m
+                      + cfg.gate_sigmas * position_sigma + cfg.turn_allowance * travelled)
+    return float(gate) if np.ndim(gate) == 0 else gate
 
 
 def measured_position(cfg: AssociationConfig, det: Detection,
@@ -175,23 +180,48 @@ def measured_position(cfg: AssociationConfig, det: Detection,
     return gx + depth * dx / r, gy + depth * dy / r
 
 
-def similarity(a: np.ndarray | None, b: np.ndarray | None) -> float:
-    """Cosine similarity of two features, NaN when either is missing. Lengths are checked by
-    the tracker's input validation, not here."""
-    if a is None or b is None:
-        return math.nan
-    na, nb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
-    if na < 1e-12 or nb < 1e-12:
-        return math.nan
-    return float(np.dot(a, b)) / (na * nb)
+@dataclass(frozen=True, eq=False)
+class TrackTable:
+    """The tracks of one camera frame as arrays, column j = track j: what ``match_matrix``
+    reads (the tracker fills it from its state without a ``TrackCue`` per track)."""
+    class_names: tuple[str, ...]     # the classes class_code indexes
+    class_code: np.ndarray           # (m,) int
+    known: np.ndarray                # (m,) bool: position known
+    position: np.ndarray             # (m, 2) m, predicted to the frame; unused where not known
+    position_sigma: np.ndarray       # (m,) m
+    speed: np.ndarray                # (m,) m/s
+    age: np.ndarray                  # (m,) s since last seen
+    feature: np.ndarray | None       # (m, D) fused appearance, zero rows where missing; None: none
+    feature_norm: np.ndarray         # (m,) norm of each feature row, 0 where missing
+    # Last world bearing from this frame's camera and how long ago (s); NaN where that camera
+    # never saw the track. Only read for position-unknown tracks.
+    bearing: np.ndarray              # (m,) rad
+    bearing_age: np.ndarray          # (m,) s
 
+    def __len__(self) -> int:
+        return len(self.class_code)
 
-def _appearance_term(cfg: AssociationConfig, sim: float, threshold: float) -> float:
-    if math.isnan(sim):
-        return cfg.missing_appearance
-    if sim < threshold:
-        return INFEASIBLE
-    return (1.0 - sim) / (1.0 - threshold)
+    @classmethod
+    def from_cues(cls, cues: Sequence[TrackCue], camera_id: str) -> 'TrackTable':
+        names = tuple(sorted({c.class_name for c in cues}))
+        feats = [None if c.feature is None else np.asarray(c.feature, dtype=np.float64).reshape(-1)
+                 for c in cues]
+        dim = next((len(f) for f in feats if f is not None), None)
+        seen = [c.bearings.get(camera_id, (math.nan, math.nan)) for c in cues]
+        return cls(class_names=names,
+                   class_code=np.array([names.index(c.class_name) for c in cues], dtype=np.int64),
+                   known=np.array([c.position is not None for c in cues], dtype=bool),
+                   position=np.array([c.position or (math.nan, math.nan) for c in cues],
+                                     dtype=np.float64).reshape(-1, 2),
+                   position_sigma=np.array([c.position_sigma for c in cues], dtype=np.float64),
+                   speed=np.array([c.speed for c in cues], dtype=np.float64),
+                   age=np.array([c.age for c in cues], dtype=np.float64),
+                   feature=None if dim is None else np.array(
+                       [np.zeros(dim) if f is None else f for f in feats]),
+                   feature_norm=np.array([0.0 if f is None else float(np.linalg.norm(f))
+                                          for f in feats]),
+                   bearing=np.array([b for b, _ in seen], dtype=np.float64),
+                   bearing_age=np.array([a for _, a in seen], dtype=np.float64))
 
 
 def pair_cost(cfg: AssociationConfig, det: Detection, camera_id: str,
@@ -205,61 +235,106 @@ def pair_match(cfg: AssociationConfig, det: Detection, camera_id: str,
                origin: tuple[float, float], track: TrackCue) -> tuple[float, bool]:
     """(cost, reacquired): ``pair_cost`` and whether the pair lies beyond the track's
     position gate, a lost track found again by its look (its filter should restart there)."""
-    if det.class_name != track.class_name:
-        return INFEASIBLE, False
-    reacquired = False
-    sim = similarity(det.feature, track.feature)
-    measured = measured_position(cfg, det, origin)
-    if measured is not None and track.position is not None:
-        gx, gy = measured
-        gate = range_gate(cfg, math.hypot(gx - origin[0], gy - origin[1]), track.position_sigma,
-                          track.speed * track.age)
-        d = math.hypot(gx - track.position[0], gy - track.position[1])
-        if d <= gate:
-            geometric, threshold = d / gate, cfg.min_similarity
-        elif (track.age >= cfg.reid_after and not math.isnan(sim)
-              and d <= gate + cfg.speed_limit(det.class_name) * track.age):
-            geometric, threshold, reacquired = 1.0, cfg.reid_similarity, True
-        else:
-            return INFEASIBLE, False
+    cost, reacquired = match_matrix(cfg, [det], camera_id, origin, [track])
+    return float(cost[0, 0]), bool(reacquired[0, 0])
+
+
+def _similarities(detections: Sequence[Detection], tracks: TrackTable) -> np.ndarray:
+    """(detections, tracks) cosine similarities, NaN where either feature is missing."""
+    rows = [i for i, d in enumerate(detections) if d.feature is not None]
+    if tracks.feature is None or not rows:
+        return np.full((len(detections), len(tracks)), math.nan)
+    feats = np.array([np.asarray(detections[i].feature, dtype=np.float64).reshape(-1) for i in rows])
+    norms = np.array([float(np.linalg.norm(f)) for f in feats])
+    # A norm under 1e-12 is a missing feature: NaN there (dividing by NaN does not warn).
+    norms[norms < 1e-12] = math.nan
+    track_norms = np.where(tracks.feature_norm < 1e-12, math.nan, tracks.feature_norm)
+    s = (feats @ tracks.feature.T) / (norms[:, None] * track_norms)
+    if len(rows) == len(detections):
+        return s
+    sim = np.full((len(detections), len(tracks)), math.nan)
+    sim[rows] = s
+    return sim
+
+
+def match_matrix(cfg: AssociationConfig, detections: Sequence[Detection], camera_id: str,
+                 origin: tuple[float, float],
+                 tracks: TrackTable | Sequence[TrackCue]) -> tuple[np.ndarray, np.ndarray]:
+    """(cost, reacquired), both (detections, tracks), of one camera frame: the cost in [0, 1]
+    of each pair, INFEASIBLE outside the gates or for another class, and whether a pair lies
+    beyond the track's position gate (a lost track found again by its look: its filter should
+    restart there). All pairs at once, in three blocks (foot point x placed track, ray x placed
+    track, any detection x position-unknown track); the arithmetic is the per-pair rule's, in
+    its order, so the numbers are those of a loop over pairs."""
+    if not isinstance(tracks, TrackTable):
+        tracks = TrackTable.from_cues(tracks, camera_id)
+    n, m = len(detections), len(tracks)
+    no_pair = np.zeros((n, m), dtype=bool)
+    if n == 0 or m == 0:
+        return np.full((n, m), INFEASIBLE), no_pair
+    codes = {c: k for k, c in enumerate(tracks.class_names)}
+    same = np.array([codes.get(d.class_name, -1) for d in detections])[:, None] == tracks.class_code
+    if not same.any():
+        return np.full((n, m), INFEASIBLE), no_pair
+    sim = _similarities(detections, tracks)
+    has_sim = ~np.isnan(sim)
+    measured = [measured_position(cfg, d, origin) for d in detections]
+    grounded = np.array([p is not None for p in measured])
+    known = tracks.known
+    travelled = tracks.speed * tracks.age
+    # geometric: the position or bearing term of a pair inside its gates (NaN: gated out);
+    # threshold: the cosine the pair's look must reach (a ray's unless set here).
+    ground = same & grounded[:, None] & known
+    if ground.any():
+        g = np.array([p if p is not None else (math.nan, math.nan) for p in measured])
+        rng = np.array([math.hypot(p[0] - origin[0], p[1] - origin[1]) if p is not None
+                        else math.nan for p in measured])
+        gate = range_gate(cfg, rng[:, None], tracks.position_sigma, travelled)
+        d = np.hypot(g[:, 0:1] - tracks.position[:, 0], g[:, 1:2] - tracks.position[:, 1])
+        inside = ground & (d <= gate)
+        limit = {c: cfg.speed_limit(c) for c in {det.class_name for det in detections}}
+        reach = np.array([limit[det.class_name] for det in detections])[:, None] * tracks.age
+        reacquired = ground & ~inside & (tracks.age >= cfg.reid_after) & has_sim & (d <= gate + reach)
+        geometric = np.where(inside, d / gate, np.where(reacquired, 1.0, math.nan))
+        threshold = np.where(inside, cfg.min_similarity,
+                             np.where(reacquired, cfg.reid_similarity, cfg.ray_min_similarity))
     else:
-        threshold = cfg.ray_min_similarity
-        if track.position is not None:
-            # The bearing from this camera to the predicted track, and the angle its position
-            # gate subtends there.
-            dx, dy = track.position[0] - origin[0], track.position[1] - origin[1]
-            r = max(math.hypot(dx, dy), 1e-6)
-            gate = range_gate(cfg, r, track.position_sigma, track.speed * track.age)
-            allowed = cfg.bearing_gate + math.atan2(gate, r)
-            off = abs(wrap(det.bearing - math.atan2(dy, dx)))
-        elif camera_id in track.bearings:
-            bearing, age = track.bearings[camera_id]
-            allowed = cfg.bearing_gate + cfg.bearing_rate * max(age, 0.0)
-            off = abs(wrap(det.bearing - bearing))
-        else:
-            # A position-unknown track never seen from this camera: appearance alone decides,
-            # so it must be there on both sides.
-            if math.isnan(sim):
-                return INFEASIBLE, False
-            allowed, off = 1.0, 1.0
-        if off > allowed:
-            return INFEASIBLE, False
-        geometric = off / allowed
-    app = _appearance_term(cfg, sim, threshold)
-    if app == INFEASIBLE:
-        return INFEASIBLE, False
+        reacquired = no_pair
+        geometric = np.full((n, m), math.nan)
+        threshold = np.full((n, m), cfg.ray_min_similarity)
+    bearing = np.array([float(det.bearing) for det in detections])
+    rays = [i for i, p in enumerate(measured) if p is None]
+    if rays and known.any():
+        # A ray against a placed track: the bearing from this camera to the predicted track,
+        # and the angle its position gate subtends there.
+        dx, dy = tracks.position[:, 0] - origin[0], tracks.position[:, 1] - origin[1]
+        r = np.maximum(np.hypot(dx, dy), 1e-6)
+        gate = range_gate(cfg, r, tracks.position_sigma, travelled)
+        off = np.abs(wrap_array(bearing[rays, None] - np.arctan2(dy, dx)))
+        allowed = cfg.bearing_gate + np.arctan2(gate, r)
+        within = same[rays] & known & (off <= allowed)
+        geometric[rays] = np.where(within, off / allowed, geometric[rays])
+    unplaced = np.flatnonzero(~known)
+    if unplaced.size and same[:, unplaced].any():
+        # A position-unknown track: the bearing it was last seen at from this camera, widened
+        # by the time since; never seen from here, appearance alone decides, so it must be
+        # there on both sides.
+        b, age = tracks.bearing[unplaced], tracks.bearing_age[unplaced]
+        seen = ~np.isnan(b)
+        off = np.where(seen, np.abs(wrap_array(bearing[:, None] - b)), 1.0)
+        allowed = np.where(seen, cfg.bearing_gate + cfg.bearing_rate * np.maximum(age, 0.0), 1.0)
+        within = same[:, unplaced] & (seen | has_sim[:, unplaced]) & (off <= allowed)
+        geometric[:, unplaced] = np.where(within, off / allowed, geometric[:, unplaced])
+    app = np.where(has_sim, (1.0 - sim) / (1.0 - threshold), cfg.missing_appearance)
+    ok = ~np.isnan(geometric) & (~has_sim | (sim >= threshold))
     w = cfg.appearance_weight
-    return (1.0 - w) * geometric + w * app, reacquired
+    return np.where(ok, (1.0 - w) * geometric + w * app, INFEASIBLE), reacquired & ok
 
 
 def cost_matrix(cfg: AssociationConfig, detections: Sequence[Detection], camera_id: str,
-                origin: tuple[float, float], tracks: Sequence[TrackCue]) -> np.ndarray:
+                origin: tuple[float, float], tracks: TrackTable | Sequence[TrackCue]) -> np.ndarray:
     """(detections, tracks) costs of one camera frame; INFEASIBLE where a pair is gated out."""
-    out = np.full((len(detections), len(tracks)), INFEASIBLE)
-    for i, det in enumerate(detections):
-        for j, track in enumerate(tracks):
-            out[i, j] = pair_match(cfg, det, camera_id, origin, track)[0]
-    return out
+    return match_matrix(cfg, detections, camera_id, origin, tracks)[0]
 
 
 @dataclass(frozen=True)
@@ -286,9 +361,10 @@ def assign(cost: np.ndarray, new_track_cost: float) -> Assignment:
 
 
 def associate(cfg: AssociationConfig, detections: Sequence[Detection], camera_id: str,
-              origin: tuple[float, float], tracks: Sequence[TrackCue]) -> Assignment:
+              origin: tuple[float, float],
+              tracks: TrackTable | Sequence[TrackCue]) -> Assignment:
     """Cost and assignment of one camera frame in one call, re-identifications marked."""
-    a = assign(cost_matrix(cfg, detections, camera_id, origin, tracks), cfg.new_track_cost)
-    re = frozenset(i for i, j in a.matches
-                   if pair_match(cfg, detections[i], camera_id, origin, tracks[j])[1])
-    return Assignment(a.matches, a.unmatched, re)
+    cost, reacquired = match_matrix(cfg, detections, camera_id, origin, tracks)
+    a = assign(cost, cfg.new_track_cost)
+    return Assignment(a.matches, a.unmatched,
+                      frozenset(i for i, j in a.matches if reacquired[i, j]))
