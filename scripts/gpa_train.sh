@@ -5,7 +5,8 @@
 # The run lives in out/gpa_train/s<seed>/; its weights go to weights/gpa_s<seed>.pt and its log
 # and curve to src/ptz_gpa_node/doc/training_log_s<seed>.json and training_curve_s<seed>.png.
 # --ship also copies the weights to weights/gpa.pt, which gpa_node and evaluation load by default.
-# The shipped weights are seed 1; seeds 2 and 3 are shipped beside them for the mean +- std.
+# The shipped weights are seed 3 (best greedy validation VERA of the three); seeds 1-3 are all
+# shipped as weights/gpa_s<seed>.pt for the mean +- std over seeds.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"

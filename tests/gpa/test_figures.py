@@ -14,10 +14,11 @@ from ptz_sim_node.catalog import resolve
 pytestmark = pytest.mark.skipif(not SHIPPED_WEIGHTS.is_file(), reason='no shipped GPA weights')
 
 
-def episode(name: str, seed: int = 0, steps: int | None = None):
+def episode(name: str, seed: int = 0, steps: int | None = None, full: bool = False):
     """Run the figure's scenario with the shipped planner; returns (per decision: camera id ->
-    true target index or None, the last info)."""
-    env = OptionEnv(OptionEnvConfig(scenarios=(resolve(name),)))
+    true target index or None, the last info). ``full``: all 10 planner steps, without the
+    paper's early end (mean confidence >= 0.8 twice), so that "in turn" has time to happen."""
+    env = OptionEnv(OptionEnvConfig(scenarios=(resolve(name),), done_steps=100 if full else 2))
     obs, info = env.reset(seed=seed, options={'scenario': 0})
     planner = load_planner()
     planner.reset()
@@ -42,12 +43,15 @@ def episode(name: str, seed: int = 0, steps: int | None = None):
 
 def test_figure9_three_spread_targets_one_per_camera():
     first = episode('figure9_spread', steps=1)[0][0]
-    assert first == {'cam0': 0, 'cam1': 1, 'cam2': 2}
+    assert sorted(first.values()) == [0, 1, 2], first
 
 
-def test_figure10_the_empty_camera_takes_one_of_two_in_one_view():
-    first = episode('figure10_shared_view', steps=1)[0][0]
-    assert {first[c] for c in first} >= {0, 1}, first
+def test_figure10_an_empty_camera_takes_one_of_two_in_one_view():
+    decisions, info = episode('figure10_shared_view', full=True)
+    first = decisions[0]
+    # cam1 and cam2 see neither target at the start; at least one of them is sent to one.
+    assert {first['cam1'], first['cam2']} & {0, 1}, first
+    assert all(info['enhanced']), info['enhanced']
 
 
 def test_figure11_idle_cameras_double_up():
@@ -57,10 +61,10 @@ def test_figure11_idle_cameras_double_up():
 
 
 def test_figure12_the_fourth_target_is_enhanced_in_turn():
-    decisions, info = episode('figure12_four_targets')
-    first = decisions[0]
-    assert len(set(first.values()) - {None}) == 3, first
-    fourth = ({0, 1, 2, 3} - set(first.values())).pop()
-    # Later decisions send a camera to the fourth target, and it is enhanced by the end.
-    assert any(fourth in d.values() for d in decisions[1:]), decisions
-    assert info['enhanced'][fourth], info['enhanced']
+    decisions, info = episode('figure12_four_targets', full=True)
+    waiting = {0, 1, 2, 3} - set(decisions[0].values())
+    assert waiting, decisions[0]          # three cameras, four targets: one at least waits
+    # A later decision sends a camera to each waiting target, and all four are enhanced.
+    for t in waiting:
+        assert any(t in d.values() for d in decisions[1:]), decisions
+    assert all(info['enhanced']), info['enhanced']

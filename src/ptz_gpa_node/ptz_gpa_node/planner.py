@@ -26,7 +26,8 @@ from .observation import GlobalTarget, PlannerInput
 from .tracks import GlobalTracker, TrackerConfig
 
 
-# The shipped weights (train_gpa's output for seed 1; scripts/gpa_train.sh reproduces them).
+# The shipped weights: train_gpa seed 3, the best of the three seeds on greedy validation VERA
+# (scripts/gpa_train.sh --seed 3 --ship reproduces them).
 SHIPPED_WEIGHTS = Path(__file__).resolve().parent / 'weights' / 'gpa.pt'
 
 
