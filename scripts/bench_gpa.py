@@ -28,8 +28,8 @@ forward alone on a dense border (``dense_64x256_ms``: poles 20 m apart, ~7k feas
 cam_target_k 0 and 8; the thread CPU time per decision (``*_cpu_p50``: the wall-clock numbers
 include waiting for a core on a shared machine, these do not); and the machine. 60 timed decisions per size after 10 warm-up ones, 30 at
 64x256 (``latency_ms[...]["decisions"]``), 8 in the dense block. Latency does not depend on the
-weights' values: without ``--weights`` a freshly initialised GpaNet is timed and the JSON says
-``"weights": "random-init"``. The machine may be shared: compare medians of one run.
+weights' values: without ``--weights`` the shipped weights are timed, or where none are installed
+a freshly initialised GpaNet and the JSON says ``"weights": "random-init"``. The machine may be shared: compare medians of one run.
 
 Targets (issue 10): gnn p50 <= 5 ms at 3x4 and <= 50 ms at 64x256.
 """
@@ -58,7 +58,7 @@ from ptz_gpa_node.graph import GraphConfig
 from ptz_gpa_node.model import GpaNet
 from ptz_gpa_node.observation import (LEA_DONE, LEA_ENHANCING, LEA_IDLE, CameraObservation,
                                       LeaReport, PlannerInput)
-from ptz_gpa_node.planner import GpaPlanner, PlannerConfig, load_planner
+from ptz_gpa_node.planner import SHIPPED_WEIGHTS, GpaPlanner, PlannerConfig, load_planner
 
 SIZES = ((3, 4), (8, 16), (32, 64), (64, 256))
 FEATURE_DIM = 128               # ptz_lea_node.features.FeatureConfig.dim
@@ -327,7 +327,8 @@ def bench_dense(net: GpaNet, decisions: int, warmup: int, seed: int, n_cam: int 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    ap.add_argument('--weights', help='gpa.pt to time (default: a fresh GpaNet, seed 0)')
+    ap.add_argument('--weights', help='gpa.pt to time (default: the shipped weights if installed, '
+                    'else a fresh GpaNet, seed 0)')
     ap.add_argument('--decisions', type=int, default=60, help='timed decisions per size')
     # The tracker takes most of a second per decision at 64x256 on a loaded 2-core machine
     # (twice: GNN and Hungarian), so fewer decisions there keep the whole run near 2 minutes.
@@ -342,6 +343,8 @@ def main(argv=None) -> int:
                     help='comma-separated CxT list')
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
+    if not args.weights and SHIPPED_WEIGHTS.is_file():
+        args.weights = str(SHIPPED_WEIGHTS)
     if args.weights:
         net, weights = load_planner(args.weights).net, args.weights
     else:

@@ -305,5 +305,6 @@ def test_bench_scene_builder_and_json_at_3x4():
     result = json.loads(out.getvalue())
     lat = result['latency_ms']['3x4']
     assert {'gnn_p50', 'gnn_p95', 'hungarian_p50', 'hungarian_p95'} <= set(lat)
-    assert result['weights'] == 'random-init'
+    from ptz_gpa_node.planner import SHIPPED_WEIGHTS
+    assert result['weights'] == (str(SHIPPED_WEIGHTS) if SHIPPED_WEIGHTS.is_file() else 'random-init')
     assert {'cpus', 'torch'} <= set(result['machine'])
