@@ -48,3 +48,22 @@ def coerce(name: str, value, default):
         raise ParameterError(f'parameter {name}: expected {type(default).__name__} like '
                              f'{default!r}, got {value!r}')
     return value
+
+
+def dataclass_defaults(cls) -> dict:
+    """Field name -> default of a node's config dataclass (what the node declares)."""
+    from dataclasses import MISSING, fields
+    return {f.name: (f.default_factory() if f.default is MISSING else f.default)
+            for f in fields(cls)}
+
+
+def config_from_values(cls, values: dict, node: str):
+    """A validated ``cls`` from parameter values (missing ones keep their defaults), each coerced
+    to its default's type; ValueError names every bad or unknown parameter of ``node``."""
+    defaults = dataclass_defaults(cls)
+    unknown = sorted(set(values) - set(defaults))
+    if unknown:
+        raise ValueError(f'{node} parameters: unknown {unknown}')
+    cfg = cls(**{name: coerce(name, values[name], defaults[name]) for name in values})
+    cfg.validate()
+    return cfg

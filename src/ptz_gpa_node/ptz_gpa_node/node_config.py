@@ -15,11 +15,11 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import MISSING, dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import torch
-from ptz_common.params import coerce
+from ptz_common.params import config_from_values, dataclass_defaults
 
 from .graph import GraphConfig
 from .planner import SHIPPED_WEIGHTS, GpaPlanner, PlannerConfig, load_planner
@@ -54,21 +54,13 @@ class GpaNodeConfig:
 
     @staticmethod
     def defaults() -> dict:
-        return {f.name: (f.default_factory() if f.default is MISSING else f.default)
-                for f in fields(GpaNodeConfig)}
+        return dataclass_defaults(GpaNodeConfig)
 
     @staticmethod
     def from_values(values: dict) -> 'GpaNodeConfig':
         """A validated config from parameter values (missing ones keep their defaults);
         ValueError names every bad parameter."""
-        defaults = GpaNodeConfig.defaults()
-        unknown = sorted(set(values) - set(defaults))
-        if unknown:
-            raise ValueError(f'gpa_node parameters: unknown {unknown}')
-        cfg = GpaNodeConfig(**{name: coerce(name, values[name], defaults[name])
-                               for name in values})
-        cfg.validate()
-        return cfg
+        return config_from_values(GpaNodeConfig, values, 'gpa_node')
 
     def validate(self) -> None:
         problems = []

@@ -7,10 +7,10 @@ same numbers.
 """
 from __future__ import annotations
 
-from dataclasses import MISSING, dataclass, field, fields
+from dataclasses import dataclass, field
 
 from ptz_common import defaults as D
-from ptz_common.params import coerce
+from ptz_common.params import config_from_values, dataclass_defaults
 
 from .action import ActionConfig, ActionSpace
 from .comparator import ComparatorConfig
@@ -59,21 +59,13 @@ class LeaNodeConfig:
 
     @staticmethod
     def defaults() -> dict:
-        return {f.name: (f.default_factory() if f.default is MISSING else f.default)
-                for f in fields(LeaNodeConfig)}
+        return dataclass_defaults(LeaNodeConfig)
 
     @staticmethod
     def from_values(values: dict) -> 'LeaNodeConfig':
         """A validated config from parameter values (missing ones keep their defaults);
         ValueError names every bad parameter."""
-        defaults = LeaNodeConfig.defaults()
-        unknown = sorted(set(values) - set(defaults))
-        if unknown:
-            raise ValueError(f'lea_node parameters: unknown {unknown}')
-        cfg = LeaNodeConfig(**{name: coerce(name, values[name], defaults[name])
-                               for name in values})
-        cfg.validate()
-        return cfg
+        return config_from_values(LeaNodeConfig, values, 'lea_node')
 
     def validate(self) -> None:
         problems = []
