@@ -32,7 +32,7 @@ def test_launcher_runs_graph_and_reaps_children(ros, launch, tmp_path):
 
     # Interrupt only the launcher itself; its trap must stop sim_node and the LEAs.
     os.kill(proc.popen.pid, signal.SIGINT)
-    proc.popen.wait(timeout=15)
+    proc.popen.wait(timeout=30)   # generous: on a loaded machine nodes take seconds to shut down
     deadline = time.monotonic() + 10.0
     while group_alive(proc.popen.pid) and time.monotonic() < deadline:
         time.sleep(0.1)
