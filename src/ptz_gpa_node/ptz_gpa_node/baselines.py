@@ -34,11 +34,10 @@ from scipy.optimize import linear_sum_assignment
 from ptz_common.angles import wrap_array
 
 from .assignments import make_assignments
-from .graph import GraphConfig, PlannerGraph, build_graph
+from .graph import GraphConfig, PlannerGraph
 from .model import NO_TARGET, GpaNet
 from .observation import GlobalTarget, PlannerInput
-from .planner import Decision, GpaPlanner, PlannerConfig, load_planner
-from .tracks import GlobalTracker
+from .planner import Decision, GpaPlanner, PlannerConfig, TrackedPlanner, load_planner
 
 PLANNERS = ('gnn', 'hungarian', 'greedy', 'static')
 
@@ -72,28 +71,10 @@ class HungarianCost:
     infeasible: float = 1e9
 
 
-class _TrackedPlanner:
-    """Tracker + feasibility graph shared by the baselines; a subclass picks the targets."""
+class _TrackedPlanner(TrackedPlanner):
+    """The baselines: the GPA's tracker and choice mask; a subclass picks the targets."""
 
     name = ''
-
-    def __init__(self, cfg: PlannerConfig = PlannerConfig()):
-        self.cfg = cfg
-        self.tracker = GlobalTracker(cfg.tracker)
-        self._targets: list[GlobalTarget] = []
-        self._inp: PlannerInput | None = None
-
-    def reset(self) -> None:
-        """A new episode: the tracker forgets every target."""
-        self.tracker.reset()
-        self._targets, self._inp = [], None
-
-    def observe(self, inp: PlannerInput) -> PlannerGraph:
-        """Fuse this input's detections into the tracks; the graph carries the feasibility
-        mask the GPA uses, so every planner chooses among the same pairs."""
-        self._targets = self.tracker.update(inp)
-        self._inp = inp
-        return build_graph(inp, self._targets, self.cfg.graph)
 
     def decide(self, graph: PlannerGraph, decision_step: int) -> Decision:
         inp, targets = self._inp, self._targets

@@ -51,10 +51,12 @@ class Decision:
     explored: bool = False        # some camera's choice was random
 
 
-class GpaPlanner:
-    def __init__(self, net: GpaNet | None = None, cfg: PlannerConfig = PlannerConfig()):
+class TrackedPlanner:
+    """What every planner observes (the GPA and the baselines alike): the tracker's global
+    targets and the joint-state graph with its choice mask, so all choose among the same pairs."""
+
+    def __init__(self, cfg: PlannerConfig = PlannerConfig()):
         self.cfg = cfg
-        self.net = net if net is not None else GpaNet(cfg.net_config())
         self.tracker = GlobalTracker(cfg.tracker)
         self._targets: list[GlobalTarget] = []
         self._inp: PlannerInput | None = None
@@ -69,6 +71,12 @@ class GpaPlanner:
         self._targets = self.tracker.update(inp)
         self._inp = inp
         return build_graph(inp, self._targets, self.cfg.graph)
+
+
+class GpaPlanner(TrackedPlanner):
+    def __init__(self, net: GpaNet | None = None, cfg: PlannerConfig = PlannerConfig()):
+        super().__init__(cfg)
+        self.net = net if net is not None else GpaNet(cfg.net_config())
 
     def decide(self, graph: PlannerGraph, decision_step: int, epsilon: float = 0.0,
                rng: np.random.Generator | None = None) -> Decision:
