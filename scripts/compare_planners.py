@@ -27,6 +27,7 @@ import numpy as np
 import torch
 
 from ptz_gpa_node.baselines import make_planner
+from ptz_gpa_node.episode import play
 from ptz_gpa_node.option_env import OptionEnv, OptionEnvConfig
 from ptz_gpa_node.planner import SHIPPED_WEIGHTS, GpaPlanner
 from ptz_sim_node.suites import SIZES
@@ -36,19 +37,12 @@ def run(planner, env: OptionEnv, suite: str, episodes: int) -> dict:
     vera, acr, steps, by_t = [], [], [], {}
     t0 = time.perf_counter()
     for k in range(episodes):
-        obs, info = env.reset(seed=k, options={'scenario': (k * SIZES[suite]) // episodes})
-        planner.reset()
-        graph, done, n, cover = planner.observe(obs), False, 0, []
-        while not done:
-            n += 1
-            d = planner.decide(graph, n)
-            obs, _, terminated, truncated, info = env.step(d.assignments)
-            graph, done = planner.observe(obs), terminated or truncated
-            cover.append(info['coverage'])
+        played = play(planner, env, seed=k, options={'scenario': (k * SIZES[suite]) // episodes})
+        info = played[-1][2]
         by_t.setdefault(len(info['target_ids']), []).append(info['vera'])
         vera.append(info['vera'])
-        acr.append(float(np.mean(cover)))
-        steps.append(n)
+        acr.append(float(np.mean([i['coverage'] for _, _, i in played])))
+        steps.append(len(played))
     return {'VERA': round(float(np.mean(vera)), 4), 'ACR': round(float(np.mean(acr)), 4),
             'steps': round(float(np.mean(steps)), 2),
             'VERA_by_targets': {str(t): round(float(np.mean(v)), 4) for t, v in sorted(by_t.items())},

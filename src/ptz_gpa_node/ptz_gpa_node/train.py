@@ -27,6 +27,7 @@ from tqdm import tqdm
 
 from ptz_lea_node.train_common import linear_schedule, parse_dataclass_args, seed_everything
 
+from .episode import play
 from .graph import CAMERA_FEATURES
 from .model import NO_TARGET, GpaNet, greedy_choice, joint_q
 from .option_env import OptionEnv, OptionEnvConfig
@@ -175,17 +176,10 @@ def validate(planner: GpaPlanner, env: OptionEnv, count: int) -> dict:
     """Greedy episodes on the same ``count`` scenarios and noise streams every time."""
     vera, reward, steps = [], [], []
     for k in range(count):
-        obs, _ = env.reset(seed=1000 + k, options={'scenario': k})
-        planner.reset()
-        graph, done, total, n, info = planner.observe(obs), False, 0.0, 0, {}
-        while not done:
-            n += 1
-            d = planner.decide(graph, n)
-            obs, r, terminated, truncated, info = env.step(d.assignments)
-            graph, done, total = planner.observe(obs), terminated or truncated, total + r
-        vera.append(info['vera'])
-        reward.append(total / n)
-        steps.append(n)
+        played = play(planner, env, seed=1000 + k, options={'scenario': k})
+        vera.append(played[-1][2]['vera'])
+        reward.append(float(np.mean([r for _, r, _ in played])))
+        steps.append(len(played))
     return {'vera': round(float(np.mean(vera)), 4), 'mean_reward': round(float(np.mean(reward)), 4),
             'steps': round(float(np.mean(steps)), 2)}
 
