@@ -11,7 +11,7 @@ Scenarios: suite seed 0 (never trained on: training draws seed 100, validation s
 noise stream seed = its number. Episodes end as in training (mean confidence >= 0.8 on two
 consecutive planner steps, or 10 steps). Per method: VERA at the episode's end (the one success
 rule, observed), ACR (the mean over planner steps of the share of targets some camera detects),
-planner steps, and VERA per target count. ``gnn`` runs once per weights file; ``untrained`` is the
+planner steps, and VERA per target count; beside them the ceiling of the same scenarios. ``gnn`` runs once per weights file; ``untrained`` is the
 same network freshly initialised (torch seed 0): what training adds over the architecture and
 the choice mask alone.
 """
@@ -30,6 +30,7 @@ from ptz_gpa_node.baselines import make_planner
 from ptz_gpa_node.episode import play
 from ptz_gpa_node.option_env import OptionEnv, OptionEnvConfig
 from ptz_gpa_node.planner import SHIPPED_WEIGHTS, GpaPlanner
+from ptz_sim_node.ceiling import suite_ceiling
 from ptz_sim_node.suites import SIZES
 
 
@@ -61,7 +62,12 @@ def main(argv=None) -> int:
         ap.error(f'--episodes must be 1..{SIZES[a.suite]} for the {a.suite} suite')
     torch.set_num_threads(1)
     env = OptionEnv(OptionEnvConfig(suite=a.suite, suite_seed=0))
-    out = {'suite': a.suite, 'suite_seed': 0, 'results': {}}
+    # The ceiling of exactly these scenarios: the share of their targets some camera can bring
+    # to >= 0.9 at all (noise-free, frozen at the start): no method can enhance more.
+    ceil = suite_ceiling(a.suite, 0, indices=[(k * SIZES[a.suite]) // a.episodes
+                                              for k in range(a.episodes)])
+    out = {'suite': a.suite, 'suite_seed': 0,
+           'ceiling': {k: ceil[k] for k in ('fraction', 'reachable', 'total')}, 'results': {}}
     for m in a.methods.split(','):
         if m == 'gnn':
             for w in a.weights.split(','):
