@@ -1,6 +1,11 @@
 #!/usr/bin/env bash
 # Train the GPA (DQN on the graph joint state, paper table 1) with the shipped LEA in the loop:
-#   scripts/gpa_train.sh [--seed 1] [--ship] [train_gpa args, e.g. --episodes 1000]
+#   scripts/gpa_train.sh [--seed 1] [--variant gnn|mlp|coverage_only] [--ship] [train_gpa args]
+#
+# --variant picks the evaluation's learned planners (issue 11): gnn (default, the paper's), mlp
+# (table 3: --arch mlp) or coverage_only (table 4: --coverage-weight 1.0); the ablations train
+# exactly as gnn otherwise. Their files are named <variant>_s<seed> (weights/mlp_s1.pt,
+# doc/mlp_log_s1.json, doc/mlp_curve_s1.png); gnn keeps the names below.
 #
 # The run lives in out/gpa_train/s<seed>/; its weights go to weights/gpa_s<seed>.pt and its log
 # and curve to src/ptz_gpa_node/doc/training_log_s<seed>.json and training_curve_s<seed>.png.
@@ -12,28 +17,38 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 seed=1
 ship=0
+variant=gnn
 extra=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --seed) seed="$2"; shift 2 ;;
     --ship) ship=1; shift ;;
+    --variant) variant="$2"; shift 2 ;;
     *) extra+=("$1"); shift ;;
   esac
 done
 [[ "$seed" =~ ^[0-9]+$ ]] || { echo "gpa_train: --seed must be a non-negative integer, got '$seed'" >&2; exit 2; }
+case "$variant" in
+  gnn) flags=(); weights="gpa_s$seed.pt"; log="training_log_s$seed.json"; curve="training_curve_s$seed.png" ;;
+  mlp|coverage_only)
+    if [[ $variant == mlp ]]; then flags=(--arch mlp); else flags=(--coverage-weight 1.0); fi
+    weights="${variant}_s$seed.pt"; log="${variant}_log_s$seed.json"; curve="${variant}_curve_s$seed.png"
+    [[ $ship -eq 0 ]] || { echo "gpa_train: --ship is for the gnn variant (gpa_node's default weights)" >&2; exit 2; } ;;
+  *) echo "gpa_train: --variant must be gnn, mlp or coverage_only, got '$variant'" >&2; exit 2 ;;
+esac
 bash scripts/bootstrap.sh
 set +u; source scripts/env.sh; set -u
 export OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"
-run="$ROOT/out/gpa_train/s$seed"
+run="$ROOT/out/gpa_train/${variant}_s$seed"
 rm -rf "$run"
-install/ptz_gpa_node/lib/ptz_gpa_node/train_gpa --seed "$seed" --out-dir "$run" "${extra[@]}"
+install/ptz_gpa_node/lib/ptz_gpa_node/train_gpa --seed "$seed" --out-dir "$run" "${flags[@]}" "${extra[@]}"
 pkg="$ROOT/src/ptz_gpa_node"
 mkdir -p "$pkg/ptz_gpa_node/weights" "$pkg/doc"
-cp "$run/gpa.pt" "$pkg/ptz_gpa_node/weights/gpa_s$seed.pt"
-cp "$run/log.json" "$pkg/doc/training_log_s$seed.json"
-cp "$run/curve.png" "$pkg/doc/training_curve_s$seed.png"
+cp "$run/gpa.pt" "$pkg/ptz_gpa_node/weights/$weights"
+cp "$run/log.json" "$pkg/doc/$log"
+cp "$run/curve.png" "$pkg/doc/$curve"
 if [[ $ship -eq 1 ]]; then
   cp "$run/gpa.pt" "$pkg/ptz_gpa_node/weights/gpa.pt"
   echo "gpa_train: seed $seed shipped as weights/gpa.pt" >&2
 fi
-echo "gpa_train: weights/gpa_s$seed.pt, doc/training_log_s$seed.json and the curve written" >&2
+echo "gpa_train: weights/$weights, doc/$log and doc/$curve written" >&2

@@ -58,10 +58,17 @@ base episodes: the plain best-so-far mean (monotone) ended 3- and 4-target episo
 steps with 69 % and 63 % of their targets enhanced (this rule: 89 % and 80 %; all 10 steps:
 89 % and 82 %), and the plain current mean never ended a 4-target episode (three zoomed
 cameras cannot hold four targets).
+
+Evaluation ends episodes differently (``end_when='all_enhanced'``): when the success rule has
+held for every target, or at ``max_steps`` / ``max_episode_time``. The paper's rule is a
+training signal; with it an episode may stop with targets still to do, which would cap VERA
+by the rule rather than by the planner. ``record()`` hands the episode to the metrics
+(``record.EpisodeRecorder``).
 """
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -78,7 +85,11 @@ from ptz_sim_node.scenario import Scenario
 from ptz_sim_node.suites import SIZES, generate
 from ptz_sim_node.world import World
 
+from .metrics import EpisodeRecord
 from .observation import CameraObservation, LeaReport, PlannerInput
+from .record import EpisodeRecorder
+
+END_WHEN = ('paper', 'all_enhanced')
 
 
 @dataclass(frozen=True)
@@ -97,6 +108,9 @@ class OptionEnvConfig:
     max_steps: int = 10              # planner steps before truncation
     done_confidence: float = 0.8     # termination: mean confidence to reach ...
     done_steps: int = 2              # ... on this many consecutive steps
+    end_when: str = 'paper'          # 'paper': the rule above (training); 'all_enhanced': when
+                                     # every target is enhanced (evaluation: AS and time to all)
+    max_episode_time: float = math.inf  # s of simulated time after which an episode is truncated
 
     def validate(self) -> None:
         problems = []
@@ -112,6 +126,10 @@ class OptionEnvConfig:
             problems.append(f'idle_step_time must be >= 0, got {self.idle_step_time}')
         if self.max_steps < 1 or self.done_steps < 1:
             problems.append('max_steps and done_steps must be >= 1')
+        if self.end_when not in END_WHEN:
+            problems.append(f'end_when {self.end_when!r} is not one of {list(END_WHEN)}')
+        if not self.max_episode_time > 0:
+            problems.append(f'max_episode_time must be > 0, got {self.max_episode_time}')
         if self.lea.standalone:
             # The runtime would pick its own targets whenever a step outlasts the timeout.
             problems.append('lea.standalone must be False: the env is the planner')
@@ -207,14 +225,22 @@ class OptionEnv:
         self._frames: dict[int, tuple] = {}
         self.steps = 0
         self.last_decision_step: int | None = None
-        self.best = np.zeros(w.num_targets)      # best observed score per target so far (truth)
-        self._track_best()
+        self.recorder = EpisodeRecorder(w)       # truth, for the reward, termination and metrics
         self.history: list[float] = []
         self.over = False
         info = {'scenario': scenario.name, 'world_seed': int(world_seed),
                 'target_ids': w.target_ids, 'mean_confidence': self.mean_confidence,
                 'detection_truth': self._detection_truth()}
         return self._observe(), info
+
+    @property
+    def best(self) -> np.ndarray:
+        """Best observed score per target since reset (truth)."""
+        return self.recorder.best
+
+    def record(self) -> EpisodeRecord:
+        """The episode so far as the metrics read it (one entry per planner step)."""
+        return self.recorder.record()
 
     @property
     def mean_confidence(self) -> float:
@@ -226,8 +252,7 @@ class OptionEnv:
         return float(np.where(w.enhanced(), self.best, current).mean())
 
     def _track_best(self) -> None:
-        if self.world.num_targets:
-            self.best = np.maximum(self.best, self.world.observed_confidence().max(axis=0))
+        self.recorder.frame()
 
     # ---- one planner step -------------------------------------------------------------
     def step(self, assignments: AssignmentSet):
@@ -262,10 +287,16 @@ class OptionEnv:
         confs = camera_confidences(observed, on_target)
         r = reward(cov, confs, self.cfg.coverage_weight)
         self.history.append(self.mean_confidence)
-        terminated = episode_done(self.history, self.cfg.done_confidence, self.cfg.done_steps)
-        truncated = not terminated and self.steps >= self.cfg.max_steps
-        self.over = terminated or truncated
+        self.recorder.step_end()
         enhanced, enhanced_nf = w.enhanced(), w.enhanced_noise_free()
+        if self.cfg.end_when == 'all_enhanced':
+            terminated = bool(enhanced.all())
+        else:
+            terminated = episode_done(self.history, self.cfg.done_confidence, self.cfg.done_steps)
+        truncated = not terminated and (
+            self.steps >= self.cfg.max_steps
+            or w.time - self.recorder.start_time >= self.cfg.max_episode_time - STAMP_TOLERANCE)
+        self.over = terminated or truncated
         n = max(w.num_targets, 1)
         info = {
             'step': self.steps, 'decision_step': d, 'sim_time': w.time, 'step_time': w.time - t0,
@@ -291,7 +322,7 @@ class OptionEnv:
         """All LEAs, event by event, until a working one finishes (module docstring)."""
         w, cfg = self.world, self.cfg
         period = w.scenario.dt
-        end = t0 + cfg.max_step_time
+        end = min(t0 + cfg.max_step_time, self.recorder.start_time + cfg.max_episode_time)
         # Every camera looks at the current frame first: its assignment applies there.
         due = {c: w.time for c, rt in enumerate(self.runtimes) if sa.busy(rt)}
         working: set[int] = set()

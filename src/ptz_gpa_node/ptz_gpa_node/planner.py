@@ -21,6 +21,7 @@ from ptz_common.assignment import AssignmentSet
 
 from .assignments import make_assignments
 from .graph import GraphConfig, PlannerGraph, build_graph
+from .mlp_net import MlpNet, MlpNetConfig
 from .model import NO_TARGET, GpaNet, GpaNetConfig, greedy_choice, probabilities, q_matrices
 from .observation import GlobalTarget, PlannerInput
 from .tracks import GlobalTracker, TrackerConfig
@@ -74,9 +75,16 @@ class TrackedPlanner:
 
 
 class GpaPlanner(TrackedPlanner):
-    def __init__(self, net: GpaNet | None = None, cfg: PlannerConfig = PlannerConfig()):
+    """The learned planner: ``net`` is the GNN (``GpaNet``) or the table 3 ablation (``MlpNet``)."""
+
+    def __init__(self, net=None, cfg: PlannerConfig = PlannerConfig()):
         super().__init__(cfg)
         self.net = net if net is not None else GpaNet(cfg.net_config())
+
+    def observe(self, inp: PlannerInput) -> PlannerGraph:
+        graph = super().observe(inp)
+        restrict = getattr(self.net, 'restrict', None)   # a fixed-size net's own mask
+        return restrict(graph) if restrict is not None else graph
 
     def decide(self, graph: PlannerGraph, decision_step: int, epsilon: float = 0.0,
                rng: np.random.Generator | None = None) -> Decision:
@@ -111,8 +119,21 @@ class GpaPlanner(TrackedPlanner):
 
 def save_planner(path, planner: GpaPlanner, meta: dict | None = None) -> None:
     """Weights plus the configuration needed to rebuild the net (and what produced them)."""
+    arch = 'mlp' if isinstance(planner.net, MlpNet) else 'gnn'
     torch.save({'state_dict': planner.net.state_dict(), 'hidden': planner.cfg.hidden,
-                'net': vars(planner.net.cfg), 'meta': meta or {}}, path)
+                'arch': arch, 'net': vars(planner.net.cfg), 'meta': meta or {}}, path)
+
+
+def make_net(arch: str, cfg: PlannerConfig, saved: dict | None = None):
+    """A fresh Q network of architecture ``arch`` ('gnn' or 'mlp') for graphs of ``cfg``;
+    ``saved`` (a weights file's 'net' entry) gives the MLP's slot sizes."""
+    if arch == 'gnn':
+        return GpaNet(cfg.net_config())
+    if arch == 'mlp':
+        saved = saved or {}
+        kw = {k: int(saved[k]) for k in ('max_cameras', 'max_targets', 'hidden') if k in saved}
+        return MlpNet(MlpNetConfig.for_graph(cfg.graph, **kw))
+    raise ValueError(f'unknown network architecture {arch!r}; choose gnn or mlp')
 
 
 def load_planner(path=SHIPPED_WEIGHTS, cfg: PlannerConfig | None = None) -> GpaPlanner:
@@ -127,12 +148,14 @@ def load_planner(path=SHIPPED_WEIGHTS, cfg: PlannerConfig | None = None) -> GpaP
     if not isinstance(blob, dict) or 'state_dict' not in blob:
         raise ValueError(f'{path}: not a GPA weights file (no state_dict)')
     cfg = cfg or PlannerConfig(hidden=int(blob.get('hidden', 64)))
-    net_cfg = cfg.net_config()
     saved = blob.get('net', {})
-    for key in ('hidden', 'cam_dim', 'tgt_dim', 'edge_dim'):
-        if key in saved and saved[key] != getattr(net_cfg, key):
-            raise ValueError(f'{path}: {key} {saved[key]} does not match this build\'s {getattr(net_cfg, key)}')
-    net = GpaNet(net_cfg)
+    arch = blob.get('arch', 'gnn')
+    if arch not in ('gnn', 'mlp'):
+        raise ValueError(f'{path}: unknown network architecture {arch!r}')
+    net = make_net(arch, cfg, saved)
+    for key in ('hidden', 'cam_dim', 'tgt_dim', 'edge_dim', 'pair_dim'):
+        if key in saved and hasattr(net.cfg, key) and saved[key] != getattr(net.cfg, key):
+            raise ValueError(f'{path}: {key} {saved[key]} does not match this build\'s {getattr(net.cfg, key)}')
     try:
         net.load_state_dict(blob['state_dict'])
     except RuntimeError as exc:

@@ -29,9 +29,9 @@ from ptz_lea_node.train_common import linear_schedule, parse_dataclass_args, see
 
 from .episode import play
 from .graph import CAMERA_FEATURES
-from .model import NO_TARGET, GpaNet, greedy_choice, joint_q
+from .model import NO_TARGET, greedy_choice, joint_q
 from .option_env import OptionEnv, OptionEnvConfig
-from .planner import GpaPlanner, PlannerConfig, save_planner
+from .planner import GpaPlanner, PlannerConfig, make_net, save_planner
 from .replay import ReplayMemory
 
 
@@ -75,6 +75,10 @@ class Args:
     """the training suite's generator seed (evaluation uses others)"""
     hidden: int = 64
     """GNN embedding size"""
+    arch: str = 'gnn'
+    """Q network: gnn (the paper's) | mlp (table 3's ablation: the flattened state, mlp_net.py)"""
+    mlp_hidden: int = 256
+    """width of the MLP's hidden layers (arch mlp only)"""
     eval_every: int = 100
     """episodes between greedy validations (0 = none)"""
     eval_episodes: int = 12
@@ -97,6 +101,8 @@ def check(a: Args) -> list[str]:
         problems.append('learning_rate > 0, gamma and coverage_weight in [0, 1]')
     if not 0 <= a.epsilon_end <= a.epsilon_start <= 1:
         problems.append('0 <= epsilon_end <= epsilon_start <= 1')
+    if a.arch not in ('gnn', 'mlp'):
+        problems.append(f'arch {a.arch!r} must be gnn or mlp')
     if a.suite not in ('base', 'complex'):
         problems.append(f'suite {a.suite!r} must be base or complex')
     return problems
@@ -110,9 +116,10 @@ def train(args: Args) -> dict:
                                     coverage_weight=args.coverage_weight, features=args.features))
     env.rng = np.random.default_rng(args.seed)
     cfg = PlannerConfig(hidden=args.hidden)
-    planner = GpaPlanner(GpaNet(cfg.net_config()), cfg)
+    net_sizes = {'hidden': args.mlp_hidden}
+    planner = GpaPlanner(make_net(args.arch, cfg, net_sizes), cfg)
     q_net = planner.net
-    target_net = GpaNet(cfg.net_config())
+    target_net = make_net(args.arch, cfg, net_sizes)
     target_net.load_state_dict(q_net.state_dict())
     optimizer = torch.optim.Adam(q_net.parameters(), lr=args.learning_rate)
     memory = ReplayMemory(args.buffer_size)
@@ -236,7 +243,7 @@ def plot_curve(log: dict, path: Path) -> None:
         a.set(title=title, xlabel='episode')
         a.grid(alpha=0.3)
         a.legend(loc='lower right', fontsize=8)
-    fig.suptitle(f'GPA DQN, seed {log["args"]["seed"]}, lambda {log["args"]["coverage_weight"]}, '
+    fig.suptitle(f'GPA DQN ({log["args"].get("arch", "gnn")}), seed {log["args"]["seed"]}, lambda {log["args"]["coverage_weight"]}, '
                  f'{log["wall_s"]:.0f} s wall', fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
