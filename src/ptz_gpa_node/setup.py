@@ -13,8 +13,9 @@ setup(
         ('share/' + package_name, ['package.xml', 'README.md']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
     ],
-    # The trained weights (weights/gpa.pt) are installed with the package.
-    package_data={package_name: ['weights/*.pt']},
+    # The trained weights (weights/*.pt) and the evaluation's suite files are installed with
+    # the package.
+    package_data={package_name: ['weights/*.pt', 'suites/*.yaml.gz']},
     include_package_data=True,
     install_requires=['setuptools'],
     zip_safe=False,
@@ -28,6 +29,7 @@ setup(
             'train_maddpg = ptz_gpa_node.train_maddpg:main',
             'eval_maddpg = ptz_gpa_node.maddpg:main',
             'gpa_node = ptz_gpa_node.gpa_node:main',
+            'evaluate = ptz_gpa_node.evaluate:main',
         ],
     },
 )

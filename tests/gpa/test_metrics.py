@@ -88,6 +88,21 @@ def test_two_episodes_of_different_lengths_and_target_counts():
     assert (t.mean_s, t.reached, t.episodes, t.mean_reached_s) == (13.5, 1, 2, 15.0)
 
 
+def test_time_to_all_censored_at_the_budget():
+    eps = [episode_a(), episode_b()]
+    # b never finished and ran 12 s; with a 30 s budget it counts 30 s: (15 + 30) / 2 = 22.5
+    t = time_to_all(eps, censor_at=30.0)
+    assert (t.mean_s, t.reached, t.mean_reached_s) == (22.5, 1, 15.0)
+    # a finished episode keeps its own time, even past the budget's floor
+    assert time_to_all([episode_a()], censor_at=5.0).mean_s == 15.0
+    # a budget shorter than the unfinished episode's run does not shorten it
+    assert time_to_all([episode_b()], censor_at=5.0).mean_s == 12.0
+    assert summarise(eps, censor_at=30.0)['time_to_all_s'] == 22.5
+    for bad in (-1.0, math.nan, math.inf):
+        with pytest.raises(ValueError, match='censor_at'):
+            time_to_all(eps, censor_at=bad)
+
+
 def test_all_enhanced_at_step_two_with_a_late_start():
     ep = EpisodeRecord(
         covered=[[1, 1, 0], [1, 1, 1], [1, 1, 1]],

@@ -294,23 +294,29 @@ class TimeToAll(NamedTuple):
     mean_reached_s: float  # over the ``reached`` episodes alone; nan if none
 
 
-def time_to_all(episodes: Sequence[EpisodeRecord]) -> TimeToAll:
+def time_to_all(episodes: Sequence[EpisodeRecord], censor_at: float | None = None) -> TimeToAll:
     """Mean simulated seconds until every target is enhanced (module docstring: censored at
-    the episode's end where that never happens)."""
+    the episode's end where that never happens, or at ``censor_at`` if that is later: an
+    evaluation's time budget, so that a method whose episodes stop early by a step limit is
+    not reported faster than the budget it failed to finish in)."""
     eps = _check(episodes)
+    if censor_at is not None and not (math.isfinite(censor_at) and censor_at >= 0):
+        raise ValueError(f'censor_at must be a finite number >= 0, got {censor_at}')
+    floor = 0.0 if censor_at is None else float(censor_at)
     times = [e.all_enhanced_time() for e in eps]
     reached = [t for t in times if t is not None]
-    censored = [t if t is not None else e.duration() for t, e in zip(times, eps)]
+    censored = [t if t is not None else max(e.duration(), floor) for t, e in zip(times, eps)]
     return TimeToAll(mean_s=float(np.mean(censored)), reached=len(reached), episodes=len(eps),
                      mean_reached_s=float(np.mean(reached)) if reached else math.nan)
 
 
-def summarise(episodes: Sequence[EpisodeRecord]) -> dict:
-    """Issue 11's per-cell dict (``SUMMARY_KEYS``); rates as fractions in [0, 1]."""
+def summarise(episodes: Sequence[EpisodeRecord], censor_at: float | None = None) -> dict:
+    """Issue 11's per-cell dict (``SUMMARY_KEYS``); rates as fractions in [0, 1];
+    ``censor_at`` as in ``time_to_all``."""
     eps = _check(episodes)
     iac_m, iac_s = iac(eps)
     eac_m, eac_s = eac(eps)
-    tta = time_to_all(eps)
+    tta = time_to_all(eps, censor_at)
     return {'ACR': acr(eps), 'VERA': vera(eps), 'IAC_mean': iac_m, 'IAC_std': iac_s,
             'EAC_mean': eac_m, 'EAC_std': eac_s, 'AS': average_steps(eps),
             'time_to_all_s': tta.mean_s, 'episodes': len(eps),

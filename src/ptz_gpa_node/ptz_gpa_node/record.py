@@ -68,6 +68,11 @@ class EpisodeRecorder:
     def steps(self) -> int:
         return len(self._times)
 
+    @property
+    def last_step_time(self) -> float | None:
+        """Simulated time of the last step end, None before the first."""
+        return self._times[-1] if self._times else None
+
     def final_confidence(self) -> tuple:
         """Eq. 18's per-target C^enhance now (module docstring); None for never-detected targets."""
         w = self.world

@@ -1,0 +1,41 @@
+#!/usr/bin/env python3
+"""Write the evaluation's shipped suite files: every scenario of the base, complex and scale
+suites at suite seed 0 (never trained on: training draws seed 100, validation seed 50), as one
+gzipped multi-document YAML per suite, src/ptz_gpa_node/ptz_gpa_node/suites/<suite>.yaml.gz.
+
+    source scripts/env.sh && python scripts/make_eval_suites.py
+
+`evaluate` without --seed reads these files, so a table can be reproduced even after the
+generator changes; tests/gpa/test_evaluate.py checks that they still equal the generator's
+output.
+"""
+from __future__ import annotations
+
+import gzip
+import sys
+from pathlib import Path
+
+import yaml
+
+from ptz_sim_node.scenario import scenario_to_dict
+from ptz_sim_node.suites import SIZES, generate
+
+OUT = Path(__file__).resolve().parent.parent / 'src' / 'ptz_gpa_node' / 'ptz_gpa_node' / 'suites'
+SEED = 0
+
+
+def main() -> int:
+    OUT.mkdir(parents=True, exist_ok=True)
+    for suite, n in SIZES.items():
+        docs = [scenario_to_dict(generate(suite, SEED, i)) for i in range(n)]
+        path = OUT / f'{suite}.yaml.gz'
+        # mtime=0: the same scenarios give the same bytes, so git sees no change.
+        with open(path, 'wb') as raw, gzip.GzipFile(fileobj=raw, mode='wb', mtime=0) as f:
+            f.write(yaml.safe_dump_all(docs, sort_keys=False, default_flow_style=None,
+                                       width=100).encode())
+        print(f'{path}: {n} scenarios, {path.stat().st_size} bytes', file=sys.stderr)
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

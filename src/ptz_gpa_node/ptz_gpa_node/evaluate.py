@@ -1,0 +1,311 @@
+"""``evaluate``: the paper's tables 2-5 (section 4.3-4.6) on our simulator, every method on the
+same scenarios, with the same LEA and the same episode rules. ROS-free.
+
+    evaluate --suite base --per-count 50 --methods gnn,mlp,coverage_only,maddpg,hungarian,greedy,lea_only,static,oracle \\
+             --json out/eval/base.json --markdown out/eval/base.md --plots out/eval/plots
+
+**Scenarios.** Without ``--seed``: the shipped suite files (``ptz_gpa_node/suites/<suite>.yaml.gz``,
+suite seed 0, written by ``scripts/make_eval_suites.py``; training draws seed 100 and validation
+seed 50, so neither has seen them). With ``--seed S``: the suite is generated afresh from S, an
+unseen set whenever asked. ``--per-count K`` takes the first K scenarios of each target count.
+Episode k of a scenario runs the World's noise stream ``world_seed`` = its suite index, the same
+for every method.
+
+**Episodes** (every method): an episode ends when the success rule (observed confidence >= 0.9
+on consecutive frames of one camera, ``ptz_common.success``) has held for every target, or
+after ``--max-episode-time`` s of simulated time, or (planners) ``--max-steps`` planner steps.
+Not the paper's training termination (mean confidence >= 0.8 on two steps): that rule may stop
+an episode with targets still to do, and would cap VERA by the rule instead of by the method.
+The metrics (``metrics.py``, eq. 15-19) read one ``EpisodeRecord`` per episode (``record.py``).
+
+**Methods.**
+- ``gnn`` (ours), ``mlp`` (table 3), ``coverage_only`` (table 4, lambda = 1): the DQN planner
+  with weights ``<weights-dir>/{gpa,mlp,coverage_only}_s<seed>.pt`` for each ``--gpa-seeds``;
+- ``maddpg`` (table 2): the flat multi-agent actor-critic, ``maddpg_s<seed>.pt``, driving the
+  heads itself (no LEA, ``flat_env.py``);
+- ``hungarian``, ``greedy``, ``static``: ``baselines.py``;
+- ``lea_only``: no planner, standalone LEAs (``lea_only.py``);
+- ``oracle``: truth-informed assignment (``oracle.py``), an upper reference.
+Learned methods report, per cell, the mean over seeds of each seed's value, and ``seed_std``
+(the standard deviation over seeds). The JSON's top-level ``ceiling`` is the share of the
+evaluated targets that some camera can bring to >= 0.9 at all (noise-free, frozen at the
+start): what no method can exceed.
+"""
+from __future__ import annotations
+
+import argparse
+import gzip
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+import yaml
+from tqdm import tqdm
+
+from ptz_common.success import DONE_CONFIDENCE
+from ptz_sim_node.ceiling import scenario_ceiling
+from ptz_sim_node.scenario import Scenario, ScenarioError, load_scenario
+from ptz_sim_node.suites import SIZES, generate
+
+from .baselines import make_planner
+from .episode import play
+from .lea_only import LeaOnlyRunner
+from .metrics import EpisodeRecord, summarise
+from .option_env import OptionEnv, OptionEnvConfig
+from .oracle import OraclePlanner
+
+METHODS = ('gnn', 'mlp', 'coverage_only', 'maddpg', 'hungarian', 'greedy', 'lea_only', 'static',
+           'oracle')
+LEARNED = {'gnn': 'gpa_s{}.pt', 'mlp': 'mlp_s{}.pt', 'coverage_only': 'coverage_only_s{}.pt',
+           'maddpg': 'maddpg_s{}.pt'}
+PACKAGE = Path(__file__).resolve().parent
+WEIGHTS_DIR = PACKAGE / 'weights'
+SUITES_DIR = PACKAGE / 'suites'
+SEED_STD_KEYS = ('ACR', 'VERA', 'EAC_mean', 'AS', 'time_to_all_s')
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    suite: str = 'base'                  # base | complex | scale
+    seed: int | None = None              # None: the shipped suite files (suite seed 0)
+    per_count: int = 50                  # scenarios per target count
+    methods: tuple = METHODS
+    gpa_seeds: tuple = (1, 2, 3)         # training seeds of the learned methods
+    weights_dir: str = str(WEIGHTS_DIR)
+    max_steps: int = 10                  # planner steps per episode at most
+    max_episode_time: float = 30.0       # s of simulated time per episode at most
+    features: bool = True                # appearance features, as lea_node computes them
+
+    def validate(self) -> None:
+        problems = []
+        if self.suite not in SIZES:
+            problems.append(f'suite {self.suite!r} is not one of {list(SIZES)}')
+        if self.seed is not None and self.seed < 0:
+            problems.append(f'seed must be >= 0, got {self.seed}')
+        if self.per_count < 1:
+            problems.append(f'per-count must be >= 1, got {self.per_count}')
+        unknown = [m for m in self.methods if m not in METHODS]
+        if unknown or not self.methods:
+            problems.append(f'methods {unknown or "(none)"}: choose from {",".join(METHODS)}')
+        if len(set(self.methods)) != len(self.methods):
+            problems.append('a method is listed twice')
+        if not self.gpa_seeds:
+            problems.append('gpa-seeds must name at least one seed')
+        if self.max_steps < 1 or not self.max_episode_time > 0:
+            problems.append('max-steps must be >= 1 and max-episode-time > 0')
+        if problems:
+            raise ValueError('evaluate: ' + '; '.join(problems))
+
+
+# ---- scenarios -------------------------------------------------------------------------
+
+def suite_file(suite: str) -> Path:
+    return SUITES_DIR / f'{suite}.yaml.gz'
+
+
+def load_suite(suite: str, seed: int | None) -> list[Scenario]:
+    """The suite's scenarios: generated from ``seed``, or read from the shipped file."""
+    if seed is not None:
+        return [generate(suite, seed, i) for i in range(SIZES[suite])]
+    path = suite_file(suite)
+    if not path.is_file():
+        raise ValueError(f'evaluate: no shipped suite file {path} (scripts/make_eval_suites.py '
+                         f'writes it), or pass --seed')
+    with gzip.open(path, 'rt') as f:
+        docs = list(yaml.safe_load_all(f))
+    out = []
+    for i, d in enumerate(docs):
+        try:
+            out.append(load_scenario(d))
+        except ScenarioError as exc:
+            raise ValueError(f'{path}: scenario {i}: {exc}') from None
+    return out
+
+
+def select(scenarios: list[Scenario], per_count: int) -> dict[int, list[tuple[int, Scenario]]]:
+    """The first ``per_count`` (suite index, scenario) of each target count, counts ascending."""
+    groups: dict[int, list] = {}
+    for i, s in enumerate(scenarios):
+        groups.setdefault(len(s.targets), []).append((i, s))
+    return {t: g[:per_count] for t, g in sorted(groups.items())}
+
+
+def ceiling(groups: dict) -> dict:
+    """Share of the selected targets some camera can enhance at all, overall and per count."""
+    out, reach, total = {}, 0, 0
+    for t, items in groups.items():
+        best = np.concatenate([scenario_ceiling(s) for _, s in items])
+        r = int(np.count_nonzero(best >= DONE_CONFIDENCE))
+        out[str(t)] = r / best.size
+        reach, total = reach + r, total + best.size
+    return {'fraction': reach / total if total else 1.0, 'by_count': out,
+            'reachable': reach, 'total': total}
+
+
+# ---- methods ---------------------------------------------------------------------------
+
+def weights_path(cfg: EvalConfig, method: str, seed: int) -> Path:
+    path = Path(cfg.weights_dir) / LEARNED[method].format(seed)
+    if not path.is_file():
+        raise ValueError(f'evaluate: {method} seed {seed}: no weights file {path}')
+    return path
+
+
+def _episode_runner(cfg: EvalConfig, method: str, weights: Path | None):
+    """A function (index, scenario) -> EpisodeRecord for one method (and one weights file)."""
+    if method == 'lea_only':
+        runner = LeaOnlyRunner(features=cfg.features, max_episode_time=cfg.max_episode_time)
+        return lambda i, s: runner.play(s, world_seed=i)
+    if method == 'maddpg':
+        from .maddpg import load_controller, play as play_maddpg
+        from .flat_env import FlatEnv, FlatEnvConfig
+        controller = load_controller(weights)
+        env = FlatEnv(FlatEnvConfig(max_episode_time=cfg.max_episode_time))
+        return lambda i, s: play_maddpg(controller, env, seed=i, scenario=s)
+    env = OptionEnv(OptionEnvConfig(suite=cfg.suite, end_when='all_enhanced',
+                                    max_steps=cfg.max_steps, max_episode_time=cfg.max_episode_time,
+                                    features=cfg.features))
+    if method == 'oracle':
+        planner = OraclePlanner(env)
+    elif method in LEARNED:
+        planner = make_planner('gnn', weights)       # gnn, mlp and coverage_only: a DQN planner
+    else:
+        planner = make_planner(method)
+
+    def run(i, s):
+        play(planner, env, seed=i, options={'scenario': s, 'world_seed': i})
+        return env.record()
+    return run
+
+
+def run_cells(cfg: EvalConfig, groups: dict, runner, bar) -> dict[str, dict]:
+    """summarise() per target count of one runner."""
+    out = {}
+    for t, items in groups.items():
+        records: list[EpisodeRecord] = []
+        for i, s in items:
+            records.append(runner(i, s))
+            bar.update(1)
+        out[str(t)] = {k: _round(v) for k, v in summarise(records, censor_at=cfg.max_episode_time).items()}
+    return out
+
+
+def _round(v):
+    return round(v, 4) if isinstance(v, float) and math.isfinite(v) else v
+
+
+def over_seeds(per_seed: dict[int, dict]) -> dict:
+    """Mean over seeds of every field, with the std over seeds of the main ones."""
+    counts = next(iter(per_seed.values())).keys()
+    out = {}
+    for t in counts:
+        cells = [per_seed[s][t] for s in per_seed]
+        cell = {k: _round(float(np.mean([c[k] for c in cells]))) for k in cells[0]
+                if k not in ('episodes', 'time_to_all_reached')}
+        cell['episodes'] = int(cells[0]['episodes'])
+        cell['time_to_all_reached'] = _round(float(np.mean([c['time_to_all_reached'] for c in cells])))
+        cell['seeds'] = len(cells)
+        cell['seed_std'] = {k: _round(float(np.std([c[k] for c in cells]))) for k in SEED_STD_KEYS}
+        out[t] = cell
+    return out
+
+
+def evaluate(cfg: EvalConfig) -> dict:
+    cfg.validate()
+    torch.set_num_threads(1)
+    groups = select(load_suite(cfg.suite, cfg.seed), cfg.per_count)
+    ceil = ceiling(groups)
+    episodes = sum(len(v) for v in groups.values())
+    jobs = []
+    for m in cfg.methods:
+        if m in LEARNED:
+            jobs += [(m, s, weights_path(cfg, m, s)) for s in cfg.gpa_seeds]
+        else:
+            jobs.append((m, None, None))
+    result = {'suite': cfg.suite, 'seed': cfg.seed, 'ceiling': round(ceil['fraction'], 4),
+              'ceiling_by_count': {k: round(v, 4) for k, v in ceil['by_count'].items()},
+              'protocol': {'max_steps': cfg.max_steps, 'max_episode_time_s': cfg.max_episode_time,
+                           'per_count': cfg.per_count, 'success_rule': 'observed >= 0.9 on '
+                           'consecutive frames of one camera (ptz_common.success)',
+                           'gpa_seeds': list(cfg.gpa_seeds)},
+              'results': {}, 'per_seed': {}, 'wall_s': {}}
+    bar = tqdm(total=episodes * len(jobs), desc=f'evaluate {cfg.suite}', unit='ep', file=sys.stderr)
+    for m in cfg.methods:
+        t0 = time.perf_counter()
+        mine = [j for j in jobs if j[0] == m]
+        if m in LEARNED:
+            per_seed = {}
+            for _, s, w in mine:
+                bar.set_postfix_str(f'{m} seed {s}')
+                per_seed[s] = run_cells(cfg, groups, _episode_runner(cfg, m, w), bar)
+            result['per_seed'][m] = {str(s): v for s, v in per_seed.items()}
+            result['results'][m] = over_seeds(per_seed)
+        else:
+            bar.set_postfix_str(m)
+            result['results'][m] = run_cells(cfg, groups, _episode_runner(cfg, m, None), bar)
+        result['wall_s'][m] = round(time.perf_counter() - t0, 1)
+    bar.close()
+    return result
+
+
+# ---- command line ----------------------------------------------------------------------
+
+def parse_args(argv=None) -> tuple[EvalConfig, argparse.Namespace]:
+    ap = argparse.ArgumentParser(prog='evaluate', description=__doc__.splitlines()[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter,
+                                 epilog='\n'.join(__doc__.splitlines()[1:]))
+    ap.add_argument('--suite', default='base', choices=list(SIZES))
+    ap.add_argument('--seed', type=int, default=None,
+                    help='generate the suite from this seed (default: the shipped suite files)')
+    ap.add_argument('--per-count', type=int, default=50, help='scenarios per target count')
+    ap.add_argument('--methods', default=','.join(METHODS), help='comma-separated, from: ' + ','.join(METHODS))
+    ap.add_argument('--gpa-seeds', default='1,2,3', help='training seeds of the learned methods')
+    ap.add_argument('--weights-dir', default=str(WEIGHTS_DIR))
+    ap.add_argument('--max-steps', type=int, default=10)
+    ap.add_argument('--max-episode-time', type=float, default=30.0)
+    ap.add_argument('--json', required=True, help='write the results here')
+    ap.add_argument('--markdown', help='also write the tables here')
+    ap.add_argument('--plots', help='also write bar charts into this folder')
+    a = ap.parse_args(argv)
+    try:
+        seeds = tuple(int(s) for s in a.gpa_seeds.split(',') if s.strip())
+    except ValueError:
+        ap.error(f'--gpa-seeds must be comma-separated integers, got {a.gpa_seeds!r}')
+    cfg = EvalConfig(suite=a.suite, seed=a.seed, per_count=a.per_count,
+                     methods=tuple(m.strip() for m in a.methods.split(',') if m.strip()),
+                     gpa_seeds=seeds, weights_dir=a.weights_dir, max_steps=a.max_steps,
+                     max_episode_time=a.max_episode_time)
+    try:
+        cfg.validate()
+    except ValueError as exc:
+        ap.error(str(exc))
+    return cfg, a
+
+
+def main(argv=None) -> int:
+    cfg, a = parse_args(argv)
+    try:
+        result = evaluate(cfg)
+    except ValueError as exc:
+        print(exc, file=sys.stderr)
+        return 2
+    result['command'] = 'evaluate ' + ' '.join(sys.argv[1:] if argv is None else argv)
+    Path(a.json).parent.mkdir(parents=True, exist_ok=True)
+    Path(a.json).write_text(json.dumps(result, indent=1))
+    from .report import markdown, plots
+    if a.markdown:
+        Path(a.markdown).parent.mkdir(parents=True, exist_ok=True)
+        Path(a.markdown).write_text(markdown(result))
+    if a.plots:
+        plots(result, Path(a.plots))
+    print(markdown(result))
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

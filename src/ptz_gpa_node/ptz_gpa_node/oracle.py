@@ -1,0 +1,101 @@
+"""The evaluation's ``oracle``: an assignment search that reads simulator truth - a reference
+for what assignment alone can add, never a planner to deploy. Evaluation only: nothing at run
+time or in training imports this module.
+
+It knows what no planner can: every target's true position (found or not), which camera can
+bring which target to the success threshold at all (the per-camera ceiling: noise-free, the
+targets frozen at their start, ``ptz_sim_node.ceiling``), and which targets the success rule
+has already confirmed. Each decision, the free cameras get the one-to-one assignment of least
+total cost (``baselines.optimal_choice``, Hungarian) over the targets still to do that they can
+enhance, the cost being ``baselines.hungarian_costs`` on the true positions (slew and zoom time,
+range). A camera with nothing of its own to do doubles up on its cheapest target still to do,
+or, with every target done, on its cheapest one; cameras that can enhance nothing stay idle.
+
+The LEAs it drives are the same as every method's: they get a true position to aim at and no
+appearance feature, and still have to find, centre and zoom on the target themselves. It is an
+upper reference for the planners, not a bound: the suite's *ceiling* is the bound no method can
+exceed, and a learned planner may beat the oracle's fixed cost.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ptz_sim_node.ceiling import scenario_ceiling
+from ptz_common.success import DONE_CONFIDENCE
+
+from .assignments import make_assignments
+from .baselines import HungarianCost, hungarian_costs, optimal_choice
+from .graph import GraphConfig
+from .model import NO_TARGET
+from .observation import GlobalTarget, PlannerInput
+from .option_env import OptionEnv
+from .planner import Decision
+
+
+def reachable_pairs(scenario) -> np.ndarray:
+    """(C, T) bool: camera c alone can bring target t to the success threshold (noise-free,
+    frozen at the start): the per-camera ceiling."""
+    rows = [scenario_ceiling(dataclasses.replace(scenario, cameras=(cam,))) >= DONE_CONFIDENCE
+            for cam in scenario.cameras]
+    return np.array(rows, dtype=bool).reshape(len(scenario.cameras), len(scenario.targets))
+
+
+class OraclePlanner:
+    """Planner-shaped (``reset`` / ``observe`` / ``decide``) but bound to an ``OptionEnv`` whose
+    World it reads (module docstring)."""
+
+    name = 'oracle'
+
+    def __init__(self, env: OptionEnv, cost: HungarianCost = HungarianCost(),
+                 graph: GraphConfig = GraphConfig()):
+        self.env, self.cost, self.graph = env, cost, graph
+        self._inp: PlannerInput | None = None
+        self._scenario = None
+        self._reach = None
+
+    def reset(self) -> None:
+        self._inp = None
+
+    def observe(self, inp: PlannerInput):
+        self._inp = inp
+        w = self.env.world
+        if w.scenario is not self._scenario:      # a new episode's scenario
+            self._scenario, self._reach = w.scenario, reachable_pairs(w.scenario)
+        return None
+
+    def _targets(self) -> list[GlobalTarget]:
+        """Every scenario target as a GlobalTarget with its true position (truth)."""
+        w = self.env.world
+        enhanced = w.enhanced()
+        best = self.env.best
+        return [GlobalTarget(id=int(tid), class_name=w.scenario.targets[j].class_name, position_known=True,
+                             position=(float(w.xy[j, 0]), float(w.xy[j, 1])),
+                             best_confidence=float(best[j]), enhanced=bool(enhanced[j]),
+                             last_seen=w.time)
+                for j, tid in enumerate(w.target_ids)]
+
+    def decide(self, graph, decision_step: int) -> Decision:
+        inp = self._inp
+        if inp is None:
+            raise RuntimeError('OraclePlanner.decide: observe() a planner input first')
+        targets = self._targets()
+        reach = self._reach
+        todo = ~np.array([t.enhanced for t in targets], dtype=bool)
+        busy_on = {cam.lea.target_id for cam in inp.cameras if cam.lea.busy}
+        free = np.array([not cam.lea.busy for cam in inp.cameras], dtype=bool)
+        # One-to-one over what is still to do and not already being worked on ...
+        mask = reach & todo[None] & ~np.isin([t.id for t in targets], list(busy_on))[None]
+        cost = hungarian_costs(inp, targets, reach, self.cost, self.graph)
+        choice = optimal_choice(cost, mask, free)
+        # ... then cameras left over double up on what is still to do, or anything reachable.
+        for c in np.flatnonzero(free & (choice == NO_TARGET)):
+            for pool in (reach[c] & todo, reach[c]):
+                if pool.any():
+                    choice[c] = int(np.argmin(np.where(pool, cost[c], np.inf)))
+                    break
+        ids = {cam.camera_id: (targets[int(k)].id if k != NO_TARGET else NO_TARGET)
+               for cam, k in zip(inp.cameras, choice.tolist())}
+        return Decision(assignments=make_assignments(inp, targets, ids, decision_step),
+                        graph=graph, choice=choice, targets=targets)

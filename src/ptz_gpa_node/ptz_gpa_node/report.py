@@ -1,0 +1,127 @@
+"""Tables and bar charts of an ``evaluate`` result, in the paper's layout (tables 2-5).
+
+Rates are printed in per cent. For the learned methods (several training seeds) a rate is the
+mean over seeds and ``±`` the standard deviation over seeds; IAC and EAC are, as in the paper,
+mean ± standard deviation over episodes (for learned methods: both averaged over the seeds).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+LABELS = {'gnn': 'GNN (ours)', 'mlp': 'MLP', 'coverage_only': 'GNN, coverage-only reward',
+          'maddpg': 'MADDPG', 'hungarian': 'Hungarian', 'greedy': 'Greedy nearest',
+          'lea_only': 'LEA only (no planner)', 'static': 'Static (no control)',
+          'oracle': 'Oracle (truth)'}
+TITLES = {'base': 'Base suite: 3 cameras, static targets (paper tables 2-4)',
+          'complex': 'Complex suite: moving targets, occluders, haze (paper table 5)',
+          'scale': 'Scale suite: 8-32 cameras, twice as many static targets'}
+
+
+def _pct(cell: dict, key: str) -> str:
+    v = cell.get(key)
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return 'n/a'
+    s = f'{100 * v:.1f}'
+    sd = cell.get('seed_std', {}).get(key)
+    return f'{s} ± {100 * sd:.1f}' if sd is not None else s
+
+
+def _conf(cell: dict, key: str) -> str:
+    m, s = cell.get(f'{key}_mean'), cell.get(f'{key}_std')
+    if m is None or (isinstance(m, float) and math.isnan(m)):
+        return 'n/a'
+    return f'{m:.2f} ± {s:.2f}'
+
+
+def _num(cell: dict, key: str, fmt: str = '{:.1f}') -> str:
+    v = cell.get(key)
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return 'n/a'
+    sd = cell.get('seed_std', {}).get(key)
+    return fmt.format(v) + (f' ± {fmt.format(sd)}' if sd is not None else '')
+
+
+def table(result: dict, methods: list[str], title: str) -> str:
+    ceil = result.get('ceiling_by_count', {})
+    rows = [f'**{title}**', '',
+            '| targets | method | ACR % | VERA % | VERA / ceiling % | IAC | EAC | AS | time to all, s |',
+            '|---|---|---|---|---|---|---|---|---|']
+    counts = next(iter(result['results'].values())).keys()
+    for t in counts:
+        for m in methods:
+            cell = result['results'].get(m, {}).get(t)
+            if cell is None:
+                continue
+            c = ceil.get(t) or 1.0
+            rel = {'VERA': cell['VERA'] / c,
+                   'seed_std': {'VERA': cell['seed_std']['VERA'] / c} if 'seed_std' in cell else {}}
+            rows.append(f'| {t} | {LABELS.get(m, m)} | {_pct(cell, "ACR")} | {_pct(cell, "VERA")} | '
+                        f'{_pct(rel, "VERA")} | {_conf(cell, "IAC")} | {_conf(cell, "EAC")} | '
+                        f'{_num(cell, "AS")} | {_num(cell, "time_to_all_s")} |')
+    return '\n'.join(rows)
+
+
+def markdown(result: dict) -> str:
+    suite = result['suite']
+    have = [m for m in LABELS if m in result['results']]
+    p = result['protocol']
+    head = [f'### {TITLES.get(suite, suite)}', '',
+            f'Suite seed {result["seed"] if result["seed"] is not None else "0 (shipped files)"}, '
+            f'{p["per_count"]} scenarios per target count; episodes end when every target is '
+            f'enhanced, after {p["max_steps"]} planner steps or {p["max_episode_time_s"]:g} s. '
+            f'Ceiling (targets some camera can enhance at all): {100 * result["ceiling"]:.1f} % '
+            f'({", ".join(f"{t}: {100 * v:.1f} %" for t, v in result["ceiling_by_count"].items())}). '
+            f'Learned methods: mean ± std over training seeds {p["gpa_seeds"]}.', '']
+    parts = ['\n'.join(head), table(result, have, 'All methods')]
+    if suite == 'base':
+        if 'maddpg' in have and 'gnn' in have:
+            parts.append(table(result, ['maddpg', 'gnn'], 'Table 2: comparison with MADDPG'))
+        if 'mlp' in have and 'gnn' in have:
+            parts.append(table(result, ['mlp', 'gnn'], 'Table 3: network architecture ablation'))
+        if 'coverage_only' in have and 'gnn' in have:
+            parts.append(table(result, ['coverage_only', 'gnn'], 'Table 4: reward ablation'))
+    if 'command' in result:
+        parts.append(f'Command: `{result["command"]}`')
+    return '\n\n'.join(parts) + '\n'
+
+
+def plots(result: dict, out: Path) -> list[Path]:
+    """One bar chart per metric: groups = target counts, bars = methods (error bars: the std
+    over training seeds for learned methods); the ceiling drawn on the VERA chart."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    import numpy as np
+    out.mkdir(parents=True, exist_ok=True)
+    methods = [m for m in LABELS if m in result['results']]
+    counts = list(next(iter(result['results'].values())).keys())
+    written = []
+    for key, label, scale in (('VERA', 'VERA %', 100), ('ACR', 'ACR %', 100),
+                              ('EAC_mean', 'EAC', 1), ('AS', 'AS (planner steps)', 1),
+                              ('time_to_all_s', 'time until all enhanced, s', 1)):
+        fig, ax = plt.subplots(figsize=(1.6 + 1.1 * len(counts) * max(1, len(methods)) / 3, 3.6))
+        width = 0.8 / max(1, len(methods))
+        x = np.arange(len(counts))
+        for k, m in enumerate(methods):
+            cells = [result['results'][m][t] for t in counts]
+            v = [scale * c[key] if c.get(key) is not None else np.nan for c in cells]
+            err = [scale * c.get('seed_std', {}).get(key, 0.0) for c in cells]
+            ax.bar(x + (k - (len(methods) - 1) / 2) * width, v, width, yerr=err, capsize=2,
+                   label=LABELS[m])
+        if key == 'VERA':
+            for i, t in enumerate(counts):
+                c = 100 * result['ceiling_by_count'][t]
+                ax.hlines(c, i - 0.45, i + 0.45, colors='k', linestyles='--', lw=1)
+        ax.set_xticks(x, [f'{t} targets' for t in counts])
+        ax.set_ylabel(label)
+        ax.set_title(f'{result["suite"]} suite: {label}' + (' (dashed: ceiling)' if key == 'VERA' else ''),
+                     fontsize=10)
+        ax.grid(axis='y', alpha=0.3)
+        ax.legend(fontsize=7, ncol=2, loc='lower left' if key in ('VERA', 'ACR', 'EAC_mean') else 'upper left')
+        fig.tight_layout()
+        path = out / f'{result["suite"]}_{key.lower()}.png'
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    return written
