@@ -1,0 +1,87 @@
+"""The evaluation's non-learned methods and episode rules: the option env's evaluation
+termination, the truth-informed oracle, the standalone lea_only loop and the recorder."""
+import dataclasses
+
+import numpy as np
+import pytest
+
+from ptz_gpa_node.baselines import make_planner
+from ptz_gpa_node.episode import play
+from ptz_gpa_node.lea_only import LeaOnlyRunner
+from ptz_gpa_node.model import NO_TARGET
+from ptz_gpa_node.option_env import OptionEnv, OptionEnvConfig
+from ptz_gpa_node.oracle import OraclePlanner, reachable_pairs
+from ptz_sim_node.ceiling import scenario_ceiling
+from ptz_sim_node.suites import generate
+
+
+@pytest.fixture(scope='module')
+def env():
+    return OptionEnv(OptionEnvConfig(end_when='all_enhanced', max_episode_time=30.0, features=False))
+
+
+def test_evaluation_episodes_end_when_every_target_is_enhanced(env):
+    s = generate('base', 0, 3)
+    steps = play(make_planner('hungarian'), env, seed=0, options={'scenario': s, 'world_seed': 3})
+    info = steps[-1][2]
+    rec = env.record()
+    assert rec.steps == len(steps)
+    if all(info['enhanced']):
+        # it stops at the first step whose end has every target enhanced, not later
+        assert not rec.enhanced[:-1].all(axis=1).any() and rec.enhanced[-1].all()
+    assert rec.step_times[-1] == pytest.approx(info['sim_time'])
+
+
+def test_static_episodes_are_truncated_by_steps_and_the_time_budget_cuts_steps():
+    e = OptionEnv(OptionEnvConfig(end_when='all_enhanced', max_episode_time=3.0, features=False))
+    s = generate('base', 0, 120)
+    steps = play(make_planner('hungarian'), e, seed=0, options={'scenario': s, 'world_seed': 0})
+    assert steps[-1][2]['sim_time'] <= 3.0 + 1e-6 or all(steps[-1][2]['enhanced'])
+    steps = play(make_planner('static'), e, seed=0, options={'scenario': s, 'world_seed': 0})
+    assert len(steps) == e.cfg.max_steps and e.record().enhanced_count() == 0
+    with pytest.raises(ValueError, match='end_when'):
+        OptionEnvConfig(end_when='never').validate()
+    with pytest.raises(ValueError, match='max_episode_time'):
+        OptionEnvConfig(max_episode_time=0).validate()
+
+
+def test_reachable_pairs_are_the_per_camera_ceiling():
+    s = generate('complex', 0, 70)
+    reach = reachable_pairs(s)
+    assert reach.shape == (len(s.cameras), len(s.targets))
+    np.testing.assert_array_equal(reach.any(axis=0), scenario_ceiling(s) >= 0.9)
+    # a camera alone can never do better than the best camera
+    assert not (reach & ~(scenario_ceiling(s) >= 0.9)[None]).any()
+
+
+def test_oracle_sends_free_cameras_to_distinct_reachable_targets_still_to_do(env):
+    s = generate('base', 0, 140)          # 4 targets, 3 cameras
+    oracle = OraclePlanner(env)
+    obs, _ = env.reset(seed=0, options={'scenario': s, 'world_seed': 1})
+    oracle.reset()
+    oracle.observe(obs)
+    d = oracle.decide(None, 1)
+    chosen = [a.target_id for a in d.assignments.assignments if a.target_id != NO_TARGET]
+    assert len(chosen) == len(set(chosen)) == 3
+    reach = reachable_pairs(s)
+    for c, cam in enumerate(obs.cameras):
+        row = d.assignments.for_camera(cam.camera_id)[0]
+        assert reach[c, env.world.target_ids.index(row.target_id)]
+    # an episode: the oracle finishes this scene within the budget
+    play(oracle, env, seed=0, options={'scenario': s, 'world_seed': 1})
+    assert env.record().enhanced_count() == 4
+
+
+def test_lea_only_enhances_by_itself_and_is_deterministic():
+    r = LeaOnlyRunner(features=False, max_episode_time=30.0)
+    s = generate('base', 0, 10)
+    a, b = r.play(s, world_seed=5), r.play(s, world_seed=5)
+    np.testing.assert_array_equal(a.enhanced, b.enhanced)
+    np.testing.assert_array_equal(a.step_times, b.step_times)
+    assert a.enhanced_count() >= 1 and a.duration() <= 30.0 + 1e-6
+    # without any policy moves (a still head) it would enhance nothing: the LEAs do the work
+    still = LeaOnlyRunner(lea=dataclasses.replace(r.lea, policy='noop'), features=False,
+                          max_episode_time=10.0).play(s, world_seed=5)
+    assert still.enhanced_count() == 0
+    with pytest.raises(ValueError, match='max_episode_time'):
+        LeaOnlyRunner(max_episode_time=0)
