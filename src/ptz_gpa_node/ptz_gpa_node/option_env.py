@@ -44,6 +44,12 @@ observation for metrics (e.g. scoring a tracker's association).
   latest matched detection); 0 for a camera without a task or whose LEA has not found its
   target. An idle camera thus lowers the mean, as n counts every camera.
 
+**Beyond the paper** (``enhance_bonus`` > 0, off by default): eq. 9 pays a camera for the
+confidence it sees, whether or not that target still needs work, so two cameras on one target
+earn as much as two targets enhanced. The bonus adds ``enhance_bonus * (targets the success
+rule confirmed in this step) / (targets)``: over an episode it sums to ``enhance_bonus * VERA``,
+and with the discount it pays more for the same targets enhanced sooner.
+
 **Termination** (section 4.2.2: "the average confidence of all observed targets reaches 0.8
 or above for two consecutive steps"; truncation after ``max_steps`` planner steps). The *mean
 confidence* at a step's end is the mean over all the scenario's targets of
@@ -103,6 +109,8 @@ class OptionEnvConfig:
     features: bool = True            # render decision frames for appearance features (False:
                                      # the comparator matches by position only; faster)
     coverage_weight: float = 0.5     # lambda of eq. 10
+    enhance_bonus: float = 0.0       # beyond the paper: reward for each target the success rule
+                                     # confirms in the step, times this / the target count
     max_step_time: float = 20.0      # s of simulated time one planner step may last at most
     idle_step_time: float = 0.0      # s a step lasts when no LEA has a task; 0 = one frame (scenario dt)
     max_steps: int = 10              # planner steps before truncation
@@ -120,6 +128,8 @@ class OptionEnvConfig:
             problems.append('scenarios must be ptz_sim_node Scenario objects')
         if not 0.0 <= self.coverage_weight <= 1.0:
             problems.append(f'coverage_weight must be in [0, 1], got {self.coverage_weight}')
+        if not (math.isfinite(self.enhance_bonus) and self.enhance_bonus >= 0):
+            problems.append(f'enhance_bonus must be a finite number >= 0, got {self.enhance_bonus}')
         if not self.max_step_time > 0:
             problems.append(f'max_step_time must be > 0, got {self.max_step_time}')
         if not self.idle_step_time >= 0:
@@ -268,6 +278,7 @@ class OptionEnv:
         self.last_decision_step = d
         w = self.world
         t0 = w.time
+        enhanced_before = w.enhanced()
         before = [rt.lea.machine.task for rt in self.runtimes]
         for rt in self.runtimes:
             rt.on_assignments(assignments, now=w.time)
@@ -289,6 +300,9 @@ class OptionEnv:
         self.history.append(self.mean_confidence)
         self.recorder.step_end()
         enhanced, enhanced_nf = w.enhanced(), w.enhanced_noise_free()
+        newly = int(np.count_nonzero(enhanced & ~enhanced_before))
+        if self.cfg.enhance_bonus and w.num_targets:
+            r += self.cfg.enhance_bonus * newly / w.num_targets
         if self.cfg.end_when == 'all_enhanced':
             terminated = bool(enhanced.all())
         else:
@@ -301,6 +315,7 @@ class OptionEnv:
         info = {
             'step': self.steps, 'decision_step': d, 'sim_time': w.time, 'step_time': w.time - t0,
             'finished': finished, 'timed_out': timed_out, 'lea_frames': len(log),
+            'newly_enhanced': newly,
             'lea_decisions': sum(1 for e in log if e[3]),
             # (time, camera id, commands, decided) of every frame handed to an LEA runtime
             'decisions': tuple(log),

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import sys
 import time
 from dataclasses import dataclass
@@ -30,7 +31,7 @@ from ptz_lea_node.train_common import linear_schedule, parse_dataclass_args, see
 from .episode import play
 from .graph import CAMERA_FEATURES
 from .model import NO_TARGET, greedy_choice, joint_q
-from .option_env import OptionEnv, OptionEnvConfig
+from .option_env import END_WHEN, OptionEnv, OptionEnvConfig
 from .planner import GpaPlanner, PlannerConfig, make_net, save_planner
 from .replay import ReplayMemory
 
@@ -69,6 +70,13 @@ class Args:
     cost, and each transition is still sampled ~100 times while it is in memory)"""
     coverage_weight: float = 0.5
     """lambda of eq. 10 (1.0 = coverage only, the table 4 ablation)"""
+    enhance_bonus: float = 0.0
+    """beyond the paper: reward per target the success rule confirms in a step (times this / the
+    target count; option_env.py); 0 = the paper's eq. 10"""
+    end_when: str = 'paper'
+    """episode end: paper (mean confidence >= 0.8 on two steps) | all_enhanced (the evaluation's)"""
+    max_episode_time: float = 0.0
+    """s of simulated time per episode at most, 0 = no limit (the evaluation's budget is 30)"""
     suite: str = 'base'
     """training scenarios: base | complex (suite seed 100, never an evaluation seed)"""
     suite_seed: int = 100
@@ -101,6 +109,10 @@ def check(a: Args) -> list[str]:
         problems.append('learning_rate > 0, gamma and coverage_weight in [0, 1]')
     if not 0 <= a.epsilon_end <= a.epsilon_start <= 1:
         problems.append('0 <= epsilon_end <= epsilon_start <= 1')
+    if a.end_when not in END_WHEN:
+        problems.append(f'end_when {a.end_when!r} must be one of {list(END_WHEN)}')
+    if not (a.enhance_bonus >= 0 and a.max_episode_time >= 0):
+        problems.append('enhance_bonus and max_episode_time must be >= 0')
     if a.arch not in ('gnn', 'mlp'):
         problems.append(f'arch {a.arch!r} must be gnn or mlp')
     if a.suite not in ('base', 'complex'):
@@ -112,8 +124,10 @@ def train(args: Args) -> dict:
     rng = seed_everything(args.seed, args.threads)
     out = Path(args.out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    env = OptionEnv(OptionEnvConfig(suite=args.suite, suite_seed=args.suite_seed,
-                                    coverage_weight=args.coverage_weight, features=args.features))
+    episode = dict(coverage_weight=args.coverage_weight, enhance_bonus=args.enhance_bonus,
+                   end_when=args.end_when, max_episode_time=args.max_episode_time or math.inf,
+                   features=args.features)
+    env = OptionEnv(OptionEnvConfig(suite=args.suite, suite_seed=args.suite_seed, **episode))
     env.rng = np.random.default_rng(args.seed)
     cfg = PlannerConfig(hidden=args.hidden)
     net_sizes = {'hidden': args.mlp_hidden}
@@ -124,8 +138,7 @@ def train(args: Args) -> dict:
     optimizer = torch.optim.Adam(q_net.parameters(), lr=args.learning_rate)
     memory = ReplayMemory(args.buffer_size)
 
-    val_env = OptionEnv(OptionEnvConfig(suite=args.suite, suite_seed=VALIDATION_SUITE_SEED,
-                                        coverage_weight=args.coverage_weight, features=args.features))
+    val_env = OptionEnv(OptionEnvConfig(suite=args.suite, suite_seed=VALIDATION_SUITE_SEED, **episode))
     episodes, losses, validation = [], [], []
     t0, cpu0 = time.perf_counter(), time.process_time()
     decision = 0
