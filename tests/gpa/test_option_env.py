@@ -217,6 +217,22 @@ def test_env_reward_is_eq_10_of_its_terms():
     assert info['mean_confidence'] == pytest.approx(mean)
 
 
+def test_enhance_bonus_pays_for_the_targets_confirmed_in_the_step():
+    plain = OptionEnv(OptionEnvConfig(scenarios=(SLEW,), coverage_weight=0.3))
+    bonus = OptionEnv(OptionEnvConfig(scenarios=(SLEW,), coverage_weight=0.3, enhance_bonus=2.0))
+    (o1, _), (o2, _) = plain.reset(seed=0), bonus.reset(seed=0)
+    _, r1, _, _, i1 = plain.step(own_target(o1, 1))
+    _, r2, _, _, i2 = bonus.step(own_target(o2, 1))
+    assert i1['newly_enhanced'] == i2['newly_enhanced'] == sum(i1['enhanced']) >= 1
+    assert r2 - r1 == pytest.approx(2.0 * i1['newly_enhanced'] / len(i1['target_ids']))
+    # the next step confirms nothing new: no bonus again for the same target
+    _, r1, _, _, i1 = plain.step(idle(o1, 2))
+    _, r2, _, _, i2 = bonus.step(idle(o2, 2))
+    assert i2['newly_enhanced'] == 0 and r2 == pytest.approx(r1)
+    with pytest.raises(ValueError, match='enhance_bonus'):
+        OptionEnvConfig(enhance_bonus=-1).validate()
+
+
 def test_termination_rule():
     assert not episode_done([0.9], 0.8, 2)
     assert not episode_done([0.9, 0.7], 0.8, 2)
