@@ -35,6 +35,13 @@ agent i in turn (the team reward r is every agent's):
 clip of 0.5 are the original code's), then every target network moves softly,
 :math:`\theta' \leftarrow \tau \theta + (1 - \tau) \theta'`.
 
+**Stacked agents.** The N actors (and the N critics) are separate networks, but their layers
+are stored stacked (``AgentLinear``: one [N, in, out] weight, slice j is agent j's layer) and
+run in one call; losses are summed over agents, whose parameters are disjoint, so each agent
+gets exactly its own gradient; the gradient clip is per agent and Adam is elementwise. At
+these sizes on one CPU thread that cuts about a third of an update's cost (measured: 16.6
+-> 10.8 ms for a batch of 256 and 3 agents).
+
 **Truth.** Nothing here reads simulator truth: actors and critics see the env's observations
 (head state and detections) and the agents' actions; the reward the critics regress on is
 computed from truth by ``flat_env``, which is allowed for rewards. ``play`` returns the

@@ -10,8 +10,12 @@ returns the team reward of eq. 8-10. Transitions go to a replay memory; every
 centralised critic and actor, then soft target updates) runs on a batch.
 
 The budget is the GPA's: table 1's values where they apply (lr 1e-3, gamma 0.9, replay 5000,
-batch 256, Adam), the training suite (base, suite seed 100), and the same CPU time per seed
-(the GPA's 1000 episodes cost ~350-360 s of CPU on the workspace's machine; see ``episodes``).
+batch 256, Adam), the training suite (base, suite seed 100), and the same CPU time per seed.
+The GPA's 1000 episodes cost ~350-360 s of CPU per seed on the workspace's machine; 1000
+MADDPG episodes cost far more (measured, seed 1: 306 s of CPU for the first ~505 episodes,
+then ~0.8 s per episode, as the agents learn short moves and an episode's 60 s hold ~100
+joint steps, each with an update every second step), so the default is the equal-CPU budget,
+550 episodes (``cpu_s`` per episode in log.json says where each run's time went).
 Writes ``log.json`` (args, per-episode reward and metrics, CPU and wall time, the command),
 ``curve.png`` and ``maddpg.pt`` (the actors) into ``--out-dir``.
 """
@@ -41,9 +45,8 @@ VALIDATION_SUITE_SEED = 50     # as train_gpa: never trained on, never evaluated
 class Args:
     seed: int = 1
     """seed of the network init, exploration and the scenario draws"""
-    episodes: int = 1000
-    """training episodes (the GPA's 1000; one seed measured within the GPA's CPU budget, see
-    the README)"""
+    episodes: int = 550
+    """training episodes: the GPA's CPU budget, not its 1000 episodes (module docstring)"""
     learning_rate: float = 1e-3
     """Adam learning rate of actors and critics (the GPA's table 1 value)"""
     gamma: float = 0.9
@@ -147,6 +150,7 @@ def train(args: Args) -> dict:
             'episode': ep, 'reward': round(ep_reward, 4), 'mean_reward': round(ep_reward / ep_len, 4),
             'steps': ep_len, 'targets': len(info['target_ids']), 'vera': round(info['vera'], 4),
             'coverage': round(info['coverage'], 4), 'sim_time': round(info['sim_time'], 2),
+            'cpu_s': round(time.process_time() - cpu0, 1),
             'critic_loss': round(float(np.mean([l['critic_loss'] for l in losses])), 5) if losses else None,
             'actor_loss': round(float(np.mean([l['actor_loss'] for l in losses])), 5) if losses else None})
         if args.eval_every and ((ep + 1) % args.eval_every == 0 or ep == 0):
