@@ -164,8 +164,12 @@ def test_a_tiny_training_run_is_reproducible(tmp_path):
     a = train(tiny_args(tmp_path / 'a'))
     b = train(tiny_args(tmp_path / 'b'))
     c = train(tiny_args(tmp_path / 'c', seed=6))
-    assert a['episodes'] == b['episodes'] and a['validation'] == b['validation']
-    assert a['episodes'] != c['episodes']
+    def learned(log):     # everything but the CPU clock
+        return [{k: v for k, v in e.items() if k != 'cpu_s'} for e in log['episodes']]
+    assert learned(a) == learned(b) and a['validation'] == b['validation']
+    assert learned(a) != learned(c)
+    cpu = [e['cpu_s'] for e in a['episodes']]
+    assert cpu == sorted(cpu) and cpu[0] >= 0 and cpu[-1] <= a['cpu_s']
     assert a['updates'] > 0 and a['episodes'][-1]['critic_loss'] is not None
     wa, _ = load_actors(tmp_path / 'a' / 'maddpg.pt')
     wb, _ = load_actors(tmp_path / 'b' / 'maddpg.pt')
