@@ -12,10 +12,10 @@ centralised critic and actor, then soft target updates) runs on a batch.
 The budget is the GPA's: table 1's values where they apply (lr 1e-3, gamma 0.9, replay 5000,
 batch 256, Adam), the training suite (base, suite seed 100), and the same CPU time per seed.
 The GPA's 1000 episodes cost ~350-360 s of CPU per seed on the workspace's machine; 1000
-MADDPG episodes cost far more (measured, seed 1: 306 s of CPU for the first ~505 episodes,
-then ~0.8 s per episode, as the agents learn short moves and an episode's 60 s hold ~100
-joint steps, each with an update every second step), so the default is the equal-CPU budget,
-550 episodes (``cpu_s`` per episode in log.json says where each run's time went).
+MADDPG episodes cost far more (measured, seed 1: 316 s of CPU for 550 episodes, the last
+ones ~0.72 s each, as the agents learn short moves and an episode's 60 s then hold ~100-120
+joint steps, with an update every second step), so the default is the equal-CPU budget,
+600 episodes (``cpu_s`` per episode in log.json says where each run's time went).
 Writes ``log.json`` (args, per-episode reward and metrics, CPU and wall time, the command),
 ``curve.png`` and ``maddpg.pt`` (the actors) into ``--out-dir``.
 """
@@ -45,7 +45,7 @@ VALIDATION_SUITE_SEED = 50     # as train_gpa: never trained on, never evaluated
 class Args:
     seed: int = 1
     """seed of the network init, exploration and the scenario draws"""
-    episodes: int = 550
+    episodes: int = 600
     """training episodes: the GPA's CPU budget, not its 1000 episodes (module docstring)"""
     learning_rate: float = 1e-3
     """Adam learning rate of actors and critics (the GPA's table 1 value)"""
