@@ -1,0 +1,163 @@
+"""record: subscribe to topics as they appear and write what arrives to an MCAP rosbag2 bag.
+
+    record -o OUT_DIR --topics /a /b [--all] [--duration S] [--qos-depth N]
+
+The node only wires the graph to a ``bag_io.BagWriter``: the type comes from the publishers
+(``get_topic_names_and_types``), the subscription QoS from ``qos.request_for_offers`` over their
+offered profiles (which the bag records), and each message is stored as the raw bytes the
+subscription took (``raw=True``), stamped with the rmw receive time.
+"""
+from __future__ import annotations
+
+import functools
+import signal
+import sys
+import time
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+from .bag_io import BagError, BagWriter
+from .options import UsageError, check_topic_names, fail, record_parser, split_ros_args
+from .qos import describe, request_for_offers
+from .ros.qos import offered_qos, profile
+from .ros.types import message_class
+from .typestore import TypestoreError, build_typestore, knows, type_hash
+
+PROG = 'record'
+
+
+class RecordError(RuntimeError):
+    """A topic that cannot be recorded as asked (exit code 2)."""
+
+
+class Recorder(Node):
+    def __init__(self, writer: BagWriter, topics: list[str], record_all: bool,
+                 depth: int, discovery_period: float):
+        super().__init__('ptz_bag_record')
+        self.writer = writer
+        self.wanted = list(dict.fromkeys(topics))
+        self.record_all = record_all
+        self.depth = depth
+        self.counts: dict[str, int] = {}
+        self._subs = {}
+        self._skipped: set[str] = set()
+        self._announced_wait = False
+        self.discover()
+        self.create_timer(discovery_period, self.discover)
+
+    def discover(self) -> None:
+        graph = dict(self.get_topic_names_and_types())
+        names = list(self.wanted)
+        if self.record_all:
+            names += sorted(n for n in graph if not _hidden(n))
+        for name in dict.fromkeys(names):
+            if name in self._subs or name in self._skipped or name not in graph:
+                continue
+            self._subscribe(name, graph[name])
+        missing = [n for n in self.wanted if n not in self._subs]
+        if missing and not self._announced_wait:
+            self.get_logger().info(f'waiting for {", ".join(missing)} to appear')
+            self._announced_wait = True
+
+    def _subscribe(self, name: str, types: list[str]) -> None:
+        explicit = name in self.wanted
+        publishers = [p for p in self.get_publishers_info_by_topic(name)]
+        if not publishers:
+            return  # only subscribers so far: no type or QoS to match yet
+        msgtype = publishers[0].topic_type
+        if len(types) > 1:
+            self.get_logger().warning(f'{name} has several types {types}; recording {msgtype}')
+        publishers = [p for p in publishers if p.topic_type == msgtype]
+        if not knows(self.writer.typestore, msgtype):
+            why = (f'{name} has type {msgtype}, which the typestore does not know '
+                   '(ROS 2 Jazzy standard types and ptz_interfaces)')
+            if explicit:
+                raise RecordError(why)
+            self.get_logger().warning(f'skipping {why}')
+            self._skipped.add(name)
+            return
+        ours = type_hash(self.writer.typestore, msgtype)
+        for pub in publishers:
+            theirs = str(pub.topic_type_hash)
+            # An unset hash (version -1/0: an rmw that does not announce one) proves nothing.
+            if theirs.startswith('RIHS01_') and theirs != ours:
+                raise RecordError(f'{name}: the publisher\'s {msgtype} ({theirs[:19]}...) is not '
+                                  f'the definition installed here ({ours[:19]}...); its bytes '
+                                  'would be recorded under the wrong schema')
+        try:
+            cls = message_class(msgtype, f' of {name}')
+        except LookupError as exc:
+            raise RecordError(str(exc)) from None
+        offers = [offered_qos(p.qos_profile) for p in publishers]
+        reliability, durability = request_for_offers(offers)
+        self.writer.add_topic(name, msgtype, offers)
+        self.counts[name] = 0
+        # A partial with two free arguments: rclpy hands the message info (receive time) only to
+        # callbacks that cannot be called with the message alone.
+        self._subs[name] = self.create_subscription(
+            cls, name, functools.partial(self._on_message, name),
+            profile(reliability, durability, self.depth), raw=True)
+        self.get_logger().info(f'recording {name} ({msgtype}, {describe(reliability, durability)}, '
+                               f'{len(publishers)} publisher(s))')
+
+    def _on_message(self, topic: str, data: bytes, info: dict) -> None:
+        stamp = info.get('received_timestamp') or time.time_ns()
+        self.writer.write(topic, stamp, data)
+        self.counts[topic] += 1
+
+
+def _hidden(name: str) -> bool:
+    return any(part.startswith('_') for part in name.split('/'))
+
+
+def main(args=None) -> None:
+    ours, ros_args = split_ros_args((sys.argv if args is None else args)[1:])
+    opts = record_parser().parse_args(ours)
+    try:
+        check_topic_names(opts.topics)
+        if not opts.topics and not opts.record_all:
+            raise UsageError('nothing to record: give --topics and/or --all')
+        writer = BagWriter(opts.output, build_typestore()).open()
+    except (UsageError, BagError, TypestoreError) as exc:
+        fail(PROG, str(exc))
+
+    # Our own handlers instead of rclpy's: Ctrl-C / SIGTERM only ask the loop to stop, so a
+    # signal can never land inside a write and the bag is always closed after the last message.
+    rclpy.init(args=['record', *ros_args], signal_handler_options=SignalHandlerOptions.NO)
+    stop = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.append(True))
+    node = None
+    error = None
+    deadline = None if opts.duration is None else time.monotonic() + opts.duration
+    try:
+        node = Recorder(writer, opts.topics, opts.record_all, opts.qos_depth,
+                        opts.discovery_period)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not stop and (deadline is None or time.monotonic() < deadline):
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (RecordError, BagError) as exc:
+        error = str(exc)
+    finally:
+        counts = dict(node.counts) if node is not None else {}
+        if node is not None:
+            node.destroy_node()
+        if error is not None and writer.message_count == 0:
+            writer.discard()  # an empty bag left behind would block the next try at OUT_DIR
+        else:
+            writer.close()
+        rclpy.try_shutdown()
+    if error is not None:
+        fail(PROG, error)
+    total = sum(counts.values())
+    print(f'{PROG}: wrote {total} messages on {len(counts)} topics to {opts.output}', flush=True)
+
+
+if __name__ == '__main__':
+    main()
