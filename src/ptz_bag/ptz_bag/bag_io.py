@@ -1,10 +1,11 @@
 """Writing and reading MCAP rosbag2 bags (rosbags underneath), ROS-free.
 
-A bag is a directory with ``metadata.yaml`` and one ``<name>_0.mcap``, as ``ros2 bag record``
-in Jazzy writes it (rosbag2 metadata version 9, MCAP with the ``ros2`` profile): every channel
-carries its schema (the ``.msg`` text, so Foxglove decodes our types without our workspace),
-the RIHS01 type hash and the publishers' ``offered_qos_profiles``. Messages are CDR bytes as
-published; nothing is re-serialised on the way in or out.
+A bag is a directory with ``metadata.yaml`` and one ``<name>.mcap``, laid out as ``ros2 bag
+record`` in Jazzy writes it (rosbag2 metadata version 9, MCAP with the ``ros2`` profile): every
+channel carries its schema (the ``.msg`` text, so Foxglove decodes our types without our
+workspace) and the publishers' ``offered_qos_profiles``; ``metadata.yaml`` adds the RIHS01 type
+hash. Messages are CDR bytes as a subscriber received them; nothing is re-serialised on the way
+in or out.
 """
 from __future__ import annotations
 
@@ -16,11 +17,12 @@ from typing import Any
 
 from rosbags.interfaces import Connection, ConnectionExtRosbag2, Qos
 from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer, WriterError
+from rosbags.typesys import get_types_from_msg
 from rosbags.typesys.store import Typestore
 
 from .typestore import UnknownTypeError, build_typestore, require_known
 
-# What Jazzy's rosbag2 writes; version 8 (Iron) is still accepted for older readers.
+# What Jazzy's rosbag2 writes; 8 on request, for tools that cannot read 9 yet.
 DEFAULT_VERSION = 9
 
 
@@ -135,7 +137,7 @@ class BagReader:
             self._reader.open()
         except (ReaderError, FileNotFoundError, OSError, KeyError, ValueError) as exc:
             raise BagError(f'cannot read bag {self.path}: {exc}') from None
-        self._registered: set[str] = set()
+        self._private: Typestore | None = None
 
     @property
     def typestore(self) -> Typestore:
@@ -149,7 +151,8 @@ class BagReader:
 
     @property
     def end_ns(self) -> int:
-        return self._reader.end_time if self._reader.message_count else 0
+        """Timestamp of the last message (rosbags' ``end_time`` is one past it)."""
+        return self._reader.end_time - 1 if self._reader.message_count else 0
 
     @property
     def message_count(self) -> int:
@@ -160,7 +163,8 @@ class BagReader:
         """Every topic in the bag; a topic recorded as several connections is listed once."""
         out: dict[str, TopicInfo] = {}
         for conn in self._reader.connections:
-            qos = conn.ext.offered_qos_profiles if isinstance(conn.ext, ConnectionExtRosbag2) else []
+            ext = conn.ext
+            qos = ext.offered_qos_profiles if isinstance(ext, ConnectionExtRosbag2) else []
             prev = out.get(conn.topic)
             if prev is not None and prev.msgtype != conn.msgtype:
                 raise BagError(f'{conn.topic} has two types in {self.path}: '
@@ -175,32 +179,38 @@ class BagReader:
                  deserialize: bool = False) -> Iterator[BagMessage]:
         """Messages in timestamp order (write order among equal timestamps).
 
-        With ``deserialize`` each becomes a rosbags message; a type the typestore does not know
-        is registered from the definition the bag carries, so bags from elsewhere decode too.
+        With ``deserialize`` each becomes a rosbags message; types the typestore does not know
+        are decoded from the definitions the bag carries (bags from other workspaces).
         """
         wanted = None if topics is None else set(topics)
         conns = [c for c in self._reader.connections if wanted is None or c.topic in wanted]
-        if deserialize:
-            for conn in conns:
-                self._register(conn)
+        stores = self._decoders(conns) if deserialize else {}
         try:
             for conn, timestamp, raw in self._reader.messages(connections=conns):
-                data = self.typestore.deserialize_cdr(raw, conn.msgtype) if deserialize else raw
+                data = stores[conn.msgtype].deserialize_cdr(raw, conn.msgtype) if deserialize \
+                    else raw
                 yield BagMessage(conn.topic, conn.msgtype, timestamp, data)
         except ReaderError as exc:
             raise BagError(f'cannot read bag {self.path}: {exc}') from None
 
-    def _register(self, conn: Connection) -> None:
-        store = self.typestore
-        if conn.msgtype in store.fielddefs or conn.msgtype in self._registered:
-            return
-        from rosbags.typesys import get_types_from_msg  # only bags from elsewhere need it
-        try:
-            store.register(get_types_from_msg(conn.msgdef.data, conn.msgtype))
-        except Exception:
-            raise UnknownTypeError(conn.msgtype, f' of {conn.topic} (its definition in the bag '
-                                   'cannot be parsed)') from None
-        self._registered.add(conn.msgtype)
+    def _decoders(self, conns: list[Connection]) -> dict[str, Typestore]:
+        """msgtype -> the store that decodes it: the typestore, or for the bag's foreign types a
+        private one (registering them into the caller's store would change what every other
+        user of it sees)."""
+        stores = {c.msgtype: self.typestore for c in conns}
+        foreign = {c.msgtype: c for c in conns if c.msgtype not in self.typestore.fielddefs}
+        if foreign and self._private is None:
+            self._private = build_typestore()
+        for msgtype, conn in foreign.items():
+            if msgtype in self._private.fielddefs:
+                continue
+            try:
+                self._private.register(get_types_from_msg(conn.msgdef.data, msgtype))
+            except Exception:  # rosbags' parser errors: name the topic instead
+                raise UnknownTypeError(msgtype, f' of {conn.topic} (its definition in the bag '
+                                       'cannot be parsed)') from None
+        stores.update(dict.fromkeys(foreign, self._private))
+        return stores
 
     def close(self) -> None:
         self._reader.close()

@@ -48,8 +48,9 @@ class Player(Node):
                 classes[topic.source], topic.target,
                 profile(topic.reliability, topic.durability, depth))
             if not topic.qos_agreed:
+                chosen = describe(topic.reliability, topic.durability)
                 self.get_logger().warning(f'{topic.source}: its publishers offered different '
-                                          f'QoS; playing {describe(topic.reliability, topic.durability)}')
+                                          f'QoS; playing {chosen}')
         self.sent = 0   # kept here, not returned: a Ctrl-C may end play() mid-way
         self._unacked = dict.fromkeys(self.pubs, 0)
         self._reliable = {t.source for t in plan if t.reliability == QosReliability.RELIABLE}

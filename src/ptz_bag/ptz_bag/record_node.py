@@ -24,7 +24,7 @@ from .options import UsageError, check_topic_names, fail, record_parser, split_r
 from .qos import describe, request_for_offers
 from .ros.qos import offered_qos, profile
 from .ros.types import message_class
-from .typestore import TypestoreError, build_typestore, knows, type_hash
+from .typestore import TypestoreError, UnknownTypeError, build_typestore, knows, type_hash
 
 PROG = 'record'
 
@@ -72,8 +72,7 @@ class Recorder(Node):
             self.get_logger().warning(f'{name} has several types {types}; recording {msgtype}')
         publishers = [p for p in publishers if p.topic_type == msgtype]
         if not knows(self.writer.typestore, msgtype):
-            why = (f'{name} has type {msgtype}, which the typestore does not know '
-                   '(ROS 2 Jazzy standard types and ptz_interfaces)')
+            why = f'{name}: {UnknownTypeError(msgtype)}'
             if explicit:
                 raise RecordError(why)
             self.get_logger().warning(f'skipping {why}')
