@@ -81,8 +81,9 @@ def play_parser() -> argparse.ArgumentParser:
                     'as its recorded bytes, with the recorded QoS (reliability and durability), '
                     'at the recorded timing scaled by --rate, or as fast as possible in order '
                     'with --fast.',
-        epilog='Example: play out/run1 --fast --wait-subscribers --remap /gpa/assignments:=/'
-               'replay/assignments. ROS arguments go after --ros-args.')
+        epilog='Example: play out/run1 --fast --wait-subscribers --topics /cam0/detections '
+               '--remap /cam0/detections:=/replay/detections. ROS arguments go after '
+               '--ros-args.')
     p.add_argument('bag', metavar='BAG', help='bag directory (or a single .mcap file)')
     timing = p.add_mutually_exclusive_group()
     timing.add_argument('--rate', type=_positive, default=1.0, metavar='R',
@@ -99,7 +100,8 @@ def play_parser() -> argparse.ArgumentParser:
     p.add_argument('--loop', action='store_true',
                    help='start over at the end, until Ctrl-C (default: play once)')
     p.add_argument('--wait-subscribers', action='store_true',
-                   help='before publishing, wait until every played topic has a subscriber')
+                   help='before publishing, wait until every played topic has a subscriber '
+                        '(narrow the topics with --topics)')
     p.add_argument('--wait-timeout', type=_positive, default=30.0, metavar='S',
                    help='give up on --wait-subscribers after S seconds, exit code 1 '
                         '(default: 30)')
