@@ -121,10 +121,14 @@ def test_mcap_file_carries_profile_schema_and_qos(store, tmp_path):
     """Foxglove reads the .mcap alone: ros2 profile, and per channel the schema and QoS."""
     offers = _two_topic_bag(tmp_path / 'bag', store)
     (mcap,) = (tmp_path / 'bag').glob('*.mcap')
-    head = mcap.read_bytes()[:40]
-    assert head[:8] == b'\x89MCAP0\r\n' and head[8] == 0x01  # magic, then the header record
-    (length,) = struct.unpack_from('<I', head, 17)
-    assert head[21:21 + length] == b'ros2'
+    data = mcap.read_bytes()
+    assert data[:8] == b'\x89MCAP0\r\n' and data[8] == 0x01  # magic, then the header record
+    (length,) = struct.unpack_from('<I', data, 17)
+    assert data[21:21 + length] == b'ros2'
+    # Schema records say ros2msg, channel records cdr (length-prefixed strings, as MCAP writes
+    # them; the summary section repeats both uncompressed).
+    for text in (b'ptz_interfaces/msg/PtzState', b'ros2msg', b'cdr', b'offered_qos_profiles'):
+        assert struct.pack('<I', len(text)) + text in data, text
     with BagReader(mcap, store) as reader:  # the file on its own, without metadata.yaml
         assert reader.topics['/a'].qos == offers
         conns = {c.topic: c for c in reader._reader.connections}

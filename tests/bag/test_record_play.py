@@ -24,7 +24,7 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import String
 
 import msgfill
-from ptz_bag.bag_io import BagReader, BagWriter
+from ptz_bag.bag_io import BagReader, BagWriter, read_messages
 from ptz_bag.qos import make_qos
 from ptz_bag.typestore import build_typestore, type_hash
 
@@ -78,6 +78,7 @@ def test_record_live_publishers_then_play_byte_for_byte(ros, launch, tmp_path):
 
     rng = random.Random(3)
     sent = {topic: [] for topic in pubs}
+    states = []
     before_ns = time.time_ns()
     for i in range(30):   # ~1.5 s of traffic, interleaved
         for topic, msg in (('/cam0/ptz/state', msgfill.fill(PtzState(), rng)),
@@ -86,6 +87,8 @@ def test_record_live_publishers_then_play_byte_for_byte(ros, launch, tmp_path):
             data = serialize_message(msg)
             pubs[topic].publish(data)
             sent[topic].append(data)
+            if topic == '/cam0/ptz/state':
+                states.append(msg)
         ros.spin_for(0.05)
     ros.spin_for(0.5)
     after_ns = time.time_ns()
@@ -99,6 +102,10 @@ def test_record_live_publishers_then_play_byte_for_byte(ros, launch, tmp_path):
     for topic in pubs:
         recorded = [bytes(m.data) for m in msgs if m.topic == topic]
         assert recorded == [wire(d) for d in sent[topic]], topic
+    # The padded bytes decode as published.
+    decoded = [m.data for m in read_messages(bag, ['/cam0/ptz/state'], deserialize=True)]
+    assert [(d.camera_id, d.pan, d.zoom) for d in decoded] == \
+        [(m.camera_id, m.pan, m.zoom) for m in states]
     stamps = [m.timestamp_ns for m in msgs]
     assert stamps == sorted(stamps) and before_ns <= stamps[0] and stamps[-1] <= after_ns
     assert topics['/cam0/ptz/state'].msgtype == 'ptz_interfaces/msg/PtzState'

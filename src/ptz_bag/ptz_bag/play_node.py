@@ -152,6 +152,12 @@ def main(args=None) -> None:
     except BagError as exc:
         print(f'{PROG}: error: {exc}', file=sys.stderr, flush=True)
         code = 2
+    except Exception:
+        # A Ctrl-C shuts the context down under a publish or an acknowledgement wait, which
+        # then fails with rcl's "context is invalid"; that is an interruption, anything else
+        # is a bug and keeps its traceback.
+        if rclpy.ok():
+            raise
     finally:
         sent = node.sent if node is not None else 0
         if node is not None:
