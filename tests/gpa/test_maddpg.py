@@ -181,9 +181,19 @@ def test_a_tiny_training_run_is_reproducible(tmp_path):
     assert (tmp_path / 'a' / 'curve.png').stat().st_size > 1000
 
 
+def test_training_stops_with_the_episode_that_reaches_the_step_budget(tmp_path):
+    import dataclasses
+    from ptz_gpa_node.train_maddpg import train
+    args = dataclasses.replace(tiny_args(tmp_path), episodes=50, total_steps=12, eval_every=0)
+    log = train(args)
+    steps = [e['steps'] for e in log['episodes']]
+    assert log['stopped_by'] == 'total_steps' and len(steps) < 50
+    assert sum(steps) == log['joint_steps'] >= 12 > sum(steps[:-1])
+
+
 def test_bad_training_arguments_are_refused(capsys):
     from ptz_gpa_node.train_maddpg import main
-    for argv in (['--episodes', '0'], ['--tau', '0'], ['--suite-seed', '0'],
+    for argv in (['--episodes', '0'], ['--total-steps', '-1'], ['--tau', '0'], ['--suite-seed', '0'],
                  ['--batch-size', '512', '--buffer-size', '256'], ['--suite', 'scale']):
         with pytest.raises(SystemExit) as exc:
             main(argv)

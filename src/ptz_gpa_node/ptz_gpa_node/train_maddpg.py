@@ -11,11 +11,14 @@ centralised critic and actor, then soft target updates) runs on a batch.
 
 The budget is the GPA's: table 1's values where they apply (lr 1e-3, gamma 0.9, replay 5000,
 batch 256, Adam), the training suite (base, suite seed 100), and the same CPU time per seed.
-The GPA's 1000 episodes cost ~350-360 s of CPU per seed on the workspace's machine; 1000
-MADDPG episodes cost far more (measured, seed 1: 316 s of CPU for 550 episodes, the last
-ones ~0.72 s each, as the agents learn short moves and an episode's 60 s then hold ~100-120
-joint steps, with an update every second step), so the default is the equal-CPU budget,
-600 episodes (``cpu_s`` per episode in log.json says where each run's time went).
+The GPA's 1000 episodes cost ~350-360 s of CPU per seed on the workspace's machine. A MADDPG
+episode's cost depends on what the agents learn: its 60 s hold 30-120 joint steps (short or
+long moves), and each step costs an update every second step. Measured with 600 episodes
+per seed: seed 1 343 s of CPU (46168 joint steps), seed 2 203 s (23651), seed 3 313 s
+(38955); a least-squares fit gives ~0.09 s per episode (the World's frames) plus ~6.4 ms
+per joint step. So the budget is counted in joint steps, which is deterministic and tracks
+CPU: ``total_steps`` = 46000 (~330-360 s by that fit, whether the agents learn short or long
+moves), within the GPA's 1000 episodes. ``cpu_s`` per episode in log.json shows each run's.
 Writes ``log.json`` (args, per-episode reward and metrics, CPU and wall time, the command),
 ``curve.png`` and ``maddpg.pt`` (the actors) into ``--out-dir``.
 """
@@ -45,8 +48,11 @@ VALIDATION_SUITE_SEED = 50     # as train_gpa: never trained on, never evaluated
 class Args:
     seed: int = 1
     """seed of the network init, exploration and the scenario draws"""
-    episodes: int = 600
-    """training episodes: the GPA's CPU budget, not its 1000 episodes (module docstring)"""
+    episodes: int = 1000
+    """at most this many training episodes (the GPA's 1000)"""
+    total_steps: int = 46000
+    """joint-step budget: training ends with the episode in which it is reached (0 = none);
+    the GPA's CPU budget (module docstring)"""
     learning_rate: float = 1e-3
     """Adam learning rate of actors and critics (the GPA's table 1 value)"""
     gamma: float = 0.9
@@ -90,6 +96,8 @@ class Args:
 
 def check(a: Args) -> list[str]:
     problems = []
+    if a.total_steps < 0:
+        problems.append('total_steps must be >= 0 (0 = no step budget)')
     if a.episodes < 1 or a.batch_size < 1 or a.buffer_size < a.batch_size:
         problems.append('episodes and batch_size must be >= 1 and buffer_size >= batch_size')
     if a.train_frequency < 1 or a.learning_starts < 0:
@@ -153,15 +161,23 @@ def train(args: Args) -> dict:
             'cpu_s': round(time.process_time() - cpu0, 1),
             'critic_loss': round(float(np.mean([l['critic_loss'] for l in losses])), 5) if losses else None,
             'actor_loss': round(float(np.mean([l['actor_loss'] for l in losses])), 5) if losses else None})
-        if args.eval_every and ((ep + 1) % args.eval_every == 0 or ep == 0):
+        out_of_steps = bool(args.total_steps) and joint_steps >= args.total_steps
+        final = out_of_steps or ep == args.episodes - 1
+        # The last validation is always of the weights that are saved.
+        if args.eval_every and ((ep + 1) % args.eval_every == 0 or ep == 0 or final):
             validation.append({'episode': ep, **validate(greedy, val_env, args.eval_episodes)})
         recent = episodes[-50:]
         bar.set_postfix(reward=f'{np.mean([e["mean_reward"] for e in recent]):.3f}',
                         vera=f'{np.mean([e["vera"] for e in recent]):.2f}',
                         steps=f'{np.mean([e["steps"] for e in recent]):.0f}')
+        if out_of_steps:
+            break
+    bar.close()
     last = episodes[-100:]
     log = {'args': dataclasses.asdict(args), 'wall_s': round(time.perf_counter() - t0, 1),
            'cpu_s': round(time.process_time() - cpu0, 1), 'joint_steps': joint_steps,
+           'stopped_by': 'total_steps' if args.total_steps and joint_steps >= args.total_steps
+           else 'episodes',
            'updates': updates, 'command': command_line(args), 'validation': validation,
            'episodes': episodes,
            'final_mean_reward_last100': round(float(np.mean([e['mean_reward'] for e in last])), 4),
