@@ -233,10 +233,10 @@ def evaluate(cfg: EvalConfig) -> dict:
                            'per_count': cfg.per_count, 'success_rule': 'observed >= 0.9 on '
                            'consecutive frames of one camera (ptz_common.success)',
                            'gpa_seeds': list(cfg.gpa_seeds)},
-              'results': {}, 'per_seed': {}, 'wall_s': {}}
+              'results': {}, 'per_seed': {}, 'wall_s': {}, 'cpu_s': {}}
     bar = tqdm(total=episodes * len(jobs), desc=f'evaluate {cfg.suite}', unit='ep', file=sys.stderr)
     for m in cfg.methods:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         mine = [j for j in jobs if j[0] == m]
         if m in LEARNED:
             per_seed = {}
@@ -249,6 +249,7 @@ def evaluate(cfg: EvalConfig) -> dict:
             bar.set_postfix_str(m)
             result['results'][m] = run_cells(cfg, groups, _episode_runner(cfg, m, None), bar)
         result['wall_s'][m] = round(time.perf_counter() - t0, 1)
+        result['cpu_s'][m] = round(time.process_time() - c0, 1)
     bar.close()
     return result
 
