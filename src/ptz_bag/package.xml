@@ -10,6 +10,8 @@
   <exec_depend>rclpy</exec_depend>
   <!-- the typestore reads the installed .msg files; record and play import the classes -->
   <exec_depend>ptz_interfaces</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>python3-rosbags</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

@@ -69,6 +69,8 @@ def bags(tmp_path_factory):
     foreign.register(get_types_from_msg('int32 value', 'other_msgs/msg/Thing'))
     with BagWriter(root / 'foreign', foreign) as bag:
         bag.add_topic('/thing', 'other_msgs/msg/Thing', [])
+    with BagWriter(root / 'with_clock') as bag:
+        bag.add_topic('/clock', 'rosgraph_msgs/msg/Clock', [make_qos()])
     (root / 'not_a_bag').mkdir()
     (root / 'exists').mkdir()
     return root
@@ -86,6 +88,7 @@ CASES = [
     ('play', ['{root}/good', '--rate', '0'], 'must be > 0'),
     ('play', ['{root}/good', '--bogus'], 'unrecognized arguments: --bogus'),
     ('play', [], 'the following arguments are required: BAG'),
+    ('play', ['{root}/with_clock', '--clock'], "--clock and the bag's /clock topic"),
     ('record', ['-o', '{root}/exists', '--topics', '/a'], 'exists already'),
     ('record', ['-o', '{root}/new'], 'nothing to record'),
     ('record', ['-o', '{root}/new', '--topics', 'a'], 'not an absolute topic name'),

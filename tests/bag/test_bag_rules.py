@@ -109,6 +109,8 @@ def test_pacer_scales_bag_time_and_fast_ignores_it():
     assert pacer.wait_s(7_000_000_000) == pytest.approx(0.6)
     clock.now = 102.0
     assert pacer.wait_s(7_000_000_000) == 0.0                  # overdue: publish at once
+    clock.now = 100.5
+    assert pacer.bag_time_ns() == 6_000_000_000               # 0.5 s of wall = 1 s of bag
     fast = Pacer(fast=True, clock=clock)
     fast.start(0)
     assert fast.wait_s(10**12) == 0.0
@@ -128,6 +130,10 @@ def test_sleep_until_waits_in_slices_and_stops_on_shutdown():
         return len(calls) < 3
     assert not sleep_until(200.0, keep_going, slice_s=0.05, clock=clock, sleep=clock.sleep)
     assert clock.now < 101.2   # a shutdown does not wait out a long gap
+    ticks = []
+    assert sleep_until(clock.now + 1.0, lambda: True, slice_s=0.25, clock=clock,
+                       sleep=clock.sleep, tick=lambda: ticks.append(clock.now))
+    assert len(ticks) == 4     # the /clock publisher runs once per slice
 
 
 def test_parse_remaps():

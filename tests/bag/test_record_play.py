@@ -18,7 +18,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from ptz_interfaces.msg import PtzState
 from ptz_interfaces.srv import ResetSim
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
 from rosbags.interfaces import QosDurability, QosReliability
 from sensor_msgs.msg import Image
 from std_msgs.msg import String
@@ -174,6 +175,30 @@ def test_play_keeps_timing_scaled_by_rate_and_loops(ros, launch, tmp_path):
     assert loop.alive()
     assert loop.stop() == 0, loop.log()
     assert [d for _, d in looped[:3 * len(sent)]] == [wire(d) for d in sent] * 3
+
+
+def test_play_publishes_the_bag_time_on_clock(ros, launch, tmp_path):
+    """--clock drives sim-time nodes: /clock follows the bag time between messages too."""
+    bag = tmp_path / 'synthetic'
+    _synthetic_bag(bag)   # 2.0 s of bag time, 100 ms apart
+    with BagReader(bag) as reader:
+        first, last = reader.start_ns, reader.end_ns
+    clocks = _collect(ros, Clock, '/clock',
+                      QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, **DEEP))
+    got = _collect(ros, String, '/chatter',
+                   QoSProfile(reliability=ReliabilityPolicy.RELIABLE, **DEEP))
+    play = launch('ptz_bag', 'play', name='play_clock',
+                  args=[str(bag), '--rate', '4', '--clock', '80', '--wait-subscribers'])
+    assert _wait_exit(ros, play, 30.0) == 0, play.log()
+    assert len(got) == 21
+    times = [_ns(deserialize_message(data, Clock).clock) for _, data in clocks]
+    assert times == sorted(times) and first <= times[0] and times[-1] == last
+    between = [t for t in times if (t - first) % 100_000_000]
+    assert len(between) >= 10, times   # 0.5 s at 80 Hz: ticks between the messages
+
+
+def _ns(stamp):
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 def test_record_stops_cleanly_on_sigterm_and_after_duration(ros, launch, tmp_path):

@@ -107,6 +107,11 @@ def play_parser() -> argparse.ArgumentParser:
                         '(default: 30)')
     p.add_argument('--qos-depth', type=_depth, default=10, metavar='N',
                    help='keep-last depth of each publisher (default: 10, ROS 2\'s default)')
+    p.add_argument('--clock', type=_positive, nargs='?', const=40.0, default=None, metavar='HZ',
+                   help='also publish the bag time on /clock (rosgraph_msgs/Clock), for nodes '
+                        'run with use_sim_time:=true: before every message, and HZ times a '
+                        'second in between (40 when no HZ is given); --wait-subscribers then '
+                        'waits for a /clock subscriber too')
     return p
 
 

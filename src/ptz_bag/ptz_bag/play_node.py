@@ -1,7 +1,7 @@
 """play: publish a rosbag2 bag's messages again, as recorded or as fast as possible.
 
     play BAG [--rate R | --fast] [--topics ...] [--remap /from:=/to ...] [--loop]
-             [--wait-subscribers [--wait-timeout S]] [--qos-depth N]
+             [--wait-subscribers [--wait-timeout S]] [--qos-depth N] [--clock [HZ]]
 
 Everything that can be wrong with the input (the bag, topics, remaps, types) is checked before
 DDS starts (``playback.plan_topics``), so bad input costs no discovery time. Messages go out as
@@ -9,16 +9,20 @@ the recorded CDR bytes (``publish(bytes)``), so they arrive byte for byte as rec
 """
 from __future__ import annotations
 
+import functools
 import sys
 import time
 
 import rclpy
+from builtin_interfaces.msg import Time
 from rclpy.duration import Duration
 from rclpy.exceptions import InvalidTopicNameException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.validate_full_topic_name import validate_full_topic_name
 from rosbags.interfaces import QosReliability
+from rosgraph_msgs.msg import Clock
 
 from .bag_io import BagError, BagReader
 from .options import (UsageError, check_topic_names, fail, parse_remaps, play_parser,
@@ -38,10 +42,15 @@ class PlayTimeout(RuntimeError):
 
 
 class Player(Node):
-    def __init__(self, plan: list[PlayTopic], classes: dict[str, type], depth: int):
+    def __init__(self, plan: list[PlayTopic], classes: dict[str, type], depth: int,
+                 clock: bool = False):
         super().__init__('ptz_bag_play')
         self.plan = plan
         self.depth = depth
+        # Reliable keep-last 1: a sim-time node needs the latest time, never a backlog of them.
+        self.clock_pub = self.create_publisher(
+            Clock, '/clock', QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)) \
+            if clock else None
         self.pubs = {}
         for topic in plan:
             self.pubs[topic.source] = self.create_publisher(
@@ -60,6 +69,8 @@ class Player(Node):
         while True:
             missing = [t.target for t in self.plan
                        if self.pubs[t.source].get_subscription_count() < 1]
+            if self.clock_pub is not None and self.clock_pub.get_subscription_count() < 1:
+                missing.append('/clock')
             if not missing:
                 return
             if time.monotonic() > deadline:
@@ -79,6 +90,11 @@ class Player(Node):
         pub.publish(data if isinstance(data, bytes) else bytes(data))
         self.sent += 1
 
+    def publish_clock(self, bag_time_ns: int) -> None:
+        if self.clock_pub is not None:
+            sec, nanosec = divmod(int(bag_time_ns), 1_000_000_000)
+            self.clock_pub.publish(Clock(clock=Time(sec=sec, nanosec=nanosec)))
+
     def flush(self) -> None:
         """Let reliable subscribers acknowledge the tail before the process goes away."""
         if not rclpy.ok():
@@ -87,20 +103,33 @@ class Player(Node):
             self.pubs[topic].wait_for_all_acked(ACK_TIMEOUT)
 
 
-def play(node: Player, reader: BagReader, pacer: Pacer, loop: bool) -> None:
-    """Publish the plan's messages, once or until shutdown with ``loop``."""
+def play(node: Player, reader: BagReader, pacer: Pacer, loop: bool,
+         clock_period: float | None = None) -> None:
+    """Publish the plan's messages, once or until shutdown with ``loop``; with
+    ``clock_period``, /clock follows the bag time (every period, and before each message)."""
     sources = [t.source for t in node.plan]
+    slice_s = 0.05 if clock_period is None else min(0.05, clock_period)
     while rclpy.ok():
         started = False
         for msg in reader.messages(sources):
             if not started:
                 pacer.start(msg.timestamp_ns)
                 started = True
-            if not sleep_until(pacer.due(msg.timestamp_ns), rclpy.ok):
+            # Capped at the next message's time: a slice that overslept must not move the
+            # clock past it and then back.
+            tick = None if clock_period is None else functools.partial(
+                _tick, node, pacer, msg.timestamp_ns)
+            if not sleep_until(pacer.due(msg.timestamp_ns), rclpy.ok, slice_s, tick=tick):
                 return
+            # The clock first: a sim-time node then never sees a message from its future.
+            node.publish_clock(msg.timestamp_ns)
             node.publish(msg.topic, msg.data, throttle=pacer.fast)
         if not loop or not started:
             break
+
+
+def _tick(node: Player, pacer: Pacer, next_ns: int) -> None:
+    node.publish_clock(min(pacer.bag_time_ns(), next_ns))
 
 
 def prepare(opts) -> tuple[BagReader, list[PlayTopic], dict[str, type]]:
@@ -110,6 +139,9 @@ def prepare(opts) -> tuple[BagReader, list[PlayTopic], dict[str, type]]:
         check_topic_names(opts.topics)
     reader = BagReader(opts.bag, build_typestore())
     plan = plan_topics(reader.topics, reader.typestore, opts.topics, remaps)
+    if opts.clock is not None and any(t.target == '/clock' for t in plan):
+        raise UsageError('--clock and the bag\'s /clock topic would both publish /clock '
+                         '(leave it out with --topics or remap it)')
     classes = {}
     for topic in plan:
         try:
@@ -138,11 +170,11 @@ def main(args=None) -> None:
     code = 0
     started = time.monotonic()
     try:
-        node = Player(plan, classes, opts.qos_depth)
+        node = Player(plan, classes, opts.qos_depth, clock=opts.clock is not None)
         if opts.wait_subscribers:
             node.wait_for_subscribers(opts.wait_timeout)
         started = time.monotonic()
-        play(node, reader, pacer, opts.loop)
+        play(node, reader, pacer, opts.loop, None if opts.clock is None else 1.0 / opts.clock)
         node.flush()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

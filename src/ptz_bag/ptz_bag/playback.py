@@ -48,6 +48,15 @@ class Pacer:
             return self._wall_start
         return self._wall_start + (int(timestamp_ns) - self._bag_start) * 1e-9 / self.rate
 
+    def bag_time_ns(self, wall: float | None = None) -> int:
+        """The bag time that wall-clock ``wall`` (default: now) stands for, for /clock."""
+        if self._bag_start is None:
+            raise RuntimeError('Pacer.start() first')
+        if self.fast:
+            return self._bag_start
+        elapsed = (self._clock() if wall is None else wall) - self._wall_start
+        return self._bag_start + int(round(elapsed * self.rate * 1e9))
+
     def wait_s(self, timestamp_ns: int) -> float:
         """Seconds still to wait before publishing it (0 when due or overdue)."""
         return max(0.0, self.due(timestamp_ns) - self._clock())
@@ -55,9 +64,11 @@ class Pacer:
 
 def sleep_until(deadline: float, keep_going: Callable[[], bool], slice_s: float = 0.05,
                 clock: Callable[[], float] = time.monotonic,
-                sleep: Callable[[float], None] = time.sleep) -> bool:
-    """Sleep until ``deadline`` in short slices; False as soon as ``keep_going()`` turns False
-    (a shutdown must not wait out a long gap in the bag)."""
+                sleep: Callable[[float], None] = time.sleep,
+                tick: Callable[[], None] | None = None) -> bool:
+    """Sleep until ``deadline`` in slices of ``slice_s``, calling ``tick()`` after each (the
+    /clock publisher); False as soon as ``keep_going()`` turns False (a shutdown must not wait
+    out a long gap in the bag)."""
     while True:
         if not keep_going():
             return False
@@ -65,6 +76,8 @@ def sleep_until(deadline: float, keep_going: Callable[[], bool], slice_s: float 
         if left <= 0:
             return True
         sleep(min(slice_s, left))
+        if tick is not None:
+            tick()
 
 
 @dataclass(frozen=True)

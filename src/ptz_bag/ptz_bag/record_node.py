@@ -63,33 +63,21 @@ class Recorder(Node):
             self._announced_wait = True
 
     def _subscribe(self, name: str, types: list[str]) -> None:
-        explicit = name in self.wanted
-        publishers = [p for p in self.get_publishers_info_by_topic(name)]
+        publishers = list(self.get_publishers_info_by_topic(name))
         if not publishers:
             return  # only subscribers so far: no type or QoS to match yet
         msgtype = publishers[0].topic_type
         if len(types) > 1:
             self.get_logger().warning(f'{name} has several types {types}; recording {msgtype}')
         publishers = [p for p in publishers if p.topic_type == msgtype]
-        if not knows(self.writer.typestore, msgtype):
-            why = f'{name}: {UnknownTypeError(msgtype)}'
-            if explicit:
-                raise RecordError(why)
-            self.get_logger().warning(f'skipping {why}')
+        try:
+            cls = self._checked_class(name, msgtype, publishers)
+        except RecordError as exc:
+            if name in self.wanted:
+                raise
+            self.get_logger().warning(f'skipping {exc}')   # --all records what it can
             self._skipped.add(name)
             return
-        ours = type_hash(self.writer.typestore, msgtype)
-        for pub in publishers:
-            theirs = str(pub.topic_type_hash)
-            # An unset hash (version -1/0: an rmw that does not announce one) proves nothing.
-            if theirs.startswith('RIHS01_') and theirs != ours:
-                raise RecordError(f'{name}: the publisher\'s {msgtype} ({theirs[:19]}...) is not '
-                                  f'the definition installed here ({ours[:19]}...); its bytes '
-                                  'would be recorded under the wrong schema')
-        try:
-            cls = message_class(msgtype, f' of {name}')
-        except LookupError as exc:
-            raise RecordError(str(exc)) from None
         offers = [offered_qos(p.qos_profile) for p in publishers]
         reliability, durability = request_for_offers(offers)
         self.writer.add_topic(name, msgtype, offers)
@@ -99,8 +87,27 @@ class Recorder(Node):
         self._subs[name] = self.create_subscription(
             cls, name, functools.partial(self._on_message, name),
             profile(reliability, durability, self.depth), raw=True)
-        self.get_logger().info(f'recording {name} ({msgtype}, {describe(reliability, durability)}, '
+        qos_text = describe(reliability, durability)
+        self.get_logger().info(f'recording {name} ({msgtype}, {qos_text}, '
                                f'{len(publishers)} publisher(s))')
+
+    def _checked_class(self, name: str, msgtype: str, publishers) -> type:
+        """The message class of ``msgtype``; RecordError if the bag could not describe it."""
+        store = self.writer.typestore
+        if not knows(store, msgtype):
+            raise RecordError(f'{name}: {UnknownTypeError(msgtype)}')
+        ours = type_hash(store, msgtype)
+        for pub in publishers:
+            theirs = str(pub.topic_type_hash)
+            # An unset hash (version -1/0: an rmw that does not announce one) proves nothing.
+            if theirs.startswith('RIHS01_') and theirs != ours:
+                raise RecordError(f'{name}: the publisher\'s {msgtype} ({theirs[:19]}...) is not '
+                                  f'the definition installed here ({ours[:19]}...); its bytes '
+                                  'would be recorded under the wrong schema')
+        try:
+            return message_class(msgtype, f' of {name}')
+        except LookupError as exc:
+            raise RecordError(str(exc)) from None
 
     def _on_message(self, topic: str, data: bytes, info: dict) -> None:
         stamp = info.get('received_timestamp') or time.time_ns()
