@@ -128,6 +128,8 @@ def test_record_live_publishers_then_play_byte_for_byte(ros, launch, tmp_path):
         '/cam0/image_raw': _collect(ros, Image, '/replay/image',
                                     QoSProfile(reliability=ReliabilityPolicy.RELIABLE, **DEEP)),
     }
+    leaked = _collect(ros, PtzState, '/cam0/ptz/state',   # volatile: no history of ours
+                      QoSProfile(reliability=ReliabilityPolicy.RELIABLE, **DEEP))
     play = launch('ptz_bag', 'play', name='play_fast', args=[
         str(bag), '--fast', '--wait-subscribers',
         '--remap', '/cam0/ptz/state:=/replay/state', '/cam0/image_raw:=/replay/image'])
@@ -137,8 +139,7 @@ def test_record_live_publishers_then_play_byte_for_byte(ros, launch, tmp_path):
         assert [data for _, data in got[topic]] == [wire(d) for d in sent[topic]], topic
     arrivals = sorted(t for items in got.values() for t, _ in items)
     assert arrivals[-1] - arrivals[0] < recorded_span / 3, 'played --fast no faster than recorded'
-    # Nothing reached the original names of the remapped topics.
-    assert ros.node.count_publishers('/cam0/ptz/state') == 1   # only the test's own publisher
+    assert leaked == [], 'a remapped topic was also published under its recorded name'
 
 
 def _synthetic_bag(path, count=21, step_ns=100_000_000):
