@@ -121,7 +121,8 @@ def play(node: Player, reader: BagReader, pacer: Pacer, loop: bool,
                 _tick, node, pacer, msg.timestamp_ns)
             if not sleep_until(pacer.due(msg.timestamp_ns), rclpy.ok, slice_s, tick=tick):
                 return
-            # The clock first: a sim-time node then never sees a message from its future.
+            # The clock first, so a sim-time node's time has normally reached the message's
+            # when the message arrives (DDS does not order deliveries across topics).
             node.publish_clock(msg.timestamp_ns)
             node.publish(msg.topic, msg.data, throttle=pacer.fast)
         if not loop or not started:
