@@ -19,8 +19,10 @@ an episode with targets still to do, and would cap VERA by the rule instead of b
 The metrics (``metrics.py``, eq. 15-19) read one ``EpisodeRecord`` per episode (``record.py``).
 
 **Methods.**
-- ``gnn`` (ours), ``mlp`` (table 3), ``coverage_only`` (table 4, lambda = 1): the DQN planner
-  with weights ``<weights-dir>/{gpa,mlp,coverage_only}_s<seed>.pt`` for each ``--gpa-seeds``;
+- ``gnn`` (ours), ``mlp`` (table 3), ``coverage_only`` (table 4, lambda = 1) and
+  ``enhance_reward`` (beyond the paper: a reward bonus per target the success rule confirms,
+  trained with this evaluation's episode end): the DQN planner with weights
+  ``<weights-dir>/{gpa,mlp,coverage_only,enhance_reward}_s<seed>.pt`` for each ``--gpa-seeds``;
 - ``maddpg`` (table 2): the flat multi-agent actor-critic, ``maddpg_s<seed>.pt``, driving the
   heads itself (no LEA, ``flat_env.py``);
 - ``hungarian``, ``greedy``, ``static``: ``baselines.py``;
@@ -59,10 +61,10 @@ from .metrics import EpisodeRecord, summarise
 from .option_env import OptionEnv, OptionEnvConfig
 from .oracle import OraclePlanner
 
-METHODS = ('gnn', 'mlp', 'coverage_only', 'maddpg', 'hungarian', 'greedy', 'lea_only', 'static',
-           'oracle')
+METHODS = ('gnn', 'mlp', 'coverage_only', 'enhance_reward', 'maddpg', 'hungarian', 'greedy',
+           'lea_only', 'static', 'oracle')
 LEARNED = {'gnn': 'gpa_s{}.pt', 'mlp': 'mlp_s{}.pt', 'coverage_only': 'coverage_only_s{}.pt',
-           'maddpg': 'maddpg_s{}.pt'}
+           'enhance_reward': 'enhance_reward_s{}.pt', 'maddpg': 'maddpg_s{}.pt'}
 PACKAGE = Path(__file__).resolve().parent
 WEIGHTS_DIR = PACKAGE / 'weights'
 SUITES_DIR = PACKAGE / 'suites'

@@ -10,6 +10,7 @@ import math
 from pathlib import Path
 
 LABELS = {'gnn': 'GNN (ours)', 'mlp': 'MLP', 'coverage_only': 'GNN, coverage-only reward',
+          'enhance_reward': 'GNN, + enhancement bonus',
           'maddpg': 'MADDPG', 'hungarian': 'Hungarian', 'greedy': 'Greedy nearest',
           'lea_only': 'LEA only (no planner)', 'static': 'Static (no control)',
           'oracle': 'Oracle (truth)'}
@@ -80,7 +81,9 @@ def markdown(result: dict) -> str:
         if 'mlp' in have and 'gnn' in have:
             parts.append(table(result, ['mlp', 'gnn'], 'Table 3: network architecture ablation'))
         if 'coverage_only' in have and 'gnn' in have:
-            parts.append(table(result, ['coverage_only', 'gnn'], 'Table 4: reward ablation'))
+            rows = ['coverage_only', 'gnn'] + (['enhance_reward'] if 'enhance_reward' in have else [])
+            parts.append(table(result, rows, 'Table 4: reward ablation (coverage only; coverage + '
+                                             'confidence, the paper\'s; + enhancement bonus, ours)'))
     if 'command' in result:
         parts.append(f'Command: `{result["command"]}`')
     return '\n\n'.join(parts) + '\n'
