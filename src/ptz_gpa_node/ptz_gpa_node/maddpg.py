@@ -344,7 +344,9 @@ def load_actors(path) -> tuple[Actors, dict]:
     try:
         blob = torch.load(path, map_location='cpu', weights_only=True)
     except Exception as exc:
-        raise ValueError(f'maddpg weights {path}: not a readable torch file ({exc})') from None
+        # torch's own message suggests weights_only=False, which these files never need.
+        raise ValueError(f'maddpg weights {path}: not a readable torch weights file '
+                         f'({type(exc).__name__})') from None
     if not isinstance(blob, dict) or blob.get('format') != FORMAT:
         raise ValueError(f'maddpg weights {path}: not a MADDPG actors file (format {FORMAT!r})')
     try:
