@@ -168,7 +168,7 @@ def _episode_runner(cfg: EvalConfig, method: str, weights: Path | None):
         from .flat_env import FlatEnv, FlatEnvConfig
         controller = load_controller(weights)
         env = FlatEnv(FlatEnvConfig(max_episode_time=cfg.max_episode_time))
-        return lambda i, s: play_maddpg(controller, env, seed=i, scenario=s)
+        return lambda i, s: play_maddpg(controller, env, seed=i, scenario=s, world_seed=i)
     env = OptionEnv(OptionEnvConfig(suite=cfg.suite, end_when='all_enhanced',
                                     max_steps=cfg.max_steps, max_episode_time=cfg.max_episode_time,
                                     features=cfg.features))

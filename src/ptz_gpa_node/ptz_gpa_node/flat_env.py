@@ -40,8 +40,8 @@ truth_id names the target); C_i = 0 for ``NO_SLOT`` or an empty slot. The mean r
 cameras, so an idle camera lowers it, as in ``option_env``.
 
 **Episode end**: terminated when the simulator's success rule holds for every target
-(``World.enhanced().all()``); truncated when ``max_episode_time`` (60 s, the limit of the
-other methods' evaluation episodes) of simulated time has passed since reset: a step is cut
+(``World.enhanced().all()``); truncated when ``max_episode_time`` (60 s in training; ``evaluate`` gives
+every method the same budget, 30 s by default) of simulated time has passed since reset: a step is cut
 at that moment. ``record()`` hands the episode to the metrics (``record.EpisodeRecorder``,
 one metrics step per joint step).
 """

@@ -316,10 +316,15 @@ class MaddpgController:
 
 
 def play(controller: MaddpgController, env: FlatEnv, seed: int | None = None,
-         scenario=None) -> EpisodeRecord:
+         scenario=None, world_seed: int | None = None) -> EpisodeRecord:
     """One episode of ``controller`` on ``env`` (greedy unless the controller explores) until
-    every target is enhanced or the time limit; returns its record (one step per joint step)."""
-    obs, _ = env.reset(seed=seed, options={'scenario': scenario})
+    every target is enhanced or the time limit; returns its record (one step per joint step).
+    ``world_seed``: the World's noise stream (default: drawn from ``seed``), so that an
+    evaluation can give every method the same one."""
+    options = {'scenario': scenario}
+    if world_seed is not None:
+        options['world_seed'] = int(world_seed)
+    obs, _ = env.reset(seed=seed, options=options)
     if env.num_cameras != controller.cfg.num_agents:
         raise ValueError(f'play: {env.num_cameras} cameras, controller has '
                          f'{controller.cfg.num_agents} agents')
