@@ -27,7 +27,6 @@ setup(
         'console_scripts': [
             'train_gpa = ptz_gpa_node.train:main',
             'train_maddpg = ptz_gpa_node.train_maddpg:main',
-            'eval_maddpg = ptz_gpa_node.maddpg:main',
             'gpa_node = ptz_gpa_node.gpa_node:main',
             'evaluate = ptz_gpa_node.evaluate:main',
         ],

@@ -49,13 +49,9 @@ metrics' ``EpisodeRecord`` (truth, for evaluation only).
 """
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import json
 import math
-import sys
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -64,8 +60,8 @@ from torch import nn
 
 from ptz_lea_node.action import NUM_TYPES, DurationScale
 
-from .flat_env import NO_SLOT, FlatEnv, FlatEnvConfig
-from .metrics import EpisodeRecord, summarise
+from .flat_env import NO_SLOT, FlatEnv
+from .metrics import EpisodeRecord
 
 FORMAT = 'ptz_gpa_node.maddpg_actors'
 LOG_STD_RANGE = (-5.0, 1.0)    # pre-squash duration noise, e^-5 (greedy-like) .. e^1 (wide)
@@ -367,45 +363,3 @@ def load_actors(path) -> tuple[Actors, dict]:
 
 def load_controller(path) -> MaddpgController:
     return MaddpgController(load_actors(path)[0])
-
-
-# ---- evaluation command line -------------------------------------------------------------
-
-def evaluate(controller: MaddpgController, suite: str = 'base', suite_seed: int = 0,
-             episodes: int = 30) -> dict:
-    """Greedy episodes on ``episodes`` scenarios spread over the suite (index k * size //
-    episodes, noise seed k, as compare_planners); metrics overall and per target count."""
-    from ptz_sim_node.suites import SIZES
-    env = FlatEnv(FlatEnvConfig(suite=suite, suite_seed=suite_seed))
-    records = [play(controller, env, seed=k, scenario=(k * SIZES[suite]) // episodes)
-               for k in range(episodes)]
-    out = {'all': summarise(records)}
-    for m in sorted({r.num_targets for r in records}):
-        out[f'{m}_targets'] = summarise([r for r in records if r.num_targets == m])
-    return out
-
-
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog='eval_maddpg', description='Greedy evaluation of MADDPG '
-                                 'actors on a scenario suite (paper table 2 metrics).')
-    ap.add_argument('weights', nargs='+', help='maddpg_s<seed>.pt files')
-    ap.add_argument('--suite', default='base')
-    ap.add_argument('--suite-seed', type=int, default=0)
-    ap.add_argument('--episodes', type=int, default=30)
-    ap.add_argument('--threads', type=int, default=1)
-    a = ap.parse_args(argv)
-    torch.set_num_threads(a.threads)
-    result = {}
-    for w in a.weights:
-        try:
-            controller = load_controller(w)
-        except ValueError as exc:
-            print(f'eval_maddpg: {exc}', file=sys.stderr)
-            return 2
-        result[Path(w).name] = evaluate(controller, a.suite, a.suite_seed, a.episodes)
-    print(json.dumps(result, indent=1))
-    return 0
-
-
-if __name__ == '__main__':
-    raise SystemExit(main())
