@@ -103,7 +103,7 @@ def plots(result: dict, out: Path) -> list[Path]:
     for key, label, scale in (('VERA', 'VERA %', 100), ('ACR', 'ACR %', 100),
                               ('EAC_mean', 'EAC', 1), ('AS', 'AS (planner steps)', 1),
                               ('time_to_all_s', 'time until all enhanced, s', 1)):
-        fig, ax = plt.subplots(figsize=(1.6 + 1.1 * len(counts) * max(1, len(methods)) / 3, 3.6))
+        fig, ax = plt.subplots(figsize=(3.6 + 1.1 * len(counts) * max(1, len(methods)) / 3, 3.6))
         width = 0.8 / max(1, len(methods))
         x = np.arange(len(counts))
         for k, m in enumerate(methods):
@@ -121,7 +121,7 @@ def plots(result: dict, out: Path) -> list[Path]:
         ax.set_title(f'{result["suite"]} suite: {label}' + (' (dashed: ceiling)' if key == 'VERA' else ''),
                      fontsize=10)
         ax.grid(axis='y', alpha=0.3)
-        ax.legend(fontsize=7, ncol=2, loc='lower left' if key in ('VERA', 'ACR', 'EAC_mean') else 'upper left')
+        ax.legend(fontsize=7, loc='center left', bbox_to_anchor=(1.01, 0.5))   # beside, not on, the bars
         fig.tight_layout()
         path = out / f'{result["suite"]}_{key.lower()}.png'
         fig.savefig(path, dpi=110)
