@@ -55,11 +55,12 @@ from ptz_common.command import HeadCommand
 from ptz_lea_node.action import NUM_TYPES, ActionConfig, ActionSpace, ActionType, LeaAction
 from ptz_lea_node.state import zoom_fraction
 from ptz_sim_node.scenario import Scenario
-from ptz_sim_node.suites import SIZES, generate
+from ptz_sim_node.suites import SIZES
 from ptz_sim_node.world import World
 
 from .metrics import EpisodeRecord
 from .record import EpisodeRecorder
+from .scenario_pool import ScenarioPool
 
 NO_SLOT = -1
 CLASSES = ('person', 'vehicle')
@@ -132,7 +133,7 @@ class FlatEnv:
         self.d_min, self.d_max = self.space.durations[0], self.space.durations[-1]
         self.obs_dim = cfg.obs_dim
         self.rng = np.random.default_rng()
-        self._suite: dict[int, Scenario] = {}
+        self._pool = ScenarioPool(cfg.suite, cfg.suite_seed, cfg.scenarios)
         self.world: World | None = None
         self.total_steps = 0             # joint steps since construction (speed reports)
 
@@ -144,18 +145,7 @@ class FlatEnv:
 
     # ---- episode -------------------------------------------------------------------------
     def _scenario(self, choice) -> Scenario:
-        if isinstance(choice, Scenario):
-            return choice
-        pool = self.cfg.scenarios
-        n = len(pool) if pool else SIZES[self.cfg.suite]
-        i = int(self.rng.integers(n)) if choice is None else int(choice)
-        if not 0 <= i < n:
-            raise ValueError(f'scenario index {i} out of range 0..{n - 1}')
-        if pool:
-            return pool[i]
-        if i not in self._suite:
-            self._suite[i] = generate(self.cfg.suite, self.cfg.suite_seed, i)
-        return self._suite[i]
+        return self._pool.pick(choice, self.rng)
 
     def reset(self, seed: int | None = None, options: dict | None = None):
         if seed is not None:

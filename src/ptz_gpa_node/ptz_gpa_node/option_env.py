@@ -88,12 +88,13 @@ from ptz_lea_node.policies import make_policy
 from ptz_lea_node.runtime import STAMP_TOLERANCE, LeaRuntime
 from ptz_lea_node.task import ACTIVE, TaskState
 from ptz_sim_node.scenario import Scenario
-from ptz_sim_node.suites import SIZES, generate
+from ptz_sim_node.suites import SIZES
 from ptz_sim_node.world import World
 
 from .metrics import EpisodeRecord
 from .observation import CameraObservation, LeaReport, PlannerInput
 from .record import EpisodeRecorder
+from .scenario_pool import ScenarioPool
 
 END_WHEN = ('paper', 'all_enhanced')
 
@@ -191,7 +192,7 @@ class OptionEnv:
         self.features = FeatureExtractor(cfg.lea.feature_config()) if cfg.features else None
         self.rng = np.random.default_rng()
         self._policies: list = []          # one per camera index, as one lea_node per camera
-        self._suite: dict[int, Scenario] = {}
+        self._pool = ScenarioPool(cfg.suite, cfg.suite_seed, cfg.scenarios)
         self.world: World | None = None
         self.runtimes: list[LeaRuntime] = []
         self.total_steps = 0               # planner steps since construction (speed reports)
@@ -199,18 +200,7 @@ class OptionEnv:
 
     # ---- episode ---------------------------------------------------------------------
     def _scenario(self, choice) -> Scenario:
-        if isinstance(choice, Scenario):
-            return choice
-        pool = self.cfg.scenarios
-        n = len(pool) if pool else SIZES[self.cfg.suite]
-        i = int(self.rng.integers(n)) if choice is None else int(choice)
-        if not 0 <= i < n:
-            raise ValueError(f'scenario index {i} out of range 0..{n - 1}')
-        if pool:
-            return pool[i]
-        if i not in self._suite:
-            self._suite[i] = generate(self.cfg.suite, self.cfg.suite_seed, i)
-        return self._suite[i]
+        return self._pool.pick(choice, self.rng)
 
     def _policy(self, cam: int):
         while len(self._policies) <= cam:

@@ -28,6 +28,7 @@ from tqdm import tqdm
 
 from ptz_lea_node.train_common import linear_schedule, parse_dataclass_args, seed_everything
 
+from .curves import plot_training_curve
 from .episode import play
 from .graph import CAMERA_FEATURES
 from .model import NO_TARGET, greedy_choice, joint_q
@@ -235,32 +236,11 @@ def command_line(args: Args) -> str:
 
 
 def plot_curve(log: dict, path: Path) -> None:
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    eps = log['episodes']
-    x = np.array([e['episode'] for e in eps])
-    fig, ax = plt.subplots(1, 2, figsize=(11, 3.8))
-    for a, key, title in ((ax[0], 'mean_reward', 'mean reward per planner step (eq. 10)'),
-                          (ax[1], 'vera', 'VERA at episode end (success rule)')):
-        y = np.array([e[key] for e in eps], dtype=float)
-        a.plot(x, y, alpha=0.25, lw=0.8)
-        k = min(50, len(y))
-        if k:
-            a.plot(x[k - 1:], np.convolve(y, np.ones(k) / k, mode='valid'), lw=1.8,
-                   label=f'moving mean of {k}')
-        v = log.get('validation') or []
-        if v:
-            a.plot([e['episode'] for e in v], [e[key] for e in v], 'o-', color='k', ms=4,
-                   label='greedy validation')
-        a.set(title=title, xlabel='episode')
-        a.grid(alpha=0.3)
-        a.legend(loc='lower right', fontsize=8)
-    fig.suptitle(f'GPA DQN ({log["args"].get("arch", "gnn")}), seed {log["args"]["seed"]}, lambda {log["args"]["coverage_weight"]}, '
-                 f'{log["wall_s"]:.0f} s wall', fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    a = log['args']
+    plot_training_curve(log, path, (('mean_reward', 'mean reward per planner step (eq. 10)', 'mean_reward'),
+                                    ('vera', 'VERA at episode end (success rule)', 'vera')),
+                        f'GPA DQN ({a.get("arch", "gnn")}), seed {a["seed"]}, lambda '
+                        f'{a["coverage_weight"]}, {log["wall_s"]:.0f} s wall')
 
 
 def main(argv=None) -> int:

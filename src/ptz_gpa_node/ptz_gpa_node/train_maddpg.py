@@ -38,6 +38,7 @@ from ptz_lea_node.train_common import parse_dataclass_args, seed_everything
 from ptz_sim_node.suites import SIZES, generate
 
 from .flat_env import FlatEnv, FlatEnvConfig
+from .curves import plot_training_curve
 from .maddpg import Maddpg, MaddpgConfig, MaddpgController, ReplayBuffer, play, save_actors
 from .metrics import summarise
 
@@ -205,34 +206,11 @@ def command_line(args: Args) -> str:
 
 
 def plot_curve(log: dict, path: Path) -> None:
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    eps = log['episodes']
-    x = np.array([e['episode'] for e in eps])
-    fig, ax = plt.subplots(1, 3, figsize=(15, 3.8))
-    panels = ((ax[0], 'mean_reward', 'mean reward per joint step (eq. 10)', None),
-              (ax[1], 'vera', 'VERA at episode end (success rule)', 'vera'),
-              (ax[2], 'steps', 'joint steps per episode', 'steps'))
-    for a, key, title, val_key in panels:
-        y = np.array([e[key] for e in eps], dtype=float)
-        a.plot(x, y, alpha=0.25, lw=0.8)
-        k = min(50, len(y))
-        if k:
-            a.plot(x[k - 1:], np.convolve(y, np.ones(k) / k, mode='valid'), lw=1.8,
-                   label=f'moving mean of {k}')
-        v = log.get('validation') or []
-        if v and val_key:
-            a.plot([e['episode'] for e in v], [e[val_key] for e in v], 'o-', color='k', ms=4,
-                   label='greedy validation')
-        a.set(title=title, xlabel='episode')
-        a.grid(alpha=0.3)
-        a.legend(loc='best', fontsize=8)
-    fig.suptitle(f'flat MADDPG, seed {log["args"]["seed"]}, {len(eps)} episodes, '
-                 f'{log["cpu_s"]:.0f} s CPU', fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    plot_training_curve(log, path, (('mean_reward', 'mean reward per joint step (eq. 10)', None),
+                                    ('vera', 'VERA at episode end (success rule)', 'vera'),
+                                    ('steps', 'joint steps per episode', 'steps')),
+                        f'flat MADDPG, seed {log["args"]["seed"]}, {len(log["episodes"])} episodes, '
+                        f'{log["cpu_s"]:.0f} s CPU')
 
 
 def main(argv=None) -> int:
