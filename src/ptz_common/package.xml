@@ -3,7 +3,7 @@
 <package format="3">
   <name>ptz_common</name>
   <version>0.1.0</version>
-  <description>ROS-free shared core of PTZ-HRL: the PtzCommand mirror and its validation, head limits and state, the head kinematics integrator, calibrated optics, the pinhole camera model, angles, detections and assignments, and the paper's default camera values; ros/ holds the symmetric message converters.</description>
+  <description>ROS-free shared core of PTZ-HRL: the PtzCommand mirror and its validation, head limits and state, the head kinematics integrator, calibrated optics, the pinhole camera model, angles, detections and assignments, and the paper's default camera values; ros/ holds the symmetric message converters and the clean-shutdown spin of every node process.</description>
   <maintainer email="dev@ptz-hrl.invalid">PTZ-HRL developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -14,6 +14,7 @@
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -25,6 +25,7 @@ setup(
     entry_points={
         'console_scripts': [
             'lea_node = ptz_lea_node.lea_node:main',
+            'lea_pool = ptz_lea_node.lea_pool_node:main',
             'train_lea = ptz_lea_node.train:main',
             'train_lea_pdqn = ptz_lea_node.train_pdqn:main',
             'eval_lea = ptz_lea_node.evaluate:main',

@@ -25,6 +25,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from ptz_common.ros import MessageError
 from ptz_common.ros.assignment import assignments_to_msg
 from ptz_common.ros.ptz import stamp_to_sec, state_from_msg
+from ptz_common.ros.spin import init_for_clean_shutdown, spin_node
 from ptz_interfaces.msg import AssignmentArray, DetectionArray, GlobalTargetArray, LeaStatus, PtzState
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
@@ -163,11 +164,13 @@ class GpaNode(Node):
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
+    # Not rclpy.init / rclpy.spin: their signal handling races the main thread at shutdown
+    # (ptz_common.ros.spin explains).
+    init_for_clean_shutdown(args=args)
     node = None
     try:
         node = GpaNode()
-        rclpy.spin(node)
+        spin_node(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, OSError) as exc:

@@ -30,6 +30,7 @@ from ptz_common.ros import MessageError
 from ptz_common.ros.assignment import assignment_from_msg
 from ptz_common.ros.detection import detections_from_msg, detections_to_msg
 from ptz_common.ros.ptz import command_to_msg, stamp_to_sec, state_from_msg
+from ptz_common.ros.spin import init_for_clean_shutdown, spin_node
 from ptz_interfaces.msg import AssignmentArray, DetectionArray, LeaStatus, PtzCommand, PtzState
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
@@ -55,8 +56,12 @@ def declare_config(node: Node) -> LeaNodeConfig:
 
 
 class LeaNode(Node):
-    def __init__(self):
-        super().__init__('lea_node')
+    """One camera's LEA. ``node_options`` go to rclpy's Node (``namespace``, ``cli_args``,
+    ``parameter_overrides``, ``context``, ...), so that ``lea_pool`` can run several cameras'
+    LEAs, each in its namespace with its own parameters, in one process."""
+
+    def __init__(self, node_name: str = 'lea_node', **node_options):
+        super().__init__(node_name, **node_options)
         self.cfg = cfg = declare_config(self)
         self.camera_id = cfg.camera_id or self.get_namespace().strip('/').split('/')[-1] or 'cam0'
         space = cfg.action_space()
@@ -231,11 +236,13 @@ class LeaNode(Node):
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
+    # Not rclpy.init / rclpy.spin: their signal handling races the main thread at shutdown
+    # (ptz_common.ros.spin explains).
+    init_for_clean_shutdown(args=args)
     node = None
     try:
         node = LeaNode()
-        rclpy.spin(node)
+        spin_node(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, OSError) as exc:

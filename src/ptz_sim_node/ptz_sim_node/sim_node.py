@@ -27,6 +27,7 @@ from ptz_common.command import CommandError, HeadCommand
 from ptz_common.kinematics import AXIS_VELOCITY
 from ptz_common.params import ParameterError, coerce
 from ptz_common.ros.ptz import command_from_msg, joint_state_to_msg, state_to_msg
+from ptz_common.ros.spin import init_for_clean_shutdown, spin_node
 from ptz_common.success import CONFIRM_FRAMES, DONE_CONFIDENCE, SuccessRule
 
 from .catalog import resolve
@@ -113,11 +114,16 @@ class SimNode(Node):
         self.cfg = validate(read_config(self))
         self.lockstep = self.cfg.lockstep
         self.reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+        # Truth, metrics and the modelled detections are what tests and recorders check frame by
+        # frame: 10 s of history lets reliable delivery repair a sample lost to a subscriber the
+        # CPU starved (with 10, a 2-core machine under load lost runs of frames for good).
+        self.evaluation = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                                     history=HistoryPolicy.KEEP_LAST)
         self.image_qos = QoSProfile(depth=2, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
         self.cam_pubs: list[dict] = []
         self.cmd_subs = []
-        self.truth_pub = self.create_publisher(SimTruth, '/sim/truth', self.reliable)
-        self.metrics_pub = self.create_publisher(SimMetrics, '/sim/metrics', self.reliable)
+        self.truth_pub = self.create_publisher(SimTruth, '/sim/truth', self.evaluation)
+        self.metrics_pub = self.create_publisher(SimMetrics, '/sim/metrics', self.evaluation)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', self.reliable)
         self.rejected = 0
         self.world: World | None = None
@@ -163,7 +169,7 @@ class SimNode(Node):
                     'info': self.create_publisher(CameraInfo, f'{ns}/camera_info', self.reliable),
                     'state': self.create_publisher(PtzState, f'{ns}/ptz/state', self.reliable),
                     'joints': self.create_publisher(JointState, f'{ns}/joint_states', self.reliable),
-                    'dets': self.create_publisher(DetectionArray, f'{ns}/sim/detections', self.reliable),
+                    'dets': self.create_publisher(DetectionArray, f'{ns}/sim/detections', self.evaluation),
                 })
                 self.cmd_subs.append(self.create_subscription(
                     PtzCommand, f'{ns}/ptz/cmd', lambda msg, c=c: self._on_cmd(c, msg), self.reliable))
@@ -296,11 +302,13 @@ class SimNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
+    # Not rclpy.init / rclpy.spin: their signal handling races the main thread at shutdown
+    # (ptz_common.ros.spin explains).
+    init_for_clean_shutdown(args=args)
     node = None
     try:
         node = SimNode()
-        rclpy.spin(node)
+        spin_node(node)
     except (ConfigError, ScenarioError) as exc:
         print(f'sim_node: error: {exc}', file=sys.stderr)
         if node is None:

@@ -2,7 +2,8 @@
 
 The only modules outside the Node files that import message types. Each pair
 ``x_to_msg`` / ``x_from_msg`` round-trips the fields the cores use; a message that cannot be
-converted raises ``MessageError`` naming the field.
+converted raises ``MessageError`` naming the field. ``spin`` holds the clean-shutdown
+``init`` / ``spin`` every node process uses instead of rclpy's signal handling.
 """
 
 

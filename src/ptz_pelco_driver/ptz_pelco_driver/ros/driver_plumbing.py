@@ -7,6 +7,7 @@ import sys
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from ptz_common.ros.ptz import joint_state_to_msg, state_to_msg
+from ptz_common.ros.spin import init_for_clean_shutdown, spin_node
 from rclpy.executors import ExternalShutdownException
 
 from .params import ConfigError
@@ -48,7 +49,9 @@ def log_on_shutdown(node, text: str) -> None:
 
 def run(node_class, name: str, args=None) -> None:
     """The jazzy main() idiom, with a ConfigError reported in one line and exit status 2."""
-    rclpy.init(args=args)
+    # Not rclpy.init / rclpy.spin: their signal handling races the main thread at shutdown
+    # (ptz_common.ros.spin explains).
+    init_for_clean_shutdown(args=args)
     try:
         node = node_class()
     except ConfigError as err:
@@ -56,7 +59,7 @@ def run(node_class, name: str, args=None) -> None:
         rclpy.try_shutdown()
         sys.exit(2)
     try:
-        rclpy.spin(node)
+        spin_node(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -1,0 +1,224 @@
+# Shared code of the shell launchers (launch_sim.sh, launch_lcu.sh, launch_gcu.sh); sourced by
+# them, never run. A launcher sets LAUNCH_NAME, checks its options with the launch_check_*
+# functions (each failure: one line "<launcher>: ..." on stderr and exit status 2), then
+#
+#   launch_init LOG_DIR           # env.sh, the log dir, the signal traps
+#   launch_start NAME CMD...      # a child; its stdout+stderr in LOG_DIR/NAME.log
+#   launch_supervise DURATION     # returns the launcher's exit status (see below)
+#
+# Children run in their own process groups, so a Ctrl-C at the terminal reaches the launcher
+# only and every node gets exactly one SIGINT, from the launcher. LOG_DIR/pids lists
+# "NAME PID" per child. Stopping (Ctrl-C, SIGTERM, --duration over, a node died): see
+# launch_stop; LAUNCH_STOP_TIMEOUT (default 10 s) is how long each child gets after its SIGINT.
+# Exit status of launch_supervise: 0 when the run ended by signal or duration and every child
+# exited cleanly after its SIGINT (status 0, or 130); 1 when a node died by itself, or a child
+# needed SIGTERM / SIGKILL or crashed on the way down.
+
+LAUNCH_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+LAUNCH_INSTALL="$LAUNCH_ROOT/install"
+LAUNCH_STOP_TIMEOUT="${LAUNCH_STOP_TIMEOUT:-10}"
+LAUNCH_NAMES=()
+LAUNCH_PIDS=()
+declare -A LAUNCH_STATUS=()
+LAUNCH_SIGNAL=''
+LAUNCH_LOG_DIR=''
+LAUNCH_DIED=''
+
+# ---- argument checks: one clear line and exit 2 ------------------------------------------------
+launch_fail() { echo "$LAUNCH_NAME: $*" >&2; exit 2; }
+
+# launch_need OPT NARGS: OPT must be followed by a value ("$#" of the caller's loop).
+launch_need() { [[ "$2" -ge 2 ]] || launch_fail "$1 needs a value (see --help)"; }
+
+launch_check_file() {   # OPT PATH
+  [[ -f "$2" && -r "$2" ]] || launch_fail "$1: '$2' is not a readable file"
+}
+launch_check_seconds() {   # OPT VALUE: a duration >= 0
+  [[ "$2" =~ ^[0-9]+([.][0-9]+)?$ ]] || launch_fail "$1 must be seconds >= 0 (got '$2')"
+}
+launch_check_uint() {   # OPT VALUE
+  [[ "$2" =~ ^[0-9]+$ ]] || launch_fail "$1 must be an integer >= 0 (got '$2')"
+}
+launch_check_choice() {   # OPT VALUE CHOICE...
+  local opt=$1 value=$2 c; shift 2
+  for c in "$@"; do [[ "$value" == "$c" ]] && return 0; done
+  local list="$*"
+  launch_fail "$opt must be ${list// /, } (got '$value')"
+}
+launch_check_name() {   # OPT VALUE: one ROS name token (a camera id, a namespace)
+  [[ "$2" =~ ^[A-Za-z][A-Za-z0-9_]*$ ]] \
+    || launch_fail "$1 must be a ROS name (letters, digits, _; a letter first), got '$2'"
+}
+
+# launch_params_args ARRAY FILE...: append "--params-file FILE" per file to the named array.
+launch_params_args() {
+  local -n out=$1; shift
+  local f
+  for f in "$@"; do out+=(--params-file "$f"); done
+}
+
+# launch_exe PACKAGE EXE: the installed executable (exit 2 when the workspace is not built).
+launch_exe() {
+  local path="$LAUNCH_INSTALL/$1/lib/$1/$2"
+  [[ -x "$path" ]] || launch_fail "$path is not installed; run scripts/bootstrap.sh"
+  printf '%s\n' "$path"
+}
+
+# ---- children -------------------------------------------------------------------------------------
+launch_init() {   # LOG_DIR
+  LAUNCH_LOG_DIR=$1
+  set +u
+  # shellcheck disable=SC1091
+  source "$LAUNCH_ROOT/scripts/env.sh" || launch_fail "scripts/env.sh failed; run scripts/bootstrap.sh"
+  set -u
+  mkdir -p "$LAUNCH_LOG_DIR" || launch_fail "cannot create the log dir '$LAUNCH_LOG_DIR'"
+  LAUNCH_LOG_DIR="$(cd "$LAUNCH_LOG_DIR" && pwd)"
+  : > "$LAUNCH_LOG_DIR/pids"
+  trap '_launch_on_exit' EXIT
+  trap 'LAUNCH_SIGNAL=INT' INT
+  trap 'LAUNCH_SIGNAL=TERM' TERM
+}
+
+launch_start() {   # NAME CMD...
+  local name=$1; shift
+  # Monitor mode gives the child its own process group (no terminal SIGINT, no inherited
+  # "ignore SIGINT" of background jobs); env resets INT/TERM in case this launcher itself was
+  # started with them ignored.
+  set -m
+  env --default-signal=INT,TERM "$@" > "$LAUNCH_LOG_DIR/$name.log" 2>&1 < /dev/null &
+  local pid=$!
+  set +m
+  LAUNCH_NAMES+=("$name")
+  LAUNCH_PIDS+=("$pid")
+  echo "$name $pid" >> "$LAUNCH_LOG_DIR/pids"
+}
+
+_launch_alive() { kill -0 "$1" 2> /dev/null; }
+
+# The exit status of a child that has exited (bash keeps it after reaping).
+_launch_reap() {   # INDEX
+  local i=$1 pid=${LAUNCH_PIDS[$1]} rc
+  [[ -n "${LAUNCH_STATUS[$i]:-}" ]] && return 0
+  wait "$pid" 2> /dev/null && rc=0 || rc=$?
+  LAUNCH_STATUS[$i]=$rc
+}
+
+_launch_describe() {   # STATUS
+  local rc=$1
+  if (( rc > 128 )); then
+    local sig
+    sig=$(kill -l $(( rc - 128 )) 2> /dev/null || echo $(( rc - 128 )))
+    echo "was killed by SIG$sig (status $rc)"
+  else
+    echo "exited with status $rc"
+  fi
+}
+
+_launch_sleep() {   # S: a sleep that a trapped signal interrupts
+  sleep "$1" &
+  local s=$!
+  wait "$s" 2> /dev/null
+  kill "$s" 2> /dev/null
+  wait "$s" 2> /dev/null
+  return 0
+}
+
+# Stop every child still running, one at a time in reverse start order (LEAs before the
+# planner, the simulator or driver last): SIGINT to its group, LAUNCH_STOP_TIMEOUT s to exit,
+# then SIGTERM and 5 s more, then SIGKILL. One at a time because Fast DDS 2.14 can livelock a
+# participant that is being destroyed while it hears other participants' endpoints go away
+# (rmw_fastrtps destroy_participant -> DomainParticipant::set_listener spinning against a
+# discovery thread), which is what stopping a whole graph at once produces. A second Ctrl-C /
+# SIGTERM kills whatever is left at once. Prints one line per child that did not stop cleanly
+# and returns 1 if there was one.
+launch_stop() {
+  local i pid bad=0 n=${#LAUNCH_PIDS[@]}
+  declare -A how=()
+  trap 'LAUNCH_SIGNAL=FORCE' INT TERM
+  for (( i = n - 1; i >= 0; i-- )); do
+    pid=${LAUNCH_PIDS[$i]}
+    _launch_alive "$pid" || continue
+    local sig wait_s
+    for sig in INT TERM KILL; do
+      [[ "$LAUNCH_SIGNAL" == FORCE ]] && sig=KILL
+      kill "-$sig" -- "-$pid" 2> /dev/null || kill "-$sig" "$pid" 2> /dev/null || true
+      [[ $sig != INT ]] && how[$i]=$sig
+      case $sig in INT) wait_s=$LAUNCH_STOP_TIMEOUT ;; TERM) wait_s=5 ;; KILL) wait_s=5 ;; esac
+      _launch_wait_gone "$pid" "$wait_s" && break
+      [[ $sig == KILL ]] && break
+    done
+  done
+  for (( i = 0; i < n; i++ )); do
+    _launch_reap "$i"
+    kill -KILL -- "-${LAUNCH_PIDS[$i]}" 2> /dev/null || true   # anything left in its group
+  done
+  for (( i = 0; i < n; i++ )); do
+    local name=${LAUNCH_NAMES[$i]} rc=${LAUNCH_STATUS[$i]}
+    [[ "$i" == "$LAUNCH_DIED" ]] && continue   # reported already
+    if [[ -n "${how[$i]:-}" ]]; then
+      echo "$LAUNCH_NAME: $name did not stop within ${LAUNCH_STOP_TIMEOUT} s of SIGINT; stopped by SIG${how[$i]} (see $LAUNCH_LOG_DIR/$name.log)" >&2
+      bad=1
+    elif [[ "$rc" != 0 && "$rc" != 130 ]]; then
+      echo "$LAUNCH_NAME: $name $(_launch_describe "$rc") while stopping (see $LAUNCH_LOG_DIR/$name.log)" >&2
+      bad=1
+    fi
+  done
+  LAUNCH_PIDS_STOPPED=1
+  return $bad
+}
+
+_launch_wait_gone() {   # PID SECONDS: 0 once PID has exited, 1 after SECONDS (or on FORCE)
+  local pid=$1 deadline=$(( $(date +%s%N) + ${2%.*} * 1000000000 ))
+  while _launch_alive "$pid"; do
+    [[ "$LAUNCH_SIGNAL" == FORCE ]] && return 1
+    (( $(date +%s%N) >= deadline )) && return 1
+    _launch_sleep 0.05
+  done
+  return 0
+}
+
+# launch_supervise DURATION: wait until a child exits (status 1), DURATION s passed (0 = no
+# limit) or INT/TERM arrived; then stop everything. Returns the launcher's exit status.
+launch_supervise() {
+  local duration=${1:-0} end=0 i
+  if [[ "$duration" =~ ^0*([0-9]*)(\.([0-9]*))?$ ]]; then   # whole and fractional seconds -> ns
+    local frac="${BASH_REMATCH[3]}000000000"
+    local ns=$(( 10#0${BASH_REMATCH[1]} * 1000000000 + 10#${frac:0:9} ))
+    (( ns > 0 )) && end=$(( $(date +%s%N) + ns ))
+  fi
+  local why=''
+  while [[ -z "$why" ]]; do
+    [[ -n "$LAUNCH_SIGNAL" ]] && { why="SIG$LAUNCH_SIGNAL"; break; }
+    for i in "${!LAUNCH_PIDS[@]}"; do
+      if ! _launch_alive "${LAUNCH_PIDS[$i]}"; then
+        _launch_reap "$i"
+        LAUNCH_DIED=$i
+        why=died
+        break
+      fi
+    done
+    [[ -n "$why" ]] && break
+    if (( end > 0 && $(date +%s%N) >= end )); then why=duration; break; fi
+    _launch_sleep 0.2
+  done
+  local rc=0
+  if [[ "$why" == died ]]; then
+    echo "$LAUNCH_NAME: ${LAUNCH_NAMES[$LAUNCH_DIED]} $(_launch_describe "${LAUNCH_STATUS[$LAUNCH_DIED]}") (see $LAUNCH_LOG_DIR/${LAUNCH_NAMES[$LAUNCH_DIED]}.log); stopping the others" >&2
+    rc=1
+  else
+    echo "$LAUNCH_NAME: stopping ($why)" >&2
+  fi
+  launch_stop || rc=1
+  (( rc == 0 )) && echo "$LAUNCH_NAME: every node stopped cleanly" >&2
+  return $rc
+}
+
+# Whatever ends the script (an error, exit from a check), no child outlives it.
+_launch_on_exit() {
+  local rc=$?
+  trap - EXIT
+  if [[ -z "${LAUNCH_PIDS_STOPPED:-}" && ${#LAUNCH_PIDS[@]} -gt 0 ]]; then
+    LAUNCH_STOP_TIMEOUT=5 launch_stop > /dev/null 2>&1 || true
+  fi
+  exit "$rc"
+}

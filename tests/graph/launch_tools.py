@@ -1,0 +1,104 @@
+"""Running the shell launchers (scripts/launch_*.sh) from tests: start one through the ``launch``
+fixture, read the children it started from <log-dir>/pids, wait for it, and make sure that no
+child outlives the test even when the launcher itself had to be killed."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+from harness import ROOT
+
+SCRIPTS = ROOT / 'scripts'
+_launchers: dict[Path, object] = {}   # log dir -> the launcher process writing there
+
+
+def start(launch, script: str, *args, log_dir: Path, name: str | None = None):
+    """``scripts/<script> ARGS --log-dir LOG_DIR`` as a reaped test process."""
+    proc = launch.cmd(['bash', str(SCRIPTS / script), *map(str, args), '--log-dir', str(log_dir)],
+                      name=name or script.removesuffix('.sh'))
+    _launchers[Path(log_dir)] = proc
+    return proc
+
+
+def children(log_dir: Path) -> dict[str, int]:
+    """{node name: pid} of every child the launcher started (its "pids" file)."""
+    path = Path(log_dir) / 'pids'
+    if not path.exists():
+        return {}
+    out = {}
+    for line in path.read_text().splitlines():
+        name, pid = line.split()
+        out[name] = int(pid)
+    return out
+
+
+def alive(pid: int) -> bool:
+    """Running (a zombie, exited but not yet reaped by whoever adopted it, is not)."""
+    try:
+        with open(f'/proc/{pid}/stat') as f:
+            return f.read().rsplit(')', 1)[1].split()[0] != 'Z'
+    except (FileNotFoundError, ProcessLookupError, IndexError):
+        return False
+
+
+def wait_children(log_dir: Path, names, timeout: float) -> dict[str, int]:
+    """Wait until the launcher has started every child in ``names``."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        kids = children(log_dir)
+        if set(names) <= set(kids):
+            return kids
+        time.sleep(0.1)
+    raise AssertionError(f'the launcher started {sorted(children(log_dir))}, not all of {sorted(names)}')
+
+
+def wait_exit(proc, timeout: float) -> int:
+    try:
+        return proc.popen.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        raise AssertionError(f'{proc.name} still running {timeout} s later:\n{proc.log()[-3000:]}') from None
+
+
+def left_running(log_dir: Path, timeout: float = 5.0) -> list[str]:
+    """Children still running ``timeout`` s from now (a launcher must leave none)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        running = [n for n, pid in children(log_dir).items() if alive(pid)]
+        if not running or time.monotonic() >= deadline:
+            return running
+        time.sleep(0.1)
+
+
+def kill_leftovers(log_dir: Path) -> None:
+    """Teardown: stop a launcher a failed test left running (SIGINT, as Ctrl-C), then SIGKILL
+    any child still running (each in its own process group)."""
+    proc = _launchers.pop(Path(log_dir), None)
+    if proc is not None and proc.alive():
+        proc.popen.send_signal(signal.SIGINT)
+        try:
+            proc.popen.wait(timeout=40)
+        except subprocess.TimeoutExpired:
+            pass
+    for pid in children(log_dir).values():
+        if alive(pid):
+            for target in (lambda: os.killpg(pid, signal.SIGKILL), lambda: os.kill(pid, signal.SIGKILL)):
+                try:
+                    target()
+                    break
+                except (ProcessLookupError, PermissionError):
+                    continue
+
+
+def node_log(log_dir: Path, name: str) -> str:
+    try:
+        return (Path(log_dir) / f'{name}.log').read_text(errors='replace')
+    except FileNotFoundError:
+        return ''
+
+
+def all_logs(log_dir: Path, tail: int = 1500) -> str:
+    return '\n'.join(f'----- {p.name} -----\n{p.read_text(errors="replace")[-tail:]}'
+                     for p in sorted(Path(log_dir).glob('*.log')))

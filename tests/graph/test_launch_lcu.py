@@ -1,0 +1,98 @@
+"""scripts/launch_lcu.sh on the emulated Pelco-D head (pelco_emulator on a pseudo-terminal): the
+driver and the LEA come up in /cam0 with the parameter files given, an assignment from a
+planner elsewhere turns the head through the whole chain (LEA -> ptz/cmd -> driver -> Pelco-D
+frames -> head), and Ctrl-C stops the LEA and then the driver, which stops the head."""
+import math
+import os
+import signal
+import time
+
+import pytest
+from ptz_interfaces.msg import Assignment, AssignmentArray, DetectionArray, LeaStatus, PtzState
+
+import harness
+from drivers.emulator_status import read_status, wait_status
+from graph import launch_tools as lt
+
+pytestmark = pytest.mark.slow
+
+BEARING = math.radians(70.0)   # world yaw of the assigned target; the head starts at pan 0,
+                               # 60 deg wide: out of view, so the LEA slews there first
+
+
+@pytest.fixture
+def log_dir(tmp_path):
+    d = tmp_path / 'lcu'
+    yield d
+    lt.kill_leftovers(d)
+
+
+def test_launch_lcu_drives_the_emulated_pelco_head(ros, launch, log_dir, tmp_path):
+    link, status_file = tmp_path / 'ttyPELCO', tmp_path / 'emu.json'
+    emu = launch.cmd([harness.executable('ptz_pelco_driver', 'pelco_emulator'), '--link', link,
+                      '--status', status_file, '--baud', '9600'], name='emulator')
+    assert emu.wait_for_log('pelco_emulator: heads', 15.0), emu.log()
+    driver_yaml = tmp_path / 'pelco.yaml'
+    driver_yaml.write_text(f'/**:\n  ros__parameters:\n    port: {link}\n    baudrate: 9600\n'
+                           f'    poll_rate: 10.0\n')
+    lea_yaml = tmp_path / 'lea.yaml'
+    lea_yaml.write_text('/**:\n  ros__parameters:\n    policy: rule\n    standalone: false\n')
+
+    status = ros.collect(LeaStatus, '/cam0/lea/status')
+    proc = lt.start(launch, 'launch_lcu.sh', '--driver', 'pelco', '--camera', 'cam0',
+                    '--driver-params', driver_yaml, '--lea-params', lea_yaml, log_dir=log_dir)
+    kids = lt.wait_children(log_dir, ['pelco_driver_node', 'lea_node'], 20.0)
+    st = ros.wait_for_message(PtzState, '/cam0/ptz/state', timeout=30.0,
+                              predicate=lambda m: m.status == PtzState.STATUS_OK)
+    assert st.camera_id == 'cam0' and abs(st.pan) < 0.05
+    assert ros.spin_until(lambda: bool(status), 40.0), lt.all_logs(log_dir)
+
+    # No camera here: empty sim-backend detection frames let the LEA decide (at 2 Hz, since
+    # the LEA waits sync_timeout = 0.3 s for a frame's image before it takes the frame
+    # without one); the assignment is what a GCU's gpa_node would send.
+    frames = ros.node.create_publisher(DetectionArray, '/cam0/sim/detections', 10)
+    plan = ros.node.create_publisher(AssignmentArray, '/gpa/assignments', 10)
+    a = Assignment(camera_id='cam0', global_target_id=5, has_bearing=True, bearing=BEARING,
+                   elevation=-0.03)
+    decision = AssignmentArray(decision_step=1, target_ids=[5], assignments=[a])
+
+    def slewed():
+        head = (read_status(status_file) or {}).get('heads', {}).get('1', {})
+        return head.get('pan_deg', 0.0) < -30.0   # REP 103 +pan is "left": the head reports -pan
+    deadline = time.monotonic() + 40.0
+    while time.monotonic() < deadline and not slewed():
+        msg = DetectionArray(image_width=640, image_height=360)
+        msg.header.stamp = ros.node.get_clock().now().to_msg()
+        msg.header.frame_id = 'cam0_optical_frame'
+        frames.publish(msg)
+        plan.publish(decision)
+        ros.spin_for(0.5)
+    assert slewed(), (read_status(status_file), [(s.state, s.message) for s in status[-3:]],
+                      lt.all_logs(log_dir))
+    assert any(s.state == LeaStatus.STATE_SLEWING and s.global_target_id == 5 for s in status)
+
+    # Ctrl-C: the LEA, then the driver, which stops the head on its way down.
+    os.kill(proc.popen.pid, signal.SIGINT)
+    assert lt.wait_exit(proc, 30.0) == 0, proc.log()
+    assert 'every node stopped cleanly' in proc.log()
+    assert lt.left_running(log_dir) == []
+    wait_status(status_file, lambda s: not s['heads']['1']['moving'], 5.0)
+    assert set(kids) == {'pelco_driver_node', 'lea_node'}
+
+
+def test_launch_gcu_plans_for_the_cameras_given_and_stops_after_its_duration(launch, tmp_path):
+    log_dir = tmp_path / 'gcu'
+    try:
+        t0 = time.monotonic()
+        proc = lt.start(launch, 'launch_gcu.sh', '--cameras', 'cam3,cam7', '--duration', '25',
+                        log_dir=log_dir)
+        deadline = time.monotonic() + 25.0
+        while "gpa_node for ['cam3', 'cam7']" not in lt.node_log(log_dir, 'gpa_node'):
+            assert time.monotonic() < deadline and proc.alive(), lt.all_logs(log_dir) + proc.log()
+            time.sleep(0.2)
+        assert lt.wait_exit(proc, 50.0) == 0, proc.log()
+        assert time.monotonic() - t0 >= 25.0
+        assert 'stopping (duration)' in proc.log() and 'every node stopped cleanly' in proc.log()
+        assert lt.left_running(log_dir) == []
+    finally:
+        lt.kill_leftovers(log_dir)

@@ -1,0 +1,304 @@
+"""scripts/launch_sim.sh starts the real simulated graph (sim_node, one LEA per camera, gpa_node)
+as separate processes: an episode completes with the planner in the loop and every target the
+simulator counts as enhanced met the success rule on the detections it published; the pooled
+mode runs every camera's LEA, with its own parameters, in one process; Ctrl-C and SIGTERM stop
+every child cleanly; a node that dies takes the launcher down with a non-zero status."""
+import os
+import signal
+import time
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from ptz_interfaces.msg import AssignmentArray, DetectionArray, LeaStatus, SimMetrics, SimTruth
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from ptz_common.success import DEFAULT_RULE
+
+from graph import launch_tools as lt
+
+CAMS = ('cam0', 'cam1', 'cam2')
+# Deep enough that the test process never drops a frame of the 10 Hz streams it checks.
+DEEP = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+@pytest.fixture
+def log_dir(tmp_path):
+    d = tmp_path / 'graph'
+    yield d
+    lt.kill_leftovers(d)
+
+
+def stamp_key(header):
+    return header.stamp.sec, header.stamp.nanosec
+
+
+def success_rule_check(truths, metrics, dets_by_cam, rule=DEFAULT_RULE, max_missing=0.1):
+    """Checks /sim/metrics and /sim/truth against the success rule, recomputed from the observed
+    confidences the simulator published on /<cam>/sim/detections (with truth ids).
+
+    A target must be flagged enhanced at the frame that completes a run of ``confirm_frames``
+    frames of one camera at >= the threshold, and not before: the frames of that window must
+    all be at the threshold, and no fully observed run may complete on a tick whose truth does
+    not flag the target. A message this subscriber did not receive (at most ``max_missing`` of
+    the ticks, per topic) cannot count against the simulator: a missing frame may be any score,
+    and a flag first seen after missing truth ticks may have been raised on any of them.
+    Returns {target id: (camera, step the run completed)} for every target counted as enhanced;
+    raises AssertionError where the simulator and the rule disagree."""
+    # float32 on the wire: a score within its rounding of the threshold counts either way.
+    thr, thr_strict = rule.threshold - 1e-6, rule.threshold + 1e-6
+    n = rule.confirm_frames
+    step_of = {stamp_key(t.header): t.step for t in truths}
+    truth_at = {t.step: t for t in truths}
+    received = sorted(truth_at)
+    ticks = range(received[0], received[-1] + 1)
+    assert len(ticks) - len(received) <= max_missing * len(ticks), \
+        f'{len(ticks) - len(received)} of {len(ticks)} ticks of /sim/truth not received'
+    # Each tick publishes one detection frame per camera and then truth and metrics, all with
+    # the same stamp: frames[cam][step] = {truth id: observed confidence}.
+    frames = {cam: {} for cam in dets_by_cam}
+    for cam, msgs in dets_by_cam.items():
+        for m in msgs:
+            step = step_of.get(stamp_key(m.header))
+            if step is not None:
+                frames[cam][step] = {d.truth_id: d.confidence for d in m.detections}
+    for cam, by_step in frames.items():
+        missing = sum(s not in by_step for s in ticks)
+        assert missing <= 2 * max_missing * len(ticks), \
+            f'{cam}: {missing} of {len(ticks)} frames not received'
+    # /sim/metrics counts what /sim/truth flags, tick by tick.
+    for m in metrics:
+        step = step_of.get(stamp_key(m.header))
+        if step is not None:
+            flagged = sum(t.enhanced for t in truth_at[step].targets)
+            assert m.num_enhanced == flagged, (step, m.num_enhanced, flagged)
+
+    def flagged(step, tid):
+        return next(t for t in truth_at[step].targets if t.id == tid).enhanced
+
+    def conf(cam, step, tid):
+        frame = frames[cam].get(step)
+        return None if frame is None else frame.get(tid, 0.0)
+
+    def show(tid, at):
+        return '; '.join(f'{cam}: ' + ' '.join(
+            f'{s}:' + ('-' if conf(cam, s, tid) is None else f'{conf(cam, s, tid):.3f}')
+            for s in range(max(ticks[0], at - 8), at + 1)) for cam in frames)
+
+    confirmed = {}
+    for tid in [t.id for t in truths[-1].targets]:
+        flags = [s for s in received if flagged(s, tid)]
+        if flags:   # once enhanced, always enhanced
+            assert all(flagged(s, tid) for s in received if s >= flags[0]), tid
+        # Every fully observed run of n frames at the threshold is flagged on its tick.
+        for cam in frames:
+            streak = 0
+            for step in ticks:
+                c = conf(cam, step, tid)
+                streak = streak + 1 if c is not None and c >= thr_strict else 0
+                if rule.confirmed(streak) and step in truth_at:
+                    assert flagged(step, tid), (
+                        f'target {tid}: {cam} ran {n} frames at >= {rule.threshold} up to step '
+                        f'{step}, but /sim/truth does not flag it then: {show(tid, step)}')
+        if not flags:
+            continue
+        at = flags[0]
+        before = [s for s in received if s < at]
+        # The flag went up on a tick in (last unflagged tick received, at].
+        for end in range(before[-1] + 1 if before else at, at + 1):
+            for cam in frames:
+                vals = [conf(cam, s, tid) for s in range(end - n + 1, end + 1)]
+                if any(v is not None for v in vals) and all(v is None or v >= thr for v in vals):
+                    confirmed[tid] = (cam, end)
+                    break
+            if tid in confirmed:
+                break
+        assert tid in confirmed, (
+            f'target {tid} is enhanced in /sim/truth from step {at}, but no camera published '
+            f'{n} consecutive frames with it at >= {rule.threshold} up to then: {show(tid, at)}')
+    return confirmed
+
+
+@pytest.mark.slow
+def test_launch_sim_completes_an_episode_with_the_planner_under_the_success_rule(ros, launch, log_dir):
+    t0 = time.monotonic()
+    truths = ros.collect(SimTruth, '/sim/truth', DEEP)
+    metrics = ros.collect(SimMetrics, '/sim/metrics', DEEP)
+    dets = {c: ros.collect(DetectionArray, f'/{c}/sim/detections', DEEP) for c in CAMS}
+    status = {c: ros.collect(LeaStatus, f'/{c}/lea/status', DEEP) for c in CAMS}
+    assigns = ros.collect(AssignmentArray, '/gpa/assignments', DEEP)
+    proc = lt.start(launch, 'launch_sim.sh', '--scenario', 'figure11_two_targets', '--policy', 'rule',
+                    log_dir=log_dir)
+    kids = lt.wait_children(log_dir, ['sim_node', 'gpa_node', *(f'lea_node_{c}' for c in CAMS)], 20.0)
+
+    # The episode: until the simulator counts every target as enhanced.
+    def done():
+        return bool(metrics) and metrics[-1].num_targets > 0 \
+            and metrics[-1].num_enhanced == metrics[-1].num_targets
+    finished = ros.spin_until(done, 45.0)
+    episode_s = time.monotonic() - t0
+    # The episode's last tick; each topic is its own DDS stream, so the frames of the last ticks
+    # may arrive after the metrics that counted them.
+    last = stamp_key(metrics[-1].header) if metrics else None
+    ros.spin_until(lambda: all(any(stamp_key(m.header) >= last for m in dets[c]) for c in CAMS), 10.0)
+    assert finished, (f'not every target enhanced in {episode_s:.0f} s: '
+                      f'{metrics[-1] if metrics else "no /sim/metrics"}\n{lt.all_logs(log_dir)}')
+
+    # Checked from the planner's first decision on (no head moves before it; the processes
+    # starting up meanwhile can starve this subscriber): nothing is enhanced then yet.
+    assert assigns, 'no /gpa/assignments'
+    begin = stamp_key(assigns[0].header)
+    window = [t for t in truths if begin <= stamp_key(t.header) <= last]
+    assert window and not any(t.enhanced for t in window[0].targets), window[:1]
+    confirmed = success_rule_check(window, [m for m in metrics if begin <= stamp_key(m.header) <= last],
+                                   dets)
+    assert sorted(confirmed) == sorted(t.id for t in truths[-1].targets)
+
+    # The planner was in the loop: LEAs only ever worked on the GPA's assignments (standalone
+    # off), and each target a camera finished had been assigned to it.
+    assert {a.camera_id for a in assigns[-1].assignments} == set(CAMS)
+    assigned = {(a.camera_id, a.global_target_id, m.decision_step)
+                for m in assigns for a in m.assignments}
+    tasks = [s for c in CAMS for s in status[c] if s.state != LeaStatus.STATE_IDLE]
+    assert tasks, 'no LEA ever had a task'
+    for s in tasks:
+        assert s.global_target_id >= 0 and not s.message.startswith('[standalone]'), s
+        assert (s.camera_id, s.global_target_id, s.decision_step) in assigned, s
+    assert {s.camera_id for s in tasks} == set(CAMS), 'a camera never had a task'
+
+    # Ctrl-C: every node stops cleanly, the launcher exits 0.
+    os.kill(proc.popen.pid, signal.SIGINT)
+    rc = lt.wait_exit(proc, 30.0)
+    assert rc == 0, proc.log()
+    assert 'every node stopped cleanly' in proc.log()
+    assert lt.left_running(log_dir) == []
+    assert set(kids) == {'sim_node', 'gpa_node', *(f'lea_node_{c}' for c in CAMS)}
+    got = {c: len({stamp_key(m.header) for m in dets[c]} & {stamp_key(t.header) for t in window}) for c in CAMS}
+    print(f'episode in {episode_s:.1f} s, confirmed {confirmed}, frames received {got} of '
+          f'{len(window)} ticks, whole test {time.monotonic() - t0:.1f} s')
+
+
+def lea_diagnostics(diags):
+    """{camera: {key: value}} of the LEAs' /diagnostics."""
+    out = {}
+    for d in diags:
+        for st in d.status:
+            if ': ' in st.name and st.name.split(': ')[0].endswith('lea_node'):
+                out[st.hardware_id] = {kv.key: kv.value for kv in st.values}
+    return out
+
+
+@pytest.mark.slow
+def test_pooled_mode_runs_every_lea_in_one_process_and_sigterm_stops_all(ros, launch, log_dir, tmp_path):
+    params = tmp_path / 'lea.yaml'
+    params.write_text('/**:\n  ros__parameters:\n    policy: rule\n'
+                      '/cam1/lea_node:\n  ros__parameters:\n    policy: noop\n    max_steps: 7\n')
+    diags = ros.collect(DiagnosticArray, '/diagnostics', DEEP)
+    status = {c: ros.collect(LeaStatus, f'/{c}/lea/status', DEEP) for c in CAMS}
+    assigns = ros.collect(AssignmentArray, '/gpa/assignments', DEEP)
+    proc = lt.start(launch, 'launch_sim.sh', '--scenario', 'demo', '--pooled', '--lea-params', params,
+                    log_dir=log_dir)
+    kids = lt.wait_children(log_dir, ['sim_node', 'lea_pool', 'gpa_node'], 20.0)
+    assert set(kids) == {'sim_node', 'lea_pool', 'gpa_node'}   # one process for all LEAs
+
+    # Every camera's LEA is up, in its namespace, with its own parameters, and takes the
+    # planner's tasks.
+    def ready():
+        d = lea_diagnostics(diags)
+        return set(d) == set(CAMS) and all(
+            any(s.state != LeaStatus.STATE_IDLE for s in status[c]) for c in CAMS)
+    assert ros.spin_until(ready, 40.0), (lea_diagnostics(diags), lt.all_logs(log_dir))
+    d = lea_diagnostics(diags)
+    assert {c: d[c]['policy'] for c in CAMS} == {'cam0': 'rule', 'cam1': 'noop', 'cam2': 'rule'}
+    assert {s.max_steps for s in status['cam1']} == {7} and {s.max_steps for s in status['cam0']} == {40}
+    assert ros.spin_until(lambda: bool(assigns), 10.0)   # re-sent every second
+    assert {a.camera_id for a in assigns[-1].assignments} == set(CAMS)
+    assert all(s.global_target_id >= 0 for c in CAMS for s in status[c] if s.state != LeaStatus.STATE_IDLE)
+    log = lt.node_log(log_dir, 'lea_pool')
+    assert 'lea_pool: 3 LEAs on one executor: cam0, cam1, cam2' in log, log
+
+    # SIGTERM (what a service manager sends): every node stops cleanly, exit 0.
+    os.kill(proc.popen.pid, signal.SIGTERM)
+    rc = lt.wait_exit(proc, 30.0)
+    assert rc == 0, proc.log()
+    assert 'stopping (SIGTERM)' in proc.log() and 'every node stopped cleanly' in proc.log()
+    assert lt.left_running(log_dir) == []
+
+
+@pytest.mark.slow
+def test_a_node_that_dies_stops_the_graph_with_a_nonzero_exit(ros, launch, log_dir):
+    proc = lt.start(launch, 'launch_sim.sh', '--scenario', 'single_camera', '--policy', 'rule',
+                    log_dir=log_dir)
+    kids = lt.wait_children(log_dir, ['sim_node', 'lea_node_cam0', 'gpa_node'], 20.0)
+    ros.wait_for_message(LeaStatus, '/cam0/lea/status', timeout=40.0)
+    os.kill(kids['sim_node'], signal.SIGKILL)      # the simulator dies, as a crashed driver would
+    rc = lt.wait_exit(proc, 30.0)
+    assert rc == 1, proc.log()
+    assert 'sim_node was killed by SIGKILL' in proc.log(), proc.log()
+    assert lt.left_running(log_dir) == []
+
+
+@pytest.mark.slow
+def test_a_node_that_fails_at_start_stops_the_graph_with_a_nonzero_exit(launch, log_dir, tmp_path):
+    bad = tmp_path / 'gpa.yaml'
+    bad.write_text(f'/**:\n  ros__parameters:\n    weights: {tmp_path / "missing.pt"}\n')
+    proc = lt.start(launch, 'launch_sim.sh', '--scenario', 'single_camera', '--gpa-params', bad,
+                    log_dir=log_dir)
+    rc = lt.wait_exit(proc, 50.0)
+    assert rc == 1, proc.log()
+    assert 'gpa_node exited with status 2' in proc.log(), proc.log()
+    assert 'missing.pt' in lt.node_log(log_dir, 'gpa_node')
+    assert lt.left_running(log_dir) == []
+
+
+def _frame(stamp_ns, cam, confs):
+    from ptz_interfaces.msg import Detection
+    m = DetectionArray(camera_id=cam)
+    m.header.stamp.sec, m.header.stamp.nanosec = divmod(stamp_ns, 10**9)
+    m.detections = [Detection(truth_id=t, confidence=c) for t, c in confs.items()]
+    return m
+
+
+def _tick(step, enhanced):
+    from ptz_interfaces.msg import TruthTarget
+    t = SimTruth(step=step, targets=[TruthTarget(id=i, enhanced=e) for i, e in enumerate(enhanced)])
+    m = SimMetrics(step=step, num_targets=len(enhanced), num_enhanced=sum(enhanced))
+    t.header.stamp.sec, t.header.stamp.nanosec = divmod(step * 10**8, 10**9)
+    m.header.stamp = t.header.stamp
+    return t, m
+
+
+def test_success_rule_check_fails_when_the_simulator_and_the_rule_disagree():
+    """The episode test's checker can fail: flagged after two frames at 0.9, flagged late,
+    never flagged after a run, a window not received at all, metrics that disagree with truth;
+    three frames in a row flagged at the third are accepted, with one frame not received too."""
+    def episode(confs, flag_at):
+        truths, metrics, dets = [], [], {'cam0': []}
+        for step, c in enumerate(confs):
+            t, m = _tick(step, [step >= flag_at])
+            truths.append(t)
+            metrics.append(m)
+            if c is not None:     # None: a frame this subscriber did not receive
+                dets['cam0'].append(_frame(step * 10**8, 'cam0', {0: c}))
+        return truths, metrics, dets
+    assert success_rule_check(*episode([0.5, 0.91, 0.95, 0.9, 0.3], 3)) == {0: ('cam0', 3)}
+    assert success_rule_check(*episode([0.5, 0.91, None, 0.9, 0.3, 0.2, 0.1, 0.1, 0.1, 0.1], 3),
+                              max_missing=0.1) == {0: ('cam0', 3)}
+    assert success_rule_check(*episode([0.5, 0.89, 0.95, 0.9, 0.3], 99)) == {}
+    with pytest.raises(AssertionError, match='no camera published 3 consecutive frames'):
+        success_rule_check(*episode([0.5, 0.5, 0.91, 0.95], 3))
+    with pytest.raises(AssertionError, match='up to step 2, but /sim/truth does not flag it'):
+        success_rule_check(*episode([0.91, 0.92, 0.93, 0.94, 0.95], 4))
+    with pytest.raises(AssertionError, match='does not flag it'):
+        success_rule_check(*episode([0.91, 0.92, 0.93, 0.5], 99))
+    with pytest.raises(AssertionError, match='no camera published'):
+        success_rule_check(*episode([0.5] * 20 + [None, None, None], 22), max_missing=0.2)
+    with pytest.raises(AssertionError, match='frames not received'):
+        success_rule_check(*episode([0.5, None, None, 0.5], 99))
+    # truth ticks 2 and 3 not received: the flag seen at 4 may have gone up at 3
+    truths, metrics, dets = episode([0.5, 0.91, 0.92, 0.93, 0.5] + [0.5] * 15, 3)
+    del truths[2:4]
+    assert success_rule_check(truths, metrics, dets) == {0: ('cam0', 3)}
+    truths, metrics, dets = episode([0.91, 0.92, 0.93, 0.5], 2)
+    metrics[3].num_enhanced = 0          # metrics and truth disagree
+    with pytest.raises(AssertionError):
+        success_rule_check(truths, metrics, dets)
