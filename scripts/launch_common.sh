@@ -125,12 +125,12 @@ _launch_sleep() {   # S: a sleep that a trapped signal interrupts
 
 # Stop every child still running, one at a time in reverse start order (LEAs before the
 # planner, the simulator or driver last): SIGINT to its group, LAUNCH_STOP_TIMEOUT s to exit,
-# then SIGTERM and 5 s more, then SIGKILL. One at a time because Fast DDS 2.14 can livelock a
+# then SIGTERM and 5 s more, then SIGKILL. One at a time because Fast DDS 2.14 can hang a
 # participant that is being destroyed while it hears other participants' endpoints go away
-# (rmw_fastrtps destroy_participant -> DomainParticipant::set_listener spinning against a
-# discovery thread), which is what stopping a whole graph at once produces. A second Ctrl-C /
-# SIGTERM kills whatever is left at once. Prints one line per child that did not stop cleanly
-# and returns 1 if there was one.
+# (rmw_fastrtps destroy_participant -> DomainParticipant::set_listener waiting, without a
+# timeout, for a discovery callback stuck on a lock), as when a whole graph stops at once. A
+# second Ctrl-C / SIGTERM kills whatever is left at once. Prints one line per child that did
+# not stop cleanly and returns 1 if there was one.
 launch_stop() {
   local i pid bad=0 n=${#LAUNCH_PIDS[@]}
   declare -A how=()

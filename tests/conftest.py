@@ -14,9 +14,11 @@ def ros_domain(monkeypatch):
     lease = harness.DomainLease()
     monkeypatch.setenv('ROS_DOMAIN_ID', str(lease.domain_id))
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    # UDP only: test processes are killed, and Fast DDS's shared-memory transport leaves their
-    # segments in /dev/shm; a full run piled up ~370, and lea_node then crashed in the RMW
-    # (librmw_fastrtps_shared_cpp) on shutdown in the launcher test of every fresh-clone run.
+    # Meant as "UDP only" (killed test processes leave Fast DDS shared-memory segments in
+    # /dev/shm), but with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST rmw_fastrtps picks the
+    # transports itself and shared memory stays on (README, known limits); it does apply to a
+    # SUBNET test. The lea_node crashes at shutdown it was blamed for came from rclpy's signal
+    # handling (ptz_common.ros.spin).
     monkeypatch.setenv('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')
     monkeypatch.setenv('PYTHONUNBUFFERED', '1')
     yield lease.domain_id
