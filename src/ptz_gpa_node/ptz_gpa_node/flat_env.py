@@ -144,17 +144,10 @@ class FlatEnv:
         return self.world.num_cameras
 
     # ---- episode -------------------------------------------------------------------------
-    def _scenario(self, choice) -> Scenario:
-        return self._pool.pick(choice, self.rng)
-
     def reset(self, seed: int | None = None, options: dict | None = None):
         if seed is not None:
             self.rng = np.random.default_rng(seed)
-        options = options or {}
-        scenario = self._scenario(options.get('scenario'))
-        world_seed = options.get('world_seed')
-        if world_seed is None:
-            world_seed = int(self.rng.integers(2 ** 31))
+        scenario, world_seed = self._pool.episode(options, self.rng)
         self.world = World(scenario, seed=int(world_seed))
         self.recorder = EpisodeRecorder(self.world)   # truth: reward, termination, metrics
         self.steps = 0

@@ -199,9 +199,6 @@ class OptionEnv:
         self.total_decisions = 0           # frames an LEA executor decided on, since construction
 
     # ---- episode ---------------------------------------------------------------------
-    def _scenario(self, choice) -> Scenario:
-        return self._pool.pick(choice, self.rng)
-
     def _policy(self, cam: int):
         while len(self._policies) <= cam:
             c = self.cfg.lea
@@ -212,11 +209,7 @@ class OptionEnv:
     def reset(self, seed: int | None = None, options: dict | None = None):
         if seed is not None:
             self.rng = np.random.default_rng(seed)
-        options = options or {}
-        scenario = self._scenario(options.get('scenario'))
-        world_seed = options.get('world_seed')
-        if world_seed is None:
-            world_seed = int(self.rng.integers(2 ** 31))
+        scenario, world_seed = self._pool.episode(options, self.rng)
         w = self.world = World(scenario, seed=int(world_seed))
         self.runtimes = [make_runtime(self.cfg.lea, cid, self._policy(c), self.space, now=w.time)
                          for c, cid in enumerate(w.camera_ids)]

@@ -30,3 +30,13 @@ class ScenarioPool:
         if i not in self._cache:
             self._cache[i] = generate(self.suite, self.suite_seed, i)
         return self._cache[i]
+
+    def episode(self, options: dict | None, rng: np.random.Generator) -> tuple[Scenario, int]:
+        """An env's ``reset`` options -> (scenario, World noise seed): ``options['scenario']``
+        as ``pick`` takes it, ``options['world_seed']`` or one drawn from ``rng``."""
+        options = options or {}
+        scenario = self.pick(options.get('scenario'), rng)
+        world_seed = options.get('world_seed')
+        if world_seed is None:
+            world_seed = int(rng.integers(2 ** 31))
+        return scenario, int(world_seed)
