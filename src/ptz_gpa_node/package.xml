@@ -12,6 +12,7 @@
   <exec_depend>ptz_common</exec_depend>
   <exec_depend>ptz_sim_node</exec_depend>
   <exec_depend>ptz_lea_node</exec_depend>
+  <exec_depend>ptz_bag</exec_depend>  <!-- stream_record.episode_from_bag reads bags -->
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

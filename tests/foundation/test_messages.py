@@ -3,6 +3,7 @@ agree on the meaning of its CDR bytes in both directions."""
 import random
 
 import pytest
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.serialization import deserialize_message, serialize_message
 
 import harness
@@ -22,10 +23,11 @@ def test_round_trip_across_processes(name, ros, launch):
     cls = msgfill.message_class(name)
     sent = [msgfill.fill(cls(), random.Random(seed)) for seed in (1, 2, 3)]
     relay = launch.cmd(harness.python_tool('relay.py') + [name], name=f'relay_{name}')
-    got = ros.collect(cls, '/relay/out')
+    got = ros.collect(cls, '/relay/out',
+                      QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL))
     pub = ros.node.create_publisher(cls, '/relay/in', 10)
     ros.wait_for_subscribers(pub, timeout=15.0)
-    # The relay's publisher must also be matched to us before we send.
+    # The relay latches /relay/out, so a late match on that side loses nothing.
     assert ros.spin_until(lambda: ros.node.count_publishers('/relay/out') >= 1, 15.0), relay.log()
     ros.spin_for(0.3)
     for msg in sent:

@@ -158,7 +158,7 @@ def weights_path(cfg: EvalConfig, method: str, seed: int) -> Path:
     return path
 
 
-def _episode_runner(cfg: EvalConfig, method: str, weights: Path | None):
+def episode_runner(cfg: EvalConfig, method: str, weights: Path | None):
     """A function (index, scenario) -> EpisodeRecord for one method (and one weights file)."""
     if method == 'lea_only':
         runner = LeaOnlyRunner(features=cfg.features, max_episode_time=cfg.max_episode_time)
@@ -244,12 +244,12 @@ def evaluate(cfg: EvalConfig) -> dict:
             per_seed = {}
             for _, s, w in mine:
                 bar.set_postfix_str(f'{m} seed {s}')
-                per_seed[s] = run_cells(cfg, groups, _episode_runner(cfg, m, w), bar)
+                per_seed[s] = run_cells(cfg, groups, episode_runner(cfg, m, w), bar)
             result['per_seed'][m] = {str(s): v for s, v in per_seed.items()}
             result['results'][m] = over_seeds(per_seed)
         else:
             bar.set_postfix_str(m)
-            result['results'][m] = run_cells(cfg, groups, _episode_runner(cfg, m, None), bar)
+            result['results'][m] = run_cells(cfg, groups, episode_runner(cfg, m, None), bar)
         result['wall_s'][m] = round(time.perf_counter() - t0, 1)
         result['cpu_s'][m] = round(time.process_time() - c0, 1)
     bar.close()

@@ -1,0 +1,4 @@
+/**:
+  ros__parameters:
+    status_rate: 0.1
+    policy: "trained"
