@@ -75,10 +75,13 @@ def test_recorded_inputs_into_a_fresh_gpa_node_give_the_recorded_decisions(ros, 
     recorded = decisions(m.data for m in read_messages(BAG, ['/gpa/assignments'], deserialize=True))
     got = ros.collect(AssignmentArray, '/gpa/assignments', LATCHED_DEEP)
     gpa = launch('ptz_gpa_node', 'gpa_node', params=gpa_parameters(), name='gpa_replay')
-    player = play(launch, '--topics', *INPUTS, '--wait-subscribers', '--wait-timeout', '60')
+    # Slower than recorded: the planner must finish each frame's inputs before the next /clock
+    # (rclpy keeps one /clock sample, best effort), also on a loaded machine.
+    player = play(launch, '--rate', '0.6', '--topics', *INPUTS, '--wait-subscribers',
+                  '--wait-timeout', '60')
     assert ros.spin_until(lambda: player.popen.poll() is not None, 240.0), 'play did not finish'
     assert player.popen.returncode == 0, player.log()
-    ros.spin_until(lambda: len(decisions(got)) >= len(recorded), 5.0)
+    ros.spin_until(lambda: len(decisions(got)) >= len(recorded), 15.0)
     replayed = decisions(got)
     assert len(replayed) == len(recorded), gpa.log()[-3000:]
     for want, have in zip(recorded, replayed):
