@@ -2,15 +2,17 @@
 # Launch one camera's local compute unit (LCU): its PTZ driver and its lea_node, both in the
 # camera's namespace /<cam_id>. The planner (gpa_node) runs elsewhere: scripts/launch_gcu.sh.
 #
-#   scripts/launch_lcu.sh --driver pelco|onvif [--camera cam0] [--driver-params FILE]...
+#   scripts/launch_lcu.sh --driver pelco|onvif|none [--camera cam0] [--driver-params FILE]...
 #                         [--lea-params FILE]... [--policy trained|rule|zoom_only|noop]
 #                         [--no-standalone] [--duration S] [--log-dir DIR]
 #
 #   --driver D         pelco: pelco_driver_node (Pelco-D on a serial port); onvif:
-#                      onvif_driver_node (an ONVIF camera); see src/ptz_pelco_driver/README.md
+#                      onvif_driver_node (an ONVIF camera); see src/ptz_pelco_driver/README.md;
+#                      none: lea_node only, the head and video come from the network (the
+#                      simulator's sim_node on another host, or a driver started separately)
 #   --camera ID        the camera id and namespace (default cam0)
 #   --driver-params F  the driver's ROS parameter files, in order (port, address, baudrate or
-#                      host, credentials_file, calibration, limits, mount pose ...)
+#                      host, credentials_file, calibration, limits, mount pose ...); not with none
 #   --lea-params F     lea_node's parameter files, in order (detector_backend onnx|hog and its
 #                      weights for a real camera; the camera's video must be on /<cam>/image_raw)
 #   --policy P         the LEA's policy (default: the files' or lea_node's, trained)
@@ -21,19 +23,19 @@
 #   --log-dir DIR      one log per node there, and "pids" (default out/launch/lcu-<cam>-<time>)
 #
 # Options given here come after the parameter files and win. Ctrl-C or SIGTERM stops the LEA,
-# then the driver (which stops the head); exit status 0 when both stopped cleanly, 1 when a
+# then the driver (which stops the head); exit status 0 when all stopped cleanly, 1 when a
 # node died (the other is then stopped too) or did not stop cleanly, 2 for bad arguments.
 set -euo pipefail
 LAUNCH_NAME=launch_lcu
 # shellcheck source=launch_common.sh
 source "$(dirname "${BASH_SOURCE[0]}")/launch_common.sh"
 
-usage() { sed -n '2,26p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,27p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 driver='' camera=cam0 policy='' standalone='' duration=0 log_dir=''
 driver_files=() lea_files=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
-    --driver) launch_need "$1" $#; launch_check_choice "$1" "$2" pelco onvif; driver=$2; shift 2 ;;
+    --driver) launch_need "$1" $#; launch_check_choice "$1" "$2" pelco onvif none; driver=$2; shift 2 ;;
     --camera) launch_need "$1" $#; launch_check_name "$1" "$2"; camera=$2; shift 2 ;;
     --driver-params) launch_need "$1" $#; launch_check_file "$1" "$2"; driver_files+=("$2"); shift 2 ;;
     --lea-params) launch_need "$1" $#; launch_check_file "$1" "$2"; lea_files+=("$2"); shift 2 ;;
@@ -46,11 +48,13 @@ while [[ $# -gt 0 ]]; do
     *) launch_fail "unknown argument '$1' (see --help)" ;;
   esac
 done
-[[ -n "$driver" ]] || launch_fail "--driver pelco|onvif is required (see --help)"
+[[ -n "$driver" ]] || launch_fail "--driver pelco|onvif|none is required (see --help)"
+[[ "$driver" == none && ${#driver_files[@]} -gt 0 ]] \
+  && launch_fail "--driver-params: there is no driver to give them to with --driver none"
 log_dir=${log_dir:-$LAUNCH_ROOT/out/launch/lcu-$camera-$(date +%Y%m%d-%H%M%S)}
 
 launch_init "$log_dir"
-driver_exe=$(launch_exe ptz_pelco_driver "${driver}_driver_node")
+[[ "$driver" != none ]] && driver_exe=$(launch_exe ptz_pelco_driver "${driver}_driver_node")
 lea_exe=$(launch_exe ptz_lea_node lea_node)
 
 driver_args=(--ros-args)
@@ -63,9 +67,14 @@ launch_params_args lea_args "${lea_files[@]}"
 [[ -n "$standalone" ]] && lea_args+=(-p "standalone:=$standalone")
 lea_args+=(-r "__ns:=/$camera")
 
-launch_start "${driver}_driver_node" "$driver_exe" "${driver_args[@]}"
-launch_start lea_node "$lea_exe" "${lea_args[@]}"
-echo "$LAUNCH_NAME: camera $camera: ${driver}_driver_node and lea_node in /$camera; logs in $LAUNCH_LOG_DIR" >&2
+if [[ "$driver" == none ]]; then
+  launch_start lea_node "$lea_exe" "${lea_args[@]}"
+  echo "$LAUNCH_NAME: camera $camera: lea_node in /$camera, head and video from the network (no driver here); logs in $LAUNCH_LOG_DIR" >&2
+else
+  launch_start "${driver}_driver_node" "$driver_exe" "${driver_args[@]}"
+  launch_start lea_node "$lea_exe" "${lea_args[@]}"
+  echo "$LAUNCH_NAME: camera $camera: ${driver}_driver_node and lea_node in /$camera; logs in $LAUNCH_LOG_DIR" >&2
+fi
 status=0
 launch_supervise "$duration" || status=$?
 exit "$status"

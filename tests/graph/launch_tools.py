@@ -15,10 +15,11 @@ SCRIPTS = ROOT / 'scripts'
 _launchers: dict[Path, object] = {}   # log dir -> the launcher process writing there
 
 
-def start(launch, script: str, *args, log_dir: Path, name: str | None = None):
-    """``scripts/<script> ARGS --log-dir LOG_DIR`` as a reaped test process."""
-    proc = launch.cmd(['bash', str(SCRIPTS / script), *map(str, args), '--log-dir', str(log_dir)],
-                      name=name or script.removesuffix('.sh'))
+def start(launch, script: str, *args, log_dir: Path, name: str | None = None, prefix=()):
+    """``scripts/<script> ARGS --log-dir LOG_DIR`` as a reaped test process; ``prefix`` goes
+    before it (e.g. ``ip netns exec NS env ...``, a command that execs the rest)."""
+    proc = launch.cmd([*map(str, prefix), 'bash', str(SCRIPTS / script), *map(str, args),
+                       '--log-dir', str(log_dir)], name=name or script.removesuffix('.sh'))
     _launchers[Path(log_dir)] = proc
     return proc
 

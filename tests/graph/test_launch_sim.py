@@ -10,15 +10,11 @@ import time
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from ptz_interfaces.msg import AssignmentArray, DetectionArray, LeaStatus, SimMetrics, SimTruth
-from rclpy.qos import QoSProfile, ReliabilityPolicy
-
-from ptz_common.success import DEFAULT_RULE
 
 from graph import launch_tools as lt
+from graph.episode_check import DEEP, EpisodeStreams, success_rule_check
 
 CAMS = ('cam0', 'cam1', 'cam2')
-# Deep enough that the test process never drops a frame of the 10 Hz streams it checks.
-DEEP = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE)
 
 
 @pytest.fixture
@@ -28,142 +24,23 @@ def log_dir(tmp_path):
     lt.kill_leftovers(d)
 
 
-def stamp_key(header):
-    return header.stamp.sec, header.stamp.nanosec
-
-
-def success_rule_check(truths, metrics, dets_by_cam, rule=DEFAULT_RULE, max_missing=0.1):
-    """Checks /sim/metrics and /sim/truth against the success rule, recomputed from the observed
-    confidences the simulator published on /<cam>/sim/detections (with truth ids).
-
-    A target must be flagged enhanced at the frame that completes a run of ``confirm_frames``
-    frames of one camera at >= the threshold, and not before: the frames of that window must
-    all be at the threshold, and no fully observed run may complete on a tick whose truth does
-    not flag the target. A message this subscriber did not receive (at most ``max_missing`` of
-    the ticks, per topic) cannot count against the simulator: a missing frame may be any score,
-    and a flag first seen after missing truth ticks may have been raised on any of them.
-    Returns {target id: (camera, step the run completed)} for every target counted as enhanced;
-    raises AssertionError where the simulator and the rule disagree."""
-    # float32 on the wire: a score within its rounding of the threshold counts either way.
-    thr, thr_strict = rule.threshold - 1e-6, rule.threshold + 1e-6
-    n = rule.confirm_frames
-    step_of = {stamp_key(t.header): t.step for t in truths}
-    truth_at = {t.step: t for t in truths}
-    received = sorted(truth_at)
-    ticks = range(received[0], received[-1] + 1)
-    assert len(ticks) - len(received) <= max_missing * len(ticks), \
-        f'{len(ticks) - len(received)} of {len(ticks)} ticks of /sim/truth not received'
-    # Each tick publishes one detection frame per camera and then truth and metrics, all with
-    # the same stamp: frames[cam][step] = {truth id: observed confidence}.
-    frames = {cam: {} for cam in dets_by_cam}
-    for cam, msgs in dets_by_cam.items():
-        for m in msgs:
-            step = step_of.get(stamp_key(m.header))
-            if step is not None:
-                frames[cam][step] = {d.truth_id: d.confidence for d in m.detections}
-    for cam, by_step in frames.items():
-        missing = sum(s not in by_step for s in ticks)
-        assert missing <= 2 * max_missing * len(ticks), \
-            f'{cam}: {missing} of {len(ticks)} frames not received'
-    # /sim/metrics counts what /sim/truth flags, tick by tick.
-    for m in metrics:
-        step = step_of.get(stamp_key(m.header))
-        if step is not None:
-            flagged = sum(t.enhanced for t in truth_at[step].targets)
-            assert m.num_enhanced == flagged, (step, m.num_enhanced, flagged)
-
-    def flagged(step, tid):
-        return next(t for t in truth_at[step].targets if t.id == tid).enhanced
-
-    def conf(cam, step, tid):
-        frame = frames[cam].get(step)
-        return None if frame is None else frame.get(tid, 0.0)
-
-    def show(tid, at):
-        return '; '.join(f'{cam}: ' + ' '.join(
-            f'{s}:' + ('-' if conf(cam, s, tid) is None else f'{conf(cam, s, tid):.3f}')
-            for s in range(max(ticks[0], at - 8), at + 1)) for cam in frames)
-
-    confirmed = {}
-    for tid in [t.id for t in truths[-1].targets]:
-        flags = [s for s in received if flagged(s, tid)]
-        if flags:   # once enhanced, always enhanced
-            assert all(flagged(s, tid) for s in received if s >= flags[0]), tid
-        # Every fully observed run of n frames at the threshold is flagged on its tick.
-        for cam in frames:
-            streak = 0
-            for step in ticks:
-                c = conf(cam, step, tid)
-                streak = streak + 1 if c is not None and c >= thr_strict else 0
-                if rule.confirmed(streak) and step in truth_at:
-                    assert flagged(step, tid), (
-                        f'target {tid}: {cam} ran {n} frames at >= {rule.threshold} up to step '
-                        f'{step}, but /sim/truth does not flag it then: {show(tid, step)}')
-        if not flags:
-            continue
-        at = flags[0]
-        before = [s for s in received if s < at]
-        # The flag went up on a tick in (last unflagged tick received, at].
-        for end in range(before[-1] + 1 if before else at, at + 1):
-            for cam in frames:
-                vals = [conf(cam, s, tid) for s in range(end - n + 1, end + 1)]
-                if any(v is not None for v in vals) and all(v is None or v >= thr for v in vals):
-                    confirmed[tid] = (cam, end)
-                    break
-            if tid in confirmed:
-                break
-        assert tid in confirmed, (
-            f'target {tid} is enhanced in /sim/truth from step {at}, but no camera published '
-            f'{n} consecutive frames with it at >= {rule.threshold} up to then: {show(tid, at)}')
-    return confirmed
-
-
 @pytest.mark.slow
 def test_launch_sim_completes_an_episode_with_the_planner_under_the_success_rule(ros, launch, log_dir):
     t0 = time.monotonic()
-    truths = ros.collect(SimTruth, '/sim/truth', DEEP)
-    metrics = ros.collect(SimMetrics, '/sim/metrics', DEEP)
-    dets = {c: ros.collect(DetectionArray, f'/{c}/sim/detections', DEEP) for c in CAMS}
-    status = {c: ros.collect(LeaStatus, f'/{c}/lea/status', DEEP) for c in CAMS}
-    assigns = ros.collect(AssignmentArray, '/gpa/assignments', DEEP)
+    ep = EpisodeStreams(ros, CAMS)
     proc = lt.start(launch, 'launch_sim.sh', '--scenario', 'figure11_two_targets', '--policy', 'rule',
                     log_dir=log_dir)
     kids = lt.wait_children(log_dir, ['sim_node', 'gpa_node', *(f'lea_node_{c}' for c in CAMS)], 20.0)
 
     # The episode: until the simulator counts every target as enhanced.
-    def done():
-        return bool(metrics) and metrics[-1].num_targets > 0 \
-            and metrics[-1].num_enhanced == metrics[-1].num_targets
-    finished = ros.spin_until(done, 45.0)
+    finished = ros.spin_until(ep.done, 45.0)
     episode_s = time.monotonic() - t0
-    # The episode's last tick; each topic is its own DDS stream, so the frames of the last ticks
-    # may arrive after the metrics that counted them.
-    last = stamp_key(metrics[-1].header) if metrics else None
-    ros.spin_until(lambda: all(any(stamp_key(m.header) >= last for m in dets[c]) for c in CAMS), 10.0)
+    last = ep.last_tick()
+    ros.spin_until(lambda: ep.caught_up(last), 10.0)
     assert finished, (f'not every target enhanced in {episode_s:.0f} s: '
-                      f'{metrics[-1] if metrics else "no /sim/metrics"}\n{lt.all_logs(log_dir)}')
-
-    # Checked from the planner's first decision on (no head moves before it; the processes
-    # starting up meanwhile can starve this subscriber): nothing is enhanced then yet.
-    assert assigns, 'no /gpa/assignments'
-    begin = stamp_key(assigns[0].header)
-    window = [t for t in truths if begin <= stamp_key(t.header) <= last]
-    assert window and not any(t.enhanced for t in window[0].targets), window[:1]
-    confirmed = success_rule_check(window, [m for m in metrics if begin <= stamp_key(m.header) <= last],
-                                   dets)
-    assert sorted(confirmed) == sorted(t.id for t in truths[-1].targets)
-
-    # The planner was in the loop: LEAs only ever worked on the GPA's assignments (standalone
-    # off), and each target a camera finished had been assigned to it.
-    assert {a.camera_id for a in assigns[-1].assignments} == set(CAMS)
-    assigned = {(a.camera_id, a.global_target_id, m.decision_step)
-                for m in assigns for a in m.assignments}
-    tasks = [s for c in CAMS for s in status[c] if s.state != LeaStatus.STATE_IDLE]
-    assert tasks, 'no LEA ever had a task'
-    for s in tasks:
-        assert s.global_target_id >= 0 and not s.message.startswith('[standalone]'), s
-        assert (s.camera_id, s.global_target_id, s.decision_step) in assigned, s
-    assert {s.camera_id for s in tasks} == set(CAMS), 'a camera never had a task'
+                      f'{ep.metrics[-1] if ep.metrics else "no /sim/metrics"}\n{lt.all_logs(log_dir)}')
+    # The success rule on every enhanced target, and the planner in the loop.
+    confirmed, window = ep.check(last)
 
     # Ctrl-C: every node stops cleanly, the launcher exits 0.
     os.kill(proc.popen.pid, signal.SIGINT)
@@ -172,7 +49,7 @@ def test_launch_sim_completes_an_episode_with_the_planner_under_the_success_rule
     assert 'every node stopped cleanly' in proc.log()
     assert lt.left_running(log_dir) == []
     assert set(kids) == {'sim_node', 'gpa_node', *(f'lea_node_{c}' for c in CAMS)}
-    got = {c: len({stamp_key(m.header) for m in dets[c]} & {stamp_key(t.header) for t in window}) for c in CAMS}
+    got = ep.frames_received(window)
     print(f'episode in {episode_s:.1f} s, confirmed {confirmed}, frames received {got} of '
           f'{len(window)} ticks, whole test {time.monotonic() - t0:.1f} s')
 
