@@ -1,7 +1,7 @@
 """Evaluate scenarios end to end through the ROS graph, beside the fast simulator.
 
     python scripts/graph_eval.py --scenarios base:0,base:1,complex:0 --out out/graph_eval
-                                 [--json F] [--markdown F] [--max-wall 75] [--pooled] [--no-fast]
+                                 [--json F] [--markdown F] [--max-wall 150] [--pooled] [--no-fast]
 
 For each scenario ``<suite>:<index>`` (scenario ``index`` of the suite evaluate ships, seed 0,
 with world seed ``index`` as evaluate uses it) this starts scripts/launch_sim.sh (sim_node, one
@@ -34,6 +34,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SUITES = ('base', 'complex')
 KEYS = ('VERA', 'ACR', 'EAC_mean', 'AS', 'time_to_all_s')
+LINGER_S = 3.0
 
 
 def parse_scenarios(text: str) -> list[tuple[str, int]]:
@@ -133,9 +134,14 @@ def run_graph(suite: str, index: int, out: Path, max_wall: float, pooled: bool) 
                 break
             if mon.episode.end_reason() not in (None, 'open'):
                 break
+        row['wall_s'] = round(time.monotonic() - t0, 1)
+        # The last frame's other topics may still be on their way (and the recorder, a process
+        # of its own, may be a little behind): listen on before scoring and stopping.
+        linger = time.monotonic() + LINGER_S
+        while time.monotonic() < linger:
+            rclpy.spin_once(node, timeout_sec=0.05)
         end = mon.episode.end_reason()
         row['end'] = end if end != 'open' else f'open after {max_wall:g} s wall'
-        row['wall_s'] = round(time.monotonic() - t0, 1)
         if end is not None:
             record = mon.episode.record()
             row['metrics'] = summarise([record])
@@ -196,7 +202,7 @@ def main() -> int:
     ap.add_argument('--out', type=Path, required=True, help='folder for bags, logs and pictures')
     ap.add_argument('--json', type=Path, help='write the results here (default: OUT/metrics.json)')
     ap.add_argument('--markdown', type=Path, help='write the table here (default: OUT/metrics.md)')
-    ap.add_argument('--max-wall', type=float, default=75.0,
+    ap.add_argument('--max-wall', type=float, default=150.0,
                     help='wall-clock seconds per scenario at most (default: %(default)s)')
     ap.add_argument('--pooled', action='store_true', help='all LEAs in one process (lea_pool)')
     ap.add_argument('--no-fast', action='store_true', help='skip the fast-simulator comparison')
