@@ -1,4 +1,4 @@
-"""The workspace layout holds: seven packages built, every declared executable installed,
+"""The workspace layout holds: eight packages built, every declared executable installed,
 package manifests in format 3, configs installed; cores are ROS-free and every package reads
 top-down (no import circles)."""
 import ast
@@ -10,7 +10,7 @@ import pytest
 from harness import INSTALL, ROOT
 
 PYTHON_PACKAGES = ['ptz_common', 'ptz_sim_node', 'ptz_lea_node', 'ptz_gpa_node', 'ptz_pelco_driver',
-                   'ptz_bag']
+                   'ptz_bag', 'ptz_viz']
 
 
 def console_scripts(package: str) -> list[str]:

@@ -275,6 +275,28 @@ class World:
         self._view = None
         self._score = None
 
+    def set_head_pose(self, cam_index: int | str, pan: float, tilt: float, zoom: float,
+                      rates: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
+        """Put a head at a pose (a recorded PtzState, a picture), every axis idle. ``rates``
+        (pan, tilt rad/s, zoom as PtzState.zoom_rate: fraction of full speed) are the speeds
+        the frame was taken at: they only set the motion smear of views and detections. Not
+        clamped to the head's limits: a recording shows where the head was."""
+        c = self.camera_index(cam_index)
+        values = (pan, tilt, zoom, *rates)
+        if len(rates) != 3 or not all(math.isfinite(v) for v in values) or zoom <= 0:
+            raise ValueError(f'set_head_pose: pan, tilt, zoom > 0 and three rates must be finite '
+                             f'(got {pan}, {tilt}, {zoom}, {rates})')
+        h = self.head
+        h.pos[c] = (pan, tilt, math.log(zoom))
+        h.target[c] = h.pos[c]
+        h.mode[c] = AXIS_IDLE
+        h.rate[c] = 0.0
+        h.remaining[c] = 0.0
+        h.current[c] = (rates[0], rates[1], rates[2] * self._max_rate[c][2])
+        h.still[c] = [0.0 if r else math.inf for r in h.current[c]]
+        self._view = None
+        self._score = None
+
     def _compute_occlusion(self) -> np.ndarray:
         return self._occ_cache.fraction(self.xy, self.heading, self.tgt.size)
 

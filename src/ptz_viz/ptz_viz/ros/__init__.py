@@ -1,0 +1,1 @@
+"""ROS message conversions of ptz_viz (messages only: no rclpy here)."""
