@@ -5,7 +5,8 @@
 # scenarios in the fast simulator.
 #   scripts/demo.sh [--scenarios base:0,base:1,base:2,complex:0,complex:1] [--out DIR] [--pooled]
 # DIR (default out/demo-<date>-<time>) gets, per scenario, bag/ (MCAP, opens in Foxglove and
-# ros2 bag), logs/ and each camera's last image; and metrics.json / metrics.md for all.
+# ros2 bag), logs/, each camera's last image, mosaic.gif / mosaic.png (all cameras with boxes,
+# LEA targets and the map, drawn from the bag) and topdown.png; and metrics.json / metrics.md.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
@@ -19,7 +20,7 @@ while [[ $# -gt 0 ]]; do
     --out) [[ $# -ge 2 ]] || { echo "demo: --out needs a value" >&2; exit 2; }
            out="$2"; shift 2 ;;
     --pooled) extra+=(--pooled); shift ;;
-    -h|--help) sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "demo: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done

@@ -10,7 +10,11 @@ episode live (``ptz_gpa_node.stream_record``: the evaluation's episode rule, fro
 decision to all enhanced, 10 steps or 30 s of simulated time) and stops the graph when it ends.
 Each scenario leaves, under ``--out/<suite>-<index>/``: ``bag/`` (MCAP: truth, metrics, the
 planner's inputs and decisions, LEA statuses and PTZ commands; no images), ``logs/`` (one per
-node) and ``<cam>.png``, the last image of every camera.
+node), ``<cam>.png``, the last image of every camera, and, drawn from the bag by ptz_viz
+(camera views re-rendered from the recorded head poses and truth, recorded boxes on top):
+``mosaic.gif`` (every camera, boxes, the LEA targets with their offset arrows and insets, and
+the map; ``PICTURE_FRAMES`` frames spread over the episode), ``mosaic.png`` (its last frame)
+and ``topdown.png`` (the last frame's map: cameras, FOV wedges, targets, assignments).
 
 Then it plays the same scenarios in the fast simulator (``evaluate``'s gnn runner with the same
 weights, LEA and episode rule) and prints both tables: ACR, VERA, EAC, steps and time to all
@@ -35,6 +39,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SUITES = ('base', 'complex')
 KEYS = ('VERA', 'ACR', 'EAC_mean', 'AS', 'time_to_all_s')
 LINGER_S = 3.0
+PICTURE_FRAMES = 16   # GIF frames per scenario: about 0.2 s of rendering each
 
 
 def parse_scenarios(text: str) -> list[tuple[str, int]]:
@@ -101,6 +106,20 @@ class Monitor:
         return names
 
 
+def write_pictures(folder: Path) -> dict:
+    """The episode's mosaic GIF/PNG and top-down map from ``folder``/bag (ptz_viz); an 'error'
+    instead where the bag cannot give them (the metrics do not depend on the pictures)."""
+    from ptz_viz.animate import PictureConfig, write_pictures as write
+    from ptz_viz.topic_frames import from_bag
+    t0 = time.monotonic()
+    try:
+        done = write(from_bag(folder / 'bag'), folder, PictureConfig(frames=PICTURE_FRAMES))
+    except (ValueError, OSError) as exc:
+        return {'error': str(exc)}
+    return {'files': sorted(Path(p).name for p in done['files'].values()),
+            'seconds': round(time.monotonic() - t0, 1)}
+
+
 def run_graph(suite: str, index: int, out: Path, max_wall: float, pooled: bool) -> dict:
     """One episode through the graph; its row (and the record) or an 'error'."""
     import rclpy
@@ -154,6 +173,8 @@ def run_graph(suite: str, index: int, out: Path, max_wall: float, pooled: bool) 
         stop(recorder, 20.0)
         rc = stop(graph, 60.0)
     row['graph_exit'] = rc
+    if 'error' not in row:
+        row['pictures'] = write_pictures(out)   # the recorder has closed the bag
     return row
 
 
@@ -230,6 +251,9 @@ def main() -> int:
             vera = f', VERA {r["metrics"]["VERA"]:.0%}' if 'metrics' in r else ''
             print(f'graph_eval: {suite}:{index}: {r.get("error") or r["end"]}{vera}',
                   file=sys.stderr, flush=True)
+            if 'error' in r.get('pictures', {}):
+                print(f'graph_eval: {suite}:{index}: no pictures: {r["pictures"]["error"]}',
+                      file=sys.stderr, flush=True)
     except KeyboardInterrupt:
         print('graph_eval: interrupted', file=sys.stderr)
         return 130
