@@ -38,7 +38,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SUITES = ('base', 'complex')
 KEYS = ('VERA', 'ACR', 'EAC_mean', 'AS', 'time_to_all_s')
-LINGER_S = 3.0
+LINGER_S = 3.0       # s to listen on after the episode's end ...
+LINGER_MAX_S = 20.0  # ... and at most this much longer while its frames are incomplete
 PICTURE_FRAMES = 16   # GIF frames per scenario: about 0.2 s of rendering each
 
 
@@ -157,8 +158,11 @@ def run_graph(suite: str, index: int, out: Path, max_wall: float, pooled: bool) 
         # The last frame's other topics may still be on their way (and the recorder, a process
         # of its own, may be a little behind): listen on before scoring and stopping.
         linger = time.monotonic() + LINGER_S
-        while time.monotonic() < linger:
+        deadline = linger + LINGER_MAX_S
+        while time.monotonic() < linger or (mon.episode.incomplete_frames()
+                                            and time.monotonic() < deadline):
             rclpy.spin_once(node, timeout_sec=0.05)
+        row['incomplete_frames'] = mon.episode.incomplete_frames()
         end = mon.episode.end_reason()
         row['end'] = end if end != 'open' else f'open after {max_wall:g} s wall'
         if end is not None:

@@ -19,7 +19,7 @@ def header(t):
 
 
 def truth(k, enhanced):
-    return NS(header=header(T0 + k * DT), sim_time=k * DT,
+    return NS(header=header(T0 + k * DT), sim_time=k * DT, camera_ids=['cam0', 'cam1'],
               targets=[NS(id=tid, enhanced=e) for tid, e in zip((7, 9), enhanced)])
 
 
@@ -96,8 +96,11 @@ def test_episode_ends_like_the_evaluation():
 def test_a_lost_camera_frame_counts_as_no_detection():
     msgs = [(t, m) for t, m in episode_stream()
             if not (t == '/cam1/sim/detections' and m.header.stamp == header(T0 + 20 * DT).stamp)]
-    rec = fed(msgs).record()
-    assert rec.covered[1].tolist() == [True, False]
+    ep = fed(msgs)
+    assert ep.record().covered[1].tolist() == [True, False]
+    # The frame is known to be incomplete (a live monitor waits a while for it).
+    assert ep.incomplete_frames() == 1
+    assert fed(episode_stream()).incomplete_frames() == 0
 
 
 def test_streams_without_an_episode_are_refused():

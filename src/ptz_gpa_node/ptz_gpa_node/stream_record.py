@@ -52,6 +52,7 @@ class _Frame:
     sim_time: float
     target_ids: tuple[int, ...]
     enhanced: tuple[bool, ...]
+    camera_ids: tuple[str, ...] = ()
     scores: dict = field(default_factory=dict)   # camera id -> {truth id: best observed score}
 
 
@@ -74,7 +75,7 @@ class StreamEpisode:
         stamp = stamp_seconds(msg.header)
         ids = tuple(int(t.id) for t in msg.targets)
         frame = _Frame(float(msg.sim_time), ids, tuple(bool(t.enhanced) for t in msg.targets),
-                       self._early_scores.pop(stamp, {}))
+                       tuple(msg.camera_ids), scores=self._early_scores.pop(stamp, {}))
         self._frames[stamp] = frame
 
     def add_sim_detections(self, msg) -> None:
@@ -146,6 +147,17 @@ class StreamEpisode:
         if not ends or ends[-1] != len(stamps) - 1:
             ends.append(len(stamps) - 1)
         return stamps, ends, 'open'
+
+    def incomplete_frames(self) -> int:
+        """Frames of the episode so far that still miss some camera's detections: a subscriber
+        that lags has them on the way (one that lost them never will)."""
+        try:
+            stamps, ends, _ = self.step_frames()
+        except ValueError:
+            return 0
+        start = self._frame_at(stamps, self._decisions[min(self._decisions)])
+        return sum(1 for k in range(start, ends[-1] + 1)
+                   if set(self._frames[stamps[k]].camera_ids) - set(self._frames[stamps[k]].scores))
 
     def end_reason(self) -> str | None:
         """Why the episode ended ('open': not yet), None before it started."""
