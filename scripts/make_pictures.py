@@ -12,6 +12,9 @@ the repository, so the pictures always match the numbers in the README.
 - evaluation bar charts: src/ptz_gpa_node/doc/eval/<suite>.json -> <suite>_<metric>.png
 - the confidence-model calibration plot: scripts/plot_confidence.py -> confidence.png
 - the suite ceilings: ceiling_by_count of each evaluation JSON -> src/ptz_sim_node/doc/ceilings.png
+- camera mosaics and the top-down map (ptz_viz's episode_pictures): of the shipped replay bag
+  (tests/graph/data/replay/bag) -> src/ptz_viz/doc/replay_mosaic.{png,gif}, and of the seeded
+  fast-simulator episode suite:complex:0:0 -> fast_complex0_{mosaic,topdown}.png
 
 Without --out each picture goes where the README links it (next to its JSON); with --out all go
 into DIR. Prints the written paths as JSON.
@@ -121,6 +124,29 @@ def ceilings(out) -> list[Path]:
     return [path]
 
 
+def mosaics(out) -> list[Path]:
+    import shutil
+    import tempfile
+
+    from ptz_viz.animate import main as episode_pictures
+    doc = out or ROOT / 'src/ptz_viz/doc'
+    written = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for source, name, picks in (
+                (['--bag', str(ROOT / 'tests/graph/data/replay/bag')], 'replay',
+                 (('mosaic.gif', 'replay_mosaic.gif'), ('mosaic.png', 'replay_mosaic.png'))),
+                (['--fast-sim', 'suite:complex:0:0'], 'complex0',
+                 (('mosaic.png', 'fast_complex0_mosaic.png'),
+                  ('topdown.png', 'fast_complex0_topdown.png')))):
+            folder = Path(tmp) / name
+            if episode_pictures([*source, '--out', str(folder), '--frames', '12']) != 0:
+                raise SystemExit(f'make_pictures: episode_pictures {" ".join(source)} failed')
+            for src, dst in picks:
+                shutil.copy(folder / src, doc / dst)
+                written.append(doc / dst)
+    return written
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -130,7 +156,7 @@ def main() -> int:
     if args.out:
         args.out.mkdir(parents=True, exist_ok=True)
     written = []
-    for part in (lea_curves, gpa_curves, eval_charts, calibration, ceilings):
+    for part in (lea_curves, gpa_curves, eval_charts, calibration, ceilings, mosaics):
         written += part(args.out)
     print(json.dumps([str(p) for p in written], indent=1))
     return 0
