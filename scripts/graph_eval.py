@@ -59,14 +59,32 @@ def _interrupt(*_):
     raise KeyboardInterrupt
 
 
-def stop(proc: subprocess.Popen, timeout: float) -> int:
+def stop(proc: subprocess.Popen, timeout: float, log_dir: Path | None = None) -> int:
+    """Stop a launcher or the recorder: SIGTERM (a background job ignores SIGINT, and both stop
+    cleanly on SIGTERM), then SIGKILL. A launcher killed so leaves its nodes running (they have
+    process groups of their own): those named in ``log_dir``/pids are killed then."""
+    killed = False
     if proc.poll() is None:
         try:
-            os.killpg(proc.pid, signal.SIGINT)
-            return proc.wait(timeout)
+            os.killpg(proc.pid, signal.SIGTERM)
+            proc.wait(timeout)
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
-    return proc.wait()
+            killed = True
+        except ProcessLookupError:
+            pass
+    rc = proc.wait()
+    pids = (log_dir / 'pids') if log_dir else None
+    if killed and pids is not None and pids.is_file():
+        for line in pids.read_text().splitlines():
+            try:
+                pid = int(line.split()[1])
+                # Only our own executables: a pid may have been reused meanwhile.
+                if b'/lib/ptz_' in Path(f'/proc/{pid}/cmdline').read_bytes():
+                    os.kill(pid, signal.SIGKILL)
+            except (OSError, IndexError, ValueError):
+                pass
+    return rc
 
 
 class Monitor:
@@ -175,7 +193,7 @@ def run_graph(suite: str, index: int, out: Path, max_wall: float, pooled: bool) 
     finally:
         node.destroy_node()
         stop(recorder, 20.0)
-        rc = stop(graph, 60.0)
+        rc = stop(graph, 60.0, out / 'logs')
     row['graph_exit'] = rc
     if 'error' not in row:
         row['pictures'] = write_pictures(out)   # the recorder has closed the bag

@@ -76,14 +76,32 @@ def camera_ids(scenario: str) -> list[str]:
     return [c.id for c in resolve(scenario).cameras]
 
 
-def stop(proc: subprocess.Popen, timeout: float = 20.0) -> int:
+def stop(proc: subprocess.Popen, timeout: float, log_dir: Path | None = None) -> int:
+    """Stop a launcher or the recorder: SIGTERM (a background job ignores SIGINT, and both stop
+    cleanly on SIGTERM), then SIGKILL. A launcher killed so leaves its nodes running (they have
+    process groups of their own): those named in ``log_dir``/pids are killed then."""
+    killed = False
     if proc.poll() is None:
-        os.killpg(proc.pid, signal.SIGINT)
         try:
-            return proc.wait(timeout)
+            os.killpg(proc.pid, signal.SIGTERM)
+            proc.wait(timeout)
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
-    return proc.wait()
+            killed = True
+        except ProcessLookupError:
+            pass
+    rc = proc.wait()
+    pids = (log_dir / 'pids') if log_dir else None
+    if killed and pids is not None and pids.is_file():
+        for line in pids.read_text().splitlines():
+            try:
+                pid = int(line.split()[1])
+                # Only our own executables: a pid may have been reused meanwhile.
+                if b'/lib/ptz_' in Path(f'/proc/{pid}/cmdline').read_bytes():
+                    os.kill(pid, signal.SIGKILL)
+            except (OSError, IndexError, ValueError):
+                pass
+    return rc
 
 
 class Stepper:
@@ -266,8 +284,8 @@ def main() -> int:
     finally:
         stepper.node.destroy_node()
         rclpy.try_shutdown()
-        rc_rec = stop(recorder)
-        rc_graph = stop(graph, 60.0)
+        rc_rec = stop(recorder, 20.0)
+        rc_graph = stop(graph, 60.0, work / 'logs')
     if rc_rec != 0:
         print(f'make_replay_bag: the recorder exited {rc_rec}', file=sys.stderr)
         return 1
