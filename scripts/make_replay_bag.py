@@ -46,6 +46,7 @@ from ptz_interfaces.srv import ResetSim, StepSim
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 
+from graph_eval import stop  # scripts/: the same launcher and recorder stopping
 from ptz_gpa_node.metrics import summarise
 from ptz_gpa_node.stream_record import StreamEpisode, stamp_seconds
 
@@ -74,34 +75,6 @@ def write_params(folder: Path) -> dict[str, Path]:
 def camera_ids(scenario: str) -> list[str]:
     from ptz_sim_node.catalog import resolve
     return [c.id for c in resolve(scenario).cameras]
-
-
-def stop(proc: subprocess.Popen, timeout: float, log_dir: Path | None = None) -> int:
-    """Stop a launcher or the recorder: SIGTERM (a background job ignores SIGINT, and both stop
-    cleanly on SIGTERM), then SIGKILL. A launcher killed so leaves its nodes running (they have
-    process groups of their own): those named in ``log_dir``/pids are killed then."""
-    killed = False
-    if proc.poll() is None:
-        try:
-            os.killpg(proc.pid, signal.SIGTERM)
-            proc.wait(timeout)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            killed = True
-        except ProcessLookupError:
-            pass
-    rc = proc.wait()
-    pids = (log_dir / 'pids') if log_dir else None
-    if killed and pids is not None and pids.is_file():
-        for line in pids.read_text().splitlines():
-            try:
-                pid = int(line.split()[1])
-                # Only our own executables: a pid may have been reused meanwhile.
-                if b'/lib/ptz_' in Path(f'/proc/{pid}/cmdline').read_bytes():
-                    os.kill(pid, signal.SIGKILL)
-            except (OSError, IndexError, ValueError):
-                pass
-    return rc
 
 
 class Stepper:
