@@ -15,6 +15,10 @@
     onnx_input_size: [640, 640]  # [height, width] the model was exported with (multiples of 32)
     nms_iou: 0.45              # onnx: IoU above which the lower-scored box of a class is dropped
     hog_hit_threshold: 0.0     # hog: SVM margin a window needs
+    image_qos: reliable        # image_raw subscription: reliable (lost fragments of a large image
+                               # are repaired; best effort lost about half of 640x360 frames here)
+                               # | sensor_data (best effort: for a camera driver that publishes
+                               # best effort, which a reliable subscription does not match)
 
     # --- policy and task ----------------------------------------------------------------
     policy: trained            # trained (the shipped weights) | rule (centre, then zoom)

@@ -24,6 +24,14 @@ from .standalone import StandaloneConfig, StandalonePicker
 from .task import TaskConfig
 
 
+# image_raw subscription profiles (lea_node.image_qos builds them). 'reliable': a lost
+# fragment of a large image is sent again; measured with 640x360 rgb8 at 10 Hz on this machine, a
+# best-effort reader of a reliable publisher lost about half the frames (scripts/bench_graph.py).
+# 'sensor_data' (best effort) is for camera drivers that publish best effort, which a reliable
+# reader does not match.
+IMAGE_QOS = ('reliable', 'sensor_data')
+
+
 @dataclass(frozen=True)
 class LeaNodeConfig:
     camera_id: str = ''                # '' = the namespace's last element (e.g. cam0)
@@ -34,6 +42,7 @@ class LeaNodeConfig:
     onnx_input_size: list = field(default_factory=lambda: [640, 640])  # [height, width]
     nms_iou: float = 0.45              # onnx NMS IoU
     hog_hit_threshold: float = 0.0     # hog SVM margin
+    image_qos: str = 'reliable'        # image_raw subscription: reliable | sensor_data (best effort)
     policy: str = 'trained'            # trained | rule | zoom_only | noop
     policy_weights: str = ''           # '' = the weights shipped in the package (dqn or pdqn)
     durations: list = field(default_factory=lambda: [0.2, 0.5, 1.0, 2.0])  # s, action grid
@@ -75,6 +84,8 @@ class LeaNodeConfig:
             problems.append(f'policy {self.policy!r} is not one of {POLICIES}')
         if len(self.onnx_input_size) != 2:
             problems.append(f'onnx_input_size must be [height, width], got {list(self.onnx_input_size)}')
+        if self.image_qos not in IMAGE_QOS:
+            problems.append(f'image_qos {self.image_qos!r} is not one of {IMAGE_QOS}')
         if self.sync_timeout < 0:
             problems.append(f'sync_timeout must be >= 0, got {self.sync_timeout}')
         if not self.status_rate > 0:

@@ -1,7 +1,8 @@
 """lea_node: one camera's Local Executor Agent on ROS 2.
 
 Subscribes (relative names, so ``__ns:=/cam0`` puts it on camera 0):
-  image_raw         sensor_msgs/Image (sensor-data QoS): features, and the image detectors' input
+  image_raw         sensor_msgs/Image (reliable, or sensor-data QoS: parameter image_qos):
+                    features, and the image detectors' input
   sim/detections    ptz_interfaces/DetectionArray (detector_backend sim): the sim's detections
   ptz/state         ptz_interfaces/PtzState: head pose, fovs, limits, mount pose
   /gpa/assignments  ptz_interfaces/AssignmentArray (reliable): this camera's row is its task
@@ -15,6 +16,16 @@ The node declares its parameters (``config.LeaNodeConfig``), converts messages
 (``ptz_common.ros``, ``ros.messages``), pairs sim detections with their image, runs the
 detector, and keeps the clock. Every decision rule (assignments, standalone mode, settle and
 readiness, keep-alive) is ``runtime.LeaRuntime``'s, the same object evaluation runs.
+
+When frames are processed: with the sim backend, as soon as a frame's detections and its image
+are both in (from whichever callback completes the pair), oldest frame first, so a frame waits
+for nothing but its own two messages. Up to PENDING_FRAMES frames' detections wait for their
+images: an image that arrives after the next frame's detections (a reliable repair of a lost
+fragment) still finds its frame. A frame whose image will not come (a later image arrived, and
+images arrive in order) is skipped; one whose image is late by more than sync_timeout is
+processed without it. With an image detector, frames are processed on the 50 Hz tick, which
+takes the newest image (a slow detector skips the frames that queued meanwhile). The tick also
+re-sends running moves. Images are converted to BGR only when their frame is processed.
 """
 from __future__ import annotations
 
@@ -35,16 +46,33 @@ from ptz_interfaces.msg import AssignmentArray, DetectionArray, LeaStatus, PtzCo
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Image
 
-from .config import LeaNodeConfig, make_runtime
+from .config import IMAGE_QOS, LeaNodeConfig, make_runtime
 from .detector import Frame
 from .detectors import make_detector
 from .features import FeatureExtractor
 from .perception import annotate
 from .policies import make_policy
-from .ros.messages import image_from_msg, status_to_msg
+from .ros.messages import check_image, image_from_msg, status_to_msg
+
+TICK_PERIOD = 0.02    # s, on_tick
+# sim backend: frames whose detections may wait for their image (0.3 s at 10 Hz, sync_timeout's
+# default); also the depth of the sim/detections subscription, so that a node held up for that
+# long loses no frame, and one that falls further behind keeps the newest.
+PENDING_FRAMES = 3
+
+
+def image_qos(name: str) -> QoSProfile:
+    """The image_raw subscription profile of ``image_qos`` (config.IMAGE_QOS says why)."""
+    if name == 'sensor_data':
+        return qos_profile_sensor_data
+    if name == 'reliable':
+        # The depth of sensor-data QoS; frames are taken off the queue as they come.
+        return QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE,
+                          history=HistoryPolicy.KEEP_LAST)
+    raise ValueError(f'image_qos {name!r} is not one of {IMAGE_QOS}')
 
 
 def declare_config(node: Node) -> LeaNodeConfig:
@@ -58,9 +86,10 @@ def declare_config(node: Node) -> LeaNodeConfig:
 class LeaNode(Node):
     """One camera's LEA. ``node_options`` go to rclpy's Node (``namespace``, ``cli_args``,
     ``parameter_overrides``, ``context``, ...), so that ``lea_pool`` can run several cameras'
-    LEAs, each in its namespace with its own parameters, in one process."""
+    LEAs, each in its namespace with its own parameters, in one process. ``tick_timer=False``
+    leaves ``on_tick`` to the caller (lea_pool ticks all its LEAs from one timer)."""
 
-    def __init__(self, node_name: str = 'lea_node', **node_options):
+    def __init__(self, node_name: str = 'lea_node', tick_timer: bool = True, **node_options):
         super().__init__(node_name, **node_options)
         self.cfg = cfg = declare_config(self)
         self.camera_id = cfg.camera_id or self.get_namespace().strip('/').split('/')[-1] or 'cam0'
@@ -70,8 +99,9 @@ class LeaNode(Node):
         self.detector = make_detector(cfg.detector_config())
         self.features = FeatureExtractor(cfg.feature_config())
 
-        self.images = collections.deque(maxlen=8)   # (stamp, BGR image, header)
-        self.pending_sim = None           # (received monotonic time, DetectionArray)
+        self.images = collections.deque(maxlen=8)   # (stamp, Image message, header), unconverted
+        # sim backend: (received monotonic time, DetectionArray) waiting for its image, oldest first
+        self.pending_sim = collections.deque(maxlen=PENDING_FRAMES)
         self.last_image_processed = float('-inf')
         self.frames = 0
         self.errors = 0
@@ -80,16 +110,22 @@ class LeaNode(Node):
 
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         sensor = qos_profile_sensor_data
-        self.create_subscription(Image, 'image_raw', self.on_image, sensor)
+        self.create_subscription(Image, 'image_raw', self.on_image, image_qos(cfg.image_qos))
         self.create_subscription(PtzState, 'ptz/state', self.on_state, sensor)
         self.create_subscription(AssignmentArray, '/gpa/assignments', self.on_assignments, reliable)
         if cfg.detector_backend == 'sim':
-            self.create_subscription(DetectionArray, 'sim/detections', self.on_sim_detections, sensor)
+            # Best effort (sensor data): sim_node's writer keeps 100 samples for its reliable
+            # readers, and a reliable reader here waited for the repair of a lost sample, in
+            # order, up to ~3 s (its heartbeat period), with the frames behind it.
+            pending = QoSProfile(depth=PENDING_FRAMES, reliability=ReliabilityPolicy.BEST_EFFORT,
+                                 history=HistoryPolicy.KEEP_LAST)
+            self.create_subscription(DetectionArray, 'sim/detections', self.on_sim_detections, pending)
         self.pub_dets = self.create_publisher(DetectionArray, 'detections', reliable)
         self.pub_cmd = self.create_publisher(PtzCommand, 'ptz/cmd', reliable)
         self.pub_status = self.create_publisher(LeaStatus, 'lea/status', reliable)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_timer(0.02, self.on_tick)
+        if tick_timer:
+            self.create_timer(TICK_PERIOD, self.on_tick)
         self.create_timer(1.0 / cfg.status_rate, self.publish_status)
         self.create_timer(1.0, self.publish_diagnostics)
         self.get_logger().info(
@@ -111,14 +147,17 @@ class LeaNode(Node):
 
     def on_image(self, msg: Image) -> None:
         try:
-            img = image_from_msg(msg)
+            check_image(msg)
         except MessageError as exc:
             self._error(f'ignoring image_raw: {exc}')
             return
-        self.images.append((stamp_to_sec(msg.header.stamp), img, msg.header))
+        self.images.append((stamp_to_sec(msg.header.stamp), msg, msg.header))
+        if self.cfg.detector_backend == 'sim' and self.pending_sim:
+            self._process_frames()    # this image may complete a pending frame
 
     def on_sim_detections(self, msg: DetectionArray) -> None:
-        self.pending_sim = (time.monotonic(), msg)
+        self.pending_sim.append((time.monotonic(), msg))
+        self._process_frames()        # its image may be in already
 
     def on_assignments(self, msg: AssignmentArray) -> None:
         now = time.monotonic()
@@ -139,41 +178,55 @@ class LeaNode(Node):
 
     # ---- frames ------------------------------------------------------------------------
     def _image_at(self, stamp: float, tol: float = 1e-3):
+        """The image message stamped ``stamp`` (within ``tol`` s), or None."""
         best = None
-        for s, img, _ in self.images:
+        for s, msg, _ in self.images:
             if abs(s - stamp) <= tol and (best is None or abs(s - stamp) < abs(best[0] - stamp)):
-                best = (s, img)
+                best = (s, msg)
         return None if best is None else best[1]
 
     def on_tick(self) -> None:
         self._send(self.runtime.tick(time.monotonic()))
-        try:
-            frame = self._next_frame()
-        except (DetectionError, MessageError) as exc:   # DetectorError is a DetectionError
-            self._error(f'detector: {exc}')
-            return
-        if frame is not None:
+        self._process_frames()
+
+    def _process_frames(self) -> None:
+        """Every frame that is complete now, in order."""
+        while True:
+            try:
+                frame = self._next_frame()
+            except (DetectionError, MessageError) as exc:   # DetectorError is a DetectionError
+                self._error(f'detector: {exc}')
+                continue          # that frame is gone; later ones may be fine
+            if frame is None:
+                return
             self.on_frame(*frame)
 
     def _next_frame(self):
         """(stamp, detections, image, header, width, height) of a new frame, or None."""
         if self.cfg.detector_backend == 'sim':
-            if self.pending_sim is None:
-                return None
-            recv, msg = self.pending_sim
-            stamp = stamp_to_sec(msg.header.stamp)
-            img = self._image_at(stamp)
-            if img is None and time.monotonic() - recv <= self.cfg.sync_timeout:
+            while self.pending_sim:
+                recv, msg = self.pending_sim[0]
+                stamp = stamp_to_sec(msg.header.stamp)
+                image_msg = self._image_at(stamp)
+                if image_msg is not None or time.monotonic() - recv > self.cfg.sync_timeout:
+                    break
+                if self.images and self.images[-1][0] > stamp + 1e-3:
+                    self.pending_sim.popleft()   # a later image came first: its own is lost
+                    continue
                 return None   # its image may still be on the way
-            self.pending_sim = None
+            else:
+                return None
+            self.pending_sim.popleft()
+            img = None if image_msg is None else image_from_msg(image_msg)
             dets = self.detector.detect(Frame(width=msg.image_width, height=msg.image_height,
                                               sim_detections=detections_from_msg(msg), image=img,
                                               stamp=stamp))
             return stamp, dets, img, msg.header, msg.image_width, msg.image_height
         if not self.images or self.images[-1][0] <= self.last_image_processed:
             return None
-        stamp, img, header = self.images[-1]
+        stamp, image_msg, header = self.images[-1]
         self.last_image_processed = stamp
+        img = image_from_msg(image_msg)
         h, w = img.shape[:2]
         dets = self.detector.detect(Frame(width=w, height=h, image=img, stamp=stamp))
         return stamp, dets, img, header, w, h

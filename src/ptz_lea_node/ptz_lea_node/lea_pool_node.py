@@ -1,6 +1,6 @@
 """lea_pool: several cameras' Local Executor Agents in ONE process, on ONE executor.
 
-    lea_pool CAM [CAM ...] [--camera-params CAM=FILE]... [--ros-args ...]
+    lea_pool CAM [CAM ...] [--camera-params CAM=FILE]... [--executor events|single] [--ros-args ...]
 
 Each CAM gets a ``LeaNode`` named ``lea_node`` in the namespace ``/CAM``: the same topics,
 parameters and behaviour as one ``lea_node`` process per camera (``lea_node --ros-args -r
@@ -8,6 +8,13 @@ __ns:=/CAM``), at the cost of one Python interpreter, one DDS participant and on
 all of them. The process-wide ``--ros-args`` (``--params-file``, ``-p``) reach every camera; a
 parameter file's ``/CAM/lea_node:`` section reaches that camera only, and ``--camera-params
 CAM=FILE`` adds a parameter file for one camera. ``scripts/launch_sim.sh --pooled`` runs it.
+
+The executor is rclpy's events executor (``--executor events``, the default; ``single`` is
+rclpy's SingleThreadedExecutor, which every other node uses): a single-threaded executor
+rebuilds its wait set from all the nodes' entities every time it wakes, which cost a 16-camera
+pool about half its time (``ptz_common.ros.spin.spin_node``). For the same reason one timer
+ticks every LEA (``LeaNode.on_tick``, at the period each would tick alone) instead of one 50 Hz
+timer per LEA.
 """
 from __future__ import annotations
 
@@ -21,7 +28,7 @@ from ptz_common.ros.spin import init_for_clean_shutdown, spin_node
 from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
 
-from .lea_node import LeaNode
+from .lea_node import TICK_PERIOD, LeaNode
 
 _NAME = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
 
@@ -38,6 +45,9 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.add_argument('cameras', nargs='+', metavar='CAM', help='camera ids; one LEA in /CAM each')
     p.add_argument('--camera-params', action='append', default=[], metavar='CAM=FILE',
                    help='a ROS parameter file for one camera only (repeatable)')
+    p.add_argument('--executor', choices=('events', 'single'), default='events',
+                   help="rclpy's EventsExecutor (default: less overhead with many nodes) or "
+                        'its SingleThreadedExecutor')
     ns = p.parse_args(argv)
     for cam in ns.cameras:
         if not _NAME.match(cam):
@@ -64,12 +74,21 @@ def make_nodes(cameras, files) -> list[LeaNode]:
     try:
         for cam in cameras:
             cli = ['--ros-args'] + [a for f in files.get(cam, ()) for a in ('--params-file', f)]
-            nodes.append(LeaNode(namespace=f'/{cam}', cli_args=cli if len(cli) > 1 else None))
+            nodes.append(LeaNode(namespace=f'/{cam}', cli_args=cli if len(cli) > 1 else None,
+                                 tick_timer=False))
     except BaseException:
         for node in nodes:
             node.destroy_node()
         raise
     return nodes
+
+
+def tick_all(nodes: list[LeaNode]):
+    """One timer on the first node that ticks every node, in camera order."""
+    def tick():
+        for node in nodes:
+            node.on_tick()
+    return nodes[0].create_timer(TICK_PERIOD, tick)
 
 
 def main(args=None) -> None:
@@ -81,9 +100,10 @@ def main(args=None) -> None:
     nodes: list[LeaNode] = []
     try:
         nodes = make_nodes(opts.cameras, opts.files)
+        tick_all(nodes)
         nodes[0].get_logger().info(f'lea_pool: {len(nodes)} LEAs on one executor: '
                                    f'{", ".join(opts.cameras)}')
-        spin_node(*nodes)
+        spin_node(*nodes, events=opts.executor == 'events')
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, OSError) as exc:

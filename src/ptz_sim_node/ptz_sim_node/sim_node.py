@@ -225,23 +225,34 @@ class SimNode(Node):
         images = self.cfg.publish_images and self.ticks % self.cfg.image_every == 0
         for c, pubs in enumerate(self.cam_pubs):
             iw, ih = self._image_size(c)
-            cid = w.camera_ids[c]
             head = w.head_state(c)
             # Stamped with the node clock like every other topic (and like a driver's PtzState);
             # head.stamp is simulated time.
             state = state_to_msg(head)
             state.header.stamp = stamp
             pubs['state'].publish(state)
-            joints = joint_state_to_msg(head)
-            joints.header.stamp = stamp
-            pubs['joints'].publish(joints)
-            pubs['info'].publish(convert.camera_info_to_msg(w, c, iw, ih, stamp))
+            # Joint states and intrinsics are pure functions of the head's state, built only for
+            # a listener (volatile topics: nobody could receive them later anyway); with 16
+            # cameras they were a few percent of a core.
+            if pubs['joints'].get_subscription_count() > 0:
+                joints = joint_state_to_msg(head)
+                joints.header.stamp = stamp
+                pubs['joints'].publish(joints)
+            if pubs['info'].get_subscription_count() > 0:
+                pubs['info'].publish(convert.camera_info_to_msg(w, c, iw, ih, stamp))
             pubs['dets'].publish(convert.detection_array(w, c, iw, ih, stamp, head))
-            if images and pubs['image'].get_subscription_count() > 0:
-                pubs['image'].publish(convert.image_to_msg(render(w, c, iw, ih),
-                                                           f'{cid}_optical_frame', stamp))
         self.truth_pub.publish(convert.truth_to_msg(w.truth(), stamp))
         self.metrics_pub.publish(convert.metrics_to_msg(w.metrics(), stamp))
+        # Images last: a 640x360 frame travels as a burst of ~11 fragments, and small samples
+        # sent behind such bursts were lost to best-effort readers (1-3 % of a camera's
+        # sim/detections at 10 Hz with 3 cameras, none without images). Rendering reads the
+        # world only, so the order changes nothing else.
+        if images:
+            for c, pubs in enumerate(self.cam_pubs):
+                if pubs['image'].get_subscription_count() > 0:
+                    iw, ih = self._image_size(c)
+                    pubs['image'].publish(convert.image_to_msg(
+                        render(w, c, iw, ih), f'{w.camera_ids[c]}_optical_frame', stamp))
 
     def _publish_diagnostics(self) -> None:
         w = self.world

@@ -35,6 +35,7 @@ in order. A second signal while stopping changes nothing.
 from __future__ import annotations
 
 import signal
+import sys
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -68,10 +69,28 @@ def spin(executor, poll: float = 0.1) -> None:
         executor.spin_once(timeout_sec=poll)
 
 
-def spin_node(*nodes, poll: float = 0.1) -> None:
-    """``spin`` a single-threaded executor holding ``nodes``; the executor is shut down before
-    this returns, so that the caller can destroy the nodes next."""
-    executor = SingleThreadedExecutor(context=nodes[0].context)
+def spin_node(*nodes, poll: float = 0.1, events: bool = False) -> None:
+    """``spin`` an executor holding ``nodes``: rclpy's single-threaded one, or with ``events``
+    rclpy's C++ EventsExecutor (``rclpy.experimental``; callbacks still run one at a time on
+    this thread). The executor is shut down before this returns, so that the caller can destroy
+    the nodes next.
+
+    Why ``events`` exists: the single-threaded executor rebuilds its wait set from every entity
+    of every node (subscriptions, timers, the parameter services, QoS event handlers) each time
+    it wakes. lea_pool holds sixteen or more nodes and wakes hundreds of times a second: a
+    cProfile of a 16-camera pool spent about half its time there, and with the events executor
+    the same pool used about 40 % less CPU and processed more frames per camera (three A/B
+    pairs on the shared 2-core machine at load 12-18; scripts/bench_graph.py measures the pool)."""
+    executor = None
+    if events:
+        try:
+            from rclpy.experimental import EventsExecutor
+            executor = EventsExecutor(context=nodes[0].context)
+        except ImportError:   # an rclpy older than the Jazzy release that brought it
+            print('spin_node: this rclpy has no rclpy.experimental.EventsExecutor; using '
+                  'SingleThreadedExecutor', file=sys.stderr, flush=True)
+    if executor is None:
+        executor = SingleThreadedExecutor(context=nodes[0].context)
     try:
         for node in nodes:
             executor.add_node(node)

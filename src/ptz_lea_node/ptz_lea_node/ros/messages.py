@@ -3,6 +3,9 @@ detectors' and features' convention; cv_bridge is not on PyPI). Bad messages rai
 ``ptz_common.ros.MessageError`` naming the field."""
 from __future__ import annotations
 
+import array
+
+import cv2
 import numpy as np
 from ptz_common.ros import MessageError
 from ptz_interfaces.msg import LeaStatus
@@ -23,8 +26,10 @@ def status_to_msg(s: Status, camera_id: str) -> LeaStatus:
 _CHANNELS = {'rgb8': 3, 'bgr8': 3, 'mono8': 1, 'rgba8': 4, 'bgra8': 4}
 
 
-def image_from_msg(msg: Image) -> np.ndarray:
-    """An Image as an HxWx3 uint8 BGR array."""
+def check_image(msg: Image) -> int:
+    """Raise MessageError for an Image that cannot be converted; its channel count otherwise.
+    Cheap (no pixel is touched), so lea_node checks every image on arrival and converts only
+    the ones it processes."""
     enc = msg.encoding.lower()
     if enc not in _CHANNELS:
         raise MessageError(f'Image.encoding {msg.encoding!r} is not supported '
@@ -34,22 +39,31 @@ def image_from_msg(msg: Image) -> np.ndarray:
         raise MessageError(f'Image is empty ({msg.width}x{msg.height})')
     if msg.step < msg.width * ch:
         raise MessageError(f'Image.step {msg.step} is smaller than width {msg.width} x {ch} channels')
-    buf = np.frombuffer(bytes(msg.data) if not isinstance(msg.data, (bytes, bytearray, memoryview))
-                        else msg.data, dtype=np.uint8)
-    if buf.size < msg.step * msg.height:
-        raise MessageError(f'Image.data has {buf.size} bytes, step x height needs '
+    if len(msg.data) < msg.step * msg.height:
+        raise MessageError(f'Image.data has {len(msg.data)} bytes, step x height needs '
                            f'{msg.step * msg.height}')
+    return ch
+
+
+# OpenCV's channel swaps give the same bytes as numpy's reversed-channel copies, much faster: a
+# 640x360 rgb8 frame took 0.02 ms here, against 2.1 ms for bytes(data) plus img[:, :, ::-1].
+_TO_BGR = {'rgb8': cv2.COLOR_RGB2BGR, 'mono8': cv2.COLOR_GRAY2BGR, 'rgba8': cv2.COLOR_RGBA2BGR,
+           'bgra8': cv2.COLOR_BGRA2BGR}
+
+
+def image_from_msg(msg: Image) -> np.ndarray:
+    """An Image as an HxWx3 uint8 BGR array."""
+    ch = check_image(msg)
+    enc = msg.encoding.lower()
+    data = msg.data
+    # rclpy gives uint8[] as an array.array: numpy reads its buffer in place (no bytes() copy).
+    buf = np.frombuffer(data if isinstance(data, (bytes, bytearray, memoryview, array.array))
+                        else bytes(data), dtype=np.uint8)
     rows = buf[:msg.step * msg.height].reshape(msg.height, msg.step)[:, :msg.width * ch]
     img = rows.reshape(msg.height, msg.width, ch)
-    if enc == 'rgb8':
-        return np.ascontiguousarray(img[:, :, ::-1])
     if enc == 'bgr8':
         return np.ascontiguousarray(img)
-    if enc == 'mono8':
-        return np.repeat(img, 3, axis=2)
-    if enc == 'rgba8':
-        return np.ascontiguousarray(img[:, :, 2::-1])
-    return np.ascontiguousarray(img[:, :, :3])
+    return cv2.cvtColor(img, _TO_BGR[enc])
 
 
 def image_to_msg(bgr: np.ndarray, encoding: str = 'bgr8') -> Image:
