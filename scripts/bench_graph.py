@@ -48,13 +48,16 @@ their waits.
 each simulator tick; the ticks are counted on /sim/truth, reliable with depth 100, whose stamp
 every image of the tick carries; the bare simulator publishes the same) minus those whose stamp
 came back on the camera's detections (lea_node publishes detections for every frame it
-processes). ``assignments`` counts decisions missing from the step sequence the probe saw, and
+processes). ``frames_without_image`` counts the frames processed without their image (lea_node
+goes on without it after ``sync_timeout``; their detections have no features): they are not
+drops, but they fail the zero-drops acceptance too, and they do not count towards 5 Hz. ``assignments`` counts decisions missing from the step sequence the probe saw, and
 new tasks (rows that do not repeat the LEA's running task) that the LEA did not take within 1 s.
 
 **Scale** (``scale``; ``--pooled``: every LEA in one lea_pool process on one executor, with
 sim_node and gpa_node): N cameras of the scale suite's layout at ``--rate``, one run per count
 of ``--pooled-counts`` up to ``--pooled-max``, upward until a count fails. A count *holds 5 Hz*
-when every camera's LEA processed at least 5.0 distinct frames per second of the window (median
+when every camera's LEA processed at least 5.0 distinct frames per second of the window, each
+with its image (median
 over repeats of the slowest camera), sim_node set to publish every camera's image at
 ``--scale-rate`` (default ``--rate``; the tick rate it achieved is reported beside, since it
 shares the cores). ``max_cameras_holding_5hz`` is the largest count that held.
@@ -333,6 +336,7 @@ class Bench:
                        detections_per_frame=tr.detections_per_frame(t, t0, t1))
         out['frames_published'] = sum(f['published'] for f in frames.values())
         out['frames_dropped'] = sum(f['dropped'] for f in frames.values())
+        out['frames_without_image'] = sum(f['without_image'] for f in frames.values())
         return out
 
 
@@ -377,6 +381,7 @@ def latency_phase(bench: Bench, args) -> dict:
                 'loops': sum(x['loop']['loops'] for x in rs),
                 'frames_published': sum(x['frames_published'] for x in rs),
                 'frames_dropped': sum(x['frames_dropped'] for x in rs),
+                'frames_without_image': sum(x['frames_without_image'] for x in rs),
                 'decisions_missing': sum(x['assignments']['decisions_missing'] for x in rs),
                 'tasks_not_taken': sum(x['assignments']['tasks_not_taken'] for x in rs),
                 'incomplete_loops': sum(x['loop_counts']['incomplete'] for x in rs)}
@@ -456,8 +461,9 @@ def parse_args(argv=None):
     p.add_argument('--domain-id', type=int, default=None, help='ROS_DOMAIN_ID (default: a free one in 1..100)')
     p.add_argument('--fastdds-profile', default=None, metavar='XML',
                    help='a Fast DDS profiles file for this process and every node it starts '
-                        '(FASTRTPS_DEFAULT_PROFILES_FILE), e.g. scripts/fastdds_shm_localhost.xml; '
-                        'default: the middleware\'s own transports')
+                        '(FASTRTPS_DEFAULT_PROFILES_FILE); default: the environment\'s, which '
+                        'scripts/env.sh sets to scripts/fastdds_shm_localhost.xml for LOCALHOST '
+                        'discovery, as every launcher gets it (\'\' for Fast DDS\'s own transports)')
     p.add_argument('--skip-latency', action='store_true')
     p.add_argument('--skip-scale', action='store_true')
     p.add_argument('--keep-logs', action='store_true', help='keep the per-run node logs')
@@ -476,7 +482,7 @@ def parse_args(argv=None):
         p.error('--cameras, --repeats, --scale-repeats, --duration and the rates must be positive')
     if a.domain_id is not None and not 0 <= a.domain_id <= 232:
         p.error('--domain-id must be in 0..232')
-    if a.fastdds_profile is not None:
+    if a.fastdds_profile:
         if not Path(a.fastdds_profile).is_file():
             p.error(f'--fastdds-profile: {a.fastdds_profile!r} is not a file')
         a.fastdds_profile = str(Path(a.fastdds_profile).resolve())
@@ -494,8 +500,9 @@ def main(argv=None) -> int:
     work = Path(tempfile.mkdtemp(prefix='bench_graph-'))
     os.environ['ROS_DOMAIN_ID'] = str(domain)
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    if args.fastdds_profile:      # before rclpy.init: the probe's participant uses it too
+    if args.fastdds_profile is not None:   # before rclpy.init: the probe's participant uses it too
         os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = args.fastdds_profile
+        os.environ.pop('FASTDDS_DEFAULT_PROFILES_FILE', None)
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     bench = Bench(args, domain, work)
     out = {'definition': {
@@ -516,8 +523,10 @@ def main(argv=None) -> int:
         'frames_dropped': 'frames published in the window (simulator ticks on /sim/truth, one '
                           'image per camera each) whose stamp never came back on the camera\'s '
                           'detections (frames the LEA did not process)',
+        'frames_without_image': 'frames the LEA processed without their image (it goes on '
+                                'without it after sync_timeout): detections without features',
         'holds_5hz': 'pooled mode: every camera\'s LEA processed >= 5.0 distinct frames/s of its '
-                     'image stream over the window (median over repeats of the slowest camera), '
+                     'image stream, each with its image, over the window (median over repeats of the slowest camera), '
                      'sim_node set to --scale-rate (achieved tick rate reported)',
     }, 'config': {k: v for k, v in vars(args).items() if k not in ('json',)},
         'machine': {'cpus': os.cpu_count(), 'python': platform.python_version(),
@@ -572,7 +581,9 @@ def acceptance(out: dict) -> dict:
                              'bare_frames_dropped': lat['bare']['frames_dropped'],
                              'decisions_missing': lat['real']['decisions_missing'],
                              'tasks_not_taken': lat['real']['tasks_not_taken'],
+                             'frames_without_image': lat['real']['frames_without_image'],
                              'met': lat['real']['frames_dropped'] == 0
+                             and lat['real']['frames_without_image'] == 0
                              and lat['real']['decisions_missing'] == 0
                              and lat['real']['tasks_not_taken'] == 0}
     sc = out.get('scale')

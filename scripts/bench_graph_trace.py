@@ -31,6 +31,7 @@ class Msg:
     state: int = -1        # LeaStatus.state
     target: int = -1       # LeaStatus.global_target_id
     count: int = 0         # DetectionArray: detections in it
+    featured: bool = True  # DetectionArray: no detection, or features computed (from the image)
 
 
 @dataclass
@@ -92,8 +93,9 @@ class Probe:
                     lambda raw, info, c=cam: t.images[c].append(Msg(_image_stamp(raw), *_times(info))),
                     raw=True)
             sub(DetectionArray, f'/{cam}/detections',
-                lambda m, info, c=cam: t.detections[c].append(Msg(_sec(m.header.stamp), *_times(info),
-                                                                   count=len(m.detections))))
+                lambda m, info, c=cam: t.detections[c].append(Msg(
+                    _sec(m.header.stamp), *_times(info), count=len(m.detections),
+                    featured=not m.detections or any(len(d.feature) for d in m.detections))))
             sub(LeaStatus, f'/{cam}/lea/status',
                 lambda m, info, c=cam: t.statuses[c].append(Msg(
                     _sec(m.header.stamp), *_times(info), step=int(m.decision_step),
@@ -231,15 +233,18 @@ def loop_summary(found: list[Chain]) -> dict:
 def frames(trace: Trace, t0: float, t1: float) -> dict:
     """Frames published vs processed per camera, over the ticks stamped in [t0, t1): every
     tick on /sim/truth stands for one image per camera with its stamp. A frame is processed
-    when the camera's detections carry its stamp; ``rate`` is processed frames per second of
-    the window."""
+    when the camera's detections carry its stamp. ``without_image`` of those were processed
+    without their image (lea_node goes on without it after sync_timeout: detections without
+    features); ``rate`` is the frames processed with their image per second of the window."""
     span = t1 - t0
     per = {}
     for c in trace.cameras:
         published = {m.stamp for m in in_window(trace.ticks, t0, t1, 'stamp')}
-        done = {m.stamp for m in trace.detections[c]} & published
-        per[c] = {'published': len(published), 'processed': len(done),
-                  'dropped': len(published) - len(done), 'rate': round(len(done) / span, 3)}
+        done = {m.stamp: m for m in trace.detections[c] if m.stamp in published}
+        blind = sum(1 for m in done.values() if not m.featured)
+        per[c] = {'published': len(published), 'processed': len(done), 'without_image': blind,
+                  'dropped': len(published) - len(done),
+                  'rate': round((len(done) - blind) / span, 3)}
     return per
 
 

@@ -16,5 +16,13 @@ source "$_ptz_root/install/setup.bash"
 # Discovery stays on this machine unless the user explicitly asks for more.
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+# A localhost graph gets Fast DDS shared memory big enough for camera images (the default 512 KiB
+# segment drops fragments of 640x360 frames: scripts/fastdds_shm_localhost.xml says what was
+# measured). Only for LOCALHOST discovery, whose UDP it keeps on 127.0.0.1, and only when no
+# profile file is set already (set FASTRTPS_DEFAULT_PROFILES_FILE= empty to keep Fast DDS's own).
+if [[ "$ROS_AUTOMATIC_DISCOVERY_RANGE" == LOCALHOST && "$RMW_IMPLEMENTATION" == rmw_fastrtps_cpp \
+      && -z "${FASTRTPS_DEFAULT_PROFILES_FILE+x}" && -z "${FASTDDS_DEFAULT_PROFILES_FILE+x}" ]]; then
+  export FASTRTPS_DEFAULT_PROFILES_FILE="$_ptz_root/scripts/fastdds_shm_localhost.xml"
+fi
 export PTZ_ROOT="$_ptz_root"
 unset _ptz_root

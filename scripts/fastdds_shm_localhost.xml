@@ -11,9 +11,10 @@
   detections 16-25 ms median and 1-4 % of the frames dropped with the defaults; 3.3 ms and no
   frame dropped with this profile, in the bare pass-through graph as in ours.
 
-  Not the workspace default (scripts/env.sh does not set it): the UDP transport here is limited
-  to 127.0.0.1, which suits ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST only (a SUBNET graph across
-  hosts or network namespaces must not use it).
+  The workspace default for LOCALHOST discovery: scripts/env.sh sets it when the discovery range
+  is LOCALHOST and no profile file is set. Its UDP transport is limited to 127.0.0.1, which suits
+  ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST only (a SUBNET graph across hosts or network namespaces
+  must not use it, and env.sh does not set it then).
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>

@@ -2,6 +2,7 @@
 trace whose answers are known (no ROS), and a quick run of the whole benchmark against the real
 executables whose JSON must be complete and self-consistent (the numbers themselves are the
 benchmark's to report, not asserted here)."""
+import dataclasses
 import importlib.util
 import json
 import subprocess
@@ -88,8 +89,16 @@ def test_loops_are_matched_causally_and_their_hops_add_up():
 
 def test_frames_dropped_are_ticks_without_detections():
     f = tr.frames(synthetic_trace(), T0, T0 + 5.0)
-    assert f['cam0'] == {'published': 50, 'processed': 50, 'dropped': 0, 'rate': 10.0}
-    assert f['cam1'] == {'published': 50, 'processed': 49, 'dropped': 1, 'rate': 9.8}
+    assert f['cam0'] == {'published': 50, 'processed': 50, 'without_image': 0, 'dropped': 0,
+                         'rate': 10.0}
+    assert f['cam1'] == {'published': 50, 'processed': 49, 'without_image': 0, 'dropped': 1,
+                         'rate': 9.8}
+    # Frames processed without their image are not drops, but do not count towards the rate.
+    t = synthetic_trace()
+    t.detections['cam0'][3] = dataclasses.replace(t.detections['cam0'][3], featured=False)
+    f = tr.frames(t, T0, T0 + 5.0)
+    assert f['cam0'] == {'published': 50, 'processed': 50, 'without_image': 1, 'dropped': 0,
+                         'rate': 9.8}
     assert tr.image_hop(synthetic_trace(), T0, T0 + 5.0)['median_ms'] == pytest.approx(20.0)
 
 
@@ -131,6 +140,7 @@ def test_quick_run_prints_complete_consistent_json(tmp_path):
         for f in frames.values():
             assert f['published'] > 0 and 0 <= f['processed'] <= f['published']
             assert f['dropped'] == f['published'] - f['processed']
+            assert 0 <= f['without_image'] <= f['processed']
         assert run['frames_dropped'] == sum(f['dropped'] for f in frames.values())
         assert run['sim_tick_rate'] > 0 and run['image_to_detections_all_frames']['median_ms'] > 0
         loop = run['loop']
@@ -159,6 +169,7 @@ def test_quick_run_prints_complete_consistent_json(tmp_path):
     assert sc['max_cameras_holding_5hz'] == (max(held) if held else None)
     acc = res['acceptance']
     assert acc['zero_drops']['met'] == (lat['real']['frames_dropped'] == 0
+                                        and lat['real']['frames_without_image'] == 0
                                         and lat['real']['decisions_missing'] == 0
                                         and lat['real']['tasks_not_taken'] == 0)
     assert acc['pooled_16_hold_5hz']['met'] is False    # a quick run tries 2 cameras only
