@@ -463,7 +463,7 @@ def parse_args(argv=None):
                    help='a Fast DDS profiles file for this process and every node it starts '
                         '(FASTRTPS_DEFAULT_PROFILES_FILE); default: the environment\'s, which '
                         'scripts/env.sh sets to scripts/fastdds_shm_localhost.xml for LOCALHOST '
-                        'discovery, as every launcher gets it (\'\' for Fast DDS\'s own transports)')
+                        'discovery, as every launcher gets it; \'\' for Fast DDS\'s own transports')
     p.add_argument('--skip-latency', action='store_true')
     p.add_argument('--skip-scale', action='store_true')
     p.add_argument('--keep-logs', action='store_true', help='keep the per-run node logs')
@@ -501,8 +501,12 @@ def main(argv=None) -> int:
     os.environ['ROS_DOMAIN_ID'] = str(domain)
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     if args.fastdds_profile is not None:   # before rclpy.init: the probe's participant uses it too
-        os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = args.fastdds_profile
         os.environ.pop('FASTDDS_DEFAULT_PROFILES_FILE', None)
+        os.environ.pop('FASTRTPS_DEFAULT_PROFILES_FILE', None)
+        if args.fastdds_profile:
+            os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = args.fastdds_profile
+        else:
+            os.environ['PTZ_FASTDDS_SHM'] = '0'    # the launchers' env.sh must not set it again
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     bench = Bench(args, domain, work)
     out = {'definition': {

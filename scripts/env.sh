@@ -19,9 +19,10 @@ export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 # A localhost graph gets Fast DDS shared memory big enough for camera images (the default 512 KiB
 # segment drops fragments of 640x360 frames: scripts/fastdds_shm_localhost.xml says what was
 # measured). Only for LOCALHOST discovery, whose UDP it keeps on 127.0.0.1, and only when no
-# profile file is set already (set FASTRTPS_DEFAULT_PROFILES_FILE= empty to keep Fast DDS's own).
+# profile file is set already; PTZ_FASTDDS_SHM=0 keeps Fast DDS's own transports.
 if [[ "$ROS_AUTOMATIC_DISCOVERY_RANGE" == LOCALHOST && "$RMW_IMPLEMENTATION" == rmw_fastrtps_cpp \
-      && -z "${FASTRTPS_DEFAULT_PROFILES_FILE+x}" && -z "${FASTDDS_DEFAULT_PROFILES_FILE+x}" ]]; then
+      && "${PTZ_FASTDDS_SHM:-1}" != 0 && -z "${FASTRTPS_DEFAULT_PROFILES_FILE:-}" \
+      && -z "${FASTDDS_DEFAULT_PROFILES_FILE:-}" ]]; then
   export FASTRTPS_DEFAULT_PROFILES_FILE="$_ptz_root/scripts/fastdds_shm_localhost.xml"
 fi
 export PTZ_ROOT="$_ptz_root"
