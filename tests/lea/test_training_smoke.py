@@ -6,6 +6,7 @@ import subprocess
 import pytest
 
 from harness import executable
+from ptz_lea_node import train, train_pdqn
 from ptz_lea_node.action import ActionConfig, ActionSpace
 from ptz_lea_node.pqnet import PDQNPolicy
 from ptz_lea_node.qnet import QPolicy, WeightsError
@@ -58,19 +59,23 @@ def test_train_lea_pdqn_smoke(tmp_path):
         assert isinstance(load_policy(weights, ActionSpace(ActionConfig())), PDQNPolicy)
 
 
-def test_train_lea_rejects_bad_arguments():
+@pytest.mark.parametrize('module', [train, train_pdqn], ids=['train_lea', 'train_lea_pdqn'])
+def test_train_lea_rejects_bad_arguments(module, capsys):
+    # Seeds outside 100..999 belong to evaluation (0, ...) or validation (50). In-process: the
+    # installed executables' exit status and --help are checked once each below.
+    bad = [(['--suite-seeds', s], 'suite-seeds') for s in ('0', '50', '7')] + [
+        (['--gamma', '1.5'], 'gamma'), (['--suites', 'base,scale'], 'suites')]
+    for argv, word in bad:
+        with pytest.raises(SystemExit) as exc:
+            module.parse_args(argv)
+        assert exc.value.code == 2 and word in capsys.readouterr().err
+
+
+def test_train_lea_executables_exit_2_on_bad_arguments_and_document_their_fields():
     for name in ('train_lea', 'train_lea_pdqn'):
         exe = str(executable('ptz_lea_node', name))
-        # Seeds outside 100..999 belong to evaluation (0, ...) or validation (50).
-        for seeds in ('0', '50', '7'):
-            res = subprocess.run([exe, '--suite-seeds', seeds], capture_output=True, text=True,
-                                 timeout=60)
-            assert res.returncode == 2 and 'suite-seeds' in res.stderr
         res = subprocess.run([exe, '--gamma', '1.5'], capture_output=True, text=True, timeout=60)
         assert res.returncode == 2 and 'gamma' in res.stderr
-        res = subprocess.run([exe, '--suites', 'base,scale'], capture_output=True, text=True,
-                             timeout=60)
-        assert res.returncode == 2 and 'suites' in res.stderr
         res = subprocess.run([exe, '--help'], capture_output=True, text=True, timeout=60)
         assert res.returncode == 0 and 'decision budget' in ' '.join(res.stdout.split())   # field docs
 
