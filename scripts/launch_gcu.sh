@@ -21,7 +21,7 @@ LAUNCH_NAME=launch_gcu
 # shellcheck source=launch_common.sh
 source "$(dirname "${BASH_SOURCE[0]}")/launch_common.sh"
 
-usage() { sed -n '2,19p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; }
 cameras='' weights='' duration=0 log_dir=''
 files=()
 while [[ $# -gt 0 ]]; do

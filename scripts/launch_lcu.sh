@@ -30,7 +30,7 @@ LAUNCH_NAME=launch_lcu
 # shellcheck source=launch_common.sh
 source "$(dirname "${BASH_SOURCE[0]}")/launch_common.sh"
 
-usage() { sed -n '2,27p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; }
 driver='' camera=cam0 policy='' standalone='' duration=0 log_dir=''
 driver_files=() lea_files=()
 while [[ $# -gt 0 ]]; do

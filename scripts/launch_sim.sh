@@ -27,7 +27,7 @@ LAUNCH_NAME=launch_sim
 # shellcheck source=launch_common.sh
 source "$(dirname "${BASH_SOURCE[0]}")/launch_common.sh"
 
-usage() { sed -n '2,25p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; }
 scenario=demo seed=0 policy='' pooled=false gpa=true standalone=false duration=0 log_dir=''
 sim_files=() lea_files=() gpa_files=()
 while [[ $# -gt 0 ]]; do

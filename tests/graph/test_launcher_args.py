@@ -20,6 +20,7 @@ def test_help(script):
     assert res.returncode == 0, res.stderr
     assert f'scripts/{script}' in res.stdout and '--log-dir' in res.stdout and '--duration' in res.stdout
     assert 'Ctrl-C' in res.stdout
+    assert 'set -e' not in res.stdout and 'usage()' not in res.stdout   # the comment block only
 
 
 CASES = [
