@@ -3,10 +3,20 @@ processes started with ``launch`` are always reaped, and their logs are printed 
 from __future__ import annotations
 
 import os
+import signal
 
 import pytest
 
 import harness
+
+
+def pytest_configure(config):
+    # A shell starts a background job (``scripts/test.sh &`` in a script) with SIGINT ignored,
+    # and the processes the tests start would inherit that: nodes and launchers would then
+    # ignore the SIGINT that stops them cleanly (bash cannot even trap it) and be killed
+    # instead. Caught signals are reset on exec, ignored ones are not, so catch it here.
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture
