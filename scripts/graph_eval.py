@@ -152,13 +152,18 @@ def run_graph(suite: str, index: int, out: Path, max_wall: float, pooled: bool) 
     topics = ['/sim/truth', '/sim/metrics', '/gpa/assignments', '/gpa/targets'] + [
         f'/{c}/{t}' for c in cams
         for t in ('sim/detections', 'detections', 'lea/status', 'ptz/state', 'ptz/cmd')]
-    graph = subprocess.Popen(['bash', str(ROOT / 'scripts/launch_sim.sh'), '--scenario', spec,
-                              '--seed', str(index), '--log-dir', str(out / 'logs'),
-                              *(['--pooled'] if pooled else [])], start_new_session=True)
-    recorder = subprocess.Popen([str(ROOT / 'install/ptz_bag/lib/ptz_bag/record'), '-o',
-                                 str(out / 'bag'), '--topics', *topics],
-                                start_new_session=True, stdout=subprocess.DEVNULL,
-                                stderr=open(out / 'record.log', 'w'))
+    # The launcher's and the recorder's own lines (how each node stopped, what was written) are
+    # kept beside the node logs.
+    with open(out / 'launch.log', 'w') as launch_log:
+        graph = subprocess.Popen(['bash', str(ROOT / 'scripts/launch_sim.sh'), '--scenario', spec,
+                                  '--seed', str(index), '--log-dir', str(out / 'logs'),
+                                  *(['--pooled'] if pooled else [])], start_new_session=True,
+                                 stdout=launch_log, stderr=subprocess.STDOUT)
+    with open(out / 'record.log', 'w') as record_log:
+        recorder = subprocess.Popen([str(ROOT / 'install/ptz_bag/lib/ptz_bag/record'), '-o',
+                                     str(out / 'bag'), '--topics', *topics],
+                                    start_new_session=True, stdout=record_log,
+                                    stderr=subprocess.STDOUT)
     node = rclpy.create_node(f'graph_eval_{suite}_{index}')
     mon = Monitor(node, cams)
     row = {'scenario': f'{suite}:{index}', 'name': scenario.name, 'targets': len(scenario.targets),
@@ -168,7 +173,8 @@ def run_graph(suite: str, index: int, out: Path, max_wall: float, pooled: bool) 
         while time.monotonic() - t0 < max_wall:
             rclpy.spin_once(node, timeout_sec=0.05)
             if graph.poll() is not None:
-                row['error'] = f'the graph stopped (exit {graph.returncode}); logs in {out / "logs"}'
+                row['error'] = (f'the graph stopped (exit {graph.returncode}); see '
+                                f'{out / "launch.log"} and the node logs in {out / "logs"}')
                 break
             if mon.episode.end_reason() not in (None, 'open'):
                 break
@@ -192,8 +198,12 @@ def run_graph(suite: str, index: int, out: Path, max_wall: float, pooled: bool) 
         row['images'] = mon.save_images(out)
     finally:
         node.destroy_node()
+        t_stop = time.monotonic()
         stop(recorder, 20.0)
+        t_rec = time.monotonic()
         rc = stop(graph, 60.0, out / 'logs')
+        row['stop_s'] = {'recorder': round(t_rec - t_stop, 1),
+                         'graph': round(time.monotonic() - t_rec, 1)}
     row['graph_exit'] = rc
     if 'error' not in row:
         row['pictures'] = write_pictures(out)   # the recorder has closed the bag

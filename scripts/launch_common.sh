@@ -23,6 +23,7 @@ declare -A LAUNCH_STATUS=()
 LAUNCH_SIGNAL=''
 LAUNCH_LOG_DIR=''
 LAUNCH_DIED=''
+LAUNCH_NOW=0
 
 # ---- argument checks: one clear line and exit 2 ------------------------------------------------
 launch_fail() { echo "$LAUNCH_NAME: $*" >&2; exit 2; }
@@ -74,6 +75,7 @@ launch_init() {   # LOG_DIR
   mkdir -p "$LAUNCH_LOG_DIR" || launch_fail "cannot create the log dir '$LAUNCH_LOG_DIR'"
   LAUNCH_LOG_DIR="$(cd "$LAUNCH_LOG_DIR" && pwd)"
   : > "$LAUNCH_LOG_DIR/pids"
+  exec {LAUNCH_SLEEP_FD}<> <(:)
   trap '_launch_on_exit' EXIT
   trap 'LAUNCH_SIGNAL=INT' INT
   trap 'LAUNCH_SIGNAL=TERM' TERM
@@ -85,7 +87,8 @@ launch_start() {   # NAME CMD...
   # "ignore SIGINT" of background jobs); env resets INT/TERM in case this launcher itself was
   # started with them ignored.
   set -m
-  env --default-signal=INT,TERM "$@" > "$LAUNCH_LOG_DIR/$name.log" 2>&1 < /dev/null &
+  env --default-signal=INT,TERM "$@" > "$LAUNCH_LOG_DIR/$name.log" 2>&1 < /dev/null \
+    {LAUNCH_SLEEP_FD}<&- &
   local pid=$!
   set +m
   LAUNCH_NAMES+=("$name")
@@ -114,13 +117,18 @@ _launch_describe() {   # STATUS
   fi
 }
 
-_launch_sleep() {   # S: a sleep that a trapped signal interrupts
-  sleep "$1" &
-  local s=$!
-  wait "$s" 2> /dev/null
-  kill "$s" 2> /dev/null
-  wait "$s" 2> /dev/null
-  return 0
+# The launcher's loops fork nothing: no `sleep` child, no `$(date)`. With a `sleep &` and
+# `wait`, bash 5.2 can lose the sleep's exit status when a trapped SIGTERM interrupts the
+# `wait`; the next `wait` on it then blocks in wait4() for ever, with the nodes still running
+# (seen when SIGTERM went to the launcher's whole process group, its sleep included: the
+# launcher never printed "stopping" and was killed after 60 s). `read -t` on a pipe that never
+# delivers (this shell holds its write end) sleeps instead; a signal is acted on when it returns.
+_launch_sleep() {   # S
+  read -r -t "$1" -u "$LAUNCH_SLEEP_FD" _ 2> /dev/null || true
+}
+
+_launch_now() {   # LAUNCH_NOW: ns since the epoch, from bash itself (digits only: any locale)
+  LAUNCH_NOW=$(( 10#${EPOCHREALTIME//[!0-9]/} * 1000 ))
 }
 
 # Stop every child still running, one at a time in reverse start order (LEAs before the
@@ -168,10 +176,13 @@ launch_stop() {
 }
 
 _launch_wait_gone() {   # PID SECONDS: 0 once PID has exited, 1 after SECONDS (or on FORCE)
-  local pid=$1 deadline=$(( $(date +%s%N) + ${2%.*} * 1000000000 ))
+  local pid=$1 deadline
+  _launch_now
+  deadline=$(( LAUNCH_NOW + ${2%.*} * 1000000000 ))
   while _launch_alive "$pid"; do
     [[ "$LAUNCH_SIGNAL" == FORCE ]] && return 1
-    (( $(date +%s%N) >= deadline )) && return 1
+    _launch_now
+    (( LAUNCH_NOW >= deadline )) && return 1
     _launch_sleep 0.05
   done
   return 0
@@ -184,7 +195,8 @@ launch_supervise() {
   if [[ "$duration" =~ ^0*([0-9]*)(\.([0-9]*))?$ ]]; then   # whole and fractional seconds -> ns
     local frac="${BASH_REMATCH[3]}000000000"
     local ns=$(( 10#0${BASH_REMATCH[1]} * 1000000000 + 10#${frac:0:9} ))
-    (( ns > 0 )) && end=$(( $(date +%s%N) + ns ))
+    _launch_now
+    (( ns > 0 )) && end=$(( LAUNCH_NOW + ns ))
   fi
   local why=''
   while [[ -z "$why" ]]; do
@@ -198,7 +210,8 @@ launch_supervise() {
       fi
     done
     [[ -n "$why" ]] && break
-    if (( end > 0 && $(date +%s%N) >= end )); then why=duration; break; fi
+    _launch_now
+    if (( end > 0 && LAUNCH_NOW >= end )); then why=duration; break; fi
     _launch_sleep 0.2
   done
   local rc=0

@@ -1,0 +1,55 @@
+"""launch_common.sh's supervision loop: SIGTERM sent to a launcher's whole process group, as
+graph_eval.py and bench_graph.py send it, stops the launcher and its children every time,
+wherever in its loop the signal lands. Its children are plain `sleep`s, so only the shell code
+is under test, and the trials are many and fast."""
+import os
+import random
+import signal
+import subprocess
+import time
+
+import pytest
+
+from harness import ROOT
+
+TRIALS = 20
+
+
+@pytest.fixture
+def launcher(tmp_path):
+    script = tmp_path / 'fake_launch.sh'
+    script.write_text(f"""LAUNCH_NAME=fake_launch
+source {ROOT / 'scripts' / 'launch_common.sh'}
+launch_init "$1"
+launch_start a sleep 1000
+launch_start b sleep 1000
+launch_supervise 0
+""")
+    return script
+
+
+def test_sigterm_to_the_process_group_always_stops_the_launcher(launcher, tmp_path):
+    rng = random.Random(0)
+    for trial in range(TRIALS):
+        log_dir = tmp_path / f'logs{trial}'
+        proc = subprocess.Popen(['bash', str(launcher), str(log_dir)], start_new_session=True,
+                                stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True)
+        try:
+            deadline = time.monotonic() + 30
+            while not ((log_dir / 'pids').is_file()
+                       and len((log_dir / 'pids').read_text().split('\n')) > 2):
+                assert time.monotonic() < deadline and proc.poll() is None, proc.stdout.read()
+                time.sleep(0.02)
+            time.sleep(rng.uniform(0.0, 0.6))   # anywhere in the 0.2 s polling loop
+            os.killpg(proc.pid, signal.SIGTERM)
+            out, _ = proc.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            for line in (log_dir / 'pids').read_text().split('\n'):
+                if line:
+                    os.killpg(int(line.split()[1]), signal.SIGKILL)
+            pytest.fail(f'trial {trial}: the launcher did not stop within 10 s of SIGTERM')
+        assert 'fake_launch: stopping (SIGTERM)' in out, out
+        assert 'every node stopped cleanly' in out, out
+        assert proc.returncode == 0, out
