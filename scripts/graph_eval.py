@@ -10,7 +10,8 @@ episode live (``ptz_gpa_node.stream_record``: the evaluation's episode rule, fro
 decision to all enhanced, 10 steps or 30 s of simulated time) and stops the graph when it ends.
 Each scenario leaves, under ``--out/<suite>-<index>/``: ``bag/`` (MCAP: truth, metrics, the
 planner's inputs and decisions, LEA statuses and PTZ commands; no images), ``logs/`` (one per
-node), ``<cam>.png``, the last image of every camera, and, drawn from the bag by ptz_viz
+node), ``launch.log`` and ``record.log`` (the launcher's and the recorder's own output),
+``<cam>.png``, the last image of every camera, and, drawn from the bag by ptz_viz
 (camera views re-rendered from the recorded head poses and truth, recorded boxes on top):
 ``mosaic.gif`` (every camera, boxes, the LEA targets with their offset arrows and insets, and
 the map; ``PICTURE_FRAMES`` frames spread over the episode), ``mosaic.png`` (its last frame)

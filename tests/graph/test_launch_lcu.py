@@ -84,14 +84,14 @@ def test_launch_gcu_plans_for_the_cameras_given_and_stops_after_its_duration(lau
     log_dir = tmp_path / 'gcu'
     try:
         t0 = time.monotonic()
-        proc = lt.start(launch, 'launch_gcu.sh', '--cameras', 'cam3,cam7', '--duration', '25',
+        proc = lt.start(launch, 'launch_gcu.sh', '--cameras', 'cam3,cam7', '--duration', '15',
                         log_dir=log_dir)
-        deadline = time.monotonic() + 25.0
+        deadline = time.monotonic() + 15.0
         while "gpa_node for ['cam3', 'cam7']" not in lt.node_log(log_dir, 'gpa_node'):
             assert time.monotonic() < deadline and proc.alive(), lt.all_logs(log_dir) + proc.log()
             time.sleep(0.2)
         assert lt.wait_exit(proc, 50.0) == 0, proc.log()
-        assert time.monotonic() - t0 >= 25.0
+        assert time.monotonic() - t0 >= 15.0
         assert 'stopping (duration)' in proc.log() and 'every node stopped cleanly' in proc.log()
         assert lt.left_running(log_dir) == []
     finally:
