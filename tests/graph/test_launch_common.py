@@ -1,5 +1,6 @@
-"""launch_common.sh's supervision loop: SIGTERM sent to a launcher's whole process group, as
-graph_eval.py and bench_graph.py send it, stops the launcher and its children every time,
+"""launch_common.sh's supervision loop: SIGTERM or SIGINT sent to a launcher's whole process
+group (graph_eval.py sends SIGTERM, bench_graph.py and the tests' harness SIGINT) stops the
+launcher and its children every time,
 wherever in its loop the signal lands. Its children are plain `sleep`s, so only the shell code
 is under test, and the trials are many and fast."""
 import os
@@ -12,7 +13,7 @@ import pytest
 
 from harness import ROOT
 
-TRIALS = 20
+TRIALS = 10
 
 
 @pytest.fixture
@@ -28,7 +29,8 @@ launch_supervise 0
     return script
 
 
-def test_sigterm_to_the_process_group_always_stops_the_launcher(launcher, tmp_path):
+@pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT], ids=['SIGTERM', 'SIGINT'])
+def test_a_signal_to_the_process_group_always_stops_the_launcher(launcher, tmp_path, sig):
     rng = random.Random(0)
     for trial in range(TRIALS):
         log_dir = tmp_path / f'logs{trial}'
@@ -42,14 +44,14 @@ def test_sigterm_to_the_process_group_always_stops_the_launcher(launcher, tmp_pa
                 assert time.monotonic() < deadline and proc.poll() is None, proc.stdout.read()
                 time.sleep(0.02)
             time.sleep(rng.uniform(0.0, 0.6))   # anywhere in the 0.2 s polling loop
-            os.killpg(proc.pid, signal.SIGTERM)
+            os.killpg(proc.pid, sig)
             out, _ = proc.communicate(timeout=10)
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
             for line in (log_dir / 'pids').read_text().split('\n'):
                 if line:
                     os.killpg(int(line.split()[1]), signal.SIGKILL)
-            pytest.fail(f'trial {trial}: the launcher did not stop within 10 s of SIGTERM')
-        assert 'fake_launch: stopping (SIGTERM)' in out, out
+            pytest.fail(f'trial {trial}: the launcher did not stop within 10 s of {sig.name}')
+        assert f'fake_launch: stopping ({sig.name})' in out, out
         assert 'every node stopped cleanly' in out, out
         assert proc.returncode == 0, out
