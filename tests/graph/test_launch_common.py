@@ -1,8 +1,7 @@
 """launch_common.sh's supervision loop: SIGTERM or SIGINT sent to a launcher's whole process
 group (graph_eval.py sends SIGTERM, bench_graph.py and the tests' harness SIGINT) stops the
-launcher and its children every time,
-wherever in its loop the signal lands. Its children are plain `sleep`s, so only the shell code
-is under test, and the trials are many and fast."""
+launcher and its children every time, wherever in its loop the signal lands. Its children are
+plain `sleep`s, so only the shell code is under test, and the trials are many and fast."""
 import os
 import random
 import signal
@@ -11,6 +10,7 @@ import time
 
 import pytest
 
+from graph import launch_tools as lt
 from harness import ROOT
 
 TRIALS = 10
@@ -38,20 +38,15 @@ def test_a_signal_to_the_process_group_always_stops_the_launcher(launcher, tmp_p
                                 stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                                 stderr=subprocess.STDOUT, text=True)
         try:
-            deadline = time.monotonic() + 30
-            while not ((log_dir / 'pids').is_file()
-                       and len((log_dir / 'pids').read_text().split('\n')) > 2):
-                assert time.monotonic() < deadline and proc.poll() is None, proc.stdout.read()
-                time.sleep(0.02)
+            lt.wait_children(log_dir, ['a', 'b'], 30.0)
             time.sleep(rng.uniform(0.0, 0.6))   # anywhere in the 0.2 s polling loop
             os.killpg(proc.pid, sig)
             out, _ = proc.communicate(timeout=10)
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
-            for line in (log_dir / 'pids').read_text().split('\n'):
-                if line:
-                    os.killpg(int(line.split()[1]), signal.SIGKILL)
+            lt.kill_leftovers(log_dir)
             pytest.fail(f'trial {trial}: the launcher did not stop within 10 s of {sig.name}')
         assert f'fake_launch: stopping ({sig.name})' in out, out
         assert 'every node stopped cleanly' in out, out
         assert proc.returncode == 0, out
+        assert lt.left_running(log_dir, timeout=0) == []
