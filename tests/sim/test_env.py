@@ -79,12 +79,12 @@ def test_success_terminates_and_budget_truncates():
     _, r, term, trunc, info = env.step(np.array([0, 0, 1.0, 1.5], np.float32))
     # Zoomed in, but the frame 0.2 s later is still out of focus (focus_time 0.5 s).
     assert r == 42.0 and calls and info['expected_confidence'] < 0.9 and info['streak'] == 0
-    # The one success rule: >= 0.9 on confirm_frames (3) consecutive frames, not on one.
-    for k in (1, 2, 3):       # STAY 0.5 s: the frame 0.7 s after the zoom stopped is sharp
-        _, r, term, trunc, info = env.step(np.array([0, 0, 0, 0.5], np.float32))
-        assert info['expected_confidence'] >= 0.9
-        assert info['streak'] == k and term == (k == 3) and info['success'] == (k == 3)
-    assert not trunc
+    # The one success rule on the world's frame clock (10 Hz): a STAY of 0.5 s + 0.2 s settle
+    # spans 7 frames; focus comes back 0.5 s after the zoom stopped, so the step ends on a streak
+    # of sharp frames >= 3 (confirm_frames) and terminates.
+    _, r, term, trunc, info = env.step(np.array([0, 0, 0, 0.5], np.float32))
+    assert info['expected_confidence'] >= 0.9
+    assert 3 <= info['streak'] <= 7 and term and info['success'] and not trunc
     env.reset(seed=0)
     for k in range(env.max_steps):
         _, _, term, trunc, _ = env.step(np.array([0, 0, -1.0, 0.2], np.float32))

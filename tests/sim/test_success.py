@@ -42,15 +42,26 @@ def _zoomed(rule=SuccessRule(), sigma=0.0):
     return w
 
 
+def _held(rule=SuccessRule(), sigma=0.0, **kw):
+    """A camera that starts zoomed in on a person it scores ~0.97 (noise-free with sigma 0)."""
+    target = person(0, 100.0, 0.0, difficulty=0.0)
+    probe = World(one_camera([target]), seed=0)
+    pan, tilt = probe.pan_tilt_towards(0, probe.target_center(0))
+    w = World(one_camera([target], pan=pan, tilt=tilt, zoom=15.0, **kw), seed=0,
+              params=ConfidenceParams(noise_sigma=sigma), rule=rule)
+    return w, pan, tilt
+
+
 def test_enhanced_after_confirm_frames_consecutive_frames_of_one_camera():
-    w = _zoomed()
+    w, _, _ = _held()
     assert w.success_rule == SuccessRule() and not w.enhanced()[0]
-    w.advance(10.0)                      # zoomed in and still: frame 1 >= 0.9
-    assert w.expected_confidence(0)[0] >= 0.9 and w.streaks()[0, 0] == 1
+    assert w.expected_confidence(0)[0] >= 0.9 and w.streaks()[0, 0] == 1   # frame 0
     w.advance(0.1)
-    assert not w.enhanced()[0] and w.metrics().vera == 0.0
-    w.advance(0.1)                       # third frame
-    assert w.enhanced()[0] and w.enhanced_noise_free()[0]
+    assert w.streaks()[0, 0] == 2 and not w.enhanced()[0] and w.metrics().vera == 0.0
+    w.advance(0.05)                      # between frames: nothing new
+    assert w.streaks()[0, 0] == 2 and not w.enhanced()[0]
+    w.advance(0.05)                      # frame 2, at 0.2 s: the third frame
+    assert w.enhanced()[0] and w.enhanced_noise_free()[0] and w.enhanced_at()[0] == pytest.approx(0.2)
     m = w.metrics()
     assert (m.num_enhanced, m.vera, m.num_enhanced_noise_free, m.vera_noise_free) == (1, 1.0, 1, 1.0)
     t = w.truth().targets[0]
@@ -59,13 +70,41 @@ def test_enhanced_after_confirm_frames_consecutive_frames_of_one_camera():
     assert w.streaks()[0, 0] == 3
 
 
+@pytest.mark.parametrize('step', [0.001, 0.1, 0.07, 2.0])
+def test_a_held_view_is_confirmed_at_the_same_simulated_time_whatever_the_steps(step):
+    """The issue's check: 1 ms steps, 100 ms steps, odd steps and one 2 s call all confirm a
+    held target at frame 2 (0.2 s at 10 Hz), never earlier, with the same frames taken."""
+    w, _, _ = _held(sigma=0.3)
+    t = 0.0
+    while t < 2.0 - 1e-12:
+        w.advance(min(step, 2.0 - t))
+        t += step
+        if w.enhanced()[0]:
+            assert w.time >= 0.2 - 1e-9          # not before the third frame
+    assert w.enhanced_at()[0] == pytest.approx(0.2, abs=1e-9)
+    assert w.frames_taken == 21 and w.frame_index(0) == 20
+
+
+def test_a_camera_frame_rate_sets_the_clock():
+    w, _, _ = _held(frame_rate=25.0)
+    w.advance(1.0)
+    assert w.frames_taken == 26 and w.enhanced_at()[0] == pytest.approx(2 / 25)
+    assert w.frame_time(0) == pytest.approx(1.0) and w.next_frame_time(0) == pytest.approx(1.04)
+
+
 def test_a_missed_frame_breaks_the_streak_and_the_rule_is_configurable():
-    w = _zoomed(SuccessRule(confirm_frames=5))
-    w.advance(10.0)
+    w, pan, tilt = _held(SuccessRule(confirm_frames=5))
+    w.advance(0.35)                                    # frames 0-3 qualify: 4 of 5
+    assert w.streaks()[0, 0] == 4 and not w.enhanced()[0]
+    w.set_head_pose(0, pan + 1.0, tilt, 15.0)          # look away: out of view, observed 0
+    assert w.streaks()[0, 0] == 4                      # a pose set by hand is not a frame
+    w.advance(0.1)                                     # frame 4 misses it
+    assert w.streaks()[0, 0] == 0 and w.observed_confidence()[0, 0] == 0.0
+    w.set_head_pose(0, pan, tilt, 15.0)
+    w.advance(0.4)                                     # frames 5-8
+    assert w.streaks()[0, 0] == 4 and not w.enhanced()[0]
     w.advance(0.1)
-    w.command(0, HeadCommand.absolute(1.0, 0.0, 15.0))   # look away: out of view, observed 0
-    w.advance(10.0)
-    assert w.streaks()[0, 0] == 0 and not w.enhanced()[0]
+    assert w.enhanced()[0] and w.enhanced_at()[0] == pytest.approx(0.9)
     with pytest.raises(TypeError, match='rule'):
         World(one_camera([person()]), rule=0.9)
 

@@ -71,6 +71,7 @@ class CameraSpec:
     hfov_tele: float = 0.0                   # rad, at zoom_max; 0 = ideal optical zoom (tan(hfov/2) / zoom)
     sensor_size: tuple[int, int] = D.SENSOR_SIZE   # px (width, height) the detector sees
     image_size: tuple[int, int] = D.IMAGE_SIZE     # px (width, height) of published images
+    frame_rate: float = 10.0                 # Hz: the camera takes its frames at k / frame_rate s
 
     def __post_init__(self):
         if self.hfov_tele == 0.0 and self.hfov_wide > 0 and self.zoom_limits[1] > 0:
@@ -260,6 +261,7 @@ def _parse_camera(d, path) -> CameraSpec:
         hfov_tele=_number(d, 'hfov_tele', path, 0.0, lo=0.0, hi=170 * DEG),
         sensor_size=_size(d, 'sensor_size', path, default.sensor_size),
         image_size=_size(d, 'image_size', path, default.image_size),
+        frame_rate=_number(d, 'frame_rate', path, default.frame_rate, lo=0.1, hi=120.0),
     )
     # Strictly narrower: a lens whose FOV does not change with zoom has no zoom -> FOV law.
     if kw['hfov_tele'] >= kw['hfov_wide']:

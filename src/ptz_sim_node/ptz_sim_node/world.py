@@ -3,17 +3,26 @@
 ``World`` is what sim_node, the single- and multi-camera envs and every test drive. It holds the
 heads and targets as small numpy arrays (cameras x axes, targets) and evaluates all
 camera-target pairs at once through :func:`view.compute_view`, the same code BatchSim runs over
-many worlds. Frame noise is drawn once per ``advance`` for every pair, so what a caller asks
-for (and in which order) never changes the random stream: equal seed and equal commands give
-equal results.
+many worlds.
 
-A *frame* is the state after ``reset`` or one ``advance``: sim_node advances one frame per tick,
-the envs one per observation. Frame noise is AR(1) in time per camera-target pair (correlation
-time ``ConfidenceParams.noise_correlation_time``), and the world applies the workspace's one
-success rule (``ptz_common.success.SuccessRule``) to every frame: a streak per camera-target
-pair of frames whose *observed* score (0 when missed or out of view) reached the threshold; a
-target is enhanced once some camera's streak is confirmed. The same rule on the noise-free
-expected score gives the noise-free variant, reported beside it (``enhanced_noise_free``).
+**One frame clock.** Camera c takes frame k at ``k / frame_rate_c`` s after reset (a scenario
+field, default 10 Hz), and the world takes every frame at its instant inside any
+``advance(dt)``: heads and targets are moved to that instant, the view is computed at that pose
+(with the blur of the head's speed then), and the frame gets its own noise. How often, or in
+what steps, the world is advanced changes nothing: a 2 s ``advance`` takes the same 20 frames
+as 2000 steps of 1 ms. Detections and observed scores are those of each camera's latest frame;
+``view()`` (truth, metrics) is the continuous state now.
+
+**Common random numbers.** Frame noise is AR(1) in time per camera-target pair (correlation
+time ``ConfidenceParams.noise_correlation_time``) over draws that are a function of (world
+seed, camera, target, frame) alone (``crn``): two methods that look at one target from one pose
+at one frame see the same noise, whatever they did before.
+
+The world applies the workspace's one success rule (``ptz_common.success.SuccessRule``) to every
+frame: a streak per camera-target pair of frames whose *observed* score (0 when missed or out
+of view) reached the threshold; a target is enhanced once some camera's streak is confirmed.
+The same rule on the noise-free expected score gives the noise-free variant, reported beside
+it (``enhanced_noise_free``).
 """
 from __future__ import annotations
 
@@ -33,6 +42,7 @@ from ptz_common.optics import tan_half_hfov_loglinear
 from ptz_common.success import DEFAULT_RULE, SuccessRule
 
 from . import confidence as conf_model
+from . import crn
 from .geometry import CameraArrays, TargetArrays
 from .occlusion import OccluderArrays, OcclusionCache
 from .scenario import Scenario
@@ -42,6 +52,7 @@ from .view import View, compute_view, pair_geometry
 __all__ = ['World', 'SimDetection', 'TruthTarget', 'Truth', 'Metrics']
 
 MAX_SUBSTEP = 0.5   # s; target bounces are resolved at this granularity inside one advance()
+FRAME_TOLERANCE = 1e-9   # s: a frame instant this close to the end of an advance() is inside it
 STATUS_MESSAGE = 'simulated'   # PtzState.status_message of every simulated head
 
 
@@ -107,7 +118,8 @@ class Truth:
 
 @dataclass(frozen=True)
 class Metrics:
-    """Live ACR/VERA since the last reset (paper section 4.3), counted at every advance."""
+    """Live ACR/VERA since the last reset (paper section 4.3). ``acr`` is the coverage averaged
+    over every frame instant since reset (``ACR_time``), the same for every caller."""
     step: int
     num_targets: int
     num_covered: int
@@ -148,6 +160,7 @@ class World:
         self._moving = bool(np.any(self.tgt.speed > 0))
         self._index = {cid: i for i, cid in enumerate(self.camera_ids)}
         self._max_rate = self.cam.max_rate.tolist()
+        self.frame_rates = np.asarray([c.frame_rate for c in scenario.cameras], dtype=np.float64)
         # Finite head acceleration (CameraSpec.max_*_accel); None = every axis instant, the
         # integrator's piecewise-linear path.
         self._accel = None if np.all(np.isinf(self.cam.accel)) else self.cam.accel
@@ -169,9 +182,13 @@ class World:
     # ------------------------------------------------------------------ state
 
     def reset(self, seed: int | None = None) -> None:
-        """Initial state of the scenario. A seed restarts the noise stream; None continues it."""
+        """Initial state of the scenario, and its frame 0. A seed sets the noise (``noise_seed``
+        = seed); None draws the next episode's from the stream the last seed started."""
         if seed is not None:
             self.rng = np.random.default_rng(seed)
+            self.noise_seed = crn.seed_key(seed)
+        else:
+            self.noise_seed = int(self.rng.integers(0, 2 ** 63))
         s = self.scenario
         self.head = HeadArrays.at([[c.pan, c.tilt, math.log(c.zoom)] for c in s.cameras])
         self.presets: list[dict] = [dict() for _ in s.cameras]
@@ -192,11 +209,18 @@ class World:
         self._streak_nf = np.zeros((C, T), dtype=np.int64)
         self._enhanced = np.zeros(T, dtype=bool)
         self._enhanced_nf = np.zeros(T, dtype=bool)
-        # Stationary start: the first frame's noise is a plain standard-normal draw.
-        self._noise = self.rng.standard_normal((C, T, 5))
-        self._det_cache: dict = {}      # camera -> (view, detections) of the current frame
+        self._enhanced_at = np.full(T, np.nan)           # s: the frame that confirmed it
+        self.frames_taken = 0                            # frame instants since reset, frame 0 included
+        self._frame_index = np.zeros(C, dtype=np.int64)  # each camera's latest frame
+        self._frames: list = [None] * C                  # each camera's latest frame's View
+        self._frame_pose = self.head.pos.copy()          # head pose at each camera's latest frame
+        self._frame_score = np.zeros((C, T))
+        self._observed = np.zeros((C, T))
+        # Stationary start: frame 0's noise is a plain standard-normal draw.
+        self._noise = crn.standard_normal(self.noise_seed, np.arange(C), T, self._frame_index, 5)
+        self._det_cache: dict = {}      # camera -> (frame view, detections) of its latest frame
         self._view = None
-        self._account()
+        self._take_frame(np.ones(C, dtype=bool), first=True)
 
     def camera_index(self, camera: int | str) -> int:
         if isinstance(camera, str):
@@ -215,7 +239,6 @@ class World:
                       self._accel)
         if cmd.mode == MODE_STOP:
             self._view = None
-            self._score = None
 
     def velocity(self, cam_index: int, pan_rate: float, tilt_rate: float, zoom_rate: float,
                  duration: float) -> None:
@@ -235,9 +258,43 @@ class World:
         h.remaining[c] = [duration if r != 0 else 0.0 for r in rates]
 
     def advance(self, dt: float) -> None:
-        """Move time on by ``dt`` s: heads slew/zoom exactly, targets move, a new frame of noise."""
+        """Move time on by ``dt`` s: heads slew/zoom exactly, targets move, and every camera takes
+        each of its frames that falls inside (``frame_rate``), at that instant."""
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt >= 0):
             raise ValueError(f'dt: must be a finite number >= 0 (got {dt!r})')
+        end = self.time + dt
+        if dt > 0:
+            while True:
+                due_at = (self._frame_index + 1) / self.frame_rates
+                t = float(due_at.min())
+                if t > end + FRAME_TOLERANCE:
+                    break
+                self._move(t - self.time)
+                self.time = t
+                self._take_frame(due_at <= t + FRAME_TOLERANCE)
+            if end > self.time:
+                self._move(end - self.time)
+                self.time = end
+        self.step_count += 1
+
+    def next_frame_time(self, cam_index: int | str | None = None) -> float:
+        """When the next frame of a camera (None: of any camera) is taken, s of world time."""
+        due = (self._frame_index + 1) / self.frame_rates
+        return float(due.min() if cam_index is None else due[self.camera_index(cam_index)])
+
+    def frame_time(self, cam_index: int | str) -> float:
+        """When the camera's latest frame (what ``detections`` shows) was taken."""
+        c = self.camera_index(cam_index)
+        return float(self._frame_index[c] / self.frame_rates[c])
+
+    def frame_index(self, cam_index: int | str) -> int:
+        """The index k of the camera's latest frame (taken at k / frame_rate s)."""
+        return int(self._frame_index[self.camera_index(cam_index)])
+
+    def _move(self, dt: float) -> None:
+        """Heads and targets ``dt`` s on, no frame taken."""
+        if dt <= 0:
+            return
         if self._moving:
             n = max(1, math.ceil(dt / MAX_SUBSTEP - 1e-9))
             if np.any(self._straight & (self.speed > 0)):
@@ -248,12 +305,7 @@ class World:
             # Moved targets' occlusion is redone lazily, for the pairs some frame shows.
             self._occ_stale |= (self.speed > 0)[None, :]
         advance_heads(self.head, self.cam.lo, self.cam.hi, dt, self._accel)
-        self.time += dt
-        self.step_count += 1
-        self._draw_noise(dt)
         self._view = None
-        # advance(0) shows the same instant again (rho = 1: the same noise), not a new frame.
-        self._account(new_frame=dt > 0)
 
     def set_target_state(self, target_id: int, position=None, heading=None, speed=None) -> None:
         """Move or re-aim a target (tests, scripted scenes); the world keeps simulating it."""
@@ -273,7 +325,7 @@ class World:
         self._occluded = self._compute_occlusion()
         self._occ_stale[:] = False
         self._view = None
-        self._score = None
+        self._retake()
 
     def set_head_pose(self, cam_index: int | str, pan: float, tilt: float, zoom: float,
                       rates: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
@@ -295,7 +347,7 @@ class World:
         h.current[c] = (rates[0], rates[1], rates[2] * self._max_rate[c][2])
         h.still[c] = [0.0 if r else math.inf for r in h.current[c]]
         self._view = None
-        self._score = None
+        self._retake()
 
     def _compute_occlusion(self) -> np.ndarray:
         return self._occ_cache.fraction(self.xy, self.heading, self.tgt.size)
@@ -314,38 +366,53 @@ class World:
         """(C, T) fraction of each target hidden from each camera now, every pair exact."""
         return self._occlusion_for(np.ones_like(self._occ_stale)).copy()
 
-    def _draw_noise(self, dt: float) -> None:
-        # [score, cx, cy, width, height] per pair, one block per frame, AR(1) over the frame
-        # interval: box jitter is as correlated as the score (same pose, same background).
-        eps = self.rng.standard_normal((self.num_cameras, self.num_targets, 5))
-        self._noise = conf_model.ar1_noise(self._noise, eps, dt, self.params.noise_correlation_time)
-
-    def _account(self, new_frame: bool = True) -> None:
-        """Book-keeping of one frame: best scores, coverage, and the success rule's streaks."""
+    def _take_frame(self, due: np.ndarray, first: bool = False) -> None:
+        """The cameras ``due`` take a frame now: its noise, scores and detections, the success
+        rule's streaks, best scores, and the coverage of this instant."""
         v = self.view()
-        self.best = np.maximum(self.best, v.expected.max(axis=0) if self.num_cameras else 0)
-        self._coverage_sum += self._coverage(v)
-        if not new_frame:
-            return
+        idx = np.flatnonzero(due)
+        if not first:
+            # [score, cx, cy, width, height] per pair, AR(1) over the camera's frame interval:
+            # box jitter is as correlated as the score (same pose, same background).
+            k = self._frame_index[idx] + 1
+            eps = crn.standard_normal(self.noise_seed, idx, self.num_targets, k, 5)
+            rho_dt = (1.0 / self.frame_rates[idx])[:, None, None]
+            self._noise[idx] = conf_model.ar1_noise(self._noise[idx], eps, rho_dt,
+                                                    self.params.noise_correlation_time)
+            self._frame_index[idx] = k
+        self._score_rows(v, idx)
         rule = self.success_rule
-        self._streak = rule.update(self._streak, self.observed_confidence())
-        self._streak_nf = rule.update(self._streak_nf, v.expected)
-        if self.num_cameras:
-            self._enhanced |= rule.confirmed(self._streak).any(axis=0)
-            self._enhanced_nf |= rule.confirmed(self._streak_nf).any(axis=0)
+        self._streak[idx] = rule.update(self._streak[idx], self._observed[idx])
+        self._streak_nf[idx] = rule.update(self._streak_nf[idx], v.expected[idx])
+        if self.num_targets:
+            now = rule.confirmed(self._streak[idx]).any(axis=0) & ~self._enhanced
+            self._enhanced_at[now] = self.time
+            self._enhanced |= now
+            self._enhanced_nf |= rule.confirmed(self._streak_nf[idx]).any(axis=0)
+            self.best = np.maximum(self.best, v.expected[idx].max(axis=0))
+        self._coverage_sum += self._coverage(v)
+        self.frames_taken += 1
 
-    def _frame_scores(self) -> np.ndarray:
-        """(C, T) noisy scores of this frame (cached with the view)."""
-        v = self.view()
-        if self._score is None:
-            self._score = conf_model.noisy_confidence(v.expected, self._noise[..., 0], self.params)
-        return self._score
+    def _score_rows(self, v: View, idx: np.ndarray) -> None:
+        """Scores and detections of the cameras ``idx`` from view ``v`` and their noise."""
+        score = conf_model.noisy_confidence(v.expected[idx], self._noise[idx, :, 0], self.params)
+        self._frame_score[idx] = score
+        self._observed[idx] = np.where(v.in_view[idx] & (score >= self.params.detect_threshold), score, 0.0)
+        self._frame_pose[idx] = self.head.pos[idx]
+        for c in idx.tolist():
+            self._frames[c] = v
+            self._det_cache.pop(c, None)
+
+    def _retake(self) -> None:
+        """The latest frames shot again at the state now, with their noise (a pose set by hand:
+        tests and pictures); the success rule counts only frames of the clock."""
+        self._score_rows(self.view(), np.arange(self.num_cameras))
 
     def observed_confidence(self) -> np.ndarray:
-        """(C, T) what the detector reports this frame: the noisy score where the target is
-        detected (in view and score >= detect_threshold), 0 where it is missed or out of view."""
-        v, score = self.view(), self._frame_scores()
-        return np.where(v.in_view & (score >= self.params.detect_threshold), score, 0.0)
+        """(C, T) what the detector reports in each camera's latest frame: the noisy score where
+        the target is detected (in view and score >= detect_threshold), 0 where it is missed or
+        out of view."""
+        return self._observed.copy()
 
     def streaks(self, noise_free: bool = False) -> np.ndarray:
         """(C, T) consecutive frames, up to now, whose observed score (``noise_free``: expected
@@ -356,6 +423,10 @@ class World:
         """(T,) bool: the success rule held for the target on some camera's observed scores
         at some frame since reset (the simulator's VERA)."""
         return self._enhanced.copy()
+
+    def enhanced_at(self) -> np.ndarray:
+        """(T,) world time of the frame at which each target became enhanced (NaN: not yet)."""
+        return self._enhanced_at.copy()
 
     def enhanced_noise_free(self) -> np.ndarray:
         """(T,) bool: the same rule on the noise-free expected scores (reported beside VERA)."""
@@ -372,9 +443,9 @@ class World:
     # ------------------------------------------------------------------ observation
 
     def view(self) -> View:
-        """All camera x target pairs now (cached until the next advance/command)."""
+        """All camera x target pairs now, the continuous state (cached until the next
+        advance/command); a camera's latest frame is ``frame_view``."""
         if self._view is None:
-            self._score = None
             if self._geo is None:
                 self._geo = pair_geometry(self.cam, self.tgt, self.xy, self.heading)
             self._view = compute_view(self.cam, self.head, self.tgt, self._geo, self.vel,
@@ -395,6 +466,10 @@ class World:
                          moving=any(x != 0 for x in cur), stamp=self.time,
                          **self._state_static[c])
 
+    def frame_view(self, cam_index: int | str) -> View:
+        """The View the camera's latest frame was taken from (all pairs of that instant)."""
+        return self._frames[self.camera_index(cam_index)]
+
     def expected_confidence(self, cam_index: int) -> np.ndarray:
         """Noise-free confidence of every target (scenario order) in this camera; 0 out of view."""
         return self.view().expected[self.camera_index(cam_index)].copy()
@@ -402,15 +477,15 @@ class World:
     def detections(self, cam_index: int) -> list[SimDetection]:
         """This frame's modelled detections: noisy scores and boxes, misses below the threshold."""
         c = self.camera_index(cam_index)
-        v, p = self.view(), self.params
+        v, p = self._frames[c], self.params
         cached = self._det_cache.get(c)
-        if cached is not None and cached[0] is v:       # same frame, same view: same boxes
-            return list(cached[1])
+        if cached is not None:       # same frame: same boxes
+            return list(cached)
         n = self._noise[c]
-        score = self._frame_scores()[c]
+        score = self._frame_score[c]
         hit = np.flatnonzero(v.in_view[c] & (score >= p.detect_threshold))
         if hit.size == 0:
-            self._det_cache[c] = (v, [])
+            self._det_cache[c] = []
             return []
         iw, ih = self.image_sizes[c]
         sx = iw / self.cam.sensor_w[c]
@@ -437,7 +512,7 @@ class World:
                 truncated=bool(v.truncated[c, i]), image_width=iw, image_height=ih,
                 x_offset=cxk / iw - 0.5, y_offset=cyk / ih - 0.5, area_ratio=w_ * h_ / (iw * ih),
                 expected_confidence=float(v.expected[c, i]), occluded=float(v.occluded[c, i])))
-        self._det_cache[c] = (v, out)
+        self._det_cache[c] = out
         return list(out)
 
     def detections_with_rays(self, cam_index: int | str, image_size: tuple[int, int] | None = None) -> list[Detection]:
@@ -456,7 +531,9 @@ class World:
         for k, d in enumerate(dets):
             u[k] = u[n + k] = d.cx
             v[k], v[n + k] = d.cy, d.cy + d.height / 2
-        b, e, g, hits = self.pixel_ray(c, u, v, (iw, ih))
+        # Rays from the pose the frame was taken at, which the head may have left since.
+        axes, fx, fy, _, _ = self.optics(c, (iw, ih), pose=self._frame_pose[c])
+        b, e, g, hits = pixel_rays(u, v, self.cam.position[c], axes, fx, iw, ih, fy)
         out = []
         for k, d in enumerate(dets):
             # A box cut by the bottom border has no reliable foot (as annotate_rays).
@@ -494,7 +571,7 @@ class World:
         score = np.where(vis, v.expected, 0.0).max(axis=0) if n else np.zeros(0)
         return Metrics(step=self.step_count, num_targets=n, num_covered=int(covered.sum()),
                        num_enhanced=enhanced, coverage=float(covered.mean()) if n else 1.0,
-                       acr=self._coverage_sum / (self.step_count + 1),
+                       acr=self._coverage_sum / self.frames_taken,
                        vera=enhanced / n if n else 1.0,
                        mean_confidence=float(score[covered].mean()) if covered.any() else 0.0,
                        num_enhanced_noise_free=enhanced_nf,
@@ -502,29 +579,32 @@ class World:
 
     # ------------------------------------------------------------------ geometry helpers
 
-    def optics(self, cam_index: int, image_size: tuple[int, int] | None = None):
+    def optics(self, cam_index: int, image_size: tuple[int, int] | None = None, pose=None):
         """(axes, fx, fy, width, height) of a camera now: optical-frame axes (rows right, down,
         forward in world coordinates) and focal lengths in pixels of an image of ``image_size``
         (default: the camera's topic image size). Boxes and renderings scale the sensor image
         to that size, so fx != fy only when the aspect ratios differ."""
         c = self.camera_index(cam_index)
         iw, ih = image_size or self.image_sizes[c]
-        pan, tilt = float(self.head.pos[c, 0]), float(self.head.pos[c, 1])
+        pos = self.head.pos[c] if pose is None else pose
+        pan, tilt = float(pos[0]), float(pos[1])
         # ptz_common.camera_model.basis, written out for one head (numpy's per-call cost on
         # scalars would dominate every ray cast of the envs).
         yaw = float(self.cam.mount_yaw[c]) + pan
         cy, sy, ct, st = math.cos(yaw), math.sin(yaw), math.cos(tilt), math.sin(tilt)
         axes = np.array([[sy, -cy, 0.0], [st * cy, st * sy, -ct], [ct * cy, ct * sy, st]])
-        fx, fy = self.focal_lengths(c, (iw, ih))
+        fx, fy = self.focal_lengths(c, (iw, ih), log_zoom=float(pos[2]))
         return axes, fx, fy, iw, ih
 
-    def focal_lengths(self, cam_index: int | str, image_size: tuple[int, int] | None = None) -> tuple[float, float]:
+    def focal_lengths(self, cam_index: int | str, image_size: tuple[int, int] | None = None,
+                      log_zoom: float | None = None) -> tuple[float, float]:
         """(fx, fy) in pixels of an image of ``image_size`` (default: the topic image) now, as
         ``optics`` gives them, without building the axes (scalar maths for hot paths)."""
         c = self.camera_index(cam_index)
         iw, ih = image_size or self.image_sizes[c]
         ltw, slope, lz0 = self._fov_law[c]
-        th = float(tan_half_hfov_loglinear(ltw, slope, float(self.head.pos[c, 2]), lz0))
+        lz = float(self.head.pos[c, 2]) if log_zoom is None else log_zoom
+        th = float(tan_half_hfov_loglinear(ltw, slope, lz, lz0))
         f = 0.5 * float(self.cam.sensor_w[c]) / th
         return f * iw / float(self.cam.sensor_w[c]), f * ih / float(self.cam.sensor_h[c])
 
