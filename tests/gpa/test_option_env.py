@@ -154,7 +154,9 @@ def test_step_ends_when_the_first_lea_finishes_and_a_busy_lea_keeps_its_task():
     obs, _, _, _, info = env.step(make_assignments(obs, [a, b], {'cam0': 10, 'cam1': 11}, 1))
     assert info['finished'] == ('cam0',) and not info['timed_out']
     assert obs.cameras[0].lea.state == 4 and obs.cameras[1].lea.busy     # DONE / slewing
-    assert info['sim_time'] == max(e[0] for e in info['decisions'])     # at cam0's last decision
+    # On the frame cam0's success rule held: its last decision or a frame watched after it.
+    assert info['sim_time'] >= max(e[0] for e in info['decisions'])
+    assert env.runtimes[0].lea.machine.task.streak >= 3
     task = env.runtimes[1].lea.machine.task
     steps = task.steps
     decision = make_assignments(obs, [a, b], {'cam0': NO_TARGET, 'cam1': 10}, 2)

@@ -2,7 +2,8 @@
 
 ``data/tracker_reference.npz`` holds what ``GlobalTracker`` reported, decision by decision, on
 recorded input sequences when it was written (commit 5cdbbe3; tracks.py and association.py as
-of 04ea9e0, one filterpy filter per track and one Python call per pair): simulator runs
+of 04ea9e0, one filterpy filter per track and one Python call per pair; written again with that
+tracker when the simulator moved to its frame clock and common random numbers): simulator runs
 (association_eval's way: base, complex and scale suite scenarios, scanning cameras, rendered
 features) and scripts/bench_gpa.py's synthetic scenes at 8x16 and 32x64 (stand-in decisions
 bring LEA busy / done reports), two of them with ground-less detections, feature-less

@@ -68,7 +68,7 @@ LEARNED = {'gnn': 'gpa_s{}.pt', 'mlp': 'mlp_s{}.pt', 'coverage_only': 'coverage_
 PACKAGE = Path(__file__).resolve().parent
 WEIGHTS_DIR = PACKAGE / 'weights'
 SUITES_DIR = PACKAGE / 'suites'
-SEED_STD_KEYS = ('ACR', 'VERA', 'EAC_mean', 'AS', 'time_to_all_s')
+SEED_STD_KEYS = ('ACR', 'ACR_time', 'VERA', 'EAC_mean', 'AS', 'time_to_all_s')
 
 
 @dataclass(frozen=True)

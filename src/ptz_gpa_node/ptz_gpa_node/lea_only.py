@@ -5,24 +5,21 @@ lowest-confidence detection it has not handled yet, holds the enhanced view for
 
 The LEAs are the same runtime, executor and shipped policy as every other method's
 (``config.make_runtime`` from the same ``LeaNodeConfig``, with standalone mode on and a
-timeout of one frame: no planner will ever speak). The loop is ``option_env``'s, without the
-planner: each camera looks at a frame when its runtime can act on it (the end of a velocity
-command plus settle time, else every frame, because a standalone LEA that is idle or holding
-watches every frame). A *step*, for AS and the per-step metrics, ends whenever some camera's
-task ends (DONE, LOST or FAILED), the event that ends a planner step elsewhere. Episodes end
+timeout of one frame: no planner will ever speak), on the same loop
+(``sim_adapter.LeaScheduler``: every camera sees every frame of its clock), without the
+planner. A *step*, for AS and the per-step metrics, ends whenever some camera's task ends
+(DONE, LOST or FAILED), the event that ends a planner step elsewhere. Episodes end
 when every target is enhanced (the success rule) or after ``max_episode_time``. Truth (the
 World's confidence, the success rule) goes only into the ``EpisodeRecorder``.
 """
 from __future__ import annotations
 
 import dataclasses
-import math
 
 from ptz_lea_node import sim_adapter as sa
 from ptz_lea_node.config import LeaNodeConfig, make_runtime
 from ptz_lea_node.features import FeatureExtractor
 from ptz_lea_node.policies import make_policy
-from ptz_lea_node.runtime import STAMP_TOLERANCE
 from ptz_lea_node.task import TERMINAL
 from ptz_sim_node.scenario import Scenario
 from ptz_sim_node.world import World
@@ -51,41 +48,31 @@ class LeaOnlyRunner:
 
     def play(self, scenario: Scenario, world_seed: int) -> EpisodeRecord:
         w = World(scenario, seed=int(world_seed))
-        cfg = dataclasses.replace(self.lea, standalone=True, standalone_timeout=scenario.dt)
+        # No planner will ever speak: standalone from the first frame after start.
+        cfg = dataclasses.replace(self.lea, standalone=True,
+                                  standalone_timeout=1.0 / float(w.frame_rates.max()))
         cfg.validate()
         runtimes = [make_runtime(cfg, cid, self._policy(c), self.space, now=w.time)
                     for c, cid in enumerate(w.camera_ids)]
+        sched = sa.LeaScheduler(w, runtimes, self.features)
         rec = EpisodeRecorder(w)
         end = w.time + self.max_episode_time
-        due = [w.time] * len(runtimes)
         was_terminal = [False] * len(runtimes)
-        while True:
-            t = min(due) if due else math.inf
-            if t > end + STAMP_TOLERANCE:
-                break
-            if t > w.time:
-                w.advance(t - w.time)
-                rec.frame()
+        cams = list(range(len(runtimes)))
+        while cams is not None:
             task_ended = False
-            frame_cache: dict[int, list] = {}
-            for c, rt in enumerate(runtimes):
-                if due[c] > w.time + STAMP_TOLERANCE:
-                    continue
-                now = w.time
-                rt.on_state(w.head_state(c))
-                if c not in frame_cache:
-                    frame_cache[c] = sa.frame_detections(w, c, self.features)
-                for cmd in rt.on_frame(now, frame_cache[c], now).commands:
-                    w.command(c, cmd)
-                terminal = rt.lea.state in TERMINAL
+            for c in cams:
+                sched.present(c)
+                terminal = runtimes[c].lea.state in TERMINAL
                 task_ended |= terminal and not was_terminal[c]
                 was_terminal[c] = terminal
-                nxt = rt.wait_until()
-                due[c] = nxt if nxt is not None and nxt > now + STAMP_TOLERANCE else now + scenario.dt
             if task_ended:
                 rec.step_end()
                 if w.num_targets and bool(w.enhanced().all()):
                     return rec.record()
+            cams = sched.next_frame(end)
+            if cams is not None:
+                rec.frame()
         if rec.last_step_time is None or rec.last_step_time < w.time:
             rec.step_end()
         return rec.record()

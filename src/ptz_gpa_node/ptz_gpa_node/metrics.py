@@ -21,6 +21,10 @@ The record
   is over ("after visual enhancement is completed"); ``None`` exactly where the initial one is.
   Which score the caller stores is its choice; the paper's MADDPG rows (EAC 0.45 below IAC
   0.86) show it is not a best-so-far score, which can never fall below the first one.
+- ``frame_coverage``: ACR_time, the coverage averaged over every frame instant of the episode
+  (the World's frame clock), the same samples for every method; ``None`` when not recorded.
+  The paper's ACR (eq. 15, ``acr``) samples coverage at step ends only: 3-6 samples per
+  episode for a planner, taken just when some LEA has zoomed in.
 - ``step_times[t]``: the simulated time (s) at the end of step ``t``; ``start_time`` the time
   the episode began (reset).
 
@@ -92,9 +96,9 @@ from typing import NamedTuple, Optional, Sequence
 import numpy as np
 
 __all__ = ['EpisodeRecord', 'TimeToAll', 'acr', 'vera', 'iac', 'eac', 'average_steps',
-           'time_to_all', 'summarise', 'SUMMARY_KEYS']
+           'time_to_all', 'summarise', 'SUMMARY_KEYS', 'acr_time']
 
-SUMMARY_KEYS = ('ACR', 'VERA', 'IAC_mean', 'IAC_std', 'EAC_mean', 'EAC_std', 'AS',
+SUMMARY_KEYS = ('ACR', 'ACR_time', 'VERA', 'IAC_mean', 'IAC_std', 'EAC_mean', 'EAC_std', 'AS',
                 'time_to_all_s', 'episodes', 'time_to_all_reached')
 
 
@@ -152,6 +156,7 @@ class EpisodeRecord:
     final_confidence: tuple[Optional[float], ...]    # (M,) C^enhance_{i,j}; None: never seen
     step_times: np.ndarray                           # (T,) simulated s at each step's end
     start_time: float = 0.0
+    frame_coverage: Optional[float] = None           # ACR_time: coverage over every frame
 
     def __post_init__(self):
         cov = _flags('covered', self.covered)
@@ -189,6 +194,11 @@ class EpisodeRecord:
             raise ValueError('step_times and start_time must be finite')
         if times[0] < start or np.any(np.diff(times) < 0):
             raise ValueError('step_times must be non-decreasing and not before start_time')
+        if self.frame_coverage is not None:
+            fc = self.frame_coverage
+            if isinstance(fc, bool) or not isinstance(fc, (int, float)) or not 0.0 <= fc <= 1.0:
+                raise ValueError(f'frame_coverage must be a number in [0, 1] or None, got {fc!r}')
+            object.__setattr__(self, 'frame_coverage', float(fc))
         object.__setattr__(self, 'covered', cov)
         object.__setattr__(self, 'enhanced', enh)
         object.__setattr__(self, 'initial_confidence', init)
@@ -256,6 +266,13 @@ def acr(episodes: Sequence[EpisodeRecord]) -> float:
     return float(np.mean([e.mean_coverage() for e in _check(episodes)]))
 
 
+def acr_time(episodes: Sequence[EpisodeRecord]) -> Optional[float]:
+    """ACR at the frame clock: mean over episodes of the coverage averaged over every frame of
+    the episode (``frame_coverage``); None when some record has none (built by hand)."""
+    vals = [e.frame_coverage for e in _check(episodes)]
+    return None if any(v is None for v in vals) else float(np.mean(vals))
+
+
 def vera(episodes: Sequence[EpisodeRecord]) -> float:
     """Eq. 16: targets enhanced over all targets, counted over all the episodes."""
     eps = _check(episodes)
@@ -317,7 +334,7 @@ def summarise(episodes: Sequence[EpisodeRecord], censor_at: float | None = None)
     iac_m, iac_s = iac(eps)
     eac_m, eac_s = eac(eps)
     tta = time_to_all(eps, censor_at)
-    return {'ACR': acr(eps), 'VERA': vera(eps), 'IAC_mean': iac_m, 'IAC_std': iac_s,
+    return {'ACR': acr(eps), 'ACR_time': acr_time(eps), 'VERA': vera(eps), 'IAC_mean': iac_m, 'IAC_std': iac_s,
             'EAC_mean': eac_m, 'EAC_std': eac_s, 'AS': average_steps(eps),
             'time_to_all_s': tta.mean_s, 'episodes': len(eps),
             'time_to_all_reached': tta.reached}

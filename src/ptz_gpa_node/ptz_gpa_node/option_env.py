@@ -1,23 +1,19 @@
-"""The option-level, event-driven multi-camera env the Global Planner trains on, ROS-free.
+"""The option-level multi-camera env the Global Planner trains on, ROS-free.
 
 One planner step (paper section 3.3, figure 4) hands every camera's ``LeaRuntime`` the same
 AssignmentSet; then all LEAs run concurrently in simulated time on one ``World`` until a subset
 of them has finished, and the planner decides again. The LEAs are the real thing: the runtime
 and executor lea_node runs, built by ``config.make_runtime`` from lea_node's parameters
 (standalone mode off, as in evaluation: the env is the planner), with the shipped policy, fed
-frames through ``sim_adapter.frame_detections`` (rendered decision frames with appearance
-features, rays and foot points, as lea_node annotates them).
+every frame by ``sim_adapter.LeaScheduler`` (decision frames rendered for appearance features;
+rays and foot points as lea_node annotates them).
 
-**Event-driven.** Each camera has the next moment it must look at a frame: now when an
-assignment is pending, else what its runtime waits for (``wait_until``: the end of a velocity
-command plus settle time, or settle time after an absolute move, then frame by frame until the
-head is still, as ``sim_adapter.run_task`` does for one camera). The world advances to the
-earliest such moment, never past it, every camera due then takes its frame and sends its
-command, and so on. Heads that are not deciding keep executing their commands: the World
-integrates all of them in each ``advance``. The World only advances to moments some LEA looks
-at a frame (and to a step's end); the frames a waiting LEA would merely pass over are found on
-a copy of its head's kinematics instead (``_next_look``), so the World's frames, and the
-per-frame success rule it keeps (``World.enhanced``), are those moments.
+**Frame by frame.** The LEAs run on ``sim_adapter.LeaScheduler``, the one loop that runs LEAs
+on a World: every frame each camera takes (the World's frame clock) is presented to its runtime,
+which decides on the frames its readiness rule allows (the end of a velocity command plus
+settle time; a still head after an absolute move) and feeds the others to the success rule.
+Heads that are not deciding keep executing their commands. The World's per-frame success rule
+(``World.enhanced``) and the LEAs' DONE count the same frames.
 
 **When a step ends.** A camera *works* in a step if its LEA runs a task in it (a new one or one
 it keeps). The step ends at the first moment some working camera's LEA is no longer busy (DONE,
@@ -80,7 +76,6 @@ from dataclasses import dataclass, field
 import numpy as np
 from ptz_common.assignment import AssignmentSet
 from ptz_common.detection import NO_ID
-from ptz_common.kinematics import HeadArrays, advance as advance_heads
 from ptz_lea_node import sim_adapter as sa
 from ptz_lea_node.config import LeaNodeConfig, make_runtime
 from ptz_lea_node.features import FeatureExtractor
@@ -215,7 +210,7 @@ class OptionEnv:
                          for c, cid in enumerate(w.camera_ids)]
         for c, rt in enumerate(self.runtimes):
             rt.on_state(w.head_state(c))
-        self._frames: dict[int, tuple] = {}
+        self.sched = sa.LeaScheduler(w, self.runtimes, self.features)
         self.steps = 0
         self.last_decision_step: int | None = None
         self.recorder = EpisodeRecorder(w)       # truth, for the reward, termination and metrics
@@ -317,106 +312,63 @@ class OptionEnv:
         return self._observe(), r, terminated, truncated, info
 
     def _run(self, t0: float, before: list) -> tuple[tuple[str, ...], bool, list]:
-        """All LEAs, event by event, until a working one finishes (module docstring)."""
+        """All LEAs, frame by frame, until a working one finishes (module docstring)."""
         w, cfg = self.world, self.cfg
-        period = w.scenario.dt
         end = min(t0 + cfg.max_step_time, self.recorder.start_time + cfg.max_episode_time)
-        # Every camera looks at the current frame first: its assignment applies there.
-        due = {c: w.time for c, rt in enumerate(self.runtimes) if sa.busy(rt)}
         working: set[int] = set()
         log: list = []
-        while due:
-            t = min(due.values())
-            if t > end + STAMP_TOLERANCE:
-                break
-            if t > w.time:
-                w.advance(t - w.time)
-                self._track_best()
+        active = [c for c, rt in enumerate(self.runtimes) if sa.busy(rt)]
+        # Every camera looks at its current frame first: its assignment applies there.
+        cams = list(active)
+        while active:
             finished = []
-            for c in sorted(k for k, v in due.items() if v <= w.time + STAMP_TOLERANCE):
+            for c in cams:
+                if c not in active:
+                    continue
                 rt = self.runtimes[c]
-                nxt = self._visit(c, log, end)
+                look = self.sched.present(c)
+                if look.deciding:
+                    # Decided: the executor stepped its task on the frame (not: it only took a
+                    # repeat of its running task, or it has no task).
+                    decided = look.result.report and rt.lea.machine.task is not None
+                    log.append((w.time, w.camera_ids[c], look.commands, decided))
                 task = rt.lea.machine.task
                 # A new task this step, or the running one kept: this camera works. (A task the
                 # planner ended with NO_TARGET is not a finish.)
                 if task is not None and (task.state in ACTIVE or task is not before[c]):
                     working.add(c)
-                if nxt is None:
-                    del due[c]
+                if not sa.busy(rt):
+                    active.remove(c)
                     if c in working:
                         finished.append(c)
-                else:
-                    due[c] = nxt
             if finished:
                 return tuple(w.camera_ids[c] for c in finished), False, log
+            if not active:
+                break
+            cams = self.sched.next_frame(end)
+            if cams is None:
+                break
+            self._track_best()
         if not working:
             # Nothing to wait for: let a little time pass, so the planner sees a new frame.
-            w.advance(cfg.idle_step_time or period)
-            self._track_best()
+            self._pass(cfg.idle_step_time or 1.0 / float(w.frame_rates.max()))
             return (), False, log
-        if end > w.time:
-            w.advance(end - w.time)
-            self._track_best()
+        self._pass(end - w.time)
         return (), True, log
 
-    def _visit(self, c: int, log: list, end: float) -> float | None:
-        """Camera ``c`` at the current frame, as ``sim_adapter.run_task``'s loop body: the head
-        state, the frame if the runtime decides on it, its commands. Returns when it next needs
-        a frame, None when it has nothing more to do."""
-        w, rt = self.world, self.runtimes[c]
-        rt.on_state(w.head_state(c))
-        now = w.time
-        if rt.ready(now) or rt.pending is not None:
-            result = rt.on_frame(now, self._frame(c), now)
-            for cmd in result.commands:
-                w.command(c, cmd)
-            # Decided: the executor stepped its task on the frame (not: it only took a repeat
-            # of its running task, or it has no task).
-            decided = result.report and rt.lea.machine.task is not None
-            log.append((now, w.camera_ids[c], result.commands, decided))
-        if not sa.busy(rt):
-            return None
-        return self._next_look(c, end)
-
-    def _next_look(self, c: int, end: float) -> float:
-        """When camera ``c``'s runtime will decide next, on sim_adapter's schedule: at its
-        ``wait_until`` (or the next frame), then frame by frame until the frame shows the head
-        still (or an absolute move's ``slew_timeout``). The frames in between would only be
-        looked at and passed over, so instead of advancing the World through them (every
-        advance evaluates all camera-target pairs), a copy of this head's kinematics is: only
-        the LEA's own commands move it, and none come before it decides. Past ``end`` (the
-        step's end) it stops looking; the next step starts with a fresh look at every LEA."""
-        w, rt = self.world, self.runtimes[c]
-        now, period = w.time, w.scenario.dt
-        t = rt.wait_until()
-        if t is None or t <= now + STAMP_TOLERANCE:
-            t = now + period
-        limit = end
-        if rt.wait is not None and rt.wait.kind == 'absolute':
-            limit = min(limit, rt.wait.stamp + rt.cfg.slew_timeout)
-        h = w.head
-        head = HeadArrays(pos=h.pos[c:c + 1].copy(), mode=h.mode[c:c + 1].copy(),
-                          rate=h.rate[c:c + 1].copy(), remaining=h.remaining[c:c + 1].copy(),
-                          target=h.target[c:c + 1].copy(), current=h.current[c:c + 1].copy(),
-                          still=h.still[c:c + 1].copy())
-        lo, hi = w.cam.lo[c:c + 1], w.cam.hi[c:c + 1]
-        accel = w.cam.accel[c:c + 1]
-        accel = None if np.all(np.isinf(accel)) else accel
-        advance_heads(head, lo, hi, t - now, accel)
-        while t < limit - STAMP_TOLERANCE and np.count_nonzero(head.current):
-            advance_heads(head, lo, hi, period, accel)
-            t += period
-        return t
+    def _pass(self, dt: float) -> None:
+        """Let ``dt`` s pass, frame by frame, with no LEA busy (the recorder sees every frame)."""
+        until = self.world.time + dt
+        while self.sched.next_frame(until) is not None:
+            self._track_best()
+        if until > self.world.time:
+            self.world.advance(until - self.world.time)
 
     # ---- what the planner hears ------------------------------------------------------------
     def _frame(self, c: int) -> list:
-        """Camera ``c``'s annotated detections of the current frame, rendered once per frame
-        (the LEA and the observation share it)."""
-        view = self.world.view()
-        cached = self._frames.get(c)
-        if cached is None or cached[0] is not view:
-            cached = self._frames[c] = (view, sa.frame_detections(self.world, c, self.features))
-        return cached[1]
+        """Camera ``c``'s annotated detections of its latest frame, with features, rendered once
+        per frame (the LEA and the observation share it)."""
+        return self.sched.detections(c, features=True)
 
     def _observe(self) -> PlannerInput:
         w = self.world
@@ -429,7 +381,7 @@ class OptionEnv:
                                stamp=w.time)
             dets = tuple(dataclasses.replace(d, truth_id=NO_ID) for d in self._frame(c))
             cams.append(CameraObservation(camera_id=w.camera_ids[c], head=w.head_state(c),
-                                          detections=dets, detections_stamp=w.time, lea=report))
+                                          detections=dets, detections_stamp=w.frame_time(c), lea=report))
         return PlannerInput(stamp=w.time, cameras=tuple(cams))
 
     def _detection_truth(self) -> dict[str, tuple[int, ...]]:

@@ -10,6 +10,7 @@ step, a standalone LEA task's end); from those it keeps
 - ``first[j]``: the best observed score of target j on the first frame some camera detected it
   (the initial confidence of eq. 17); None until then;
 - ``best[j]``: the best observed score of target j on any frame so far;
+- ``frame_coverage``: the coverage averaged over every frame instant of the episode (ACR_time);
 - per step end: the coverage flags (some camera detects j in that frame, eq. 8's I_{j,t}), the
   success-rule flags (``World.enhanced()``, cumulative) and the simulated time.
 
@@ -38,6 +39,12 @@ class EpisodeRecorder:
         self._enhanced: list[np.ndarray] = []
         self._times: list[float] = []
         self._seen_at = None
+        if not m:
+            raise ValueError(f'episode recorder: scenario {world.scenario.name!r} has no targets: '
+                             f'no per-episode figure is defined for it')
+        # ACR_time counts the frames from the episode's start (this one included) to its end.
+        total, count, last = world.frame_coverage()
+        self._coverage0 = (total - last, count - 1)
         self.frame()
 
     def frame(self) -> np.ndarray:
@@ -90,4 +97,11 @@ class EpisodeRecorder:
         return EpisodeRecord(covered=np.array(self._covered), enhanced=np.array(self._enhanced),
                              initial_confidence=tuple(self.first),
                              final_confidence=self.final_confidence(),
-                             step_times=np.array(self._times), start_time=self.start_time)
+                             step_times=np.array(self._times), start_time=self.start_time,
+                             frame_coverage=self.frame_coverage())
+
+    def frame_coverage(self) -> float:
+        """ACR_time of the episode so far: the coverage averaged over every frame instant from
+        its start on, the same clock for every method."""
+        total, count, _ = self.world.frame_coverage()
+        return (total - self._coverage0[0]) / (count - self._coverage0[1])

@@ -46,8 +46,8 @@ def _num(cell: dict, key: str, fmt: str = '{:.1f}') -> str:
 def table(result: dict, methods: list[str], title: str) -> str:
     ceil = result.get('ceiling_by_count', {})
     rows = [f'**{title}**', '',
-            '| targets | method | ACR % | VERA % | VERA / ceiling % | IAC | EAC | AS | time to all, s |',
-            '|---|---|---|---|---|---|---|---|---|']
+            '| targets | method | ACR % | ACR_time % | VERA % | VERA / ceiling % | IAC | EAC | AS | time to all, s |',
+            '|---|---|---|---|---|---|---|---|---|---|']
     counts = next(iter(result['results'].values())).keys()
     for t in counts:
         for m in methods:
@@ -57,7 +57,7 @@ def table(result: dict, methods: list[str], title: str) -> str:
             c = ceil.get(t) or 1.0
             rel = {'VERA': cell['VERA'] / c,
                    'seed_std': {'VERA': cell['seed_std']['VERA'] / c} if 'seed_std' in cell else {}}
-            rows.append(f'| {t} | {LABELS.get(m, m)} | {_pct(cell, "ACR")} | {_pct(cell, "VERA")} | '
+            rows.append(f'| {t} | {LABELS.get(m, m)} | {_pct(cell, "ACR")} | {_pct(cell, "ACR_time")} | {_pct(cell, "VERA")} | '
                         f'{_pct(rel, "VERA")} | {_conf(cell, "IAC")} | {_conf(cell, "EAC")} | '
                         f'{_num(cell, "AS")} | {_num(cell, "time_to_all_s")} |')
     return '\n'.join(rows)

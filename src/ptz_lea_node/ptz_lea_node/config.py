@@ -47,7 +47,7 @@ class LeaNodeConfig:
     policy_weights: str = ''           # '' = the weights shipped in the package (dqn or pdqn)
     durations: list = field(default_factory=lambda: [0.2, 0.5, 1.0, 2.0])  # s, action grid
     done_confidence: float = 0.9       # success rule: observed confidence a frame must reach (VERA threshold)
-    confirm_frames: int = 3            # success rule: consecutive decision frames at it for DONE
+    confirm_frames: int = 3            # success rule: consecutive frames of the camera at it for DONE
     max_steps: int = 40                # actions per task before FAILED
     search_steps: int = 8              # search moves before LOST
     lost_after: int = 3                # missed frames while enhancing before searching again

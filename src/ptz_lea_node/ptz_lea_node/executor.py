@@ -16,7 +16,8 @@ machine, and returns the next head command:
   that misses the target is waited out with a short STAY, up to ``lost_after`` frames;
 - DONE / LOST / FAILED / IDLE: nothing (the head holds still, keeping an enhanced view).
 
-``runtime.LeaRuntime`` calls it when the previous command has finished, in lea_node and in
+``runtime.LeaRuntime`` calls ``step`` when the previous command has finished, and ``watch`` on
+every frame before that (the success rule counts every frame of the camera), in lea_node and in
 evaluation alike; commands are ``ptz_common.command.HeadCommand`` (the PtzCommand mirror).
 """
 from __future__ import annotations
@@ -157,6 +158,15 @@ class LocalExecutor:
             # The budget is checked on the next observation, so the last action still counts.
             self.machine.acted()
         return cmd, self.status()
+
+    def watch(self, detections: list[Detection], head: HeadState) -> bool:
+        """A frame taken while the previous command runs: find the target without following it
+        and count the frame for the success rule. True when that made the task DONE."""
+        if self.machine.task is None or self.state not in ACTIVE:
+            return False
+        match = self.tracker.peek(detections, head)
+        conf = match.detection.confidence if match is not None else 0.0
+        return self.machine.watch(match is not None, conf) == TaskState.DONE
 
     def _search_view(self, head: HeadState) -> tuple[float, float, float]:
         """(zoom, hfov, vfov) used for slewing and searching: the widest view unless the

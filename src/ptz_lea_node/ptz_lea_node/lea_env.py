@@ -14,7 +14,9 @@ What the policy gets is built the way ``LocalExecutor`` builds it in lea_node an
   ``settle_time`` with the head still; a frame without the target is waited out with a STAY of
   ``miss_wait`` (the executor's wait), up to ``lost_after`` frames, then the episode ends lost;
 - **done** is the success rule (``ptz_common.success``) on the followed detection's observed
-  confidence over the frames the LEA decides on.
+  confidence over every frame of the camera's clock: the frames between decisions are watched
+  as ``LocalExecutor.watch`` does (matched by position, not rendered), and if the rule holds on
+  one the head stops there and the episode ends.
 
 Simulator truth serves three things only, each marked where it is used: drawing the task (which
 target, and the assignment a planner would build for it), the reward (a rule confirmed on a
@@ -44,6 +46,7 @@ from .features import FeatureConfig, FeatureExtractor
 from .reward import RewardConfig, lea_reward
 from .sim_adapter import frame_detections
 from .state import NETWORK_INPUT_HIGH, NETWORK_INPUT_LOW, Observation, StateBuilder, zoom_fraction
+from .runtime import STAMP_TOLERANCE
 from .task import TaskSpec
 from .tracker import TargetTracker
 
@@ -114,6 +117,12 @@ class LeaEnv(gym.Env):
         det = match.detection if match is not None else None
         return Observation.from_detection(det, zoom_fraction(head.zoom, head.zoom_limits)), det
 
+    def _decision_frame(self) -> tuple[Observation, Detection | None]:
+        """The frame the runtime decides on, perceived and counted for the success rule."""
+        new, det = self._perceive()
+        self.streak = int(self.rule.update(self.streak, new.confidence))
+        return new, det
+
     def _vector(self, o: Observation) -> np.ndarray:
         self.state = self.builder.build(o)     # the LeaState behind the observation (tests, tools)
         return self.state.network_input(self.d_max)
@@ -131,19 +140,34 @@ class LeaEnv(gym.Env):
                         elevation=e + c_cfg.elevation_noise * ne, distance=dist)
 
     # ---- acting, as the runtime times it -------------------------------------------------
-    def _command(self, action: LeaAction) -> float:
-        """One velocity-with-duration command and the wait until the frame the runtime decides
-        on (end + settle, head still); returns the simulated seconds it took."""
+    def _command(self, action: LeaAction, watch: bool = True):
+        """One velocity-with-duration command, then the camera's frames up to the one the
+        runtime decides on (the first at end + settle with the head still, or at
+        ``still_timeout``), which the caller perceives. Frames before it are watched, as
+        ``LocalExecutor.watch`` does: with ``watch`` they feed the success rule, and if it holds
+        on one the head stops there. Returns (simulated seconds it took, (Observation,
+        Detection) of the frame the rule held on, or None)."""
         w, c = self.sim.world, self.sim.cam
         head = w.head_state(c)
         pr, tr, zr = self.space.velocity(action, head.hfov).rates(head, self.tracker.apparent_rate())
         t0 = w.time
         w.command(c, HeadCommand.velocity(pr, tr, zr, action.duration))
-        w.advance(action.duration + self.cfg.settle_time)
-        limit = w.time + self.cfg.still_timeout
-        while w.head_state(c).moving and w.time < limit:
-            w.advance(w.scenario.dt)
-        return w.time - t0
+        ready = t0 + action.duration + self.cfg.settle_time - STAMP_TOLERANCE
+        limit = ready + self.cfg.still_timeout
+        while True:
+            w.advance(w.next_frame_time(c) - w.time)
+            head = w.head_state(c)
+            if w.time >= ready and (not head.moving or w.time >= limit):
+                return w.time - t0, None
+            if not watch:
+                continue
+            match = self.tracker.peek(frame_detections(w, c, None), head)
+            conf = match.detection.confidence if match is not None else 0.0
+            self.streak = int(self.rule.update(self.streak, conf))
+            if match is not None and self.rule.confirmed(self.streak):
+                w.command(c, HeadCommand.stop())
+                obs = Observation.from_detection(match.detection, zoom_fraction(head.zoom, head.zoom_limits))
+                return w.time - t0, (obs, match.detection)
 
     def _to_action(self, action) -> LeaAction:
         if self.cfg.action_mode == 'discrete':
@@ -173,7 +197,7 @@ class LeaEnv(gym.Env):
                 continue   # the comparator does not find it on the first frame: draw again
             if rng.random() < self.cfg.random_start_probability:
                 for _ in range(int(rng.integers(1, self.cfg.random_start_actions + 1))):
-                    self._command(self._random_action(rng))
+                    self._command(self._random_action(rng), watch=False)
                     obs, det = self._perceive()
                     if det is None:
                         break
@@ -199,15 +223,14 @@ class LeaEnv(gym.Env):
 
     def step(self, action):
         act = self._to_action(action)
-        elapsed = self._command(act)
-        new, det = self._perceive()
-        self.streak = int(self.rule.update(self.streak, new.confidence))
+        elapsed, early = self._command(act)
+        new, det = early if early is not None else self._decision_frame()
         misses = 0
-        while det is None and misses < self.cfg.lost_after - 1:
+        while early is None and det is None and misses < self.cfg.lost_after - 1:
             misses += 1
-            elapsed += self._command(LeaAction(ActionType.STAY, self.cfg.miss_wait))
-            new, det = self._perceive()
-            self.streak = int(self.rule.update(self.streak, new.confidence))
+            took, early = self._command(LeaAction(ActionType.STAY, self.cfg.miss_wait))
+            elapsed += took
+            new, det = early if early is not None else self._decision_frame()
         self.builder.record(act)
         self.steps += 1
         confirmed = bool(det is not None and self.rule.confirmed(self.streak))

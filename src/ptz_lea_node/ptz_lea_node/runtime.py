@@ -6,6 +6,8 @@ what happens between decisions:
 - **Assignments.** A planner decision replaces the running task unless it repeats it (same
   target, and locked, or the task still running, or the same decision step: paper figure 4,
   a busy LEA keeps its task). NO_TARGET ends the task: idle, and the head is stopped.
+- **Every frame counts.** Frames before that are watched, not decided on: the success rule
+  counts every frame of the camera, so a task may become DONE during a move, which then stops.
 - **Readiness.** A decision is taken on a frame that shows the previous command finished, so
   the policy sees the kind of settled frame it was trained on: after a velocity command, a frame
   and a head state stamped at or after its end plus ``settle_time``, with the head still; after
@@ -138,6 +140,15 @@ class LeaRuntime:
         report = self._apply_assignment(detections, cmds)
         self._standalone(detections, stamp, now, cmds)
         if not self._take_ready(stamp):
+            before = self.lea.state
+            if self.lea.watch(detections, self.head):
+                # The success rule held on frames taken during the move: the task is done, and
+                # the head stops where it is instead of zooming on past what the rule needed.
+                self._stop(cmds)
+                st = self.lea.status()
+                self._log('info', f'target {st.target_id}: {before.name} -> DONE between decisions, '
+                                  f'confidence {st.confidence:.3f}: {st.message}')
+                report = True
             return FrameResult(tuple(cmds), report)
         before = self.lea.state
         cmd, status = self.lea.step(detections, self.head)

@@ -198,6 +198,20 @@ class TaskMachine:
                                         f'{t.best_confidence:.3f}')
         return t.state
 
+    def watch(self, seen: bool, confidence: float = 0.0) -> TaskState:
+        """Fold in a frame taken while the previous command still runs (no decision on it): the
+        success rule counts every frame of the camera, so it may make the task DONE; the phase
+        and the miss count change only on decision frames (``observe``)."""
+        t = self.task
+        if t is None or t.state not in ACTIVE:
+            return self.state
+        t.confidence = confidence if seen else 0.0
+        t.streak = int(self.rule.update(int(t.streak), float(t.confidence)))
+        if seen:
+            t.best_confidence = max(t.best_confidence, confidence)
+            self._check_done()
+        return t.state
+
     def acted(self) -> None:
         """Count one command issued for the task."""
         t = self.task

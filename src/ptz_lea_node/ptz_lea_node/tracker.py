@@ -79,6 +79,13 @@ class TargetTracker:
                                              tracking=True, feature=feature, age=0.0)
         return self.match
 
+    def peek(self, detections: list[Detection], head: HeadState) -> Match | None:
+        """The target in this frame as ``find`` would match it, changing nothing followed (a
+        frame between decisions only feeds the success rule)."""
+        if self.query is None:
+            return None
+        return self.comparator.find(self.predict(head.stamp), detections, head.hfov)
+
     def _observe(self, stamp: float, bearing: float, elevation: float) -> None:
         last = self._last
         new = _Sighting(stamp, bearing, elevation)

@@ -174,6 +174,12 @@ class SimNode(Node):
                 self.cmd_subs.append(self.create_subscription(
                     PtzCommand, f'{ns}/ptz/cmd', lambda msg, c=c: self._on_cmd(c, msg), self.reliable))
         self.ticks = 0
+        self._published_frames = [-1] * self.world.num_cameras
+        period = 1.0 / float(self.world.frame_rates.max())
+        if self.dt > period + 1e-9:
+            self.get_logger().warning(
+                f'dt {self.dt:g} s is longer than the fastest camera frame period {period:g} s: '
+                f'only the last frame of each tick is published (World still counts every frame)')
         self._publish()
 
     def _image_size(self, c: int) -> tuple[int, int]:
@@ -220,9 +226,13 @@ class SimNode(Node):
         self._publish()
 
     def _publish(self) -> None:
+        """PtzState, truth and metrics every tick; a camera's detections and image when it took
+        a new frame (the world's frame clock) since the last tick."""
         w = self.world
         stamp = self.get_clock().now().to_msg()
         images = self.cfg.publish_images and self.ticks % self.cfg.image_every == 0
+        fresh = [w.frame_index(c) != self._published_frames[c] for c in range(w.num_cameras)]
+        self._published_frames = [w.frame_index(c) for c in range(w.num_cameras)]
         for c, pubs in enumerate(self.cam_pubs):
             iw, ih = self._image_size(c)
             head = w.head_state(c)
@@ -240,7 +250,8 @@ class SimNode(Node):
                 pubs['joints'].publish(joints)
             if pubs['info'].get_subscription_count() > 0:
                 pubs['info'].publish(convert.camera_info_to_msg(w, c, iw, ih, stamp))
-            pubs['dets'].publish(convert.detection_array(w, c, iw, ih, stamp, head))
+            if fresh[c]:
+                pubs['dets'].publish(convert.detection_array(w, c, iw, ih, stamp, head))
         self.truth_pub.publish(convert.truth_to_msg(w.truth(), stamp))
         self.metrics_pub.publish(convert.metrics_to_msg(w.metrics(), stamp))
         # Images last: a 640x360 frame travels as a burst of ~11 fragments, and small samples
@@ -249,7 +260,7 @@ class SimNode(Node):
         # world only, so the order changes nothing else.
         if images:
             for c, pubs in enumerate(self.cam_pubs):
-                if pubs['image'].get_subscription_count() > 0:
+                if fresh[c] and pubs['image'].get_subscription_count() > 0:
                     iw, ih = self._image_size(c)
                     pubs['image'].publish(convert.image_to_msg(
                         render(w, c, iw, ih), f'{w.camera_ids[c]}_optical_frame', stamp))
@@ -287,6 +298,7 @@ class SimNode(Node):
         self.world.reset(int(req.seed))
         self.last_cmd_time = [0.0] * self.world.num_cameras
         self.ticks = 0
+        self._published_frames = [-1] * self.world.num_cameras
         self._publish()
         resp.success, resp.message = True, f'reset {self.world.scenario.name} with seed {req.seed}'
         return resp

@@ -390,7 +390,8 @@ class World:
             self._enhanced |= now
             self._enhanced_nf |= rule.confirmed(self._streak_nf[idx]).any(axis=0)
             self.best = np.maximum(self.best, v.expected[idx].max(axis=0))
-        self._coverage_sum += self._coverage(v)
+        self._last_coverage = self._coverage(v)
+        self._coverage_sum += self._last_coverage
         self.frames_taken += 1
 
     def _score_rows(self, v: View, idx: np.ndarray) -> None:
@@ -423,6 +424,12 @@ class World:
         """(T,) bool: the success rule held for the target on some camera's observed scores
         at some frame since reset (the simulator's VERA)."""
         return self._enhanced.copy()
+
+    def frame_coverage(self) -> tuple[float, int, float]:
+        """(sum, count, last): the coverage (share of targets some camera detects) summed over
+        every frame instant since reset, how many there were, and the latest one's; ``ACR_time``
+        of a window is the sum's growth over the count's."""
+        return self._coverage_sum, self.frames_taken, self._last_coverage
 
     def enhanced_at(self) -> np.ndarray:
         """(T,) world time of the frame at which each target became enhanced (NaN: not yet)."""
