@@ -53,6 +53,7 @@ class _Frame:
     target_ids: tuple[int, ...]
     enhanced: tuple[bool, ...]
     camera_ids: tuple[str, ...] = ()
+    visible: tuple[bool, ...] = ()   # per target: inside some camera's view, detectably (truth)
     scores: dict = field(default_factory=dict)   # camera id -> {truth id: best observed score}
 
 
@@ -75,7 +76,8 @@ class StreamEpisode:
         stamp = stamp_seconds(msg.header)
         ids = tuple(int(t.id) for t in msg.targets)
         frame = _Frame(float(msg.sim_time), ids, tuple(bool(t.enhanced) for t in msg.targets),
-                       tuple(msg.camera_ids), scores=self._early_scores.pop(stamp, {}))
+                       tuple(msg.camera_ids), tuple(len(t.visible_in) > 0 for t in msg.targets),
+                       scores=self._early_scores.pop(stamp, {}))
         self._frames[stamp] = frame
 
     def add_sim_detections(self, msg) -> None:
@@ -185,7 +187,7 @@ class StreamEpisode:
                         out[col[tid]] = max(out[col[tid]], s)
             return out
 
-        covered, enhanced, times = [], [], []
+        covered, enhanced, times, frame_cov = [], [], [], []
         end_set = set(ends)
         for k in range(start, ends[-1] + 1):
             frame = self._frames[stamps[k]]
@@ -197,6 +199,7 @@ class StreamEpisode:
                 if first[j] is None:
                     first[j] = float(now[j])
             best = np.maximum(best, now)
+            frame_cov.append(float(np.mean(frame.visible)) if frame.visible else 0.0)
             if k in end_set:
                 covered.append(now > 0)
                 enhanced.append(np.array(frame.enhanced, dtype=bool))
@@ -208,7 +211,8 @@ class StreamEpisode:
         return EpisodeRecord(covered=np.array(covered), enhanced=np.array(enhanced),
                              initial_confidence=tuple(first), final_confidence=final,
                              step_times=np.array(times),
-                             start_time=self._frames[stamps[start]].sim_time)
+                             start_time=self._frames[stamps[start]].sim_time,
+                             frame_coverage=float(np.mean(frame_cov)))
 
 
 def summarise_streams(episodes: list[StreamEpisode], censor_at: float | None = None) -> dict:
