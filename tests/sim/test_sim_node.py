@@ -181,3 +181,39 @@ def test_realtime_deadman_stops_a_move_whose_commander_went_quiet(ros, launch):
         cmd.publish(move)
         ros.spin_for(0.1)
     assert states[-1].moving and states[-1].pan - start > 0.1
+
+
+HELD_YAML = """
+name: held
+cameras: [{{id: cam0, position: [0.0, 0.0], height: 6.0, pan: 0.0, tilt: {tilt}, zoom: 12.0}}]
+targets: [{{id: 0, class_name: person, position: [100.0, 0.0], difficulty: 0.0}}]
+"""
+
+
+@pytest.mark.parametrize('dt', [0.1, 0.05])
+def test_sim_node_confirms_a_held_view_on_the_frame_clock(ros, launch, dt):
+    """The graph's face of the one frame clock: a camera held on a target it scores ~0.97 is
+    enhanced on its third frame, at 0.2 s simulated, whatever the node's tick."""
+    tilt = math.atan2(0.85 - 6.0, 100.0)
+    launch('ptz_sim_node', 'sim_node', params={'scenario': 'single_camera', 'lockstep': True,
+                                               'dt': dt, 'diagnostics_hz': 0.0,
+                                               'publish_images': False})
+    sim = Sim(ros)
+    ok = ros.call(LoadScenario, '/sim/load_scenario',
+                  LoadScenario.Request(yaml_text=HELD_YAML.format(tilt=tilt), seed=3), timeout=20.0)
+    assert ok.success, ok.message
+    sim.reset(seed=3)
+    assert sim.dets[-1].detections[0].confidence > 0.8
+    ticks = round(0.2 / dt)
+    n_dets = len(sim.dets)
+    for k in range(1, ticks + 1):
+        resp = ros.call(StepSim, '/sim/step', StepSim.Request(steps=1), timeout=20.0)
+        assert resp.success, resp.message
+        assert ros.spin_until(lambda: sim.truth and sim.truth[-1].step == resp.step, 10.0)
+        t = sim.truth[-1]
+        assert t.targets[0].enhanced == (k == ticks), (k, t.sim_time)
+    assert sim.truth[-1].sim_time == pytest.approx(0.2)
+    # Detections come once per camera frame (10 Hz: frames 1 and 2), not once per tick.
+    assert ros.spin_until(lambda: len(sim.dets) >= n_dets + 2, 10.0)
+    ros.spin_for(0.5)
+    assert len(sim.dets) == n_dets + 2
