@@ -53,12 +53,12 @@ from ptz_common import defaults as D
 from ptz_common.assignment import AssignmentSet
 from ptz_common.detection import Detection
 from ptz_common.head import HeadState
-from ptz_gpa_node.baselines import HungarianPlanner
 from ptz_gpa_node.graph import GraphConfig
 from ptz_gpa_node.model import GpaNet
 from ptz_gpa_node.observation import (LEA_DONE, LEA_ENHANCING, LEA_IDLE, CameraObservation,
                                       LeaReport, PlannerInput)
 from ptz_gpa_node.planner import SHIPPED_WEIGHTS, GpaPlanner, PlannerConfig, load_planner
+from ptz_lab.baselines import HungarianPlanner
 
 SIZES = ((3, 4), (8, 16), (32, 64), (64, 256))
 FEATURE_DIM = 128               # ptz_lea_node.features.FeatureConfig.dim

@@ -26,8 +26,8 @@ import time
 
 import numpy as np
 
+from ptz_lab.sim_env import SingleCameraEnv
 from ptz_sim_node.batch import BatchSim
-from ptz_sim_node.env import SingleCameraEnv
 from ptz_sim_node.render import render
 from ptz_sim_node.suites import generate
 from ptz_sim_node.world import World

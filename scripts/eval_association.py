@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The Global Planner's target association against simulator truth, as JSON on stdout: IDF1,
 MOTA, id switches, precision and recall (motmetrics) per suite: overall, per seed, per scenario
-(``ptz_gpa_node.association_eval``; truth is used for scoring only).
+(``ptz_lab.association_eval``; truth is used for scoring only).
 
     source scripts/env.sh && OMP_NUM_THREADS=1 python scripts/eval_association.py \\
         --suite base,complex --seed 0,1,2 --scenarios 20 --duration 60 \\
@@ -15,7 +15,7 @@ import dataclasses
 import json
 import sys
 
-from ptz_gpa_node.association_eval import EvalConfig, config_dict, evaluate
+from ptz_lab.association_eval import EvalConfig, config_dict, evaluate
 from ptz_sim_node.suites import SIZES
 
 

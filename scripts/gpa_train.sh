@@ -47,7 +47,7 @@ set +u; source scripts/env.sh; set -u
 export OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"
 run="$ROOT/out/gpa_train/${variant}_s$seed"
 rm -rf "$run"
-install/ptz_gpa_node/lib/ptz_gpa_node/train_gpa --seed "$seed" --out-dir "$run" "${flags[@]}" "${extra[@]}"
+install/ptz_lab/lib/ptz_lab/train_gpa --seed "$seed" --out-dir "$run" "${flags[@]}" "${extra[@]}"
 pkg="$ROOT/src/ptz_gpa_node"
 mkdir -p "$pkg/ptz_gpa_node/weights" "$pkg/doc"
 cp "$run/gpa.pt" "$pkg/ptz_gpa_node/weights/$weights"

@@ -6,7 +6,7 @@
 For each scenario ``<suite>:<index>`` (scenario ``index`` of the suite evaluate ships, seed 0,
 with world seed ``index`` as evaluate uses it) this starts scripts/launch_sim.sh (sim_node, one
 lea_node per camera, gpa_node with its shipped weights) and ptz_bag's ``record``, watches the
-episode live (``ptz_gpa_node.stream_record``: the evaluation's episode rule, from the first
+episode live (``ptz_lab.stream_record``: the evaluation's episode rule, from the first
 decision to all enhanced, 10 steps or 30 s of simulated time) and stops the graph when it ends.
 Each scenario leaves, under ``--out/<suite>-<index>/``: ``bag/`` (MCAP: truth, metrics, the
 planner's inputs and decisions, LEA statuses and PTZ commands; no images), ``logs/`` (one per
@@ -96,7 +96,7 @@ class Monitor:
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
         from sensor_msgs.msg import Image
 
-        from ptz_gpa_node.stream_record import StreamEpisode
+        from ptz_lab.stream_record import StreamEpisode
         deep = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE)
         latched = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -144,7 +144,7 @@ def run_graph(suite: str, index: int, out: Path, max_wall: float, pooled: bool) 
     """One episode through the graph; its row (and the record) or an 'error'."""
     import rclpy
 
-    from ptz_gpa_node.metrics import summarise
+    from ptz_lab.metrics import summarise
     from ptz_sim_node.catalog import resolve
     spec = f'suite:{suite}:0:{index}'
     scenario = resolve(spec)
@@ -213,9 +213,9 @@ def run_graph(suite: str, index: int, out: Path, max_wall: float, pooled: bool) 
 
 def run_fast(rows: list[dict]) -> None:
     """The same scenarios in the fast simulator, gnn with gpa_node's default weights."""
-    from ptz_gpa_node.evaluate import EvalConfig, episode_runner
-    from ptz_gpa_node.metrics import summarise
     from ptz_gpa_node.node_config import GpaNodeConfig
+    from ptz_lab.evaluate import EvalConfig, episode_runner
+    from ptz_lab.metrics import summarise
     from ptz_sim_node.catalog import resolve
     weights = Path(GpaNodeConfig.from_values(GpaNodeConfig.defaults()).weights_path)
     runners = {}
@@ -273,7 +273,7 @@ def main() -> int:
     import rclpy
 
     from ptz_common.ros.spin import init_for_clean_shutdown
-    from ptz_gpa_node.metrics import summarise
+    from ptz_lab.metrics import summarise
     init_for_clean_shutdown()
     rows = []
     try:

@@ -31,7 +31,7 @@ set +u; source scripts/env.sh; set -u
 mkdir -p "$out_dir"
 for suite in base complex; do
   start=$SECONDS
-  install/ptz_lea_node/lib/ptz_lea_node/eval_lea --suite "$suite" --seed "$seed" --cases "$cases" \
+  install/ptz_lab/lib/ptz_lab/eval_lea --suite "$suite" --seed "$seed" --cases "$cases" \
     --policies trained,rule,zoom_only,noop --kinds in_view,out_of_view \
     --out "$out_dir/evaluation_$suite.json" "${extra[@]}" > /dev/null
   echo "lea_eval: $suite -> $out_dir/evaluation_$suite.json ($((SECONDS - start)) s)" >&2

@@ -37,7 +37,7 @@ bash scripts/bootstrap.sh
 set +u; source scripts/env.sh; set -u
 run="$ROOT/out/lea_train/$algo-s$seed"
 rm -rf "$run"
-install/ptz_lea_node/lib/ptz_lea_node/$exe --seed "$seed" --total-timesteps "$budget" \
+install/ptz_lab/lib/ptz_lab/$exe --seed "$seed" --total-timesteps "$budget" \
   --progress false --out-dir "$run" "${extra[@]}"
 pkg="$ROOT/src/ptz_lea_node"
 cp "$run/lea_$algo.pt" "$pkg/ptz_lea_node/weights/lea_$algo.pt"

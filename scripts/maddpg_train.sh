@@ -26,7 +26,7 @@ set +u; source scripts/env.sh; set -u
 export OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"
 run="$ROOT/out/maddpg_train/s$seed"
 rm -rf "$run"
-install/ptz_gpa_node/lib/ptz_gpa_node/train_maddpg --seed "$seed" --out-dir "$run" "${extra[@]}"
+install/ptz_lab/lib/ptz_lab/train_maddpg --seed "$seed" --out-dir "$run" "${extra[@]}"
 if [[ $ship -eq 1 ]]; then
   pkg="$ROOT/src/ptz_gpa_node"
   mkdir -p "$pkg/ptz_gpa_node/weights" "$pkg/doc"

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Write the evaluation's shipped suite files: every scenario of the base, complex and scale
 suites at suite seed 0 (never trained on: training draws seed 100, validation seed 50), as one
-gzipped multi-document YAML per suite, src/ptz_gpa_node/ptz_gpa_node/suites/<suite>.yaml.gz.
+gzipped multi-document YAML per suite, src/ptz_lab/ptz_lab/suites/<suite>.yaml.gz.
 
     source scripts/env.sh && python scripts/make_eval_suites.py
 

@@ -31,10 +31,10 @@ import matplotlib
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 
-from ptz_gpa_node import report  # noqa: E402
-from ptz_gpa_node.train import plot_curve as plot_gpa  # noqa: E402
-from ptz_gpa_node.train_maddpg import plot_curve as plot_maddpg  # noqa: E402
-from ptz_lea_node.train_common import plot_curve as plot_lea  # noqa: E402
+from ptz_lab import report  # noqa: E402
+from ptz_lab.train_common import plot_curve as plot_lea  # noqa: E402
+from ptz_lab.train_gpa import plot_curve as plot_gpa  # noqa: E402
+from ptz_lab.train_maddpg import plot_curve as plot_maddpg  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 LEA_DOC = ROOT / 'src/ptz_lea_node/doc'

@@ -21,7 +21,7 @@ be replayed exactly:
 ``record`` (ptz_bag) writes the bag: the planner's inputs (/<cam>/detections, /<cam>/lea/status,
 /<cam>/ptz/state), /clock, its output /gpa/assignments, and what the metrics read (/sim/truth,
 /<cam>/sim/detections). While it runs, this script scores the episode live from the same topics
-(``ptz_gpa_node.stream_record``) and writes that as live.json beside the bag, with the parameter
+(``ptz_lab.stream_record``) and writes that as live.json beside the bag, with the parameter
 files the replay must use. Exit 1 when a /clock message came closer than --margin to a planner
 input (a replay could then deliver the two in the other order): run it again.
 """
@@ -47,8 +47,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 
 from graph_eval import stop  # scripts/: the same launcher and recorder stopping
-from ptz_gpa_node.metrics import summarise
-from ptz_gpa_node.stream_record import StreamEpisode, stamp_seconds
+from ptz_lab.metrics import summarise
+from ptz_lab.stream_record import StreamEpisode, stamp_seconds
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_OUT = ROOT / 'tests' / 'graph' / 'data' / 'replay'

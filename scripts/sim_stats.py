@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Start-of-episode difficulty of a scenario suite, as JSON: how many targets in view already
 score >= 0.9, the mean initial confidence of detected targets (paper's IAC, eq. 17), and the
-suite's ceiling (``ptz_sim_node.ceiling.suite_ceiling``: the share of targets some camera can
+suite's ceiling (``ptz_lab.ceiling.suite_ceiling``: the share of targets some camera can
 bring to >= 0.9 at all, noise-free, targets frozen at start).
 
     source scripts/env.sh && python scripts/sim_stats.py --suite base --seed 0
@@ -15,7 +15,7 @@ import json
 
 import numpy as np
 
-from ptz_sim_node.ceiling import suite_ceiling
+from ptz_lab.ceiling import suite_ceiling
 from ptz_sim_node.suites import suite
 from ptz_sim_node.world import World
 

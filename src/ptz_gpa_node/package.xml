@@ -3,16 +3,13 @@
 <package format="3">
   <name>ptz_gpa_node</name>
   <version>0.1.0</version>
-  <description>Global Planner Agent: target association, camera-target graph, GNN layers, DQN training, evaluation and gpa_node.</description>
+  <description>Global Planner Agent: target association, camera-target graph, GNN layers, the planner (inference) and gpa_node; its training and evaluation live in ptz_lab.</description>
   <maintainer email="dev@ptz-hrl.invalid">PTZ-HRL developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ptz_interfaces</exec_depend>
   <exec_depend>ptz_common</exec_depend>
-  <exec_depend>ptz_sim_node</exec_depend>
-  <exec_depend>ptz_lea_node</exec_depend>
-  <exec_depend>ptz_bag</exec_depend>  <!-- stream_record.episode_from_bag reads bags -->
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

@@ -13,22 +13,20 @@ setup(
         ('share/' + package_name, ['package.xml', 'README.md']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
     ],
-    # The trained weights (weights/*.pt) and the evaluation's suite files are installed with
-    # the package.
-    package_data={package_name: ['weights/*.pt', 'suites/*.yaml.gz']},
+    # The trained weights (weights/*.pt) are installed with the package: gpa_node loads them,
+    # scripts/gpa_train.sh and maddpg_train.sh copy ptz_lab's training runs there, and ptz_lab's
+    # evaluate reads them.
+    package_data={package_name: ['weights/*.pt']},
     include_package_data=True,
     install_requires=['setuptools'],
     zip_safe=False,
     maintainer='PTZ-HRL developers',
     maintainer_email='dev@ptz-hrl.invalid',
-    description='Global Planner Agent: target association, camera-target graph, GNN layers, DQN training, evaluation and gpa_node.',
+    description='Global Planner Agent: target association, camera-target graph, GNN layers, the planner (inference) and gpa_node; its training and evaluation live in ptz_lab.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'train_gpa = ptz_gpa_node.train:main',
-            'train_maddpg = ptz_gpa_node.train_maddpg:main',
             'gpa_node = ptz_gpa_node.gpa_node:main',
-            'evaluate = ptz_gpa_node.evaluate:main',
         ],
     },
 )

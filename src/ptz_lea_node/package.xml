@@ -3,7 +3,7 @@
 <package format="3">
   <name>ptz_lea_node</name>
   <version>0.1.0</version>
-  <description>Local Executor Agent: detector backends, appearance features, the (action type, duration) policy and its training, and lea_node.</description>
+  <description>Local Executor Agent: detector backends, appearance features, the (action type, duration) policy (inference) and lea_node; its training and evaluation live in ptz_lab.</description>
   <maintainer email="dev@ptz-hrl.invalid">PTZ-HRL developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -18,8 +18,6 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-torch</exec_depend>
-  <!-- training and evaluation run on the simulator's core (lea_node itself does not import it) -->
-  <exec_depend>ptz_sim_node</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

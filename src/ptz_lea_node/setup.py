@@ -20,15 +20,12 @@ setup(
     zip_safe=False,
     maintainer='PTZ-HRL developers',
     maintainer_email='dev@ptz-hrl.invalid',
-    description='Local Executor Agent: detector backends, appearance features, the (action type, duration) policy and its training, and lea_node.',
+    description='Local Executor Agent: detector backends, appearance features, the (action type, duration) policy (inference) and lea_node; its training and evaluation live in ptz_lab.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
             'lea_node = ptz_lea_node.lea_node:main',
             'lea_pool = ptz_lea_node.lea_pool_node:main',
-            'train_lea = ptz_lea_node.train:main',
-            'train_lea_pdqn = ptz_lea_node.train_pdqn:main',
-            'eval_lea = ptz_lea_node.evaluate:main',
         ],
     },
 )

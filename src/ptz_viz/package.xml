@@ -10,10 +10,11 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ptz_interfaces</exec_depend>
   <exec_depend>ptz_common</exec_depend>
-  <!-- the renderer and World re-draw recorded views; the option env plays fast-sim episodes -->
+  <!-- the renderer and World re-draw recorded views; ptz_lab's option env plays fast-sim episodes -->
   <exec_depend>ptz_sim_node</exec_depend>
   <exec_depend>ptz_lea_node</exec_depend>
   <exec_depend>ptz_gpa_node</exec_depend>
+  <exec_depend>ptz_lab</exec_depend>
   <exec_depend>ptz_bag</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

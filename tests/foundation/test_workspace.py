@@ -1,5 +1,6 @@
-"""The workspace layout holds: eight packages built, every declared executable installed,
-package manifests in format 3, configs installed; cores are ROS-free and every package reads
+"""The workspace layout holds: nine packages built, every declared executable installed,
+package manifests in format 3, configs installed; cores are ROS-free, the research lab is
+ROS-free throughout, the runtime packages import none of each other, and every package reads
 top-down (no import circles)."""
 import ast
 import sys
@@ -10,7 +11,10 @@ import pytest
 from harness import INSTALL, ROOT
 
 PYTHON_PACKAGES = ['ptz_common', 'ptz_sim_node', 'ptz_lea_node', 'ptz_gpa_node', 'ptz_pelco_driver',
-                   'ptz_bag', 'ptz_viz']
+                   'ptz_bag', 'ptz_viz', 'ptz_lab']
+# What runs on a camera's or the planner's computer; none of them imports another (only
+# ptz_common and ptz_interfaces). What needs several together lives in ptz_lab.
+RUNTIME_PACKAGES = ['ptz_sim_node', 'ptz_lea_node', 'ptz_gpa_node', 'ptz_pelco_driver']
 
 
 def console_scripts(package: str) -> list[str]:
@@ -89,6 +93,35 @@ def test_core_modules_import_no_ros(package):
         assert not bad, f'{path.relative_to(ROOT)} imports {bad}'
         ros_helpers = [n for n in imported_modules(path) if n.split('.')[1:2] == ['ros']]
         assert not ros_helpers, f'{path.relative_to(ROOT)} imports the ROS converters {ros_helpers}'
+
+
+def package_files(package):
+    """Every module of a package, *_node.py files and ros/ included."""
+    return sorted((ROOT / 'src' / package / package).rglob('*.py'))
+
+
+def test_lab_is_ros_free_throughout():
+    """ptz_lab has no node and no ros/ converters: no module of it imports rclpy, a message
+    package or another package's ros/ helpers."""
+    files = package_files('ptz_lab')
+    assert files, 'ptz_lab has no modules'
+    for path in files:
+        assert not path.name.endswith('_node.py'), f'{path.relative_to(ROOT)}: ptz_lab holds no nodes'
+        mods = imported_modules(path)
+        bad = [n for n in mods if is_ros_module(n) or n.split('.')[1:2] == ['ros']]
+        assert not bad, f'{path.relative_to(ROOT)} imports {bad}'
+
+
+@pytest.mark.parametrize('package', RUNTIME_PACKAGES)
+def test_runtime_packages_import_none_of_each_other(package):
+    """A runtime package imports only itself, ptz_common and ptz_interfaces of the workspace:
+    none of the other runtime packages, nor ptz_lab, ptz_viz or ptz_bag (lazy imports, node files
+    and ros/ included)."""
+    workspace = {p.name for p in (ROOT / 'src').iterdir() if (p / 'package.xml').exists()}
+    allowed = {package, 'ptz_common', 'ptz_interfaces'}
+    for path in package_files(package):
+        bad = sorted({n for n in imported_modules(path) if n.split('.')[0] in workspace - allowed})
+        assert not bad, f'{path.relative_to(ROOT)} imports {bad}'
 
 
 def test_common_core_imports_numpy_only():

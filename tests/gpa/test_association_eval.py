@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 from harness import ROOT
-from ptz_gpa_node.association_eval import (EvalConfig, evaluate, planner_input, run_scenario,
-                                           scenario_indices)
 from ptz_gpa_node.observation import PlannerInput
 from ptz_gpa_node.tracks import GlobalTracker
+from ptz_lab.association_eval import (EvalConfig, evaluate, planner_input, run_scenario,
+                                      scenario_indices)
 from ptz_lea_node.features import FeatureExtractor
 from ptz_sim_node.suites import generate
 from ptz_sim_node.world import World

@@ -19,13 +19,13 @@ import torch
 
 from ptz_common.detection import Detection
 from ptz_common.head import HeadState
-from ptz_gpa_node.baselines import (PLANNERS, GreedyPlanner, HungarianPlanner, StaticPlanner,
-                                    hungarian_costs, make_planner, optimal_choice)
 from ptz_gpa_node.model import NO_TARGET, GpaNet
 from ptz_gpa_node.observation import (LEA_DONE, LEA_ENHANCING, CameraObservation, LeaReport,
                                       PlannerInput)
 from ptz_gpa_node.planner import GpaPlanner, save_planner
 from ptz_gpa_node.tracks import GlobalTracker
+from ptz_lab.baselines import (PLANNERS, GreedyPlanner, HungarianPlanner, StaticPlanner,
+                               hungarian_costs, make_planner, optimal_choice)
 
 ROOT = Path(__file__).resolve().parents[2]
 DIM = 16

@@ -5,13 +5,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-from ptz_gpa_node.baselines import make_planner
-from ptz_gpa_node.episode import play
-from ptz_gpa_node.lea_only import LeaOnlyRunner
 from ptz_gpa_node.model import NO_TARGET
-from ptz_gpa_node.option_env import OptionEnv, OptionEnvConfig
-from ptz_gpa_node.oracle import OraclePlanner, reachable_pairs
-from ptz_sim_node.ceiling import scenario_ceiling
+from ptz_lab.baselines import make_planner
+from ptz_lab.ceiling import scenario_ceiling
+from ptz_lab.episode import play
+from ptz_lab.lea_only import LeaOnlyRunner
+from ptz_lab.option_env import OptionEnv, OptionEnvConfig
+from ptz_lab.oracle import OraclePlanner, reachable_pairs
 from ptz_sim_node.suites import generate
 
 

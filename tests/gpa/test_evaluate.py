@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from ptz_gpa_node import evaluate as ev
-from ptz_gpa_node.report import markdown, plots
+from ptz_lab import evaluate as ev
+from ptz_lab.report import markdown, plots
 from ptz_sim_node.suites import SIZES, generate
 
 SUMMARY = {'ACR', 'VERA', 'IAC_mean', 'IAC_std', 'EAC_mean', 'EAC_std', 'AS', 'time_to_all_s',

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from ptz_common.assignment import NO_TARGET
-from ptz_gpa_node.option_env import OptionEnv, OptionEnvConfig
 from ptz_gpa_node.planner import SHIPPED_WEIGHTS, load_planner
+from ptz_lab.option_env import OptionEnv, OptionEnvConfig
 from ptz_sim_node.catalog import resolve
 
 pytestmark = pytest.mark.skipif(not SHIPPED_WEIGHTS.is_file(), reason='no shipped GPA weights')

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from ptz_gpa_node.flat_env import NO_SLOT, FlatEnv, FlatEnvConfig
+from ptz_lab.flat_env import NO_SLOT, FlatEnv, FlatEnvConfig
 from ptz_lea_node.action import ActionType
 from ptz_sim_node.scenario import CameraSpec, Scenario, TargetSpec
 from ptz_sim_node.suites import generate

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 import torch
 
-from ptz_gpa_node.flat_env import NO_SLOT, FlatEnv
-from ptz_gpa_node.maddpg import (Actors, Critics, Maddpg, MaddpgConfig, MaddpgController,
-                                 ReplayBuffer, load_actors, load_controller, play, save_actors)
-from ptz_gpa_node.metrics import EpisodeRecord
+from ptz_lab.flat_env import NO_SLOT, FlatEnv
+from ptz_lab.maddpg import (Actors, Critics, Maddpg, MaddpgConfig, MaddpgController, ReplayBuffer,
+                            load_actors, load_controller, play, save_actors)
+from ptz_lab.metrics import EpisodeRecord
 from ptz_lea_node.action import NUM_TYPES
 
 CFG = MaddpgConfig()
@@ -154,13 +154,13 @@ def test_load_refuses_bad_files(tmp_path):
 
 
 def tiny_args(out, seed=5):
-    from ptz_gpa_node.train_maddpg import Args
+    from ptz_lab.train_maddpg import Args
     return Args(seed=seed, episodes=3, batch_size=8, buffer_size=64, learning_starts=8,
                 max_episode_time=6.0, eval_every=2, eval_episodes=1, out_dir=str(out))
 
 
 def test_a_tiny_training_run_is_reproducible(tmp_path):
-    from ptz_gpa_node.train_maddpg import train
+    from ptz_lab.train_maddpg import train
     a = train(tiny_args(tmp_path / 'a'))
     b = train(tiny_args(tmp_path / 'b'))
     c = train(tiny_args(tmp_path / 'c', seed=6))
@@ -183,7 +183,7 @@ def test_a_tiny_training_run_is_reproducible(tmp_path):
 
 def test_training_stops_with_the_episode_that_reaches_the_step_budget(tmp_path):
     import dataclasses
-    from ptz_gpa_node.train_maddpg import train
+    from ptz_lab.train_maddpg import train
     args = dataclasses.replace(tiny_args(tmp_path), episodes=50, total_steps=12, eval_every=0)
     log = train(args)
     steps = [e['steps'] for e in log['episodes']]
@@ -192,7 +192,7 @@ def test_training_stops_with_the_episode_that_reaches_the_step_budget(tmp_path):
 
 
 def test_bad_training_arguments_are_refused(capsys):
-    from ptz_gpa_node.train_maddpg import main
+    from ptz_lab.train_maddpg import main
     for argv in (['--episodes', '0'], ['--total-steps', '-1'], ['--tau', '0'], ['--suite-seed', '0'],
                  ['--batch-size', '512', '--buffer-size', '256'], ['--suite', 'scale']):
         with pytest.raises(SystemExit) as exc:

@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from ptz_gpa_node.metrics import (SUMMARY_KEYS, EpisodeRecord, acr, average_steps, eac, iac,
-                                  summarise, time_to_all, vera)
+from ptz_lab.metrics import (SUMMARY_KEYS, EpisodeRecord, acr, average_steps, eac, iac, summarise,
+                             time_to_all, vera)
 
 
 def episode_a() -> EpisodeRecord:

@@ -13,8 +13,8 @@ from ptz_common.command import MODE_VELOCITY
 from ptz_common.detection import NO_ID
 from ptz_gpa_node.assignments import make_assignments
 from ptz_gpa_node.observation import LEA_IDLE, GlobalTarget, PlannerInput
-from ptz_gpa_node.option_env import (OptionEnv, OptionEnvConfig, camera_confidences, coverage,
-                                     episode_done, reward)
+from ptz_lab.option_env import (OptionEnv, OptionEnvConfig, camera_confidences, coverage,
+                                episode_done, reward)
 from ptz_lea_node.config import LeaNodeConfig
 from ptz_sim_node.scenario import Appearance, CameraSpec, Scenario, TargetSpec
 from ptz_sim_node.suites import generate

@@ -6,8 +6,8 @@ from types import SimpleNamespace as NS
 import numpy as np
 import pytest
 
-from ptz_gpa_node.metrics import summarise
-from ptz_gpa_node.stream_record import StreamEpisode
+from ptz_lab.metrics import summarise
+from ptz_lab.stream_record import StreamEpisode
 
 T0 = 1000.0   # wall-clock stamp of sim time 0
 DT = 0.1

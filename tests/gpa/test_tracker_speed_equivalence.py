@@ -70,7 +70,7 @@ def _bench_module():
 
 
 def _sim_run(suite: str, index: int, duration: float, tracker: GlobalTracker):
-    from ptz_gpa_node.association_eval import EvalConfig, _Scanner, planner_input
+    from ptz_lab.association_eval import EvalConfig, _Scanner, planner_input
     from ptz_lea_node.features import FeatureExtractor
     from ptz_sim_node.suites import generate
     from ptz_sim_node.world import World

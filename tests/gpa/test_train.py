@@ -11,7 +11,7 @@ from torch_geometric.data import Batch
 from ptz_gpa_node.graph import build_graph
 from ptz_gpa_node.model import GpaNet, GpaNetConfig, greedy_choice, joint_q
 from ptz_gpa_node.planner import GpaPlanner, load_planner
-from ptz_gpa_node.replay import ReplayMemory, collate
+from ptz_lab.replay import ReplayMemory, collate
 
 from gpa.scenes import random_scene
 
@@ -74,7 +74,7 @@ def test_dqn_step_lowers_the_loss_on_a_fixed_batch():
 
 
 def test_train_gpa_end_to_end(tmp_path):
-    from ptz_gpa_node.train import Args, train
+    from ptz_lab.train_gpa import Args, train
     out = tmp_path / 'run'
     log = train(Args(seed=3, episodes=3, batch_size=4, buffer_size=50, learning_starts=4, eval_every=2, eval_episodes=1,
                      features=False, out_dir=str(out)))
@@ -93,7 +93,7 @@ def test_train_gpa_end_to_end(tmp_path):
 
 
 def test_bad_arguments_are_refused(capsys):
-    from ptz_gpa_node.train import main
+    from ptz_lab.train_gpa import main
     with pytest.raises(SystemExit) as e:
         main(['--suite', 'nowhere'])
     assert e.value.code == 2
@@ -102,7 +102,7 @@ def test_bad_arguments_are_refused(capsys):
 
 def test_train_gpa_is_reproducible_for_a_seed(tmp_path):
     """The shipped curves are reproducible: the same seed gives the same episodes and weights."""
-    from ptz_gpa_node.train import Args, train
+    from ptz_lab.train_gpa import Args, train
     runs = []
     for k in range(2):
         log = train(Args(seed=5, episodes=3, batch_size=4, buffer_size=50, learning_starts=4,

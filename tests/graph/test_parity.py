@@ -22,8 +22,8 @@ import sys
 import pytest
 
 from harness import ROOT
-from ptz_gpa_node.metrics import summarise
-from ptz_gpa_node.stream_record import episode_from_bag
+from ptz_lab.metrics import summarise
+from ptz_lab.stream_record import episode_from_bag
 
 SCENARIOS = ('base:0', 'base:2')
 TOLERANCE = {'VERA': 0.25, 'EAC_mean': 0.10, 'ACR': 0.35}

@@ -17,8 +17,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 import harness
 import msgfill
 from ptz_bag.bag_io import read_messages
-from ptz_gpa_node.metrics import summarise
-from ptz_gpa_node.stream_record import StreamEpisode, episode_from_bag
+from ptz_lab.metrics import summarise
+from ptz_lab.stream_record import StreamEpisode, episode_from_bag
 
 DATA = Path(__file__).parent / 'data' / 'replay'
 BAG = DATA / 'bag'

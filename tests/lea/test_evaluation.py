@@ -7,9 +7,9 @@ import subprocess
 import pytest
 
 from harness import executable
+from ptz_lab.eval_lea import make_policy, run_episode, summarise
+from ptz_lab.lea_cases import make_cases
 from ptz_lea_node.action import ActionConfig, ActionSpace
-from ptz_lea_node.cases import make_cases
-from ptz_lea_node.evaluate import make_policy, run_episode, summarise
 
 
 def test_cases_are_seeded_and_match_their_kind():
@@ -39,7 +39,7 @@ def test_rule_beats_noop_and_out_of_view_slews_first():
 
 
 def test_eval_lea_command_line(tmp_path):
-    exe = str(executable('ptz_lea_node', 'eval_lea'))
+    exe = str(executable('ptz_lab', 'eval_lea'))
     dest = tmp_path / 'eval.json'
     out = subprocess.run([exe, '--suite', 'complex', '--seed', '3', '--cases', '3',
                           '--policies', 'rule,zoom_only', '--kinds', 'in_view', '--out', str(dest)],

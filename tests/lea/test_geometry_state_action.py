@@ -9,11 +9,11 @@ from ptz_common import defaults as D
 from ptz_common.detection import Detection
 from ptz_common.head import HeadState
 
+from ptz_lab.lea_reward import RewardConfig, lea_reward, potential
 from ptz_lea_node.action import ActionConfig, ActionSpace, ActionType, LeaAction
 from ptz_lea_node.features import FeatureExtractor
 from ptz_lea_node.head_model import HeadModel
 from ptz_lea_node.perception import annotate
-from ptz_lea_node.reward import RewardConfig, lea_reward, potential
 from ptz_lea_node.state import NETWORK_INPUT_DIM, Observation, StateBuilder, zoom_fraction
 
 DEG = math.pi / 180

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
+from ptz_lab.lea_cases import single_camera
+from ptz_lab.lea_env import LeaEnv, LeaEnvConfig
 from ptz_lea_node.action import ActionType, LeaAction
-from ptz_lea_node.cases import single_camera
-from ptz_lea_node.lea_env import LeaEnv, LeaEnvConfig
 from ptz_sim_node.suites import generate
 
 SCENARIOS = [single_camera(generate('base', 9, i), c) for i in range(10) for c in range(3)]

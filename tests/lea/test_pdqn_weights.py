@@ -4,14 +4,14 @@ import numpy as np
 import pytest
 import torch
 
+from ptz_lab.train_common import ReplayBuffer
+from ptz_lab.train_lea_pdqn import pdqn_update
 from ptz_lea_node.action import NUM_TYPES, ActionConfig, ActionSpace, ActionType, DurationScale
 from ptz_lea_node.policies import make_policy
+from ptz_lea_node.policies import load_policy
 from ptz_lea_node.pqnet import ParamActor, ParamQNetwork, PDQNPolicy, save_pdqn_weights
 from ptz_lea_node.qnet import QNetwork, QPolicy, save_weights
 from ptz_lea_node.state import NETWORK_INPUT_DIM, Observation, StateBuilder
-from ptz_lea_node.train_common import ReplayBuffer
-from ptz_lea_node.train_pdqn import pdqn_update
-from ptz_lea_node.policies import load_policy
 from ptz_lea_node.weights import WeightsError, read_weights
 
 SPACE = ActionSpace(ActionConfig())

@@ -6,11 +6,11 @@ import subprocess
 import pytest
 
 from harness import executable
-from ptz_lea_node import train, train_pdqn
+from ptz_lab import train_lea, train_lea_pdqn
 from ptz_lea_node.action import ActionConfig, ActionSpace
+from ptz_lea_node.policies import load_policy
 from ptz_lea_node.pqnet import PDQNPolicy
 from ptz_lea_node.qnet import QPolicy, WeightsError
-from ptz_lea_node.policies import load_policy
 from ptz_lea_node.state import NETWORK_INPUT_DIM
 from ptz_lea_node.weights import read_weights
 
@@ -18,7 +18,7 @@ from ptz_lea_node.weights import read_weights
 def run_trainer(exe: str, tmp_path):
     """A few hundred decisions of one trainer; its output folder and finished process."""
     out = tmp_path / 'run'
-    cmd = [str(executable('ptz_lea_node', exe)), '--total-timesteps', '400',
+    cmd = [str(executable('ptz_lab', exe)), '--total-timesteps', '400',
            '--num-envs', '4', '--learning-starts', '100', '--batch-size', '32',
            '--eval-every', '200', '--eval-cases', '4', '--suite-seeds', '107',
            '--out-dir', str(out), '--seed', '3', '--progress', 'false',
@@ -59,7 +59,7 @@ def test_train_lea_pdqn_smoke(tmp_path):
         assert isinstance(load_policy(weights, ActionSpace(ActionConfig())), PDQNPolicy)
 
 
-@pytest.mark.parametrize('module', [train, train_pdqn], ids=['train_lea', 'train_lea_pdqn'])
+@pytest.mark.parametrize('module', [train_lea, train_lea_pdqn], ids=['train_lea', 'train_lea_pdqn'])
 def test_train_lea_rejects_bad_arguments(module, capsys):
     # Seeds outside 100..999 belong to evaluation (0, ...) or validation (50). In-process: the
     # installed executables' exit status and --help are checked once each below.
@@ -73,7 +73,7 @@ def test_train_lea_rejects_bad_arguments(module, capsys):
 
 def test_train_lea_executables_exit_2_on_bad_arguments_and_document_their_fields():
     for name in ('train_lea', 'train_lea_pdqn'):
-        exe = str(executable('ptz_lea_node', name))
+        exe = str(executable('ptz_lab', name))
         res = subprocess.run([exe, '--gamma', '1.5'], capture_output=True, text=True, timeout=60)
         assert res.returncode == 2 and 'gamma' in res.stderr
         res = subprocess.run([exe, '--help'], capture_output=True, text=True, timeout=60)

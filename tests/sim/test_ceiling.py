@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ptz_common.command import HeadCommand
-from ptz_sim_node.ceiling import suite_ceiling, target_ceiling
+from ptz_lab.ceiling import suite_ceiling, target_ceiling
 from ptz_sim_node.suites import generate
 from ptz_sim_node.world import World
 from simtools import one_camera, person, tree

@@ -1,9 +1,9 @@
 """Equal seeds and equal commands give equal results, whatever the caller observes in between."""
 import numpy as np
 
-from ptz_sim_node.batch import BatchSim
-from ptz_sim_node.env import SingleCameraEnv
 from ptz_common.command import HeadCommand
+from ptz_lab.sim_env import SingleCameraEnv
+from ptz_sim_node.batch import BatchSim
 from ptz_sim_node.suites import generate
 from ptz_sim_node.world import World
 

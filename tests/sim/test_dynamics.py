@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ptz_common.command import HeadCommand
-from ptz_sim_node.env import SingleCameraEnv
+from ptz_lab.sim_env import SingleCameraEnv
 from ptz_sim_node.scenario import ScenarioError, load_scenario, scenario_to_dict
 from ptz_sim_node.world import World
 from simtools import one_camera, person

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from ptz_sim_node.env import OBS_INDEX, MultiCameraEnv, SingleCameraEnv
 from ptz_common.command import HeadCommand
+from ptz_lab.sim_env import OBS_INDEX, MultiCameraEnv, SingleCameraEnv
 from ptz_sim_node.suites import generate
 from simtools import one_camera, person
 
@@ -117,7 +117,7 @@ def test_multi_camera_env_commands_and_metrics():
 def test_single_env_observation_uses_no_truth(monkeypatch):
     """The observation is the same when the detections carry no truth id at all: the env finds
     its target by class and bearing, as the executor does."""
-    import ptz_sim_node.env as env_mod
+    import ptz_lab.sim_env as env_mod
 
     def trace():
         env = SingleCameraEnv('complex')

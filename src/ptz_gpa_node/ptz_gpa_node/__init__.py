@@ -1,1 +1,1 @@
-"""Global Planner Agent: target association, camera-target graph, GNN layers, DQN training, evaluation and gpa_node."""
+"""Global Planner Agent: target association, camera-target graph, GNN layers, the planner (inference) and gpa_node; its training and evaluation live in ptz_lab."""

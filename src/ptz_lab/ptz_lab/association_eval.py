@@ -1,7 +1,7 @@
 """How well the planner's tracker associates, scored against the simulator's truth with
 motmetrics (IDF1, MOTA, id switches, precision, recall), ROS-free.
 
-Detections are made the way the LEA makes them (``ptz_lea_node.sim_adapter.frame_detections``:
+Detections are made the way the LEA makes them (``ptz_lab.lea_on_world.frame_detections``:
 the simulator's modelled detector, world rays from the head state, appearance features from
 the rendered frame), every camera's frame at the same instant, one tracker update per
 ``period``. The cameras scan: each pans back and forth around its start pan at ``scan_rate``,
@@ -31,14 +31,14 @@ from typing import Sequence
 import motmetrics as mm
 import numpy as np
 from ptz_common.command import HeadCommand
+from ptz_gpa_node.observation import CameraObservation, PlannerInput
+from ptz_gpa_node.tracks import GlobalTracker, TrackerConfig
 from ptz_lea_node.features import FeatureExtractor
-from ptz_lea_node.sim_adapter import frame_detections
 from ptz_sim_node.scenario import Scenario
 from ptz_sim_node.suites import SIZES, generate
 from ptz_sim_node.world import World
 
-from .observation import CameraObservation, PlannerInput
-from .tracks import GlobalTracker, TrackerConfig
+from .lea_on_world import frame_detections
 
 DEG = math.pi / 180.0
 METRICS = ('idf1', 'idp', 'idr', 'mota', 'motp', 'num_switches', 'precision', 'recall',

@@ -32,12 +32,11 @@ import torch
 from scipy.optimize import linear_sum_assignment
 
 from ptz_common.angles import wrap_array
-
-from .assignments import make_assignments
-from .graph import GraphConfig, PlannerGraph
-from .model import NO_TARGET, GpaNet
-from .observation import GlobalTarget, PlannerInput
-from .planner import Decision, GpaPlanner, PlannerConfig, TrackedPlanner, load_planner
+from ptz_gpa_node.assignments import make_assignments
+from ptz_gpa_node.graph import GraphConfig, PlannerGraph
+from ptz_gpa_node.model import NO_TARGET, GpaNet
+from ptz_gpa_node.observation import GlobalTarget, PlannerInput
+from ptz_gpa_node.planner import Decision, GpaPlanner, PlannerConfig, TrackedPlanner, load_planner
 
 PLANNERS = ('gnn', 'hungarian', 'greedy', 'static')
 

@@ -20,14 +20,13 @@ import numpy as np
 from ptz_common.angles import bearing_to_point, wrap
 from ptz_common.kinematics import HeadArrays
 from ptz_common.success import DONE_CONFIDENCE
-
-from . import confidence as conf_model
-from .geometry import CameraArrays, TargetArrays
-from .motion import PathArrays, initial_velocity
-from .occlusion import OccluderArrays, occluded_fraction
-from .scenario import Scenario
-from .suites import SIZES, generate
-from .view import compute_view, pair_geometry
+from ptz_sim_node import confidence as conf_model
+from ptz_sim_node.geometry import CameraArrays, TargetArrays
+from ptz_sim_node.motion import PathArrays, initial_velocity
+from ptz_sim_node.occlusion import OccluderArrays, occluded_fraction
+from ptz_sim_node.scenario import Scenario
+from ptz_sim_node.suites import SIZES, generate
+from ptz_sim_node.view import compute_view, pair_geometry
 
 ZOOM_GRID = 40          # log-spaced zooms over the whole range, first pass
 REFINE_GRID = 17        # zooms between the best grid point's neighbours, second pass

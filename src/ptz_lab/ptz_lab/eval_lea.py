@@ -18,7 +18,7 @@ confidence >= 0.9 on ``confirm_frames`` consecutive decision frames) **on the as
 failure). Beside it, never instead of it, the noise-free variant: the same rule fed the
 simulator's expected confidence of the assigned target on the same decision frames. The
 ``ceiling`` is the share of the evaluated cases whose target the case's camera can bring to
->= 0.9 at all (``ptz_sim_node.ceiling.target_ceiling`` on the case's single-camera scenario:
+>= 0.9 at all (``ptz_lab.ceiling.target_ceiling`` on the case's single-camera scenario:
 noise-free, targets frozen at their start). Case seeds must be ones training never uses
 (``cases.check_evaluation_seed``).
 """
@@ -34,16 +34,16 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 from ptz_common.assignment import Assignment, AssignmentSet
 from ptz_common.success import SuccessRule
+from ptz_lea_node.action import ActionSpace
+from ptz_lea_node.config import LeaNodeConfig, make_runtime
+from ptz_lea_node.features import FeatureExtractor
+from ptz_lea_node.policies import POLICIES, make_policy
+from ptz_lea_node.policy import Policy
+from ptz_lea_node.task import TaskState
 from ptz_sim_node.world import World
 
-from . import sim_adapter as sa
-from .action import ActionSpace
-from .cases import KINDS, SUITES, CaseConfig, LeaCase, check_evaluation_seed, make_cases
-from .config import LeaNodeConfig, make_runtime
-from .features import FeatureExtractor
-from .policies import POLICIES, make_policy
-from .policy import Policy
-from .task import TaskState
+from . import lea_on_world as sa
+from .lea_cases import KINDS, SUITES, CaseConfig, LeaCase, check_evaluation_seed, make_cases
 
 # lea_node's defaults; evaluation has no planner to hear, so standalone mode stays off.
 EVAL_CONFIG = LeaNodeConfig(standalone=False)
@@ -152,7 +152,7 @@ def summarise(results: list[EpisodeResult]) -> dict:
 
 def case_ceiling(case: LeaCase) -> float:
     """Best noise-free confidence the case's camera can reach on its target (targets frozen)."""
-    from ptz_sim_node.ceiling import target_ceiling
+    from .ceiling import target_ceiling
     return target_ceiling(case.scenario, [x.id for x in case.scenario.targets].index(case.target_id))
 
 
@@ -167,7 +167,7 @@ def ceiling_summary(cases_by_kind: dict, threshold: float) -> dict:
     reach = sum(k['reachable'] for k in per_kind.values())
     return {'fraction': reach / total if total else None, 'reachable': reach, 'cases': total,
             'threshold': threshold, 'per_kind': per_kind,
-            'method': "ptz_sim_node.ceiling.target_ceiling on each case's single-camera scenario "
+            'method': "ptz_lab.ceiling.target_ceiling on each case's single-camera scenario "
                       '(noise-free, targets frozen at their start, any pan/tilt/zoom)'}
 
 

@@ -4,7 +4,7 @@ same scenarios, with the same LEA and the same episode rules. ROS-free.
     evaluate --suite base --per-count 50 --methods gnn,mlp,coverage_only,maddpg,hungarian,greedy,lea_only,static,oracle \\
              --json out/eval/base.json --markdown out/eval/base.md --plots out/eval/plots
 
-**Scenarios.** Without ``--seed``: the shipped suite files (``ptz_gpa_node/suites/<suite>.yaml.gz``,
+**Scenarios.** Without ``--seed``: the shipped suite files (``ptz_lab/suites/<suite>.yaml.gz``,
 suite seed 0, written by ``scripts/make_eval_suites.py``; training draws seed 100 and validation
 seed 50, so neither has seen them). With ``--seed S``: the suite is generated afresh from S, an
 unseen set whenever asked. ``--per-count K`` takes the first K scenarios of each target count.
@@ -50,11 +50,12 @@ import yaml
 from tqdm import tqdm
 
 from ptz_common.success import DONE_CONFIDENCE
-from ptz_sim_node.ceiling import scenario_ceiling
+from ptz_gpa_node.planner import SHIPPED_WEIGHTS
 from ptz_sim_node.scenario import Scenario, ScenarioError, load_scenario
 from ptz_sim_node.suites import SIZES, generate
 
 from .baselines import make_planner
+from .ceiling import scenario_ceiling
 from .episode import play
 from .lea_only import LeaOnlyRunner
 from .metrics import EpisodeRecord, summarise
@@ -65,9 +66,8 @@ METHODS = ('gnn', 'mlp', 'coverage_only', 'enhance_reward', 'maddpg', 'hungarian
            'lea_only', 'static', 'oracle')
 LEARNED = {'gnn': 'gpa_s{}.pt', 'mlp': 'mlp_s{}.pt', 'coverage_only': 'coverage_only_s{}.pt',
            'enhance_reward': 'enhance_reward_s{}.pt', 'maddpg': 'maddpg_s{}.pt'}
-PACKAGE = Path(__file__).resolve().parent
-WEIGHTS_DIR = PACKAGE / 'weights'
-SUITES_DIR = PACKAGE / 'suites'
+WEIGHTS_DIR = SHIPPED_WEIGHTS.parent                 # the trained planners stay with ptz_gpa_node
+SUITES_DIR = Path(__file__).resolve().parent / 'suites'
 SEED_STD_KEYS = ('ACR', 'VERA', 'EAC_mean', 'AS', 'time_to_all_s')
 
 

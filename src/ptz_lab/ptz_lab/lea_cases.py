@@ -147,7 +147,7 @@ def _draw(kind, full: Scenario, cam: int, rng, cfg: CaseConfig, source: str) -> 
 def assignment_feature(full: Scenario, cam: int | None, target_id: int, seed: int):
     """Feature of the target's box in the starting view of camera ``cam`` of the full scenario
     (None: the first camera that detects it), or None when no camera sees it."""
-    from .features import FeatureExtractor
+    from ptz_lea_node.features import FeatureExtractor
     world = World(full, seed=seed)
     cams = [cam] if cam is not None else range(len(full.cameras))
     for c in cams:

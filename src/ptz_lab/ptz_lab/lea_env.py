@@ -35,17 +35,19 @@ from gymnasium import spaces
 from ptz_common.command import HeadCommand
 from ptz_common.detection import Detection
 from ptz_common.success import CONFIRM_FRAMES, DONE_CONFIDENCE, SuccessRule
-from ptz_sim_node.env import SingleCameraEnv
+from ptz_lea_node.action import (NUM_TYPES, ActionConfig, ActionSpace, ActionType, DurationScale,
+                                 LeaAction)
+from ptz_lea_node.comparator import ComparatorConfig, FeatureComparator
+from ptz_lea_node.features import FeatureConfig, FeatureExtractor
+from ptz_lea_node.state import (NETWORK_INPUT_HIGH, NETWORK_INPUT_LOW, Observation, StateBuilder,
+                                zoom_fraction)
+from ptz_lea_node.task import TaskSpec
+from ptz_lea_node.tracker import TargetTracker
 
-from .action import NUM_TYPES, ActionConfig, ActionSpace, ActionType, DurationScale, LeaAction
-from .cases import CaseConfig, target_feature
-from .comparator import ComparatorConfig, FeatureComparator
-from .features import FeatureConfig, FeatureExtractor
-from .reward import RewardConfig, lea_reward
-from .sim_adapter import frame_detections
-from .state import NETWORK_INPUT_HIGH, NETWORK_INPUT_LOW, Observation, StateBuilder, zoom_fraction
-from .task import TaskSpec
-from .tracker import TargetTracker
+from .lea_cases import CaseConfig, target_feature
+from .lea_on_world import frame_detections
+from .lea_reward import RewardConfig, lea_reward
+from .sim_env import SingleCameraEnv
 
 ACTION_MODES = ('discrete', 'hybrid')
 

@@ -23,12 +23,11 @@ from typing import Callable
 import cv2
 import numpy as np
 from ptz_common.detection import Detection
+from ptz_lea_node.features import FeatureExtractor
+from ptz_lea_node.perception import annotate
+from ptz_lea_node.runtime import LeaRuntime
+from ptz_lea_node.task import ACTIVE
 from ptz_sim_node.world import World
-
-from .features import FeatureExtractor
-from .perception import annotate
-from .runtime import LeaRuntime
-from .task import ACTIVE
 
 
 def frame_detections(world: World, cam: int, features: FeatureExtractor | None = None

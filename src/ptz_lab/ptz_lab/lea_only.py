@@ -18,7 +18,6 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from ptz_lea_node import sim_adapter as sa
 from ptz_lea_node.config import LeaNodeConfig, make_runtime
 from ptz_lea_node.features import FeatureExtractor
 from ptz_lea_node.policies import make_policy
@@ -27,6 +26,7 @@ from ptz_lea_node.task import TERMINAL
 from ptz_sim_node.scenario import Scenario
 from ptz_sim_node.world import World
 
+from . import lea_on_world as sa
 from .metrics import EpisodeRecord
 from .record import EpisodeRecorder
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .state import Observation
+from ptz_lea_node.state import Observation
 
 
 @dataclass(frozen=True)

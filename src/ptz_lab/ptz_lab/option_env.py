@@ -81,7 +81,7 @@ import numpy as np
 from ptz_common.assignment import AssignmentSet
 from ptz_common.detection import NO_ID
 from ptz_common.kinematics import HeadArrays, advance as advance_heads
-from ptz_lea_node import sim_adapter as sa
+from ptz_gpa_node.observation import CameraObservation, LeaReport, PlannerInput
 from ptz_lea_node.config import LeaNodeConfig, make_runtime
 from ptz_lea_node.features import FeatureExtractor
 from ptz_lea_node.policies import make_policy
@@ -91,8 +91,8 @@ from ptz_sim_node.scenario import Scenario
 from ptz_sim_node.suites import SIZES
 from ptz_sim_node.world import World
 
+from . import lea_on_world as sa
 from .metrics import EpisodeRecord
-from .observation import CameraObservation, LeaReport, PlannerInput
 from .record import EpisodeRecorder
 from .scenario_pool import ScenarioPool
 

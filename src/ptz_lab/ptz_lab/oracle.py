@@ -4,7 +4,7 @@ time or in training imports this module.
 
 It knows what no planner can: every target's true position (found or not), which camera can
 bring which target to the success threshold at all (the per-camera ceiling: noise-free, the
-targets frozen at their start, ``ptz_sim_node.ceiling``), and which targets the success rule
+targets frozen at their start, ``ptz_lab.ceiling``), and which targets the success rule
 has already confirmed. Each decision, the free cameras get the one-to-one assignment of least
 total cost (``baselines.optimal_choice``, Hungarian) over the targets still to do that they can
 enhance, the cost being ``baselines.hungarian_costs`` on the true positions (slew and zoom time,
@@ -22,16 +22,16 @@ import dataclasses
 
 import numpy as np
 
-from ptz_sim_node.ceiling import scenario_ceiling
 from ptz_common.success import DONE_CONFIDENCE
+from ptz_gpa_node.assignments import make_assignments
+from ptz_gpa_node.graph import GraphConfig
+from ptz_gpa_node.model import NO_TARGET
+from ptz_gpa_node.observation import GlobalTarget, PlannerInput
+from ptz_gpa_node.planner import Decision
 
-from .assignments import make_assignments
 from .baselines import HungarianCost, hungarian_costs, optimal_choice
-from .graph import GraphConfig
-from .model import NO_TARGET
-from .observation import GlobalTarget, PlannerInput
+from .ceiling import scenario_ceiling
 from .option_env import OptionEnv
-from .planner import Decision
 
 
 def reachable_pairs(scenario) -> np.ndarray:

@@ -14,7 +14,7 @@ from collections import deque
 import numpy as np
 import torch
 
-from .graph import PlannerGraph
+from ptz_gpa_node.graph import PlannerGraph
 
 # Attribute -> what each graph's values are offset by (None: concatenated as they are).
 _OFFSET = {

@@ -50,11 +50,10 @@ from ptz_common.angles import wrap
 from ptz_common.command import HeadCommand
 from ptz_common.detection import Detection
 from ptz_common.success import SuccessRule
-
-from . import confidence as conf_model
-from .scenario import Scenario
-from .suites import SIZES, generate
-from .world import World
+from ptz_sim_node import confidence as conf_model
+from ptz_sim_node.scenario import Scenario
+from ptz_sim_node.suites import SIZES, generate
+from ptz_sim_node.world import World
 
 OBS_FIELDS = ('visible', 'x_offset', 'y_offset', 'area_ratio', 'confidence', 'truncated', 'pan',
               'tilt', 'zoom', 'x_trend', 'y_trend', 'bearing_error', 'elevation_error')
@@ -233,7 +232,7 @@ class SingleCameraEnv(gym.Env):
     def render(self):
         if self.render_mode != 'rgb_array' or self.world is None:
             return None
-        from .render import render
+        from ptz_sim_node.render import render
         return render(self.world, self.cam, *self.render_size)
 
     # ------------------------------------------------------------------ internals
@@ -449,7 +448,7 @@ class MultiCameraEnv(gym.Env):
     def render(self):
         if self.render_mode != 'rgb_array' or self.world is None:
             return None
-        from .render import render
+        from ptz_sim_node.render import render
         tiles = [render(self.world, c, *self.render_size) for c in range(self.C)]
         return np.concatenate(tiles, axis=1)
 

@@ -18,11 +18,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from .action import ActionSpace
-from .cases import SUITES, TRAINING_SEEDS, VALIDATION_SEED, CaseConfig, check_training_seeds, \
+from ptz_lea_node.action import ActionSpace
+from ptz_lea_node.policy import Policy
+
+from .eval_lea import run_episode, summarise
+from .lea_cases import SUITES, TRAINING_SEEDS, VALIDATION_SEED, CaseConfig, check_training_seeds, \
     make_cases, single_camera
-from .evaluate import run_episode, summarise
-from .policy import Policy
 
 
 # ---- command line ----------------------------------------------------------------------------

@@ -26,15 +26,15 @@ import torch
 import torch.nn.functional as F
 from tqdm import tqdm
 
-from ptz_lea_node.train_common import linear_schedule, parse_dataclass_args, seed_everything
+from ptz_gpa_node.graph import CAMERA_FEATURES
+from ptz_gpa_node.model import NO_TARGET, greedy_choice, joint_q
+from ptz_gpa_node.planner import GpaPlanner, PlannerConfig, make_net, save_planner
 
 from .curves import plot_training_curve
 from .episode import play
-from .graph import CAMERA_FEATURES
-from .model import NO_TARGET, greedy_choice, joint_q
 from .option_env import END_WHEN, OptionEnv, OptionEnvConfig
-from .planner import GpaPlanner, PlannerConfig, make_net, save_planner
 from .replay import ReplayMemory
+from .train_common import linear_schedule, parse_dataclass_args, seed_everything
 
 
 @dataclass(frozen=True)

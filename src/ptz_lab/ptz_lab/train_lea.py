@@ -31,11 +31,12 @@ import torch
 import torch.nn.functional as F
 from tqdm import tqdm
 
-from .action import ActionConfig, ActionSpace
+from ptz_lea_node.action import ActionConfig, ActionSpace
+from ptz_lea_node.qnet import QNetwork, QPolicy, save_weights
+from ptz_lea_node.state import NETWORK_INPUT_DIM
+
 from .lea_env import LeaEnv, LeaEnvConfig
-from .qnet import QNetwork, QPolicy, save_weights
-from .reward import RewardConfig
-from .state import NETWORK_INPUT_DIM
+from .lea_reward import RewardConfig
 from .train_common import (EpisodeLog, ReplayBuffer, common_problems, linear_schedule,
                            parse_dataclass_args, parse_seeds, parse_suites, run_main,
                            seed_everything, training_scenarios, validate, validation_cases,

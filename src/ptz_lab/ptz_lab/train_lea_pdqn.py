@@ -34,11 +34,12 @@ import torch
 import torch.nn.functional as F
 from tqdm import tqdm
 
-from .action import NUM_TYPES, ActionConfig, ActionSpace, DurationScale
+from ptz_lea_node.action import NUM_TYPES, ActionConfig, ActionSpace, DurationScale
+from ptz_lea_node.pqnet import ParamActor, ParamQNetwork, PDQNPolicy, save_pdqn_weights
+from ptz_lea_node.state import NETWORK_INPUT_DIM
+
 from .lea_env import LeaEnv, LeaEnvConfig
-from .pqnet import ParamActor, ParamQNetwork, PDQNPolicy, save_pdqn_weights
-from .reward import RewardConfig
-from .state import NETWORK_INPUT_DIM
+from .lea_reward import RewardConfig
 from .train_common import (EpisodeLog, ReplayBuffer, common_problems, linear_schedule,
                            parse_dataclass_args, parse_seeds, parse_suites, run_main,
                            seed_everything, training_scenarios, validate, validation_cases,

@@ -34,13 +34,13 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from ptz_lea_node.train_common import parse_dataclass_args, seed_everything
 from ptz_sim_node.suites import SIZES, generate
 
-from .flat_env import FlatEnv, FlatEnvConfig
 from .curves import plot_training_curve
+from .flat_env import FlatEnv, FlatEnvConfig
 from .maddpg import Maddpg, MaddpgConfig, MaddpgController, ReplayBuffer, play, save_actors
 from .metrics import summarise
+from .train_common import parse_dataclass_args, seed_everything
 
 VALIDATION_SUITE_SEED = 50     # as train_gpa: never trained on, never evaluated on
 

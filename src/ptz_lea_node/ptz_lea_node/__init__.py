@@ -1,1 +1,1 @@
-"""Local Executor Agent: detector backends, appearance features, the (action type, duration) policy and its training, and lea_node."""
+"""Local Executor Agent: detector backends, appearance features, the (action type, duration) policy (inference) and lea_node; its training and evaluation live in ptz_lab."""

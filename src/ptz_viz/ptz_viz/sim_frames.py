@@ -56,7 +56,7 @@ def frame_from_world(world, runtimes=(), assignments=None, decision=None) -> Epi
 
 
 def _capturing_env(cfg, on_frame):
-    from ptz_gpa_node.option_env import OptionEnv
+    from ptz_lab.option_env import OptionEnv
 
     class CapturingEnv(OptionEnv):
         # _track_best is where OptionEnv hands every World advance to its recorder; a frame is
@@ -77,9 +77,9 @@ def from_fast_sim(spec: str, world_seed: int | None = None, weights: str | Path 
     faster, the LEAs then follow targets by position only)."""
     import torch
 
-    from ptz_gpa_node.baselines import make_planner
     from ptz_gpa_node.node_config import GpaNodeConfig
-    from ptz_gpa_node.option_env import OptionEnvConfig
+    from ptz_lab.baselines import make_planner
+    from ptz_lab.option_env import OptionEnvConfig
     from ptz_sim_node.catalog import resolve
 
     from .topic_frames import EpisodeError

@@ -1,7 +1,7 @@
 """Episode frames from the graph's topics, read from a bag or heard live. ROS-free.
 
 Messages are duck-typed (rclpy's and rosbags' messages have the same fields) and matched by
-header stamp, never by arrival order, as ``ptz_gpa_node.stream_record`` does. A frame is one
+header stamp, never by arrival order, as ``ptz_lab.stream_record`` does. A frame is one
 ``/sim/truth`` message (sim_node stamps every topic of a tick alike); for it each camera gets
 - its head pose: the ``/<cam>/ptz/state`` of that stamp, else the latest before it;
 - its boxes: the ``/<cam>/detections`` (what the LEA published to the planner) of exactly that
