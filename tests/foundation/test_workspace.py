@@ -3,6 +3,7 @@ package manifests in format 3, configs installed; cores are ROS-free, the resear
 ROS-free throughout, the runtime packages import none of each other, and every package reads
 top-down (no import circles)."""
 import ast
+import subprocess
 import sys
 import xml.etree.ElementTree as ET
 
@@ -110,6 +111,20 @@ def test_lab_is_ros_free_throughout():
         mods = imported_modules(path)
         bad = [n for n in mods if is_ros_module(n) or n.split('.')[1:2] == ['ros']]
         assert not bad, f'{path.relative_to(ROOT)} imports {bad}'
+
+
+def test_lab_pulls_in_no_ros_when_imported():
+    """Importing every ptz_lab module (and so the cores it runs) loads no rclpy and no message
+    package, transitively."""
+    mods = sorted(f'ptz_lab.{p.stem}' for p in package_files('ptz_lab') if p.stem != '__init__')
+    code = ('import importlib, sys\n'
+            f'for m in {mods!r}: importlib.import_module(m)\n'
+            'print(" ".join(sorted(m for m in sys.modules if m.split(".")[0] in '
+            '("rclpy", "rosidl_runtime_py", "rcl_interfaces", "builtin_interfaces", "ptz_interfaces")'
+            ' or m.split(".")[0].endswith(("_msgs", "_srvs")))))')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == ''
 
 
 @pytest.mark.parametrize('package', RUNTIME_PACKAGES)

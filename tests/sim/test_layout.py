@@ -61,9 +61,11 @@ def test_core_reads_top_down():
 
 
 def test_no_copy_of_the_camera_values():
-    """The paper's camera lives in ptz_common.defaults; the simulator's code never restates it."""
+    """The paper's camera lives in ptz_common.defaults; the simulator's code never restates it
+    (nor do the envs and the ceiling that moved to ptz_lab)."""
     literal = re.compile(r'(?<![\w.])(175|35|30|60|1920|1080|3\.5)(\.0)?\s*\*\s*DEG|'
                          r'\(1920, 1080\)|\(1\.0, 30\.0\)|\(640, 360\)')
-    for path in sorted(PKG.rglob('*.py')):
+    lab = ROOT / 'src' / 'ptz_lab' / 'ptz_lab'
+    for path in [*sorted(PKG.rglob('*.py')), lab / 'sim_env.py', lab / 'ceiling.py']:
         for i, line in enumerate(path.read_text().splitlines(), 1):
             assert not literal.search(line), f'{path.name}:{i}: {line.strip()}'

@@ -7,10 +7,10 @@ time to success, steps, confidence gain.
 Every policy runs inside the same ``LeaRuntime`` (assignment rules, settle and readiness timing)
 and ``LocalExecutor`` (comparator, task state machine, slew/search) that lea_node runs, built
 from lea_node's default parameters (``config.LeaNodeConfig``, standalone mode off), on the
-simulator's World in simulated time through ``sim_adapter``. Each decision frame is rendered (the
+simulator's World in simulated time through ``lea_on_world``. Each decision frame is rendered (the
 sim's renderer, at the published image size) and the detections get appearance features from
 it, as lea_node gets them from image_raw; assignments carry the feature a GPA would hold
-(``cases``). ``--no-features`` makes the comparator rely on position alone.
+(``lea_cases``). ``--no-features`` makes the comparator rely on position alone.
 
 Success is the one success rule, as the LEA applies it: the task reports DONE (observed
 confidence >= 0.9 on ``confirm_frames`` consecutive decision frames) **on the assigned target**
@@ -20,7 +20,7 @@ simulator's expected confidence of the assigned target on the same decision fram
 ``ceiling`` is the share of the evaluated cases whose target the case's camera can bring to
 >= 0.9 at all (``ptz_lab.ceiling.target_ceiling`` on the case's single-camera scenario:
 noise-free, targets frozen at their start). Case seeds must be ones training never uses
-(``cases.check_evaluation_seed``).
+(``lea_cases.check_evaluation_seed``).
 """
 from __future__ import annotations
 

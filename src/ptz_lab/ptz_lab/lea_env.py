@@ -3,10 +3,10 @@ it, with the LEA's state (eq. 1-4, ``state.network_input``), action and reward.
 
 What the policy gets is built the way ``LocalExecutor`` builds it in lea_node and evaluation:
 
-- an **assignment** as a planner would send it (``cases``: the target's bearing and elevation
+- an **assignment** as a planner would send it (``lea_cases``: the target's bearing and elevation
   plus Gaussian noise, its distance, the appearance feature of its crop in the starting view);
 - each **frame** is the simulator's detections with world rays and appearance features from the
-  rendered image (``sim_adapter.frame_detections``, the evaluation's own frames);
+  rendered image (``lea_on_world.frame_detections``, the evaluation's own frames);
 - the target is **found** by ``tracker.TargetTracker`` (the feature comparator on the
   assignment's feature, bearing and distance, then on its own latest view), never by truth id;
   "in view" means "the comparator found it";
@@ -122,7 +122,7 @@ class LeaEnv(gym.Env):
 
     def _assignment(self, rng: np.random.Generator) -> TaskSpec:
         """The planner's assignment for the drawn focus target. Simulator truth builds it, as
-        ``cases`` does for evaluation: it is the planner's input, not an LEA decision."""
+        ``lea_cases`` does for evaluation: it is the planner's input, not an LEA decision."""
         w, c, c_cfg = self.sim.world, self.sim.cam, self.cfg.cases
         tid = self.sim.focus_id
         b, e = w.bearing_to(c, w.target_center(tid))

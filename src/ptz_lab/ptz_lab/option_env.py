@@ -5,13 +5,13 @@ AssignmentSet; then all LEAs run concurrently in simulated time on one ``World``
 of them has finished, and the planner decides again. The LEAs are the real thing: the runtime
 and executor lea_node runs, built by ``config.make_runtime`` from lea_node's parameters
 (standalone mode off, as in evaluation: the env is the planner), with the shipped policy, fed
-frames through ``sim_adapter.frame_detections`` (rendered decision frames with appearance
+frames through ``lea_on_world.frame_detections`` (rendered decision frames with appearance
 features, rays and foot points, as lea_node annotates them).
 
 **Event-driven.** Each camera has the next moment it must look at a frame: now when an
 assignment is pending, else what its runtime waits for (``wait_until``: the end of a velocity
 command plus settle time, or settle time after an absolute move, then frame by frame until the
-head is still, as ``sim_adapter.run_task`` does for one camera). The world advances to the
+head is still, as ``lea_on_world.run_task`` does for one camera). The world advances to the
 earliest such moment, never past it, every camera due then takes its frame and sends its
 command, and so on. Heads that are not deciding keep executing their commands: the World
 integrates all of them in each ``advance``. The World only advances to moments some LEA looks
@@ -360,7 +360,7 @@ class OptionEnv:
         return (), True, log
 
     def _visit(self, c: int, log: list, end: float) -> float | None:
-        """Camera ``c`` at the current frame, as ``sim_adapter.run_task``'s loop body: the head
+        """Camera ``c`` at the current frame, as ``lea_on_world.run_task``'s loop body: the head
         state, the frame if the runtime decides on it, its commands. Returns when it next needs
         a frame, None when it has nothing more to do."""
         w, rt = self.world, self.runtimes[c]
@@ -379,7 +379,7 @@ class OptionEnv:
         return self._next_look(c, end)
 
     def _next_look(self, c: int, end: float) -> float:
-        """When camera ``c``'s runtime will decide next, on sim_adapter's schedule: at its
+        """When camera ``c``'s runtime will decide next, on lea_on_world's schedule: at its
         ``wait_until`` (or the next frame), then frame by frame until the frame shows the head
         still (or an absolute move's ``slew_timeout``). The frames in between would only be
         looked at and passed over, so instead of advancing the World through them (every

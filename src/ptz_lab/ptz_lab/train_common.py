@@ -1,6 +1,6 @@
-"""What the two LEA trainers (``train``: DQN over the duration grid, ``train_pdqn``: P-DQN with a
-continuous duration) share, so that they differ only in their learning loop: the command line
-from a dataclass, the training scenarios (base + complex mixed, suite seeds ``TRAINING_SEEDS``),
+"""What the two LEA trainers (``train_lea``: DQN over the duration grid, ``train_lea_pdqn``:
+P-DQN with a continuous duration) share, so that they differ only in their learning loop: the
+command line from a dataclass, the training scenarios (base + complex mixed, suite seeds ``TRAINING_SEEDS``),
 the replay buffer, the greedy validation through the full runtime, and the log and curve.
 """
 from __future__ import annotations

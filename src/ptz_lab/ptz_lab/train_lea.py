@@ -9,8 +9,8 @@ the full LeaRuntime and LocalExecutor (the code lea_node runs) every ``eval_ever
 the best validation checkpoint (success rate, then shortest time to success) is kept.
 The envs (``lea_env.LeaEnv``) perceive as the executor does (comparator on rendered features, no
 truth) and end an episode by the success rule. Training scenarios: base + complex suites mixed,
-suite seeds 100..999 only (evaluation and validation use the others: ``cases``). The P-DQN
-variant with a continuous duration is ``train_pdqn`` with the same budget and scenarios.
+suite seeds 100..999 only (evaluation and validation use the others: ``lea_cases``). The P-DQN
+variant with a continuous duration is ``train_lea_pdqn`` with the same budget and scenarios.
 
 Writes, under ``out_dir``: ``lea_dqn.pt`` (best weights, kind 'dqn'), ``lea_dqn_last.pt``,
 ``training_log.json`` (arguments, the training curve binned per 5000 decisions, losses, every

@@ -13,7 +13,7 @@ takes (argmax_k Q, u_k). Per gradient step:
     targets:    Polyak averages of both networks (rate ``tau``)
 
 Exploration: with probability epsilon a random type and random parameters, otherwise the greedy
-type with the actor's parameters plus Gaussian noise. Everything else is ``train``'s: the envs
+type with the actor's parameters plus Gaussian noise. Everything else is ``train_lea``'s: the envs
 (``lea_env.LeaEnv`` in hybrid mode, perceiving as the executor does), the base + complex mixed
 scenarios, the decision budget, the validation through the full runtime and the outputs:
 ``lea_pdqn.pt`` (best, kind 'pdqn'), ``lea_pdqn_last.pt``, ``training_log.json``,
