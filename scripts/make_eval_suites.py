@@ -6,7 +6,7 @@ gzipped multi-document YAML per suite, src/ptz_lab/ptz_lab/suites/<suite>.yaml.g
     source scripts/env.sh && python scripts/make_eval_suites.py
 
 `evaluate` without --seed reads these files, so a table can be reproduced even after the
-generator changes; tests/gpa/test_evaluate.py checks that they still equal the generator's
+generator changes; tests/lab/test_evaluate.py checks that they still equal the generator's
 output.
 """
 from __future__ import annotations

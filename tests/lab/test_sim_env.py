@@ -8,7 +8,7 @@ from gymnasium.utils.env_checker import check_env
 from ptz_common.command import HeadCommand
 from ptz_lab.sim_env import OBS_INDEX, MultiCameraEnv, SingleCameraEnv
 from ptz_sim_node.suites import generate
-from simtools import one_camera, person
+from sim.simtools import one_camera, person
 
 
 @pytest.mark.filterwarnings('ignore::UserWarning')

@@ -7,7 +7,7 @@ from ptz_common.command import HeadCommand
 from ptz_lab.ceiling import suite_ceiling, target_ceiling
 from ptz_sim_node.suites import generate
 from ptz_sim_node.world import World
-from simtools import one_camera, person, tree
+from sim.simtools import one_camera, person, tree
 
 
 def test_base_suite_ceiling_is_everything_and_complex_at_least_95_percent():
