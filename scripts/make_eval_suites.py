@@ -20,7 +20,7 @@ import yaml
 from ptz_sim_node.scenario import scenario_to_dict
 from ptz_sim_node.suites import SIZES, generate
 
-OUT = Path(__file__).resolve().parent.parent / 'src' / 'ptz_gpa_node' / 'ptz_gpa_node' / 'suites'
+OUT = Path(__file__).resolve().parent.parent / 'src' / 'ptz_lab' / 'ptz_lab' / 'suites'
 SEED = 0
 
 
