@@ -68,7 +68,7 @@ LEARNED = {'gnn': 'gpa_s{}.pt', 'mlp': 'mlp_s{}.pt', 'coverage_only': 'coverage_
            'enhance_reward': 'enhance_reward_s{}.pt', 'maddpg': 'maddpg_s{}.pt'}
 WEIGHTS_DIR = SHIPPED_WEIGHTS.parent                 # the trained planners stay with ptz_gpa_node
 SUITES_DIR = Path(__file__).resolve().parent / 'suites'
-SEED_STD_KEYS = ('ACR', 'VERA', 'EAC_mean', 'AS', 'time_to_all_s')
+SEED_STD_KEYS = ('ACR', 'ACR_time', 'VERA', 'EAC_mean', 'AS', 'time_to_all_s')
 
 
 @dataclass(frozen=True)
