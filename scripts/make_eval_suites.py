@@ -1,12 +1,12 @@
 #!/usr/bin/env python3
 """Write the evaluation's shipped suite files: every scenario of the base, complex and scale
 suites at suite seed 0 (never trained on: training draws seed 100, validation seed 50), as one
-gzipped multi-document YAML per suite, src/ptz_gpa_node/ptz_gpa_node/suites/<suite>.yaml.gz.
+gzipped multi-document YAML per suite, src/ptz_lab/ptz_lab/suites/<suite>.yaml.gz.
 
     source scripts/env.sh && python scripts/make_eval_suites.py
 
 `evaluate` without --seed reads these files, so a table can be reproduced even after the
-generator changes; tests/gpa/test_evaluate.py checks that they still equal the generator's
+generator changes; tests/lab/test_evaluate.py checks that they still equal the generator's
 output.
 """
 from __future__ import annotations
@@ -20,7 +20,7 @@ import yaml
 from ptz_sim_node.scenario import scenario_to_dict
 from ptz_sim_node.suites import SIZES, generate
 
-OUT = Path(__file__).resolve().parent.parent / 'src' / 'ptz_gpa_node' / 'ptz_gpa_node' / 'suites'
+OUT = Path(__file__).resolve().parent.parent / 'src' / 'ptz_lab' / 'ptz_lab' / 'suites'
 SEED = 0
 
 
