@@ -8,8 +8,9 @@ The LEAs are the same runtime, executor and shipped policy as every other method
 timeout of one frame: no planner will ever speak), on the same loop
 (``lea_on_world.LeaScheduler``: every camera sees every frame of its clock), without the
 planner. A *step*, for AS and the per-step metrics, ends whenever some camera's task ends
-(DONE, LOST or FAILED), the event that ends a planner step elsewhere. Episodes end
-when every target is enhanced (the success rule) or after ``max_episode_time``. Truth (the
+(DONE, LOST or FAILED), the event that ends a planner step elsewhere. Episodes end on the
+frame every target is enhanced (the success rule; that frame ends a step too) or after
+``max_episode_time``. Truth (the
 World's confidence, the success rule) goes only into the ``EpisodeRecorder``.
 """
 from __future__ import annotations
@@ -66,9 +67,10 @@ class LeaOnlyRunner:
                 terminal = runtimes[c].lea.state in TERMINAL
                 task_ended |= terminal and not was_terminal[c]
                 was_terminal[c] = terminal
-            if task_ended:
+            done = bool(w.enhanced().all())
+            if task_ended or done:
                 rec.step_end()
-                if w.num_targets and bool(w.enhanced().all()):
+                if done:
                     return rec.record()
             cams = sched.next_frame(end)
             if cams is not None:
