@@ -31,7 +31,7 @@ def success_rule_check(truths, metrics, dets_by_cam, rule=DEFAULT_RULE, max_miss
     Returns {target id: (camera, step the run completed)} for every target counted as enhanced;
     raises AssertionError where the simulator and the rule disagree."""
     # float32 on the wire: a score within its rounding of the threshold counts either way.
-    thr, thr_strict = rule.threshold - 1e-6, rule.threshold + 1e-6
+    thr, thr_strict = rule.success_threshold - 1e-6, rule.success_threshold + 1e-6
     n = rule.confirm_frames
     step_of = {stamp_key(t.header): t.step for t in truths}
     truth_at = {t.step: t for t in truths}
@@ -83,7 +83,7 @@ def success_rule_check(truths, metrics, dets_by_cam, rule=DEFAULT_RULE, max_miss
                 streak = streak + 1 if c is not None and c >= thr_strict else 0
                 if rule.confirmed(streak) and step in truth_at:
                     assert flagged(step, tid), (
-                        f'target {tid}: {cam} ran {n} frames at >= {rule.threshold} up to step '
+                        f'target {tid}: {cam} ran {n} frames at >= {rule.success_threshold} up to step '
                         f'{step}, but /sim/truth does not flag it then: {show(tid, step)}')
         if not flags:
             continue
@@ -100,7 +100,7 @@ def success_rule_check(truths, metrics, dets_by_cam, rule=DEFAULT_RULE, max_miss
                 break
         assert tid in confirmed, (
             f'target {tid} is enhanced in /sim/truth from step {at}, but no camera published '
-            f'{n} consecutive frames with it at >= {rule.threshold} up to then: {show(tid, at)}')
+            f'{n} consecutive frames with it at >= {rule.success_threshold} up to then: {show(tid, at)}')
     return confirmed
 
 

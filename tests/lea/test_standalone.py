@@ -11,7 +11,7 @@ def det(conf, bearing, feature=None):
 
 
 def test_picks_lowest_confidence_below_done():
-    p = StandalonePicker(StandaloneConfig(done_confidence=0.9))
+    p = StandalonePicker(StandaloneConfig(success_threshold=0.9))
     dets = [det(0.6, 0.1), det(0.4, 0.5), det(0.95, 0.9)]
     assert p.pick(dets).bearing == 0.5
     assert p.pick([det(0.95, 0.9)]) is None

@@ -112,7 +112,7 @@ def test_a_missed_frame_breaks_the_streak_and_the_rule_is_configurable():
 def test_observed_rule_and_noise_free_rule_can_disagree():
     # A noisy detector near the threshold: the observed rule and the noise-free one differ,
     # and the world reports both.
-    w = _zoomed(SuccessRule(threshold=0.95), sigma=1.0)
+    w = _zoomed(SuccessRule(success_threshold=0.95), sigma=1.0)
     w.advance(10.0)
     for _ in range(50):
         w.advance(0.5)

@@ -4,9 +4,9 @@ uint8 STATE_IDLE = 0         # no task
 uint8 STATE_SLEWING = 1      # target out of view: turning to the assignment's bearing
 uint8 STATE_SEARCHING = 2    # at the bearing, looking for the target by appearance and position
 uint8 STATE_ENHANCING = 3    # target found: acting to raise its confidence
-uint8 STATE_DONE = 4         # confidence reached done_confidence (0.9, the paper's VERA threshold)
+uint8 STATE_DONE = 4         # confidence reached success_threshold (0.9, the paper's VERA threshold)
 uint8 STATE_LOST = 5         # the target was in view and is gone
-uint8 STATE_FAILED = 6       # step budget spent without reaching done_confidence
+uint8 STATE_FAILED = 6       # step budget spent without reaching success_threshold
 
 uint8 ACTION_STAY = 0        # LEA action types (paper section 3.2)
 uint8 ACTION_UP = 1

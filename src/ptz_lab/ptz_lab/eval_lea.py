@@ -178,12 +178,12 @@ def evaluate(policies, kinds, count: int, seed: int, weights: str | None = None,
     cfg.validate()
     space = cfg.action_space()
     out = {'suite': suite, 'seed': seed, 'cases': count, 'max_steps': cfg.max_steps,
-           'done_confidence': cfg.done_confidence, 'confirm_frames': cfg.confirm_frames,
+           'success_threshold': cfg.success_threshold, 'confirm_frames': cfg.confirm_frames,
            'settle_time': cfg.settle_time, 'features': features,
            'weights': str(weights) if weights else 'shipped', 'ceiling': None, 'results': {}}
     cases_by_kind = {}
     for kind in kinds:
-        cases = make_cases(kind, count, seed, CaseConfig(done_confidence=cfg.done_confidence,
+        cases = make_cases(kind, count, seed, CaseConfig(success_threshold=cfg.success_threshold,
                                                          features=features, suite=suite))
         cases_by_kind[kind] = cases
         out['results'][kind] = {}
@@ -197,7 +197,7 @@ def evaluate(policies, kinds, count: int, seed: int, weights: str | None = None,
                 summary['episodes_detail'] = [asdict(r) for r in res]
             out['results'][kind][name] = summary
     if ceiling:
-        out['ceiling'] = ceiling_summary(cases_by_kind, cfg.done_confidence)
+        out['ceiling'] = ceiling_summary(cases_by_kind, cfg.success_threshold)
         for kind, by_policy in out['results'].items():
             frac = out['ceiling']['per_kind'][kind]['fraction']
             for summary in by_policy.values():

@@ -4,7 +4,7 @@ A case is one camera of a base-suite scenario (the other cameras removed, every 
 other targets in view are distractors) and one focus target the LEA is assigned:
 
 - ``in_view``: the focus starts in the camera's wide view with a noise-free confidence in
-  [min_confidence, done_confidence) - "a target starts in view below 0.9";
+  [min_confidence, success_threshold) - "a target starts in view below 0.9";
 - ``out_of_view``: the focus is outside the starting view (typically a neighbour camera's
   target, the paper's figures 10-11), within ``max_distance`` and the pan limits; the LEA gets
   its bearing and distance as the GPA would send them.
@@ -70,7 +70,7 @@ class LeaCase:
 @dataclass(frozen=True)
 class CaseConfig:
     min_confidence: float = 0.25     # the sim's detection threshold: below it the target is unseen
-    done_confidence: float = 0.9
+    success_threshold: float = 0.9
     max_distance: float = 250.0      # m, out_of_view targets further than this are not assigned
     bearing_noise: float = math.radians(1.0)    # rad, std of the assigned bearing's error
     elevation_noise: float = math.radians(0.3)  # rad
@@ -118,7 +118,7 @@ def _draw(kind, full: Scenario, cam: int, rng, cfg: CaseConfig, source: str) -> 
     eligible = []
     for i, t in enumerate(sc.targets):
         if kind == 'in_view':
-            ok = in_view[i] and cfg.min_confidence <= expected[i] < cfg.done_confidence
+            ok = in_view[i] and cfg.min_confidence <= expected[i] < cfg.success_threshold
         else:
             b, _ = world.bearing_to(0, world.target_center(t.id))
             pan = math.remainder(b - spec.mount_yaw, 2 * math.pi)

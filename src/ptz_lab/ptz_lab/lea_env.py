@@ -63,7 +63,7 @@ class LeaEnvConfig:
     features: FeatureConfig = field(default_factory=FeatureConfig)
     cases: CaseConfig = field(default_factory=CaseConfig)   # the assignment's bearing noise
     action_mode: str = 'discrete'    # 'discrete' (DQN grid) | 'hybrid' (P-DQN type + duration)
-    done_confidence: float = DONE_CONFIDENCE   # success rule threshold
+    success_threshold: float = DONE_CONFIDENCE   # success rule threshold
     confirm_frames: int = CONFIRM_FRAMES       # success rule: consecutive frames at it
     max_steps: int = 40          # decisions per episode (the task's step budget)
     lost_after: int = 3          # consecutive missed frames that end the episode
@@ -79,7 +79,7 @@ class LeaEnvConfig:
 
     @property
     def rule(self) -> SuccessRule:
-        return SuccessRule(self.done_confidence, self.confirm_frames)
+        return SuccessRule(self.success_threshold, self.confirm_frames)
 
 
 class LeaEnv(gym.Env):
@@ -96,7 +96,7 @@ class LeaEnv(gym.Env):
         # The sim env draws scenarios, cameras and focus targets (the task); its own step and
         # observation are not used: the LEA commands the World and perceives it itself.
         self.sim = SingleCameraEnv(scenarios=scenarios, focus=focus,
-                                   done_confidence=cfg.done_confidence,
+                                   success_threshold=cfg.success_threshold,
                                    duration_range=(min(cfg.miss_wait, self.d_min), self.d_max))
         if cfg.action_mode == 'discrete':
             self.action_space = spaces.Discrete(self.space.n)

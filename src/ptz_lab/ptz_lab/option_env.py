@@ -110,7 +110,7 @@ class OptionEnvConfig:
     max_step_time: float = 20.0      # s of simulated time one planner step may last at most
     idle_step_time: float = 0.0      # s a step lasts when no LEA has a task; 0 = one frame (scenario dt)
     max_steps: int = 10              # planner steps before truncation
-    done_confidence: float = 0.8     # termination: mean confidence to reach ...
+    done_mean_confidence: float = 0.8   # termination: mean confidence to reach ...
     done_steps: int = 2              # ... on this many consecutive steps
     end_when: str = 'paper'          # 'paper': the rule above (training); 'all_enhanced': when
                                      # every target is enhanced (evaluation: AS and time to all)
@@ -284,7 +284,7 @@ class OptionEnv:
         if self.cfg.end_when == 'all_enhanced':
             terminated = bool(enhanced.all())
         else:
-            terminated = episode_done(self.history, self.cfg.done_confidence, self.cfg.done_steps)
+            terminated = episode_done(self.history, self.cfg.done_mean_confidence, self.cfg.done_steps)
         truncated = not terminated and (
             self.steps >= self.cfg.max_steps
             or w.time - self.recorder.start_time >= self.cfg.max_episode_time - STAMP_TOLERANCE)

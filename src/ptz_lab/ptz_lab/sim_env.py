@@ -112,7 +112,7 @@ class SingleCameraEnv(gym.Env):
     """One camera enhancing one focus target. See the module docstring for spaces and fields.
 
     reset(options=...) keys: ``scenario`` (a Scenario or an index), ``camera`` (index or id),
-    ``focus`` ("in_view": a target the camera detects below done_confidence - the default;
+    ``focus`` ("in_view": a target the camera detects below success_threshold - the default;
     "out_of_view": one outside this camera's view that the head can turn to; "any"),
     ``focus_id`` (a specific target id)."""
 
@@ -121,12 +121,12 @@ class SingleCameraEnv(gym.Env):
     def __init__(self, scenarios='base', suite_seed: int = 0, camera=None,
                  reward_fn: RewardFn | None = None, max_steps: int = 30,
                  duration_range: tuple[float, float] = (0.2, 2.0), focus: str = 'in_view',
-                 done_confidence: float = 0.9, terminate_on: str = 'observed',
+                 success_threshold: float = 0.9, terminate_on: str = 'observed',
                  params: conf_model.ConfidenceParams = conf_model.DEFAULT_PARAMS,
                  render_mode: str | None = None, render_size: tuple[int, int] = D.IMAGE_SIZE,
                  rule: SuccessRule | None = None, settle_time: float = SETTLE_TIME):
         """``rule``: the success rule that ends an episode (default: ``SuccessRule`` with
-        ``done_confidence`` as its threshold and its 3 confirm frames). ``settle_time``: s after
+        ``success_threshold`` as its threshold and its 3 confirm frames). ``settle_time``: s after
         an action's duration at which its frame is taken (the LEA node waits as long)."""
         if not (math.isfinite(settle_time) and settle_time >= 0):
             raise ValueError(f'settle_time: must be a finite number >= 0 s (got {settle_time})')
@@ -145,8 +145,8 @@ class SingleCameraEnv(gym.Env):
         self.max_steps = int(max_steps)
         self.d_min, self.d_max = map(float, duration_range)
         self.focus_mode = focus
-        self.rule = rule if rule is not None else SuccessRule(threshold=float(done_confidence))
-        self.done_confidence = self.rule.threshold
+        self.rule = rule if rule is not None else SuccessRule(success_threshold=float(success_threshold))
+        self.success_threshold = self.rule.success_threshold
         self.terminate_on = terminate_on
         self.params = params
         self.render_mode = render_mode
@@ -250,7 +250,7 @@ class SingleCameraEnv(gym.Env):
                 pairs = [(c, t) for c, t in pairs if vis[c, t]] or pairs
         elif focus == 'in_view':
             pairs = [(c, t) for c in cams for t in range(world.num_targets)
-                     if vis[c, t] and exp[c, t] < self.done_confidence]
+                     if vis[c, t] and exp[c, t] < self.success_threshold]
         elif focus == 'out_of_view':
             pairs = [(c, t) for c in cams for t in range(world.num_targets)
                      if not world.view().in_view[c, t] and self._reachable(world, c, t)]

@@ -27,9 +27,9 @@
                                # (duration grid) or pdqn (continuous duration) file, told by its kind
     durations: [0.2, 0.5, 1.0, 2.0]  # s, the action-duration grid of dqn weights (must match
                                # them); pdqn weights need its first and last value as their range
-    done_confidence: 0.9       # success rule: observed confidence a frame must reach (the paper's VERA threshold)
+    success_threshold: 0.9       # success rule: observed confidence a frame must reach (the paper's VERA threshold)
     confirm_frames: 3          # success rule: DONE after this many consecutive decision frames at
-                               # done_confidence; a frame without the target resets the count
+                               # success_threshold; a frame without the target resets the count
     max_steps: 40              # actions per task before FAILED
     search_steps: 8            # search moves around the bearing before LOST
     lost_after: 3              # frames without the target while enhancing before searching again

@@ -46,7 +46,7 @@ class LeaNodeConfig:
     policy: str = 'trained'            # trained | rule | zoom_only | noop
     policy_weights: str = ''           # '' = the weights shipped in the package (dqn or pdqn)
     durations: list = field(default_factory=lambda: [0.2, 0.5, 1.0, 2.0])  # s, action grid
-    done_confidence: float = 0.9       # success rule: observed confidence a frame must reach (VERA threshold)
+    success_threshold: float = 0.9       # success rule: observed confidence a frame must reach (VERA threshold)
     confirm_frames: int = 3            # success rule: consecutive frames of the camera at it for DONE
     max_steps: int = 40                # actions per task before FAILED
     search_steps: int = 8              # search moves before LOST
@@ -104,7 +104,7 @@ class LeaNodeConfig:
 
     def executor_config(self) -> ExecutorConfig:
         return ExecutorConfig(
-            task=TaskConfig(done_confidence=self.done_confidence,
+            task=TaskConfig(success_threshold=self.success_threshold,
                             confirm_frames=self.confirm_frames, max_steps=self.max_steps,
                             search_steps=self.search_steps, lost_after=self.lost_after),
             comparator=ComparatorConfig(position_gate=self.position_gate,
@@ -119,7 +119,7 @@ class LeaNodeConfig:
 
     def standalone_config(self) -> StandaloneConfig:
         return StandaloneConfig(timeout=self.standalone_timeout, hold=self.standalone_hold,
-                                done_confidence=self.done_confidence)
+                                success_threshold=self.success_threshold)
 
     def detector_config(self) -> DetectorConfig:
         return DetectorConfig(

@@ -80,7 +80,7 @@ class Status:
     last_action_type: int = 0
     last_action_duration: float = 0.0
     message: str = ''
-    streak: int = 0                  # consecutive frames at >= done_confidence (success rule)
+    streak: int = 0                  # consecutive frames at >= success_threshold (success rule)
     confirm_frames: int = 0          # frames the success rule needs
     truth_id: int = NO_ID            # of the matched detection: scoring in evaluation only
 
@@ -246,7 +246,7 @@ class LocalExecutor:
         if message is None and t.state in ACTIVE and t.streak > 0:
             # LeaStatus has no streak field: the message says how far the success rule is.
             text += (f' [success rule: {t.streak}/{self.cfg.task.confirm_frames} frames >= '
-                     f'{self.cfg.task.done_confidence:g}]')
+                     f'{self.cfg.task.success_threshold:g}]')
         return Status(
             state=t.state, target_id=t.spec.target_id,
             track_id=self.query.track_id if self.query else NO_ID,

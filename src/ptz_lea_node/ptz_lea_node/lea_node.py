@@ -130,7 +130,7 @@ class LeaNode(Node):
         self.create_timer(1.0, self.publish_diagnostics)
         self.get_logger().info(
             f'lea_node for {self.camera_id}: detector {cfg.detector_backend}, policy '
-            f'{self.policy.name}, done at {cfg.done_confidence}, {cfg.max_steps} steps per task')
+            f'{self.policy.name}, done at {cfg.success_threshold}, {cfg.max_steps} steps per task')
 
     # ---- inputs ------------------------------------------------------------------------
     def _error(self, text: str) -> None:

@@ -45,7 +45,7 @@ class RuleConfig:
     center_tolerance: float = 0.08   # |offset| (fraction of the frame) that counts as centred
     target_size: float = 0.12        # sqrt(area): the box is "large enough" from here ...
     max_size: float = 0.3            # ... and too large beyond this (close-up penalty)
-    done_confidence: float = 0.9     # zooming stops once the detector is this sure
+    success_threshold: float = 0.9     # zooming stops once the detector is this sure
 
 
 class RulePolicy(Policy):
@@ -96,7 +96,7 @@ class RulePolicy(Policy):
         """Zoom in towards target_size (then in taps up to max_size) while unsure, else STAY."""
         c = self.cfg
         size = math.sqrt(max(s.area_target, 1e-12))
-        if s.zoom_fraction < 1.0 and s.c_target < c.done_confidence:
+        if s.zoom_fraction < 1.0 and s.c_target < c.success_threshold:
             if size < c.target_size:
                 seconds = math.log(c.target_size / size) / math.log(
                     h.zoom_limits[1] / h.zoom_limits[0]) * h.zoom_time

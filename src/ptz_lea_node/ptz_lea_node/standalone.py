@@ -1,6 +1,6 @@
 """Standalone mode: an LEA that hears no Global Planner enhances what it sees by itself.
 
-It picks the lowest-confidence detection in view that is still below done_confidence and that
+It picks the lowest-confidence detection in view that is still below success_threshold and that
 it has not already handled, enhances it, holds the enhanced view for a moment, returns to its
 home view (the wide view it had when standalone mode began) and picks the next one. Handled
 targets are remembered by world direction (and appearance when features exist) so that the
@@ -22,7 +22,7 @@ from .task import TaskSpec
 class StandaloneConfig:
     timeout: float = 5.0            # s without any AssignmentArray before standalone mode starts
     hold: float = 2.0               # s an enhanced (or abandoned) view is kept before moving on
-    done_confidence: float = 0.9
+    success_threshold: float = 0.9
     same_angle: float = 0.02        # rad: a detection this close to a handled target is that one
     same_appearance: float = 0.8    # cosine above which features say "same target"
     max_remembered: int = 256
@@ -55,7 +55,7 @@ class StandalonePicker:
 
     def pick(self, detections: list[Detection]) -> Detection | None:
         todo = [d for d in detections
-                if d.confidence < self.cfg.done_confidence and not self.is_handled(d)]
+                if d.confidence < self.cfg.success_threshold and not self.is_handled(d)]
         return min(todo, key=lambda d: d.confidence) if todo else None
 
     @staticmethod

@@ -12,7 +12,7 @@ target), the LEA first slews to that bearing, then searches, then enhances. With
 searches where it is. DONE, LOST and FAILED hold until the next assignment.
 
 DONE is the workspace's one success rule (``ptz_common.success.SuccessRule``): the matched
-target's *observed* confidence is >= ``done_confidence`` on ``confirm_frames`` consecutive frames
+target's *observed* confidence is >= ``success_threshold`` on ``confirm_frames`` consecutive frames
 the LEA decides on (the settled frames the runtime hands the executor); a frame in which the
 comparator does not find the target resets the streak. The frame a task starts on is counted
 once, by the first ``observe`` (the runtime always decides on the frame it assigns on).
@@ -82,7 +82,7 @@ def spec_from_assignment(a: Assignment, decision_step: int,
 
 @dataclass(frozen=True)
 class TaskConfig:
-    done_confidence: float = DONE_CONFIDENCE   # the paper's VERA threshold (success rule)
+    success_threshold: float = DONE_CONFIDENCE   # the paper's VERA threshold (success rule)
     confirm_frames: int = CONFIRM_FRAMES       # consecutive frames at it that make DONE
     max_steps: int = 40              # actions per task (all phases) before FAILED
     search_steps: int = 8            # search actions before LOST
@@ -91,15 +91,12 @@ class TaskConfig:
 
     @property
     def rule(self) -> SuccessRule:
-        return SuccessRule(threshold=float(self.done_confidence),
-                           confirm_frames=int(self.confirm_frames))
+        """The success rule; building it validates its two values (their one check)."""
+        return SuccessRule(success_threshold=self.success_threshold,
+                           confirm_frames=self.confirm_frames)
 
     def validate(self) -> None:
-        if not 0.0 < self.done_confidence <= 1.0:
-            raise ValueError(f'done_confidence must be in (0, 1], got {self.done_confidence}')
-        if isinstance(self.confirm_frames, bool) or not isinstance(self.confirm_frames, int) \
-                or self.confirm_frames < 1:
-            raise ValueError(f'confirm_frames must be an integer >= 1, got {self.confirm_frames!r}')
+        _ = self.rule
         for name in ('max_steps', 'search_steps', 'lost_after', 'max_slew_steps'):
             if getattr(self, name) < 1:
                 raise ValueError(f'{name} must be >= 1, got {getattr(self, name)}')
@@ -116,7 +113,7 @@ class Task:
     search_count: int = 0
     slew_count: int = 0
     misses: int = 0
-    streak: int = 0                  # consecutive observed frames at >= done_confidence
+    streak: int = 0                  # consecutive observed frames at >= success_threshold
     seen_ever: bool = False
     message: str = ''
     history: list = field(default_factory=list)
@@ -158,7 +155,7 @@ class TaskMachine:
     def _check_done(self) -> bool:
         t = self.task
         if self.rule.confirmed(t.streak):
-            self._set(TaskState.DONE, f'confidence {t.confidence:.3f}: >= {self.rule.threshold} on '
+            self._set(TaskState.DONE, f'confidence {t.confidence:.3f}: >= {self.rule.success_threshold} on '
                                       f'{t.streak} consecutive frames')
             return True
         return False

@@ -61,7 +61,7 @@ class SimNodeConfig:
 
     @property
     def rule(self) -> SuccessRule:
-        return SuccessRule(threshold=self.success_threshold, confirm_frames=self.confirm_frames)
+        return SuccessRule(success_threshold=self.success_threshold, confirm_frames=self.confirm_frames)
 
 
 def validate(cfg: SimNodeConfig) -> SimNodeConfig:
@@ -85,10 +85,10 @@ def validate(cfg: SimNodeConfig) -> SimNodeConfig:
         raise ConfigError(f'seed: must be >= 0 (got {cfg.seed})')
     if cfg.command_timeout < 0:
         raise ConfigError(f'command_timeout: must be >= 0 s, 0 = off (got {cfg.command_timeout})')
-    if not 0 < cfg.success_threshold <= 1:
-        raise ConfigError(f'success_threshold: must be in (0, 1] (got {cfg.success_threshold})')
-    if cfg.confirm_frames < 1:
-        raise ConfigError(f'confirm_frames: must be an integer >= 1 (got {cfg.confirm_frames})')
+    try:
+        _ = cfg.rule     # the success rule checks its own two values
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
     return cfg
 
 
