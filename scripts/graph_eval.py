@@ -18,7 +18,7 @@ the map; ``PICTURE_FRAMES`` frames spread over the episode), ``mosaic.png`` (its
 and ``topdown.png`` (the last frame's map: cameras, FOV wedges, targets, assignments).
 
 Then it plays the same scenarios in the fast simulator (``evaluate``'s gnn runner with the same
-weights, LEA and episode rule) and prints both tables: ACR, VERA, EAC, steps and time to all
+weights, LEA and episode rule) and prints both tables: ACR, ACR_time, VERA, EAC, steps and time to all
 enhanced, per scenario and over all of them. Why the two differ at all: the graph runs in wall-
 clock time with asynchronous nodes (frames dropped on best-effort topics, decision and command
 latency, the planner's trigger checked at 10 Hz), and sim_node draws its detector noise from its
@@ -38,7 +38,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SUITES = ('base', 'complex')
-KEYS = ('VERA', 'ACR', 'EAC_mean', 'AS', 'time_to_all_s')
+KEYS = ('VERA', 'ACR', 'ACR_time', 'EAC_mean', 'AS', 'time_to_all_s')
 LINGER_S = 3.0       # s to listen on after the episode's end ...
 LINGER_MAX_S = 20.0  # ... and at most this much longer while its frames are incomplete
 PICTURE_FRAMES = 16   # GIF frames per scenario: about 0.2 s of rendering each
@@ -232,8 +232,10 @@ def table(rows: list[dict], fast: bool) -> str:
     def cell(m, k):
         if m is None:
             return 'n/a'
-        v = m[k]
-        return f'{v:.1%}' if k in ('VERA', 'ACR') else f'{v:.2f}' if k == 'EAC_mean' else f'{v:.1f}'
+        v = m.get(k)
+        if v is None:
+            return 'n/a'
+        return f'{v:.1%}' if k in ('VERA', 'ACR', 'ACR_time') else f'{v:.2f}' if k == 'EAC_mean' else f'{v:.1f}'
     head = ['scenario', 'targets', 'end'] + [f'ROS {k}' for k in KEYS]
     if fast:
         head += [f'fast {k}' for k in KEYS]

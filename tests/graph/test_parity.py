@@ -8,12 +8,15 @@ Tolerance, on the means over the scenarios (2 targets each):
   nearly every run, so a miss on the graph side means it lost time, not that it plans otherwise;
 - EAC within 0.10;
 - ACR within 0.35: ACR averages coverage over the steps, and these episodes have 1 to 5 steps,
-  so one step end that catches a target outside every view moves it by 25 to 50 points.
+  so one step end that catches a target outside every view moves it by 25 to 50 points;
+- ACR_time within 0.20: it averages over every frame (about 100 per episode), so a single
+  moment weighs little, but the graph's episodes run a few frames longer or shorter.
 
 Why the two may differ at all: the graph runs in wall-clock time with asynchronous processes
 (best-effort frames dropped, decision and command latency, the planner's trigger checked at
-10 Hz, a loaded machine slowing the simulator), and sim_node draws detector noise from its own
-stream, so the same world seed gives other noise than the fast simulator's.
+10 Hz, a loaded machine slowing the simulator). sim_node's World draws its noise per (seed,
+camera, target, frame) as the fast simulator's does, but the cameras look where they look only
+where the two timings agree.
 """
 import json
 import subprocess
@@ -26,7 +29,7 @@ from ptz_lab.metrics import summarise
 from ptz_lab.stream_record import episode_from_bag
 
 SCENARIOS = ('base:0', 'base:2')
-TOLERANCE = {'VERA': 0.25, 'EAC_mean': 0.10, 'ACR': 0.35}
+TOLERANCE = {'VERA': 0.25, 'EAC_mean': 0.10, 'ACR': 0.35, 'ACR_time': 0.20}
 
 
 @pytest.fixture(scope='module')
