@@ -204,3 +204,16 @@ def test_no_episodes_or_wrong_type_raise(fn):
         fn([])
     with pytest.raises(ValueError, match='not an EpisodeRecord'):
         fn([dict(GOOD)])
+
+
+def test_one_vera_per_episode_and_no_vera_without_targets():
+    from ptz_lab.metrics import enhanced_share
+    from ptz_lab.record import EpisodeRecorder
+    from ptz_sim_node.scenario import CameraSpec, Scenario
+    from ptz_sim_node.world import World
+    assert enhanced_share([True, False, False, True]) == 0.5
+    with pytest.raises(ValueError, match='without targets'):
+        enhanced_share([])
+    empty = World(Scenario(name='empty', cameras=(CameraSpec(id='cam0'),), targets=()), seed=0)
+    with pytest.raises(ValueError, match='no targets'):
+        EpisodeRecorder(empty)

@@ -58,7 +58,7 @@ from ptz_sim_node.scenario import Scenario
 from ptz_sim_node.suites import SIZES
 from ptz_sim_node.world import World
 
-from .metrics import EpisodeRecord
+from .metrics import EpisodeRecord, enhanced_share
 from .record import EpisodeRecorder
 from .scenario_pool import ScenarioPool
 
@@ -238,7 +238,7 @@ class FlatEnv:
                 'camera_confidence': dict(zip(w.camera_ids, confs.tolist())),
                 'attended': tuple(None if j is None else w.target_ids[j] for j in attended),
                 'target_ids': w.target_ids, 'enhanced': tuple(bool(x) for x in enhanced),
-                'vera': float(enhanced.mean()) if w.num_targets else 1.0,
+                'vera': enhanced_share(enhanced),
                 'detection_truth': self._detection_truth()}
         return obs, reward, terminated, truncated, info
 

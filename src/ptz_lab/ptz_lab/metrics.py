@@ -96,7 +96,7 @@ from typing import NamedTuple, Optional, Sequence
 import numpy as np
 
 __all__ = ['EpisodeRecord', 'TimeToAll', 'acr', 'vera', 'iac', 'eac', 'average_steps',
-           'time_to_all', 'summarise', 'SUMMARY_KEYS', 'acr_time']
+           'time_to_all', 'summarise', 'SUMMARY_KEYS', 'acr_time', 'enhanced_share']
 
 SUMMARY_KEYS = ('ACR', 'ACR_time', 'VERA', 'IAC_mean', 'IAC_std', 'EAC_mean', 'EAC_std', 'AS',
                 'time_to_all_s', 'episodes', 'time_to_all_reached')
@@ -271,6 +271,16 @@ def acr_time(episodes: Sequence[EpisodeRecord]) -> Optional[float]:
     the episode (``frame_coverage``); None when some record has none (built by hand)."""
     vals = [e.frame_coverage for e in _check(episodes)]
     return None if any(v is None for v in vals) else float(np.mean(vals))
+
+
+def enhanced_share(enhanced) -> float:
+    """One episode's VERA now: the share of its targets the success rule has confirmed
+    (``World.enhanced()``). The envs' per-step ``info['vera']`` is this; a scene without
+    targets has none, and is an error rather than a 0 or a 1."""
+    flags = np.asarray(enhanced, dtype=bool)
+    if flags.size == 0:
+        raise ValueError('VERA of a scene without targets is not defined')
+    return float(flags.mean())
 
 
 def vera(episodes: Sequence[EpisodeRecord]) -> float:

@@ -87,7 +87,7 @@ from ptz_sim_node.suites import SIZES
 from ptz_sim_node.world import World
 
 from . import lea_on_world as sa
-from .metrics import EpisodeRecord
+from .metrics import EpisodeRecord, enhanced_share
 from .record import EpisodeRecorder
 from .scenario_pool import ScenarioPool
 
@@ -289,7 +289,6 @@ class OptionEnv:
             self.steps >= self.cfg.max_steps
             or w.time - self.recorder.start_time >= self.cfg.max_episode_time - STAMP_TOLERANCE)
         self.over = terminated or truncated
-        n = max(w.num_targets, 1)
         info = {
             'step': self.steps, 'decision_step': d, 'sim_time': w.time, 'step_time': w.time - t0,
             'finished': finished, 'timed_out': timed_out, 'lea_frames': len(log),
@@ -305,7 +304,7 @@ class OptionEnv:
             'current_confidence': tuple(observed.max(axis=0).tolist()) if w.num_targets else (),
             'enhanced': tuple(bool(x) for x in enhanced),
             'enhanced_noise_free': tuple(bool(x) for x in enhanced_nf),
-            'vera': float(enhanced.sum()) / n, 'vera_noise_free': float(enhanced_nf.sum()) / n,
+            'vera': enhanced_share(enhanced), 'vera_noise_free': enhanced_share(enhanced_nf),
             'lea_states': {rt.camera_id: rt.lea.state.name for rt in self.runtimes},
             'detection_truth': self._detection_truth(),
         }
