@@ -18,9 +18,15 @@ def header(t):
     return NS(stamp=NS(sec=sec, nanosec=int(round((t - sec) * 1e9))))
 
 
+def visible(k):
+    """Cameras whose view holds targets 7 and 9 at frame k (where the streams detect them)."""
+    return (['cam0'] if k >= 2 else []), (['cam1'] if 5 <= k < 30 else [])
+
+
 def truth(k, enhanced):
     return NS(header=header(T0 + k * DT), sim_time=k * DT, camera_ids=['cam0', 'cam1'],
-              targets=[NS(id=tid, enhanced=e) for tid, e in zip((7, 9), enhanced)])
+              targets=[NS(id=tid, enhanced=e, visible_in=v)
+                       for tid, e, v in zip((7, 9), enhanced, visible(k))])
 
 
 def sim_dets(k, cam, scores):
@@ -53,6 +59,13 @@ def fed(msgs, **kw):
     for topic, m in msgs:
         assert ep.add(topic, m)
     return ep
+
+
+def test_acr_time_averages_every_frame_of_the_episode():
+    rec = fed(episode_stream()).record()
+    first, last = 3, round(rec.step_times[-1] / DT)        # decision 1's frame .. the last step end
+    want = np.mean([np.mean([bool(v) for v in visible(k)]) for k in range(first, last + 1)])
+    assert rec.frame_coverage == pytest.approx(want) and 0 < want < 1
 
 
 def test_record_follows_the_decisions_and_the_recorder_rules():

@@ -13,10 +13,11 @@ it, as lea_node gets them from image_raw; assignments carry the feature a GPA wo
 (``lea_cases``). ``--no-features`` makes the comparator rely on position alone.
 
 Success is the one success rule, as the LEA applies it: the task reports DONE (observed
-confidence >= 0.9 on ``confirm_frames`` consecutive decision frames) **on the assigned target**
-(the matched detection's ground-truth id is the case's target; DONE on a distractor counts as a
-failure). Beside it, never instead of it, the noise-free variant: the same rule fed the
-simulator's expected confidence of the assigned target on the same decision frames. The
+confidence >= 0.9 on ``confirm_frames`` consecutive frames of the camera's clock) **on the
+assigned target** (the matched detection's ground-truth id is the case's target; DONE on a
+distractor counts as a failure). Beside it, never instead of it, the noise-free variant: the
+same rule fed the simulator's expected confidence of the assigned target on the same frames
+(``World.enhanced_noise_free``) up to the task's end. The
 ``ceiling`` is the share of the evaluated cases whose target the case's camera can bring to
 >= 0.9 at all (``ptz_lab.ceiling.target_ceiling`` on the case's single-camera scenario:
 noise-free, targets frozen at their start). Case seeds must be ones training never uses
@@ -84,33 +85,18 @@ def max_task_time(cfg: LeaNodeConfig) -> float:
     return cfg.max_steps * (cfg.slew_timeout + max(cfg.durations) + cfg.settle_time) + 1.0
 
 
-class NoiseFreeRule:
-    """The success rule fed the simulator's expected (noise-free) confidence of the assigned
-    target, on the frames the LEA decides on: the variant reported beside the observed one."""
-
-    def __init__(self, rule: SuccessRule, target_index: int):
-        self.rule, self.index = rule, target_index
-        self.streak, self.confirmed = 0, False
-
-    def __call__(self, world: World) -> None:
-        # Truth, for the metric only.
-        c = float(world.expected_confidence(0)[self.index])
-        self.streak = int(self.rule.update(self.streak, c))
-        self.confirmed = self.confirmed or bool(self.rule.confirmed(self.streak))
-
-
 def run_episode(case: LeaCase, policy: Policy, space: ActionSpace,
                 cfg: LeaNodeConfig = EVAL_CONFIG, features: bool = True) -> EpisodeResult:
-    world = World(case.scenario, seed=case.world_seed)
-    runtime = make_runtime(cfg, world.camera_ids[0], policy, space, now=world.time)
+    runtime = make_runtime(cfg, case.scenario.cameras[0].id, policy, space, now=0.0)
+    # The World keeps the noise-free variant of the LEA's own rule on every frame of the clock.
+    world = World(case.scenario, seed=case.world_seed, rule=runtime.lea.machine.rule)
     fx = FeatureExtractor(cfg.feature_config()) if features else None
     if not features:
         case = replace(case, feature=None)
     idx = [x.id for x in case.scenario.targets].index(case.target_id)
-    noise_free = NoiseFreeRule(runtime.lea.machine.rule, idx)
     runtime.on_state(world.head_state(0))
     runtime.on_assignments(case_assignment(case, world), now=world.time)
-    t = sa.run_task(world, 0, runtime, fx, max_task_time(cfg), on_decision=noise_free)
+    t = sa.run_task(world, 0, runtime, fx, max_task_time(cfg))
     status = runtime.status()
     task = runtime.lea.machine.task
     done = status.state == TaskState.DONE
@@ -118,7 +104,7 @@ def run_episode(case: LeaCase, policy: Policy, space: ActionSpace,
     right = status.truth_id == case.target_id
     return EpisodeResult(
         source=case.source, success=done and right, wrong_target=done and not right,
-        final_state=status.state.name, success_noise_free=noise_free.confirmed,
+        final_state=status.state.name, success_noise_free=bool(world.enhanced_noise_free()[idx]),
         steps=status.steps, sim_time=round(t, 3),
         start_confidence=task.start_confidence, best_confidence=task.best_confidence,
         start_expected=case.start_expected,
