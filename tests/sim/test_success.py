@@ -22,9 +22,11 @@ def test_ar1_noise_is_stationary_with_the_asked_correlation():
 
 
 def test_world_frame_noise_is_correlated_over_the_frame_interval():
-    w = World(one_camera([person(0, 60.0, 0.0)]), seed=3,
-              params=ConfidenceParams(noise_correlation_time=1.0))
-    for dt, rho in ((0.1, math.exp(-0.1)), (2.0, math.exp(-2.0))):
+    # 2 s apart: frames of a 1 Hz camera (two per advance), which needs 10x fewer frames than
+    # 10 Hz for the same correlation over the advance.
+    for dt, rho, rate in ((0.1, math.exp(-0.1), 10.0), (2.0, math.exp(-2.0), 1.0)):
+        w = World(one_camera([person(0, 60.0, 0.0)], frame_rate=rate), seed=3,
+                  params=ConfidenceParams(noise_correlation_time=1.0))
         prev, pairs = w._noise[0, 0, 0], []
         for _ in range(4000):
             w.advance(dt)
