@@ -8,18 +8,16 @@ velocity command, the first frame at its end plus ``settle_time``; during an abs
 first still frame, or the one at ``slew_timeout``); the others feed the success rule only.
 
 Only frames the runtime decides on are rendered for appearance features (the others it matches
-by position), so evaluation pays for features only where a decision needs them. The simulated time is the
-world's clock: moves, settling and waiting all count. The World has no deadman, so the
+by position), so evaluation pays for features only where a decision needs them. The simulated
+time is the world's clock: moves, settling and waiting all count. The World has no deadman, so the
 runtime's keep-alive re-sends (``tick``) would restate the running move; they are not issued.
 Training and evaluation use this; lea_node never imports it (it talks to sim_node over topics).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
 
 import cv2
-import numpy as np
 from ptz_common.detection import Detection
 from ptz_lea_node.features import FeatureExtractor
 from ptz_lea_node.perception import annotate
@@ -110,22 +108,16 @@ class LeaScheduler:
 
 
 def run_task(world: World, cam: int, runtime: LeaRuntime, features: FeatureExtractor | None,
-             max_time: float, on_decision: Callable[[World], None] | None = None) -> float:
+             max_time: float) -> float:
     """Run the runtime on camera ``cam`` until its task ends (DONE, LOST, FAILED or idle);
     returns the simulated seconds it took, up to the frame that ended it. The caller has given
     it its assignment (``on_assignments``). Every frame of the camera is presented
-    (``LeaScheduler``). ``on_decision(world)`` is called on every frame the executor decides
-    on, before it does (evaluation scores the noise-free success rule on the same frames).
-    Raises RuntimeError after ``max_time``."""
+    (``LeaScheduler``). Raises RuntimeError after ``max_time``."""
     runtimes = [None] * world.num_cameras
     runtimes[cam] = runtime
     sched = LeaScheduler(world, runtimes, features)
     start = world.time
     while True:
-        if on_decision is not None:
-            runtime.on_state(world.head_state(cam))
-            if runtime.ready(world.frame_time(cam)) or runtime.pending is not None:
-                on_decision(world)
         sched.present(cam)
         if not busy(runtime):
             return world.time - start
