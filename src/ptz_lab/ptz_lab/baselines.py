@@ -16,6 +16,11 @@ them), and nothing reads simulator truth. A camera whose LEA is busy on a planne
 - ``greedy``: cameras in input order each take their nearest unclaimed feasible target, or the
   nearest claimed one when every feasible target is claimed.
 - ``static``: no control; every camera gets NO_TARGET (busy LEAs still keep their tasks).
+- ``random``: the naive dispatcher: free cameras in a random order each take a uniformly drawn
+  feasible target not yet claimed, or any feasible one when all are claimed (seeded: the same
+  draws in every episode, so a table reproduces).
+- ``untrained``: the GNN at initialisation (``untrained_planner``), with the trained
+  network's architecture, mask and decoding: what training adds.
 
 The LEAs' standalone mode (``lea_only`` of the evaluation) is not a planner: there no planner
 message is sent at all, so it lives in the evaluation, not here.
@@ -36,9 +41,10 @@ from ptz_gpa_node.assignments import make_assignments
 from ptz_gpa_node.graph import GraphConfig, PlannerGraph
 from ptz_gpa_node.model import NO_TARGET, GpaNet
 from ptz_gpa_node.observation import GlobalTarget, PlannerInput
-from ptz_gpa_node.planner import Decision, GpaPlanner, PlannerConfig, TrackedPlanner, load_planner
+from ptz_gpa_node.planner import (Decision, GpaPlanner, PlannerConfig, TrackedPlanner, load_planner,
+                                  make_net)
 
-PLANNERS = ('gnn', 'hungarian', 'greedy', 'static')
+PLANNERS = ('gnn', 'hungarian', 'greedy', 'random', 'static')
 
 
 @dataclass(frozen=True)
@@ -212,6 +218,38 @@ class GreedyPlanner(_TrackedPlanner):
         return choice
 
 
+class RandomPlanner(_TrackedPlanner):
+    """A uniformly drawn feasible assignment (module docstring); ``seed`` restarts the draws at
+    every ``reset``."""
+
+    name = 'random'
+
+    def __init__(self, cfg: PlannerConfig = PlannerConfig(), seed: int = 0):
+        super().__init__(cfg)
+        self.seed = seed
+        self._rng = np.random.default_rng(seed)
+
+    def reset(self) -> None:
+        super().reset()
+        self._rng = np.random.default_rng(self.seed)
+
+    def _choose(self, inp, targets, mask, free):
+        col = {t.id: j for j, t in enumerate(targets)}
+        claimed = np.zeros(len(targets), dtype=bool)
+        for cam in inp.cameras:
+            if cam.lea.busy and cam.lea.target_id in col:
+                claimed[col[cam.lea.target_id]] = True
+        choice = np.full(len(inp.cameras), NO_TARGET, dtype=np.int64)
+        for c in self._rng.permutation(np.flatnonzero(free)):
+            pool = np.flatnonzero(mask[c] & ~claimed)
+            if pool.size == 0:
+                pool = np.flatnonzero(mask[c])
+            if pool.size:
+                choice[c] = int(self._rng.choice(pool))
+                claimed[choice[c]] = True
+        return choice
+
+
 class StaticPlanner(_TrackedPlanner):
     """No control: no camera is ever sent anywhere (the tracker still runs, so the evaluation
     sees the same targets)."""
@@ -222,10 +260,23 @@ class StaticPlanner(_TrackedPlanner):
         return np.full(len(inp.cameras), NO_TARGET, dtype=np.int64)
 
 
+def untrained_planner(weights: str | PathLike, seed: int, cfg: PlannerConfig | None = None) -> GpaPlanner:
+    """The network of the trained weights file ``weights`` (its architecture and width), freshly
+    initialised from ``torch.manual_seed(seed)`` instead of loaded: the same mask and decoding
+    as the trained planner, none of its learning."""
+    trained = load_planner(weights, cfg)          # checks the file and gives the architecture
+    arch = 'mlp' if type(trained.net).__name__ == 'MlpNet' else 'gnn'
+    saved = torch.load(weights, map_location='cpu', weights_only=True).get('net', {})
+    torch.manual_seed(seed)
+    net = make_net(arch, trained.cfg, saved)
+    net.eval()
+    return GpaPlanner(net, trained.cfg)
+
+
 def make_planner(name: str, weights: str | PathLike | GpaNet | None = None,
                  cfg: PlannerConfig | None = None):
     """A planner by name: 'gnn' (``weights`` a GPA weights file for ``load_planner``, or a
-    GpaNet), 'hungarian', 'greedy' or 'static' (no weights). Raises ValueError otherwise; the
+    GpaNet), 'hungarian', 'greedy', 'random' or 'static' (no weights). Raises ValueError otherwise; the
     GNN never silently runs with untrained weights."""
     if name == 'gnn':
         if weights is None:
@@ -233,7 +284,8 @@ def make_planner(name: str, weights: str | PathLike | GpaNet | None = None,
         if isinstance(weights, GpaNet):
             return GpaPlanner(weights, cfg or PlannerConfig())
         return load_planner(weights, cfg)
-    classes = {'hungarian': HungarianPlanner, 'greedy': GreedyPlanner, 'static': StaticPlanner}
+    classes = {'hungarian': HungarianPlanner, 'greedy': GreedyPlanner, 'random': RandomPlanner,
+               'static': StaticPlanner}
     if name not in classes:
         raise ValueError(f'unknown planner {name!r}; choose one of {", ".join(PLANNERS)}')
     if weights is not None:

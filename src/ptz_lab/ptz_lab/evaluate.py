@@ -25,7 +25,9 @@ The metrics (``metrics.py``, eq. 15-19) read one ``EpisodeRecord`` per episode (
   ``<weights-dir>/{gpa,mlp,coverage_only,enhance_reward}_s<seed>.pt`` for each ``--gpa-seeds``;
 - ``maddpg`` (table 2): the flat multi-agent actor-critic, ``maddpg_s<seed>.pt``, driving the
   heads itself (no LEA, ``flat_env.py``);
-- ``hungarian``, ``greedy``, ``static``: ``baselines.py``;
+- ``untrained``: the gnn's network freshly initialised from each ``--gpa-seeds`` seed, with
+  its mask and decoding (``baselines.untrained_planner``): what training adds;
+- ``hungarian``, ``greedy``, ``random``, ``static``: ``baselines.py``;
 - ``lea_only``: no planner, standalone LEAs (``lea_only.py``);
 - ``oracle``: truth-informed assignment (``oracle.py``), an upper reference.
 Learned methods report, per cell, the mean over seeds of each seed's value, and ``seed_std``
@@ -54,7 +56,7 @@ from ptz_gpa_node.planner import SHIPPED_WEIGHTS
 from ptz_sim_node.scenario import Scenario, ScenarioError, load_scenario
 from ptz_sim_node.suites import SIZES, generate
 
-from .baselines import make_planner
+from .baselines import make_planner, untrained_planner
 from .ceiling import scenario_ceiling
 from .episode import play
 from .lea_only import LeaOnlyRunner
@@ -62,10 +64,12 @@ from .metrics import EpisodeRecord, summarise
 from .option_env import OptionEnv, OptionEnvConfig
 from .oracle import OraclePlanner
 
-METHODS = ('gnn', 'mlp', 'coverage_only', 'enhance_reward', 'maddpg', 'hungarian', 'greedy',
-           'lea_only', 'static', 'oracle')
+METHODS = ('gnn', 'mlp', 'coverage_only', 'enhance_reward', 'untrained', 'maddpg', 'hungarian',
+           'greedy', 'random', 'lea_only', 'static', 'oracle')
+# 'untrained' reads the gnn's file for its architecture only (baselines.untrained_planner).
 LEARNED = {'gnn': 'gpa_s{}.pt', 'mlp': 'mlp_s{}.pt', 'coverage_only': 'coverage_only_s{}.pt',
-           'enhance_reward': 'enhance_reward_s{}.pt', 'maddpg': 'maddpg_s{}.pt'}
+           'enhance_reward': 'enhance_reward_s{}.pt', 'untrained': 'gpa_s{}.pt',
+           'maddpg': 'maddpg_s{}.pt'}
 WEIGHTS_DIR = SHIPPED_WEIGHTS.parent                 # the trained planners stay with ptz_gpa_node
 SUITES_DIR = Path(__file__).resolve().parent / 'suites'
 SEED_STD_KEYS = ('ACR', 'ACR_time', 'VERA', 'EAC_mean', 'AS', 'time_to_all_s')
@@ -73,7 +77,7 @@ SEED_STD_KEYS = ('ACR', 'ACR_time', 'VERA', 'EAC_mean', 'AS', 'time_to_all_s')
 
 @dataclass(frozen=True)
 class EvalConfig:
-    suite: str = 'base'                  # base | complex | scale
+    suite: str = 'base'                  # base | complex | scale | dispatch
     seed: int | None = None              # None: the shipped suite files (suite seed 0)
     per_count: int = 50                  # scenarios per target count
     methods: tuple = METHODS
@@ -158,8 +162,9 @@ def weights_path(cfg: EvalConfig, method: str, seed: int) -> Path:
     return path
 
 
-def episode_runner(cfg: EvalConfig, method: str, weights: Path | None):
-    """A function (index, scenario) -> EpisodeRecord for one method (and one weights file)."""
+def episode_runner(cfg: EvalConfig, method: str, weights: Path | None, seed: int | None = None):
+    """A function (index, scenario) -> EpisodeRecord for one method (and one weights file and
+    training seed)."""
     if method == 'lea_only':
         runner = LeaOnlyRunner(features=cfg.features, max_episode_time=cfg.max_episode_time)
         return lambda i, s: runner.play(s, world_seed=i)
@@ -174,6 +179,8 @@ def episode_runner(cfg: EvalConfig, method: str, weights: Path | None):
                                     features=cfg.features))
     if method == 'oracle':
         planner = OraclePlanner(env)
+    elif method == 'untrained':
+        planner = untrained_planner(weights, seed)
     elif method in LEARNED:
         planner = make_planner('gnn', weights)       # gnn, mlp and coverage_only: a DQN planner
     else:
@@ -244,7 +251,7 @@ def evaluate(cfg: EvalConfig) -> dict:
             per_seed = {}
             for _, s, w in mine:
                 bar.set_postfix_str(f'{m} seed {s}')
-                per_seed[s] = run_cells(cfg, groups, episode_runner(cfg, m, w), bar)
+                per_seed[s] = run_cells(cfg, groups, episode_runner(cfg, m, w, s), bar)
             result['per_seed'][m] = {str(s): v for s, v in per_seed.items()}
             result['results'][m] = over_seeds(per_seed)
         else:

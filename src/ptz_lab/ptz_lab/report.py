@@ -10,13 +10,16 @@ import math
 from pathlib import Path
 
 LABELS = {'gnn': 'GNN (ours)', 'mlp': 'MLP', 'coverage_only': 'GNN, coverage-only reward',
-          'enhance_reward': 'GNN, + enhancement bonus',
+          'enhance_reward': 'GNN, + enhancement bonus', 'untrained': 'GNN, untrained',
           'maddpg': 'MADDPG', 'hungarian': 'Hungarian', 'greedy': 'Greedy nearest',
+          'random': 'Random feasible',
           'lea_only': 'LEA only (no planner)', 'static': 'Static (no control)',
           'oracle': 'Oracle (truth)'}
 TITLES = {'base': 'Base suite: 3 cameras, static targets (paper tables 2-4)',
           'complex': 'Complex suite: moving targets, occluders, haze (paper table 5)',
-          'scale': 'Scale suite: 8-32 cameras, twice as many static targets'}
+          'scale': 'Scale suite: 8-32 cameras, twice as many static targets',
+          'dispatch': 'Dispatch suite: 3-8 cameras of different reach, 1.5x as many targets, none '
+                      'in a capable camera\'s start view'}
 
 
 def _pct(cell: dict, key: str) -> str:

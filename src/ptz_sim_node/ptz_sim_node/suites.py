@@ -18,6 +18,10 @@ raise past 0.9 by centring and zooming (see the README for the measured statisti
   visibility 2-20 km.
 - scale: 8/16/32 cameras (indices 0-9, 10-19, 20-29) with twice as many targets, static,
   no occluders.
+- dispatch: 3-8 cameras of different reach (indices 0-9 have 3, 10-19 have 4, ... 50-59 have
+  8), 1.5x as many targets, none in the start view of a camera that can enhance it, some
+  arriving during the episode: the planner decides the outcome (``dispatch.py``; its layout
+  differs from the one above).
 """
 from __future__ import annotations
 
@@ -26,11 +30,12 @@ import math
 
 import numpy as np
 
+from . import dispatch
 from .scenario import (CLASS_SIZES, DEG, NUM_TEXTURES, Appearance, CameraSpec, OccluderSpec,
                        Scenario, ScenarioError, TargetSpec)
 
-SIZES = {'base': 150, 'complex': 100, 'scale': 30}
-_CODES = {'base': 1, 'complex': 2, 'scale': 3}
+SIZES = {'base': 150, 'complex': 100, 'scale': 30, 'dispatch': dispatch.SIZE}
+_CODES = {'base': 1, 'complex': 2, 'scale': 3, 'dispatch': 4}
 SPACING = 150.0          # m between poles
 RANGE = (35.0, 200.0)    # m, ground distance of a target from the camera that starts seeing it
 EDGE_MARGIN = 4 * DEG    # rad, keep targets this far inside the starting wide view
@@ -55,6 +60,8 @@ def generate(suite: str, seed: int, index: int) -> Scenario:
     if suite == 'complex':
         return _draw(rng, f'complex-s{seed}-{index:03d}', 3, 2 + (index * 3) // 100, moving=True,
                      occluders=True)
+    if suite == 'dispatch':
+        return dispatch.draw(rng, f'dispatch-s{seed}-{index:03d}', dispatch.num_cameras(index), _palette)
     ncam = (8, 16, 32)[index // 10]
     return _draw(rng, f'scale-s{seed}-{index:03d}', ncam, 2 * ncam, moving=False, occluders=False)
 

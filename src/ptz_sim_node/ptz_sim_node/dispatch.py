@@ -1,0 +1,284 @@
+"""The ``dispatch`` suite: scenes in which the planner decides the outcome (issue 20).
+
+On the base and complex suites every target starts in the wide view of a camera that can
+enhance it, so any planner with the LEA lands near the ceiling. Here no camera that can
+enhance a target sees it at the start; the planner has to send one there, knowing the target
+only from another camera's detections, and it has more targets than cameras and too little
+time to waste a slew.
+
+Cameras (3-8, on poles 90-180 m apart along the border, 5-10 m high) come in three kinds of
+reach (``KINDS``):
+
+- ``short``: a spotter, zoom 1-4x over a 70 deg wide view: sees far, enhances only up to
+  about 80 m;
+- ``mid``: zoom 1-12x over 60 deg, enhances up to about 200 m;
+- ``long``: the paper's 1-30x over 50 deg, enhances out to the range limit.
+
+A third of the cameras (at least one) are short, one is long, and the others mid or long at
+even odds; only short and mid cameras spot. Mounts face the field within +-35 deg,
+and each head starts wide at a random pan within +-60 deg of its mount, so the start views
+cover different sectors.
+
+Targets (``num_targets``: 1.5x the cameras, rounded up) are of three kinds:
+
+- ``spotted`` (40 %), static: in the start view of some camera that cannot enhance it (its
+  detection is the planner's only cue), in none of the start views of the cameras that can;
+- ``moving`` (30 %): the same at the start, then walking or driving a piecewise path (people
+  0.5-2 m/s, vehicles 3-12 m/s);
+- ``arrival`` (30 %): starts outside every camera's start view and walks or drives straight
+  into a spotter's view, entering it 4-15 s into the episode (then turns and goes on).
+
+"Sees" means a noise-free start-view score of at least ``SPOT`` (0.35, detected through the
+frame noise), "does not see" below ``HIDDEN`` (0.15, five noise sigmas under the detector's
+0.25). Reach is judged by ``best_expected``: the noise-free confidence of a still, focused head aimed
+at the target's centre over a zoom grid, the target frozen. A camera "can enhance" a target
+when that is >= ``CAN`` (0.93, a margin over the success threshold) and the target is within
+``CAPABLE_RANGE`` (250 m) of it, "cannot" when < ``CANNOT``
+(0.82): targets between the two are redrawn, so the suite's labels hold with margin.
+``ptz_lab.ceiling`` is the exact bound; the suite is built so that its frozen ceiling is 100 %.
+No occluders and clear air: what varies is reach, slew time and who sees what.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ptz_common.angles import wrap_array
+from ptz_common.kinematics import HeadArrays
+
+from . import confidence as conf_model
+from .geometry import CameraArrays, TargetArrays
+from .scenario import CLASS_SIZES, DEG, CameraSpec, Scenario, TargetSpec
+from .view import compute_view, pair_geometry
+
+CAMERA_COUNTS = (3, 4, 5, 6, 7, 8)
+PER_GROUP = 10                       # scenarios per camera count
+SIZE = PER_GROUP * len(CAMERA_COUNTS)
+KINDS = {'short': dict(zoom_limits=(1.0, 4.0), hfov_wide=70 * DEG),
+         'mid': dict(zoom_limits=(1.0, 12.0), hfov_wide=60 * DEG),
+         'long': dict(zoom_limits=(1.0, 30.0), hfov_wide=50 * DEG)}
+SPACING = (90.0, 180.0)              # m between neighbouring poles
+HEIGHT = (5.0, 10.0)                 # m, optical centre above ground
+MOUNT_SPREAD = 35 * DEG              # mount yaw within +-this of facing the field (+y)
+START_PAN = 60 * DEG                 # start pan within +-this of the mount
+DEPTH = 360.0                        # m, world bounds beyond the border line
+RANGE = (40.0, 330.0)                # m, target ground distance from the camera that spots it
+CAN, CANNOT = 0.93, 0.82             # best_expected labels (module docstring)
+CAPABLE_RANGE = 250.0                # m: a capable camera is at most this far (the planners' range is 350 m)
+SPOT = 0.35                          # start-view score a spotter sees its target with (> 4 sigma over detection)
+HIDDEN = 0.15                        # start-view score under which a camera does not see it (5 sigma under)
+VIEW_MARGIN = 4 * DEG                # rad inside the start view's edge, for the spotter
+ZOOMS = 24                           # zoom grid of best_expected
+SPEEDS = {'person': (0.5, 2.0), 'vehicle': (3.0, 12.0)}   # m/s
+ARRIVE_S = (4.0, 15.0)               # s into the episode an arrival enters its spotter's view
+PLACE_TRIES, LAYOUT_TRIES = 200, 100   # draws per target, camera layouts per scene
+KIND_SHARE = (('spotted', 0.4), ('moving', 0.3), ('arrival', 0.3))
+
+
+def num_targets(num_cameras: int) -> int:
+    """More targets than cameras: 1.5x, rounded up (5, 6, 8, 9, 11, 12 for 3..8 cameras)."""
+    return -(-3 * num_cameras // 2)
+
+
+def num_cameras(index: int) -> int:
+    return CAMERA_COUNTS[index // PER_GROUP]
+
+
+class Layout:
+    """The cameras of one scene with their arrays, built once for the many placement draws."""
+
+    def __init__(self, cams):
+        self.specs = tuple(cams)
+        self.arrays = CameraArrays.from_specs(self.specs)
+        self.start = np.asarray([[c.pan, c.tilt, math.log(c.zoom)] for c in self.specs])[None]
+        self.grid = np.linspace(self.arrays.lo[:, 2], self.arrays.hi[:, 2], ZOOMS)   # (Z, C)
+
+    def expected(self, t: TargetSpec, pos: np.ndarray) -> np.ndarray:
+        """Noise-free confidence of target ``t``, frozen, in every camera for still, focused
+        head poses ``pos`` (K, C, 3) = pan, tilt, ln zoom: (K, C)."""
+        tgt = TargetArrays.from_specs([t])
+        geo = pair_geometry(self.arrays, tgt, np.asarray([t.position], dtype=np.float64),
+                            np.asarray([t.heading], dtype=np.float64))
+        view = compute_view(self.arrays, HeadArrays.at(pos), tgt, geo, np.zeros((1, 2)),
+                            np.zeros((len(self.specs), 1)), math.inf, conf_model.DEFAULT_PARAMS)
+        return view.expected[..., 0]
+
+    def best(self, t: TargetSpec) -> np.ndarray:
+        """(C,) the best confidence each camera reaches on ``t`` aimed at its centre, over
+        ``ZOOMS`` log-spaced zooms (a slight under-estimate of the exact ceiling); 0 where the
+        aim is beyond the pan limits."""
+        a = self.arrays
+        d = np.array([t.position[0], t.position[1], 0.5 * t.size[2]])[None] - a.position
+        pan = wrap_array(np.arctan2(d[:, 1], d[:, 0]) - a.mount_yaw)
+        tilt = np.clip(np.arctan2(d[:, 2], np.hypot(d[:, 0], d[:, 1])), a.lo[:, 1], a.hi[:, 1])
+        pos = np.stack(np.broadcast_arrays(pan[None], tilt[None], self.grid), -1)
+        best = self.expected(t, pos).max(axis=0)
+        return np.where((pan >= a.lo[:, 0]) & (pan <= a.hi[:, 0]), best, 0.0)
+
+    def start_scores(self, t: TargetSpec) -> np.ndarray:
+        """(C,) confidence of ``t`` in each camera's start view (0 out of view)."""
+        return self.expected(t, self.start)[0]
+
+
+def best_expected(cams, t: TargetSpec) -> np.ndarray:
+    """(C,) ``Layout.best`` of cameras ``cams`` (CameraSpecs) on target ``t``."""
+    return Layout(cams).best(t)
+
+
+def _cameras(rng, n: int) -> list[CameraSpec]:
+    shorts = max(1, round(n / 3))
+    kinds = ['short'] * shorts + ['long'] + [str(k) for k in rng.choice(['mid', 'long'], n - shorts - 1)]
+    kinds = [kinds[i] for i in rng.permutation(n)]
+    gaps = rng.uniform(*SPACING, n - 1)
+    xs = np.concatenate([[0.0], np.cumsum(gaps)])
+    xs -= xs.mean()
+    cams = []
+    for i, (x, kind) in enumerate(zip(xs, kinds)):
+        mount = 90 * DEG + rng.uniform(-1, 1) * MOUNT_SPREAD
+        cams.append(CameraSpec(
+            id=f'cam{i}', position=(round(float(x), 3), 0.0),
+            height=round(float(rng.uniform(*HEIGHT)), 3), mount_yaw=round(float(mount), 6),
+            pan=round(float(rng.uniform(-1, 1) * START_PAN), 6),
+            tilt=round(float(rng.uniform(-4, -1) * DEG), 6), **KINDS[kind]))
+    return cams
+
+
+def _labels(lay: Layout, t: TargetSpec):
+    """(can enhance [C], cannot [C], start-view score [C]) for a frozen target; "can" also
+    needs the target within ``CAPABLE_RANGE`` of the camera."""
+    best = lay.best(t)
+    ground = np.hypot(t.position[0] - lay.arrays.position[:, 0], t.position[1] - lay.arrays.position[:, 1])
+    return (best >= CAN) & (ground <= CAPABLE_RANGE), best < CANNOT, lay.start_scores(t)
+
+
+def _spot(rng, lay: Layout, bounds, cls, size, difficulty, open_: np.ndarray, edge: bool = False):
+    """A frozen target spotted only by cameras that cannot enhance it, which some camera with
+    ``open_`` [C] True can, the spotter's side of the view it lies on (``edge``: within 1-5 deg
+    of that edge, where an arrival comes in) and the cameras that can; None if the draw failed."""
+    spotters = [c for c in lay.specs if c.zoom_limits[1] < KINDS['long']['zoom_limits'][1]]
+    spotter = spotters[int(rng.integers(len(spotters)))]
+    worker = lay.specs[int(rng.choice(np.flatnonzero(open_)))]
+    side = float(rng.choice([-1.0, 1.0]))
+    half = spotter.hfov_wide / 2
+    inside = rng.uniform(1, 5) * DEG if edge else rng.uniform(VIEW_MARGIN, half)
+    yaw = spotter.mount_yaw + spotter.pan + side * (half - inside)
+    # The stretch of the spotter's ray within CAPABLE_RANGE of the worker:
+    # |s - w + d u|^2 <= R^2, a quadratic in the distance d along the ray.
+    u = (math.cos(yaw), math.sin(yaw))
+    rx, ry = spotter.position[0] - worker.position[0], spotter.position[1] - worker.position[1]
+    b = rx * u[0] + ry * u[1]
+    disc = b * b - (rx * rx + ry * ry - CAPABLE_RANGE ** 2)
+    if disc <= 0:
+        return None
+    lo, hi = max(-b - math.sqrt(disc), RANGE[0]), min(-b + math.sqrt(disc), RANGE[1])
+    if lo >= hi:
+        return None
+    d = rng.uniform(lo, hi)
+    x, y = spotter.position[0] + d * u[0], spotter.position[1] + d * u[1]
+    if not (bounds[0] + 5 < x < bounds[2] - 5 and 20 < y < bounds[3] - 5):
+        return None
+    t = TargetSpec(id=0, class_name=cls, position=(x, y), heading=float(rng.uniform(-math.pi, math.pi)),
+                   size=size, difficulty=difficulty)
+    can, cannot, score = _labels(lay, t)
+    if not (score >= SPOT).any() or not (can & open_).any() or ((score >= HIDDEN) & ~cannot).any():
+        return None
+    return t, yaw, side, can
+
+
+def _outside(lay: Layout, bounds, xy, cls, size, difficulty) -> bool:
+    """Whether a target at ``xy`` is in the world and in no camera's start view."""
+    x, y = xy
+    if not (bounds[0] + 5 < x < bounds[2] - 5 and bounds[1] + 5 < y < bounds[3] - 5):
+        return False
+    t = TargetSpec(id=0, class_name=cls, position=(x, y), size=size, difficulty=difficulty)
+    return bool((lay.start_scores(t) < HIDDEN).all())
+
+
+def _inside(bounds, points) -> bool:
+    return all(bounds[0] + 5 < x < bounds[2] - 5 and 20 < y < bounds[3] - 5 for x, y, *_ in points)
+
+
+def _place(rng, lay: Layout, bounds, kind: str, cls: str, size, difficulty, open_: np.ndarray):
+    """(position, heading, speed, waypoints) of one target of ``kind`` and the cameras that can
+    enhance it (at its spot), or None."""
+    got = _spot(rng, lay, bounds, cls, size, difficulty, open_, edge=kind == 'arrival')
+    if got is None:
+        return None
+    t, yaw, side, can = got
+    x, y = t.position
+    if kind == 'spotted':
+        return (x, y), t.heading, 0.0, (), can
+    speed = float(rng.uniform(*SPEEDS[cls]))
+    if kind == 'moving':
+        heading = float(rng.uniform(-math.pi, math.pi))
+        leg = speed * float(rng.uniform(8.0, 20.0))
+        turn = heading + rng.choice([-1.0, 1.0]) * rng.uniform(30, 150) * DEG
+        wps = ((x + leg * math.cos(heading), y + leg * math.sin(heading), float(rng.uniform(0, 4))),
+               (x + leg * (math.cos(heading) + math.cos(turn)), y + leg * (math.sin(heading) + math.sin(turn)), 0.0))
+        return ((x, y), heading, speed, wps, can) if _inside(bounds, wps) else None
+    # An arrival crosses the spotter's view edge inwards; it starts back along its heading by
+    # its entry time, where no camera sees it.
+    heading = yaw - side * math.pi / 2 + rng.uniform(-30, 30) * DEG
+    back = speed * float(rng.uniform(*ARRIVE_S))
+    start = (x - back * math.cos(heading), y - back * math.sin(heading))
+    if not _outside(lay, bounds, start, cls, size, difficulty):
+        return None
+    on = speed * float(rng.uniform(8.0, 20.0))
+    turn = heading + rng.choice([-1.0, 1.0]) * rng.uniform(30, 120) * DEG
+    wps = ((x, y, 0.0), (x + on * math.cos(turn), y + on * math.sin(turn), 0.0))
+    return (start, heading, speed, wps, can) if _inside(bounds, wps) else None
+
+
+def _targets(rng, lay: Layout, bounds, ntgt: int, apps) -> list[TargetSpec] | None:
+    """Every target of one scene on these cameras, or None where one cannot be placed."""
+    kinds, share = zip(*KIND_SHARE)
+    # Spread the work: a camera counts a target when it is the least loaded of those that can
+    # enhance it, and takes at most one more than its even share, so targets do not pile on one camera.
+    workers = np.array([spec.zoom_limits[1] > KINDS['short']['zoom_limits'][1] for spec in lay.specs])
+    share_ = -(-ntgt // int(workers.sum())) + 1
+    load = np.zeros(len(lay.specs), dtype=int)
+    targets: list[TargetSpec] = []
+    for k in range(ntgt):
+        kind = str(rng.choice(kinds, p=share))
+        cls = 'person' if rng.uniform() < 0.6 else 'vehicle'
+        l, w, h = CLASS_SIZES[cls]
+        scale = rng.uniform(0.9, 1.1)
+        size = (round(l * scale, 3), round(w * scale, 3), round(h * scale, 3))
+        difficulty = round(float(rng.uniform(0, 1)), 3)
+        for _ in range(PLACE_TRIES):
+            got = _place(rng, lay, bounds, kind, cls, size, difficulty, workers & (load < share_))
+            if got is not None and all(math.hypot(got[0][0] - t.position[0], got[0][1] - t.position[1]) > 6.0
+                                       for t in targets):
+                break
+        else:
+            return None
+        (x, y), heading, speed, wps, can = got
+        open_ = np.flatnonzero(can & workers & (load < share_))
+        load[open_[np.argmin(load[open_])]] += 1
+        targets.append(TargetSpec(
+            id=k, class_name=cls, position=(round(x, 3), round(y, 3)), heading=round(heading, 6),
+            speed=round(speed, 3), size=size, difficulty=difficulty, appearance=apps[k],
+            waypoints=tuple((round(a, 3), round(b, 3), round(p, 3)) for a, b, p in wps)))
+    return targets
+
+
+def draw(rng, name: str, ncam: int, palette) -> Scenario:
+    """One dispatch scene with ``ncam`` cameras (``palette(rng, n)``: the targets' looks). A
+    camera layout on which some target cannot be placed (say, every spotter's view overlaps a
+    long camera's) is redrawn."""
+    ntgt = num_targets(ncam)
+    apps = palette(rng, ntgt)
+    for _ in range(LAYOUT_TRIES):
+        cams = _cameras(rng, ncam)
+        half = max(abs(c.position[0]) for c in cams) + 250.0
+        bounds = (-half, -20.0, half, DEPTH)
+        targets = _targets(rng, Layout(cams), bounds, ntgt, apps)
+        if targets is not None:
+            break
+    else:
+        raise RuntimeError(f'{name}: no camera layout of {LAYOUT_TRIES} took all {ntgt} targets')
+    reach = ', '.join(f'{c.id} {c.zoom_limits[1]:g}x' for c in cams)
+    return Scenario(name=name, cameras=tuple(cams), targets=tuple(targets), occluders=(),
+                    visibility_km=math.inf, bounds=bounds, dt=0.1,
+                    description=f'{ncam} cameras ({reach}), {ntgt} targets, dispatch')

@@ -1,0 +1,84 @@
+"""The dispatch suite (ptz_sim_node.dispatch): its layout holds what its docstring promises,
+checked against the exact per-camera ceiling (ptz_lab.ceiling) and the World itself."""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from ptz_lab.oracle import reachable_pairs
+from ptz_sim_node import dispatch
+from ptz_sim_node.confidence import DEFAULT_PARAMS
+from ptz_sim_node.suites import SIZES, generate
+from ptz_sim_node.world import World
+
+INDICES = (0, 17, 58)          # 3, 4 and 8 cameras
+
+
+@pytest.fixture(scope='module')
+def scenes():
+    return {i: generate('dispatch', 0, i) for i in INDICES}
+
+
+def test_groups_cameras_reach_and_more_targets_than_cameras(scenes):
+    assert SIZES['dispatch'] == 60
+    for i, s in scenes.items():
+        C = len(s.cameras)
+        assert C == dispatch.CAMERA_COUNTS[i // dispatch.PER_GROUP]
+        assert len(s.targets) == dispatch.num_targets(C) > C
+        reach = {c.zoom_limits[1] for c in s.cameras}
+        assert 4.0 in reach and 30.0 in reach, s.description     # a spotter and a long camera
+    # Target counts differ per group, so evaluate's per-count groups are the camera groups.
+    assert len({dispatch.num_targets(c) for c in dispatch.CAMERA_COUNTS}) == len(dispatch.CAMERA_COUNTS)
+
+
+def test_every_target_has_a_capable_camera_that_does_not_see_it_at_the_start(scenes):
+    for s in scenes.values():
+        reach = reachable_pairs(s)                     # exact: noise-free, frozen at the start
+        lay = dispatch.Layout(s.cameras)
+        assert reach.any(axis=0).all(), s.name         # the frozen ceiling is 100 %
+        for j, t in enumerate(s.targets):
+            start = lay.start_scores(t)
+            # No camera that can enhance it sees it at the start, even through the noise ...
+            assert (start[reach[:, j]] < dispatch.HIDDEN).all(), (s.name, j, start, reach[:, j])
+            # ... and whoever sees it cannot enhance it.
+            assert not (reach[:, j] & (start >= DEFAULT_PARAMS.detect_threshold)).any()
+
+
+def test_spotted_targets_are_detected_and_arrivals_come_into_view(scenes):
+    for s in scenes.values():
+        lay = dispatch.Layout(s.cameras)
+        start = np.array([lay.start_scores(t).max() for t in s.targets])
+        spotted = start >= dispatch.SPOT
+        assert spotted.any() and (~spotted).any(), s.name
+        # Nobody moves: an arrival is out of every view at first, then walks into a spotter's.
+        w = World(s, seed=0)
+        seen = np.zeros(len(s.targets), dtype=bool)
+        while w.time < dispatch.ARRIVE_S[1] + 1.0:
+            w.advance(0.1)
+            seen |= np.max([w.expected_confidence(c) for c in range(len(s.cameras))], axis=0) >= 0.3
+        for j, t in enumerate(s.targets):
+            if not spotted[j]:
+                assert start[j] < dispatch.HIDDEN and t.speed > 0, (s.name, j)
+                assert seen[j], f'{s.name}: target {j} never comes into a start view'
+
+
+def test_seeded_and_fresh(scenes):
+    assert generate('dispatch', 0, 17) == scenes[17]
+    other = generate('dispatch', 1, 17)
+    assert other != scenes[17] and len(other.cameras) == len(scenes[17].cameras)
+
+
+def test_best_expected_is_below_the_exact_ceiling():
+    """The generator's reach estimate (aim at the centre, a zoom grid) claims no more than the
+    ceiling's finer search finds (up to the grids' resolution), so its margins hold."""
+    from ptz_lab.ceiling import scenario_ceiling
+    s = generate('dispatch', 0, 0)
+    for t_index, t in enumerate(s.targets):
+        est = dispatch.best_expected(s.cameras, t)
+        for c, cam in enumerate(s.cameras):
+            exact = scenario_ceiling(dataclasses.replace(s, cameras=(cam,)))[t_index]
+            assert est[c] <= exact + 1e-3, (t_index, c, est[c], exact)
+            assert math.isfinite(est[c])
