@@ -2,16 +2,20 @@
 success threshold at all - noise-free, with every target frozen where it starts, occluders and
 haze included, at any pan, tilt and zoom within the head's limits.
 
-A policy cannot do better than the ceiling, so evaluations report success against it, and the
-suites are calibrated so that it is 100 % (base) and >= 95 % (complex): their difficulty comes
-from motion, occlusion, look-alikes and time, not from targets no camera could ever enhance.
+A policy cannot do better than the ceiling on static targets, so evaluations report success
+against it, and the suites are calibrated so that it is 100 % (base) and >= 95 % (complex):
+their difficulty comes from motion, occlusion, look-alikes and time, not from targets no camera
+could ever enhance. For moving targets it is no bound (a target that walks behind a building
+may still count); ``ceiling_motion`` is: the share of targets some camera can bring to the
+threshold at some frame of their true paths within the episode budget, from the cameras' start
+poses at the heads' rates (``ptz_lab.ceiling_motion``, which searches with ``best_in_boxes``).
 
-Search, per (camera, target): aim the optical axis at the target's box centre (clamped to the
-pan/tilt limits), sweep a log-spaced zoom grid over the whole range, then refine the zoom around
-the best grid point and the aim by small pan/tilt offsets (a clamped aim or a box cut by the
-image border can score better slightly off-centre). Every candidate is evaluated with the
-simulator's own ``view.compute_view`` on a still, focused head, all candidates of a scenario
-in one vectorised call.
+Search, per (camera, target) (``best_in_boxes``, for any box of head poses; here the head's
+whole range): aim the optical axis at the target's box centre (clamped to the box), sweep a
+log-spaced zoom grid over the box's zoom range, then refine the zoom around the best grid point
+and the aim by small pan/tilt offsets (a clamped aim or a box cut by the image border can score
+better slightly off-centre). Every candidate is evaluated with the simulator's own
+``view.compute_view`` on a focused head, all candidates of a target in one vectorised call.
 """
 from __future__ import annotations
 
@@ -21,23 +25,63 @@ from ptz_common.angles import bearing_to_point, wrap
 from ptz_common.kinematics import HeadArrays
 from ptz_common.success import DONE_CONFIDENCE
 from ptz_sim_node import confidence as conf_model
-from ptz_sim_node.geometry import CameraArrays, TargetArrays
+from ptz_sim_node.geometry import CameraArrays, TargetArrays, tan_half_hfov
 from ptz_sim_node.motion import PathArrays, initial_velocity
 from ptz_sim_node.occlusion import OccluderArrays, occluded_fraction
 from ptz_sim_node.scenario import Scenario
 from ptz_sim_node.suites import SIZES, generate
-from ptz_sim_node.view import compute_view, pair_geometry
+from ptz_sim_node.view import PairGeometry, compute_view, pair_geometry
 
 ZOOM_GRID = 40          # log-spaced zooms over the whole range, first pass
 REFINE_GRID = 17        # zooms between the best grid point's neighbours, second pass
 AIM_OFFSETS = (-0.3, -0.15, 0.0, 0.15, 0.3)   # fractions of the half field of view, refine pass
 
 
-def _best(scenario: Scenario, params, pos: np.ndarray, cam, tgt, geo, occluded) -> np.ndarray:
-    """Expected confidence (K, C, T) of head poses ``pos`` (K, C, 3) on a still, focused head."""
-    head = HeadArrays.at(pos)
-    vel = np.zeros((tgt.size.shape[0], 2))
-    return compute_view(cam, head, tgt, geo, vel, occluded, scenario.visibility_km, params).expected
+def best_in_boxes(cam: CameraArrays, tgt: TargetArrays, geo: PairGeometry, vel: np.ndarray,
+                  occluded: np.ndarray, visibility_km: float, params: conf_model.ConfidenceParams,
+                  lo: np.ndarray, hi: np.ndarray, aim: np.ndarray,
+                  pan_rate: np.ndarray | None = None) -> np.ndarray:
+    """Best noise-free confidence (N, C) of one target seen by C cameras at N instants, over the
+    head poses inside per-(instant, camera) boxes ``lo``..``hi`` (N, C, 3) of [pan, tilt, ln zoom].
+
+    ``tgt`` holds the one target, ``geo`` its ``pair_geometry`` at the N instants (leading axis
+    N, T = 1), ``vel`` (N, 1, 2) its velocity, ``occluded`` (N, C, 1); ``aim`` (N, C, 2) the pan
+    and tilt the search starts from (the box point nearest the target's box centre).
+    ``pan_rate`` (N, C): the head's pan speed while the frame is taken (None: still), which
+    only sets the motion blur. The lens is focused. The search is the module's: a zoom grid over
+    the box at the aim, then finer zooms around the best one times small aim offsets, all
+    clipped to the box, every candidate through ``view.compute_view``."""
+    aspect = cam.sensor_h / cam.sensor_w
+
+    def evaluate(pan, tilt, lz):
+        """pan/tilt/lz (K, N, C) candidate poses -> scores (K, N, C)."""
+        head = HeadArrays.at(np.stack([pan, tilt, lz], -1))
+        if pan_rate is not None:
+            head.current[..., 0] = pan_rate
+        return compute_view(cam, head, tgt, geo, vel, occluded, visibility_km, params).expected[..., 0]
+
+    shape = (ZOOM_GRID,) + aim.shape[:-1]
+    zgrid = np.linspace(lo[..., 2], hi[..., 2], ZOOM_GRID)                   # (Z, N, C)
+    e = evaluate(np.broadcast_to(aim[..., 0], shape), np.broadcast_to(aim[..., 1], shape), zgrid)
+    k = np.argmax(e, axis=0)
+    z_best = np.take_along_axis(zgrid, k[None], 0)[0]
+    best = e.max(axis=0)
+    # Refine: zooms between the neighbours of the best grid point, times small aim offsets.
+    step = (hi[..., 2] - lo[..., 2]) / (ZOOM_GRID - 1)
+    fr = np.linspace(-1.0, 1.0, REFINE_GRID)
+    offs = np.asarray(AIM_OFFSETS)
+    Zr, O = REFINE_GRID, offs.size
+    zr = np.clip(z_best + fr[:, None, None] * step, lo[..., 2], hi[..., 2])  # (Zr, N, C)
+    half = np.arctan(tan_half_hfov(cam, zr))       # half the horizontal field of view there
+    full = (Zr, O, O) + aim.shape[:-1]
+    flat = (-1,) + aim.shape[:-1]
+    zr_k = np.broadcast_to(zr[:, None, None], full).reshape(flat)
+    half_k = np.broadcast_to(half[:, None, None], full).reshape(flat)
+    dpan = np.broadcast_to(offs[None, :, None, None, None], full).reshape(flat)
+    dtilt = np.broadcast_to(offs[None, None, :, None, None], full).reshape(flat)
+    pan_k = np.clip(aim[..., 0] + dpan * half_k, lo[..., 0], hi[..., 0])
+    tilt_k = np.clip(aim[..., 1] + dtilt * half_k * aspect, lo[..., 1], hi[..., 1])
+    return np.maximum(best, evaluate(pan_k, tilt_k, zr_k).max(axis=0))
 
 
 def scenario_ceiling(scenario: Scenario,
@@ -53,55 +97,23 @@ def scenario_ceiling(scenario: Scenario,
                                   tgt.speed, PathArrays.from_specs(scenario.targets))
     occ = occluded_fraction(cam.position, xy, heading, tgt.size,
                             OccluderArrays.from_specs(scenario.occluders))
-    # One target at a time (its own geometry only), so memory stays small on large layouts.
-    sub = [(TargetArrays(size=tgt.size[t:t + 1], difficulty=tgt.difficulty[t:t + 1],
-                         speed=tgt.speed[t:t + 1], is_vehicle=tgt.is_vehicle[t:t + 1]), t)
-           for t in range(T)]
-    geos = [pair_geometry(cam, tg, xy[t:t + 1], heading[t:t + 1]) for tg, t in sub]
     lo, hi = cam.lo, cam.hi
-    # Aim of every camera at every target's box centre: (C, T) pan, tilt.
-    aim = np.empty((C, T, 2))
-    for c in range(C):
-        for t in range(T):
+    out = np.empty(T)
+    # One target at a time (its own geometry only), so memory stays small on large layouts.
+    for t in range(T):
+        tg = TargetArrays(size=tgt.size[None, t:t + 1], difficulty=tgt.difficulty[t:t + 1],
+                          speed=tgt.speed[t:t + 1], is_vehicle=tgt.is_vehicle[t:t + 1])
+        geo = pair_geometry(cam, tg, xy[None, t:t + 1], heading[None, t:t + 1])
+        # Aim of every camera at the target's box centre, clamped to the pan/tilt limits.
+        aim = np.empty((1, C, 2))
+        for c in range(C):
             b, e = bearing_to_point(cam.position[c].tolist(),
                                     (xy[t, 0], xy[t, 1], 0.5 * tgt.size[t, 2]))
-            aim[c, t] = (min(max(wrap(b - cam.mount_yaw[c]), lo[c, 0]), hi[c, 0]),
+            aim[0, c] = (min(max(wrap(b - cam.mount_yaw[c]), lo[c, 0]), hi[c, 0]),
                          min(max(e, lo[c, 1]), hi[c, 1]))
-    def evaluate(pan, tilt, lz):
-        """pan/tilt/lz (K, C, T) candidate poses per (camera, target) -> scores (K, C, T)."""
-        out = np.empty(pan.shape)
-        for (tg, t), geo in zip(sub, geos):
-            pos = np.stack([pan[..., t], tilt[..., t], lz[..., t]], -1)     # (K, C, 3)
-            out[..., t] = _best(scenario, params, pos, cam, tg, geo, occ[:, t:t + 1])[..., 0]
-        return out
-
-    zgrid = np.linspace(lo[:, 2], hi[:, 2], ZOOM_GRID)            # (Z, C)
-    Z = zgrid.shape[0]
-    pan = np.broadcast_to(aim[None, :, :, 0], (Z, C, T))
-    tilt = np.broadcast_to(aim[None, :, :, 1], (Z, C, T))
-    lz = np.broadcast_to(zgrid[:, :, None], (Z, C, T))
-    e = evaluate(pan, tilt, lz)
-    k = np.argmax(e, axis=0)                                      # (C, T) best grid index
-    step = (hi[:, 2] - lo[:, 2])[:, None] / (ZOOM_GRID - 1)
-    z_best = np.take_along_axis(lz, k[None], 0)[0]
-    best = e.max(axis=0)
-    # Refine: zooms between the neighbours of the best grid point, times small aim offsets.
-    fr = np.linspace(-1.0, 1.0, REFINE_GRID)
-    offs = np.asarray(AIM_OFFSETS)
-    zr = np.clip(z_best[None] + fr[:, None, None] * step[None], lo[None, :, 2, None], hi[None, :, 2, None])
-    # Half the horizontal field of view at each refined zoom (the camera's own law).
-    th = np.exp(cam.log_tan_wide[None, :, None] + cam.log_tan_slope[None, :, None] * (zr - lo[None, :, 2, None]))
-    half = np.arctan(th)
-    Zr, O = REFINE_GRID, offs.size
-    zr_k = np.broadcast_to(zr[:, None, None], (Zr, O, O, C, T)).reshape(-1, C, T)
-    half_k = np.broadcast_to(half[:, None, None], (Zr, O, O, C, T)).reshape(-1, C, T)
-    dpan = np.broadcast_to(offs[None, :, None, None, None], (Zr, O, O, C, T)).reshape(-1, C, T)
-    dtilt = np.broadcast_to(offs[None, None, :, None, None], (Zr, O, O, C, T)).reshape(-1, C, T)
-    pan_k = np.clip(aim[None, :, :, 0] + dpan * half_k, lo[None, :, 0, None], hi[None, :, 0, None])
-    tilt_k = np.clip(aim[None, :, :, 1] + dtilt * half_k * 9 / 16, lo[None, :, 1, None], hi[None, :, 1, None])
-    e2 = evaluate(pan_k, tilt_k, zr_k)
-    best = np.maximum(best, e2.max(axis=0))
-    return best.max(axis=0)
+        out[t] = best_in_boxes(cam, tg, geo, np.zeros((1, 1, 2)), occ[None, :, t:t + 1],
+                               scenario.visibility_km, params, lo[None], hi[None], aim).max()
+    return out
 
 
 def target_ceiling(scenario: Scenario, target_index: int,
