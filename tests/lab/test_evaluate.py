@@ -57,6 +57,7 @@ def small(tmp_path_factory):
 def test_json_layout_and_values(small):
     _, r = small
     assert r['suite'] == 'base' and r['seed'] == 7 and r['ceiling'] == 1.0
+    assert r['ceiling_motion'] == 1.0 and r['moving_targets'] is False   # static, all in 30 s
     assert set(r['results']) == {'gnn', 'hungarian', 'static', 'oracle'}
     for m, cells in r['results'].items():
         assert set(cells) == {'2', '3', '4'}
@@ -89,3 +90,22 @@ def test_tables_and_charts_follow_the_results(small):
     (out / 'p2').mkdir()
     plots(r2, out / 'p2')
     assert not np.array_equal(cv2.imread(str(out / 'p2' / 'base_vera.png')), vera)
+
+
+def test_moving_targets_are_scored_against_ceiling_motion():
+    """The frozen ceiling is no bound for moving targets: where the evaluated targets move the
+    VERA / bound column and the VERA chart's line use ceiling_motion, elsewhere the ceiling."""
+    groups = ev.select(ev.load_suite('complex', None), 1)
+    cm = ev.ceiling_motion(groups, 30.0)
+    assert cm['total'] == 9 and cm['by_count'].keys() == {'2', '3', '4'}
+    assert ev.ceiling_motion(groups, 0.5)['reachable'] < cm['reachable']   # the budget counts
+    cell = {'VERA': 0.5, 'ACR': 0.9}
+    r = {'suite': 'complex', 'seed': None, 'ceiling': 1.0, 'ceiling_by_count': {'2': 1.0},
+         'ceiling_motion': 0.8, 'ceiling_motion_by_count': {'2': 0.8}, 'moving_targets': True,
+         'protocol': {'per_count': 1, 'max_steps': 10, 'max_episode_time_s': 30.0, 'gpa_seeds': [1]},
+         'results': {'static': {'2': cell}}}
+    md = markdown(r)
+    assert 'VERA / ceiling_motion %' in md and '| 2 | Static (no control) | 90.0 | n/a | 50.0 | 62.5 |' in md
+    assert 'ceiling_motion (some camera' in md and 'scored against ceiling_motion' in md
+    md = markdown({**r, 'moving_targets': False})
+    assert 'VERA / ceiling %' in md and '| 50.0 | 50.0 |' in md

@@ -31,7 +31,11 @@ The metrics (``metrics.py``, eq. 15-19) read one ``EpisodeRecord`` per episode (
 Learned methods report, per cell, the mean over seeds of each seed's value, and ``seed_std``
 (the standard deviation over seeds). The JSON's top-level ``ceiling`` is the share of the
 evaluated targets that some camera can bring to >= 0.9 at all (noise-free, frozen at the
-start): what no method can exceed.
+start): what no method can exceed on static targets. ``ceiling_motion`` (``ptz_lab.ceiling_motion``)
+is the share some camera can bring to >= 0.9 at some frame within ``--max-episode-time``, on the
+targets' true paths, from the cameras' start poses at the heads' rates: the bound for moving
+targets. ``moving_targets`` says whether the evaluated scenarios have any; where they do, the
+tables score VERA against ``ceiling_motion``.
 """
 from __future__ import annotations
 
@@ -56,6 +60,7 @@ from ptz_sim_node.suites import SIZES, generate
 
 from .baselines import make_planner
 from .ceiling import scenario_ceiling
+from .ceiling_motion import scenario_ceiling_motion
 from .episode import play
 from .lea_only import LeaOnlyRunner
 from .metrics import EpisodeRecord, summarise
@@ -149,6 +154,18 @@ def ceiling(groups: dict) -> dict:
             'reachable': reach, 'total': total}
 
 
+def ceiling_motion(groups: dict, budget: float) -> dict:
+    """Share of the selected targets some camera can bring to >= 0.9 at some frame within
+    ``budget`` s on their true paths (``ptz_lab.ceiling_motion``), overall and per count."""
+    out, reach, total = {}, 0, 0
+    for t, items in groups.items():
+        ok = np.concatenate([scenario_ceiling_motion(s, budget).reachable for _, s in items])
+        out[str(t)] = int(ok.sum()) / ok.size
+        reach, total = reach + int(ok.sum()), total + ok.size
+    return {'fraction': reach / total if total else 1.0, 'by_count': out,
+            'reachable': reach, 'total': total}
+
+
 # ---- methods ---------------------------------------------------------------------------
 
 def weights_path(cfg: EvalConfig, method: str, seed: int) -> Path:
@@ -222,6 +239,8 @@ def evaluate(cfg: EvalConfig) -> dict:
     torch.set_num_threads(1)
     groups = select(load_suite(cfg.suite, cfg.seed), cfg.per_count)
     ceil = ceiling(groups)
+    ceil_m = ceiling_motion(groups, cfg.max_episode_time)
+    moving = any(t.speed > 0 for items in groups.values() for _, s in items for t in s.targets)
     episodes = sum(len(v) for v in groups.values())
     jobs = []
     for m in cfg.methods:
@@ -231,6 +250,9 @@ def evaluate(cfg: EvalConfig) -> dict:
             jobs.append((m, None, None))
     result = {'suite': cfg.suite, 'seed': cfg.seed, 'ceiling': round(ceil['fraction'], 4),
               'ceiling_by_count': {k: round(v, 4) for k, v in ceil['by_count'].items()},
+              'ceiling_motion': round(ceil_m['fraction'], 4),
+              'ceiling_motion_by_count': {k: round(v, 4) for k, v in ceil_m['by_count'].items()},
+              'moving_targets': moving,
               'protocol': {'max_steps': cfg.max_steps, 'max_episode_time_s': cfg.max_episode_time,
                            'per_count': cfg.per_count, 'success_rule': 'observed >= 0.9 on '
                            'consecutive frames of one camera (ptz_common.success)',

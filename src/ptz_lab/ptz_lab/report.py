@@ -3,6 +3,8 @@
 Rates are printed in per cent. For the learned methods (several training seeds) a rate is the
 mean over seeds and ``±`` the standard deviation over seeds; IAC and EAC are, as in the paper,
 mean ± standard deviation over episodes (for learned methods: both averaged over the seeds).
+VERA is also given against the suite's bound (``bound``): ``ceiling_motion`` where the evaluated
+targets move, the frozen ``ceiling`` where they stand still (or the JSON predates the other).
 """
 from __future__ import annotations
 
@@ -43,10 +45,18 @@ def _num(cell: dict, key: str, fmt: str = '{:.1f}') -> str:
     return fmt.format(v) + (f' ± {fmt.format(sd)}' if sd is not None else '')
 
 
+def bound(result: dict) -> tuple[str, dict]:
+    """(name, per-count fractions) of the ceiling VERA is scored against: ``ceiling_motion``
+    for moving targets (the frozen ceiling is no bound for them), else ``ceiling``."""
+    if result.get('moving_targets') and 'ceiling_motion_by_count' in result:
+        return 'ceiling_motion', result['ceiling_motion_by_count']
+    return 'ceiling', result.get('ceiling_by_count', {})
+
+
 def table(result: dict, methods: list[str], title: str) -> str:
-    ceil = result.get('ceiling_by_count', {})
+    name, ceil = bound(result)
     rows = [f'**{title}**', '',
-            '| targets | method | ACR % | ACR_time % | VERA % | VERA / ceiling % | IAC | EAC | AS | time to all, s |',
+            f'| targets | method | ACR % | ACR_time % | VERA % | VERA / {name} % | IAC | EAC | AS | time to all, s |',
             '|---|---|---|---|---|---|---|---|---|---|']
     counts = next(iter(result['results'].values())).keys()
     for t in counts:
@@ -63,6 +73,18 @@ def table(result: dict, methods: list[str], title: str) -> str:
     return '\n'.join(rows)
 
 
+def _ceilings(result: dict) -> str:
+    """The sentence stating the suite's ceilings and which one VERA is scored against."""
+    by = lambda key: ', '.join(f'{t}: {100 * v:.1f} %' for t, v in result[key].items())
+    out = (f'Ceiling (targets some camera can enhance at all, frozen at their start): '
+           f'{100 * result["ceiling"]:.1f} % ({by("ceiling_by_count")}).')
+    if 'ceiling_motion' in result:
+        out += (f' ceiling_motion (some camera can enhance them at a frame of their true paths '
+                f'within {result["protocol"]["max_episode_time_s"]:g} s, from the start poses at '
+                f'the head rates): {100 * result["ceiling_motion"]:.1f} % ({by("ceiling_motion_by_count")}).')
+    return out + f' VERA is scored against {bound(result)[0]}.'
+
+
 def markdown(result: dict) -> str:
     suite = result['suite']
     have = [m for m in LABELS if m in result['results']]
@@ -71,8 +93,7 @@ def markdown(result: dict) -> str:
             f'Suite seed {result["seed"] if result["seed"] is not None else "0 (shipped files)"}, '
             f'{p["per_count"]} scenarios per target count; episodes end when every target is '
             f'enhanced, after {p["max_steps"]} planner steps or {p["max_episode_time_s"]:g} s. '
-            f'Ceiling (targets some camera can enhance at all): {100 * result["ceiling"]:.1f} % '
-            f'({", ".join(f"{t}: {100 * v:.1f} %" for t, v in result["ceiling_by_count"].items())}). '
+            f'{_ceilings(result)} '
             f'Learned methods: mean ± std over training seeds {p["gpa_seeds"]}.', '']
     parts = ['\n'.join(head), table(result, have, 'All methods')]
     if suite == 'base':
@@ -112,13 +133,13 @@ def plots(result: dict, out: Path) -> list[Path]:
             err = [scale * c.get('seed_std', {}).get(key, 0.0) for c in cells]
             ax.bar(x + (k - (len(methods) - 1) / 2) * width, v, width, yerr=err, capsize=2,
                    label=LABELS[m])
+        name, ceil = bound(result)
         if key == 'VERA':
             for i, t in enumerate(counts):
-                c = 100 * result['ceiling_by_count'][t]
-                ax.hlines(c, i - 0.45, i + 0.45, colors='k', linestyles='--', lw=1)
+                ax.hlines(100 * ceil[t], i - 0.45, i + 0.45, colors='k', linestyles='--', lw=1)
         ax.set_xticks(x, [f'{t} targets' for t in counts])
         ax.set_ylabel(label)
-        ax.set_title(f'{result["suite"]} suite: {label}' + (' (dashed: ceiling)' if key == 'VERA' else ''),
+        ax.set_title(f'{result["suite"]} suite: {label}' + (f' (dashed: {name})' if key == 'VERA' else ''),
                      fontsize=10)
         ax.grid(axis='y', alpha=0.3)
         ax.legend(fontsize=7, loc='center left', bbox_to_anchor=(1.01, 0.5))   # beside, not on, the bars
