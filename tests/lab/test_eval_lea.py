@@ -7,7 +7,7 @@ import subprocess
 import pytest
 
 from harness import executable
-from ptz_lab.eval_lea import make_policy, run_episode, summarise
+from ptz_lab.eval_lea import EVAL_CONFIG, make_policy, max_task_time, run_episode, summarise
 from ptz_lab.lea_cases import make_cases
 from ptz_lea_node.action import ActionConfig, ActionSpace
 
@@ -59,6 +59,12 @@ def test_eval_lea_command_line(tmp_path):
             assert r['mean_time_to_success_s'] == r['mean_sim_time_successful'] > 0
     c = res['ceiling']
     assert c['cases'] == 3 and 0 <= c['fraction'] <= 1 and c['per_kind']['in_view']['cases'] == 3
+    # The bound for moving targets, with the LEA's budget; nothing beats it noise-free.
+    m = res['ceiling_motion']
+    assert res['moving_targets'] is True and m['cases'] == 3 and m['per_kind']['in_view']['cases'] == 3
+    assert m['budget_s'] == max_task_time(EVAL_CONFIG)
+    for r in res['results']['in_view'].values():
+        assert r['success_rate_noise_free'] <= m['fraction'] and 'success_of_ceiling_motion' in r
     # Seeds training uses (100..999) or that select its checkpoint (50) are refused.
     for seed in ('100', '50'):
         bad = subprocess.run([exe, '--seed', seed, '--cases', '1'], capture_output=True,

@@ -20,8 +20,12 @@ same rule fed the simulator's expected confidence of the assigned target on the 
 (``World.enhanced_noise_free``) up to the task's end. The
 ``ceiling`` is the share of the evaluated cases whose target the case's camera can bring to
 >= 0.9 at all (``ptz_lab.ceiling.target_ceiling`` on the case's single-camera scenario:
-noise-free, targets frozen at their start). Case seeds must be ones training never uses
-(``lea_cases.check_evaluation_seed``).
+noise-free, targets frozen at their start). ``ceiling_motion`` is the share whose target the
+case's camera can bring to >= 0.9 at some frame of the target's true path within the LEA's
+budget (``max_task_time``, the longest a task can run), from the camera's start pose at its head
+rates (``ptz_lab.ceiling_motion``): the bound where targets move (``moving_targets``), where each
+summary's ``success_of_ceiling_motion`` is the figure to quote; for static targets the two agree.
+Case seeds must be ones training never uses (``lea_cases.check_evaluation_seed``).
 """
 from __future__ import annotations
 
@@ -157,6 +161,27 @@ def ceiling_summary(cases_by_kind: dict, threshold: float) -> dict:
                       '(noise-free, targets frozen at their start, any pan/tilt/zoom)'}
 
 
+def ceiling_motion_summary(cases_by_kind: dict, threshold: float, budget: float) -> dict:
+    """``ceiling_summary`` for ceiling_motion: per case its camera, its target, ``budget`` s."""
+    from .ceiling_motion import target_ceiling_motion
+    per_kind = {}
+    for kind, cases in cases_by_kind.items():
+        res = [target_ceiling_motion(c.scenario, [x.id for x in c.scenario.targets].index(c.target_id),
+                                     budget, threshold=threshold) for c in cases]
+        ok = [bool(m.reachable[0]) for m in res]
+        times = [float(m.first_time[0]) for m in res if m.reachable[0]]
+        per_kind[kind] = {'fraction': sum(ok) / len(ok), 'reachable': sum(ok), 'cases': len(ok),
+                          'first_time_median_s': round(float(np.median(times)), 2) if times else None,
+                          'unreachable': [c.source for c, r in zip(cases, ok) if not r]}
+    total = sum(k['cases'] for k in per_kind.values())
+    reach = sum(k['reachable'] for k in per_kind.values())
+    return {'fraction': reach / total if total else None, 'reachable': reach, 'cases': total,
+            'threshold': threshold, 'budget_s': budget, 'per_kind': per_kind,
+            'method': "ptz_lab.ceiling_motion.target_ceiling_motion on each case's single-camera "
+                      "scenario (noise-free, the target's true path, the camera's start pose and "
+                      "head rates, the LEA's budget)"}
+
+
 def evaluate(policies, kinds, count: int, seed: int, weights: str | None = None,
              max_steps: int = EVAL_CONFIG.max_steps, details: bool = False,
              features: bool = True, suite: str = 'base', ceiling: bool = True) -> dict:
@@ -166,7 +191,8 @@ def evaluate(policies, kinds, count: int, seed: int, weights: str | None = None,
     out = {'suite': suite, 'seed': seed, 'cases': count, 'max_steps': cfg.max_steps,
            'success_threshold': cfg.success_threshold, 'confirm_frames': cfg.confirm_frames,
            'settle_time': cfg.settle_time, 'features': features,
-           'weights': str(weights) if weights else 'shipped', 'ceiling': None, 'results': {}}
+           'weights': str(weights) if weights else 'shipped', 'ceiling': None,
+           'ceiling_motion': None, 'moving_targets': None, 'results': {}}
     cases_by_kind = {}
     for kind in kinds:
         cases = make_cases(kind, count, seed, CaseConfig(success_threshold=cfg.success_threshold,
@@ -182,12 +208,18 @@ def evaluate(policies, kinds, count: int, seed: int, weights: str | None = None,
             if details:
                 summary['episodes_detail'] = [asdict(r) for r in res]
             out['results'][kind][name] = summary
+    out['moving_targets'] = any(c.scenario.targets[[x.id for x in c.scenario.targets].index(c.target_id)].speed > 0
+                                for cases in cases_by_kind.values() for c in cases)
     if ceiling:
         out['ceiling'] = ceiling_summary(cases_by_kind, cfg.success_threshold)
+        out['ceiling_motion'] = ceiling_motion_summary(cases_by_kind, cfg.success_threshold,
+                                                       max_task_time(cfg))
         for kind, by_policy in out['results'].items():
             frac = out['ceiling']['per_kind'][kind]['fraction']
+            frac_m = out['ceiling_motion']['per_kind'][kind]['fraction']
             for summary in by_policy.values():
                 summary['success_of_ceiling'] = summary['success_rate'] / frac if frac else None
+                summary['success_of_ceiling_motion'] = summary['success_rate'] / frac_m if frac_m else None
     return out
 
 
@@ -205,7 +237,8 @@ def main(argv=None) -> int:
     ap.add_argument('--details', action='store_true', help='include every episode')
     ap.add_argument('--no-features', action='store_true',
                     help='no rendering: the comparator matches by position only')
-    ap.add_argument('--no-ceiling', action='store_true', help='skip the ceiling (top-level null)')
+    ap.add_argument('--no-ceiling', action='store_true',
+                    help='skip the ceilings (ceiling and ceiling_motion null)')
     ap.add_argument('--out', default=None, help='also write the JSON here')
     a = ap.parse_args(argv)
     policies = [p for p in a.policies.split(',') if p]
