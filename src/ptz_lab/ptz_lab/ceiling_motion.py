@@ -64,6 +64,7 @@ from .ceiling import AIM_OFFSETS, REFINE_GRID, ZOOM_GRID, best_in_boxes
 
 CHUNK_FRAMES = 25        # frame instants per chunk: a settled target stops the search early
 MAX_POSES = 60_000       # candidate poses per best_in_boxes call (memory)
+SEARCH_FRAMES = 4        # instants per best_in_boxes call
 
 
 @dataclass(frozen=True)
@@ -154,11 +155,13 @@ def _check(scenario: Scenario, budget: float, threshold: float) -> None:
 
 def frame_scores(scenario: Scenario, cam: CameraArrays, tgt: TargetArrays, xy, heading, vel,
                  occluded, lo, hi, due, params: conf_model.ConfidenceParams = conf_model.DEFAULT_PARAMS,
-                 threshold: float = DONE_CONFIDENCE) -> np.ndarray:
+                 threshold: float = DONE_CONFIDENCE, first_only: bool = False) -> np.ndarray:
     """(N, C) best noise-free confidence of one target (``tgt``, T = 1) at N instants, per camera,
     over the head poses in the boxes ``lo``..``hi`` (N, C, 3); 0 where the camera takes no frame
     (``due`` (N, C) False) or where no pose can reach ``threshold`` (the pruning bound).
-    ``xy`` (N, 2), ``heading`` (N,), ``vel`` (N, 2): the target then; ``occluded`` (N, C)."""
+    ``xy`` (N, 2), ``heading`` (N,), ``vel`` (N, 2): the target then; ``occluded`` (N, C).
+    ``first_only``: stop after the first instant that reaches ``threshold`` (the later ones
+    stay 0)."""
     N, C = due.shape
     one = TargetArrays(size=np.broadcast_to(tgt.size, (N, 1, 3)), difficulty=tgt.difficulty,
                        speed=tgt.speed, is_vehicle=tgt.is_vehicle)
@@ -185,16 +188,20 @@ def frame_scores(scenario: Scenario, cam: CameraArrays, tgt: TargetArrays, xy, h
     # its pan rate goes.
     bearing_rate = (rx * vel[:, 1:2] - ry * vel[:, 0:1]) / np.maximum(g2, 1e-6)
     pan_rate = np.clip(bearing_rate, -cam.max_rate[:, 0], cam.max_rate[:, 0])
-    step = max(1, MAX_POSES // (C * (ZOOM_GRID + REFINE_GRID * len(AIM_OFFSETS) ** 2)))
+    # A few frames per call, in time order, up to the first that reaches the threshold: the
+    # ones after it do not matter, and a call of a few frames is already vectorised enough.
+    step = max(1, min(SEARCH_FRAMES, MAX_POSES // (C * (ZOOM_GRID + REFINE_GRID * len(AIM_OFFSETS) ** 2))))
     for a in range(0, rows.size, step):
         r = rows[a:a + step]
         g = PairGeometry(corners=geo.corners[r], size=geo.size, rx=geo.rx[r], ry=geo.ry[r],
                          g2=geo.g2[r], distance=geo.distance[r])
-        score[r] = best_in_boxes(cam, TargetArrays(size=one.size[r], difficulty=tgt.difficulty,
-                                                   speed=tgt.speed, is_vehicle=tgt.is_vehicle),
-                                 g, vel[r, None], occluded[r, :, None], vis, params, lo[r], hi[r],
-                                 aim[r], pan_rate[r])
-    return np.where(live, score, 0.0)
+        score[r] = np.where(live[r], best_in_boxes(
+            cam, TargetArrays(size=one.size[r], difficulty=tgt.difficulty, speed=tgt.speed,
+                              is_vehicle=tgt.is_vehicle),
+            g, vel[r, None], occluded[r, :, None], vis, params, lo[r], hi[r], aim[r], pan_rate[r]), 0.0)
+        if first_only and (score[r] >= threshold).any():
+            break
+    return score
 
 
 def scenario_ceiling_motion(scenario: Scenario, budget: float,
@@ -236,7 +243,7 @@ def scenario_ceiling_motion(scenario: Scenario, budget: float,
             one = TargetArrays(size=tgt.size[j:j + 1], difficulty=tgt.difficulty[j:j + 1],
                                speed=tgt.speed[j:j + 1], is_vehicle=tgt.is_vehicle[j:j + 1])
             score = frame_scores(scenario, cam, one, xy[:, j], heading[:, j], vel[:, j], occ[:, :, j],
-                                 lo, hi, due, params, threshold)
+                                 lo, hi, due, params, threshold, first_only=True)
             frame_best = score.max(axis=1)
             hit = np.flatnonzero(frame_best >= threshold)
             if hit.size:
