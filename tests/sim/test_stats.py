@@ -10,7 +10,8 @@ def test_base_suite_start_is_not_easy():
     spec = importlib.util.spec_from_file_location('sim_stats', ROOT / 'scripts' / 'sim_stats.py')
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    s = mod.stats('base', 0)
+    s = mod.stats('base', 0, budget=None)      # the start only: no ceiling_motion search
     assert s['scenarios'] == 150 and s['targets_in_view'] >= 400
     assert s['fraction_in_view_already_ge_0.9'] < 0.10
     assert 0.5 <= s['mean_initial_confidence_detected'] <= 0.8
+    assert s['ceiling']['fraction'] == 1.0 and s['ceiling_motion'] is None
