@@ -35,12 +35,17 @@ Search. The best pose inside a box is ``ceiling.best_in_boxes``, the frozen ceil
 (a zoom grid over the box at the aim nearest the target, then finer zooms times small aim
 offsets, every candidate through ``view.compute_view``), so once the box covers a head's whole
 range a static target scores exactly what ``ceiling`` gives it. Like ``ceiling``, it is a search
-over poses; its grid can miss the true optimum only by its resolution. Frames are processed in
-time order, a chunk at a time; a target is settled at its first frame >= the threshold. Cheap,
-exact pruning skips (camera, frame) pairs that no pose can lift to the threshold: with the
-occlusion and haze of that instant, a box of the full image height (the size term's best
-unpenalised height; taller boxes pay the close-up penalty) already scores below it. A static
-target stops once every head's box covers its whole range (later frames are the same frame).
+over poses; its grid can miss the true optimum only by its resolution. Frames are searched in
+time order, a few per vectorised call, and a target is settled at its first frame >= the
+threshold. Exact pruning skips (camera, frame) pairs no pose can lift to the threshold: the best
+c_max x size term x close-up penalty over every box height (``_size_bound``; haze of that
+instant's distance) times that instant's occlusion term is already below it. A static target
+stops once every head's box covers its whole range (later frames are the same frame).
+
+Cost (2 shared cores, 30 s budget at 10 Hz): about 0.1 s per base and 0.15 s per complex
+scenario, 19 s per 64-target, 32-camera scale scenario (no pruning applies to far cameras in
+clear air). A target never reached is searched over every frame of the budget: about 0.7 ms
+per camera per frame.
 """
 from __future__ import annotations
 
