@@ -24,8 +24,9 @@ from ptz_gpa_node.observation import (LEA_DONE, LEA_ENHANCING, CameraObservation
                                       PlannerInput)
 from ptz_gpa_node.planner import GpaPlanner, save_planner
 from ptz_gpa_node.tracks import GlobalTracker
-from ptz_lab.baselines import (PLANNERS, GreedyPlanner, HungarianPlanner, StaticPlanner,
-                               hungarian_costs, make_planner, optimal_choice)
+from ptz_lab.baselines import (PLANNERS, GreedyPlanner, HungarianPlanner, RandomPlanner,
+                               StaticPlanner, hungarian_costs, make_planner, optimal_choice,
+                               untrained_planner)
 
 ROOT = Path(__file__).resolve().parents[2]
 DIM = 16
@@ -184,7 +185,7 @@ def test_static_never_sends_a_camera():
 # ---------------------------------------------------------------------- shared rules
 
 
-@pytest.mark.parametrize('cls', [HungarianPlanner, GreedyPlanner])
+@pytest.mark.parametrize('cls', [HungarianPlanner, GreedyPlanner, RandomPlanner])
 def test_infeasible_targets_are_never_chosen(cls):
     # cam0 can pan only +-30 deg about +y: the target to its side (nearest, cheapest to reach
     # for an unlimited head) is infeasible; cam1 is far beyond max_range of the near target.
@@ -196,7 +197,7 @@ def test_infeasible_targets_are_never_chosen(cls):
     assert chosen(d) == {'cam0': 1, 'cam1': NO_TARGET}
 
 
-@pytest.mark.parametrize('cls', [HungarianPlanner, GreedyPlanner, StaticPlanner])
+@pytest.mark.parametrize('cls', [HungarianPlanner, GreedyPlanner, RandomPlanner, StaticPlanner])
 def test_infeasible_never_chosen_on_synthetic_scenes(cls):
     bench = _bench()
     sc = bench.SyntheticScene(8, 16, seed=2)
@@ -209,7 +210,7 @@ def test_infeasible_never_chosen_on_synthetic_scenes(cls):
         prev = d.assignments
 
 
-@pytest.mark.parametrize('cls', [HungarianPlanner, GreedyPlanner, StaticPlanner])
+@pytest.mark.parametrize('cls', [HungarianPlanner, GreedyPlanner, RandomPlanner, StaticPlanner])
 def test_busy_leas_keep_their_tasks(cls):
     heads = [head(0, 0.0), head(1, 100.0)]
     points = [(5.0, 40.0), (95.0, 40.0)]
@@ -223,6 +224,46 @@ def test_busy_leas_keep_their_tasks(cls):
     assert d.choice[0].item() == NO_TARGET                # not the planner's choice
     if cls is GreedyPlanner:
         assert chosen(d)['cam1'] == 0                     # target 1 counts as claimed
+
+
+def test_random_draws_every_feasible_assignment_and_repeats_after_reset():
+    bench = _bench()
+    sc = bench.SyntheticScene(4, 6, seed=3)
+    inputs, prev = [], None
+    for step in range(6):
+        inputs.append(sc.next_input(prev))
+        prev = decide(HungarianPlanner(), inputs[-1], step).assignments
+    planner = RandomPlanner(seed=7)
+    runs = []
+    for _ in range(2):
+        planner.reset()
+        runs.append([decide(planner, inp, step).choice.tolist() for step, inp in enumerate(inputs)])
+    assert runs[0] == runs[1]                       # reset restarts the draws
+    other = RandomPlanner(seed=8)
+    assert [decide(other, inp, step).choice.tolist() for step, inp in enumerate(inputs)] != runs[0]
+    # Over many draws on one input, a free camera takes each of its feasible targets.
+    d = decide(HungarianPlanner(), inputs[0], 0)
+    mask = d.graph.mask_matrix().numpy()
+    seen = [set() for _ in range(mask.shape[0])]
+    for k in range(200):
+        p = RandomPlanner(seed=k)
+        for c, t in enumerate(decide(p, inputs[0], 0).choice.tolist()):
+            seen[c].add(t)
+    for c in range(mask.shape[0]):
+        assert seen[c] == set(np.flatnonzero(mask[c]).tolist()) or not mask[c].any()
+
+
+def test_untrained_is_a_fresh_init_of_the_trained_architecture(tmp_path):
+    torch.manual_seed(1)
+    save_planner(tmp_path / 'gpa.pt', GpaPlanner())
+    trained = make_planner('gnn', tmp_path / 'gpa.pt')
+    a, b = untrained_planner(tmp_path / 'gpa.pt', 5), untrained_planner(tmp_path / 'gpa.pt', 5)
+    c = untrained_planner(tmp_path / 'gpa.pt', 6)
+    pa, pb, pc, pt = (list(x.net.parameters()) for x in (a, b, c, trained))
+    assert [p.shape for p in pa] == [p.shape for p in pt]
+    assert all(torch.equal(x, y) for x, y in zip(pa, pb))          # seeded
+    assert not all(torch.equal(x, y) for x, y in zip(pa, pc))
+    assert not all(torch.equal(x, y) for x, y in zip(pa, pt))      # not the trained weights
 
 
 def _assignment_key(a):
@@ -259,7 +300,7 @@ def test_scrambling_truth_ids_changes_no_planner_assignment():
 
 
 def test_make_planner(tmp_path):
-    for name in ('hungarian', 'greedy', 'static'):
+    for name in ('hungarian', 'greedy', 'random', 'static'):
         assert make_planner(name).name == name
     with pytest.raises(ValueError, match='unknown planner'):
         make_planner('lea_only')
