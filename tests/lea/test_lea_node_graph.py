@@ -5,6 +5,7 @@ import math
 import time
 
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray
 from ptz_interfaces.msg import Assignment, AssignmentArray, DetectionArray, LeaStatus, PtzCommand
 
 # The shipped single_camera scenario: cam0 at (0, 0, 6 m) facing +y; a person (id 0) in view at
@@ -98,10 +99,17 @@ def test_out_of_view_assignment_slews_first(ros, launch):
 
 @pytest.mark.slow
 def test_standalone_enhances_without_gpa(ros, launch):
+    diags = ros.collect(DiagnosticArray, '/diagnostics')
     sim, lea, status = start_graph(launch, ros, 'rule', standalone=True, standalone_timeout=1.0)
     done = wait_terminal(ros, status, 90.0)
     assert done.state == LeaStatus.STATE_DONE and done.global_target_id == -1
     assert done.message.startswith('[standalone]') and done.confidence >= 0.9
+    # Its diagnostics say standalone too: an LEA that no planner reaches must not read 'gpa'.
+    def mode():
+        mine = [d.status[0] for d in diags if d.status and d.status[0].name == 'lea_node: cam0']
+        return mine and (mine[-1].message, {kv.key: kv.value for kv in mine[-1].values}['mode'])
+    assert ros.spin_until(lambda: mode() and mode()[1] == 'standalone', 3.0), mode()
+    assert '(standalone)' in mode()[0]
 
 
 def test_bad_parameters_fail_clearly(launch):

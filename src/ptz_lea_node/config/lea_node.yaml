@@ -47,6 +47,9 @@
                                # duration (receivers stop a move after 0.5 s without commands); 0 = off
     slew_timeout: 45.0         # s an absolute move may take before the LEA decides anyway
     sync_timeout: 0.3          # s to wait for the image that goes with a sim detection frame
+    input_timeout: 3.0         # s without a message on the detector's input (sim/detections, or
+                               # image_raw for onnx/hog) before the LEA warns that it is blind:
+                               # once on its log, and on /diagnostics for as long as it lasts
     status_rate: 2.0           # Hz of lea/status heartbeats (also published on every decision)
 
     # --- standalone mode (no GPA) -------------------------------------------------------

@@ -60,6 +60,7 @@ class LeaNodeConfig:
                                        # receivers' deadman stops it after 0.5 s of silence); 0 = off
     slew_timeout: float = 45.0         # s an absolute move may take
     sync_timeout: float = 0.3          # s to wait for the image of a sim detection frame
+    input_timeout: float = 3.0         # s of silence on the detector's input before warning: blind
     standalone: bool = True            # enhance by itself when no GPA is heard
     standalone_timeout: float = 5.0    # s without assignments before standalone mode
     standalone_hold: float = 2.0       # s to keep an enhanced view in standalone mode
@@ -90,6 +91,8 @@ class LeaNodeConfig:
             problems.append(f'sync_timeout must be >= 0, got {self.sync_timeout}')
         if not self.status_rate > 0:
             problems.append(f'status_rate must be > 0, got {self.status_rate}')
+        if not self.input_timeout > 0:
+            problems.append(f'input_timeout must be > 0, got {self.input_timeout}')
         for build in (self.runtime_config, self.executor_config):
             try:
                 build().validate()
@@ -130,6 +133,17 @@ class LeaNodeConfig:
 
     def feature_config(self) -> FeatureConfig:
         return FeatureConfig(dim=self.feature_dim)
+
+    def detector_input(self) -> tuple[str, str]:
+        """The topic (relative name) the detector takes its frames from, and what to check when
+        nothing arrives there."""
+        if self.detector_backend == 'sim':
+            return 'sim/detections', ('the sim detector takes the simulator\'s detections; with a '
+                                      'real camera set detector_backend onnx or hog')
+        hint = f'the {self.detector_backend} detector needs the camera\'s video there'
+        if self.image_qos == 'reliable':
+            hint += '; a camera driver that publishes best effort needs image_qos sensor_data'
+        return 'image_raw', hint
 
 
 def make_runtime(cfg: LeaNodeConfig, camera_id: str, policy: Policy, space: ActionSpace,

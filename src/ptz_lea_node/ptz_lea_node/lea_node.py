@@ -10,7 +10,9 @@ Publishes:
   detections        DetectionArray with appearance features and world rays (reliable)
   ptz/cmd           PtzCommand, velocity-with-duration or absolute (reliable)
   lea/status        LeaStatus on every decision and at status_rate
-  /diagnostics      diagnostic_msgs/DiagnosticArray at 1 Hz
+  /diagnostics      diagnostic_msgs/DiagnosticArray at 1 Hz; WARN while the detector's input
+                    (sim/detections, or image_raw for onnx/hog) has been silent for
+                    input_timeout, which is also logged once per silence (input_watch)
 
 The node declares its parameters (``config.LeaNodeConfig``), converts messages
 (``ptz_common.ros``, ``ros.messages``), pairs sim detections with their image, runs the
@@ -53,6 +55,7 @@ from .config import IMAGE_QOS, LeaNodeConfig, make_runtime
 from .detector import Frame
 from .detectors import make_detector
 from .features import FeatureExtractor
+from .input_watch import InputWatch
 from .perception import annotate
 from .policies import make_policy
 from .ros.messages import check_image, image_from_msg, status_to_msg
@@ -110,16 +113,21 @@ class LeaNode(Node):
 
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         sensor = qos_profile_sensor_data
-        self.create_subscription(Image, 'image_raw', self.on_image, image_qos(cfg.image_qos))
+        images = self.create_subscription(Image, 'image_raw', self.on_image, image_qos(cfg.image_qos))
         self.create_subscription(PtzState, 'ptz/state', self.on_state, sensor)
         self.create_subscription(AssignmentArray, '/gpa/assignments', self.on_assignments, reliable)
+        detector_input = images
         if cfg.detector_backend == 'sim':
             # Best effort (sensor data): sim_node's writer keeps 100 samples for its reliable
             # readers, and a reliable reader here waited for the repair of a lost sample, in
             # order, up to ~3 s (its heartbeat period), with the frames behind it.
             pending = QoSProfile(depth=PENDING_FRAMES, reliability=ReliabilityPolicy.BEST_EFFORT,
                                  history=HistoryPolicy.KEEP_LAST)
-            self.create_subscription(DetectionArray, 'sim/detections', self.on_sim_detections, pending)
+            detector_input = self.create_subscription(DetectionArray, 'sim/detections',
+                                                      self.on_sim_detections, pending)
+        _, hint = cfg.detector_input()
+        self.input_watch = InputWatch(detector_input.topic_name, cfg.input_timeout,
+                                      time.monotonic(), hint)
         self.pub_dets = self.create_publisher(DetectionArray, 'detections', reliable)
         self.pub_cmd = self.create_publisher(PtzCommand, 'ptz/cmd', reliable)
         self.pub_status = self.create_publisher(LeaStatus, 'lea/status', reliable)
@@ -152,12 +160,20 @@ class LeaNode(Node):
             self._error(f'ignoring image_raw: {exc}')
             return
         self.images.append((stamp_to_sec(msg.header.stamp), msg, msg.header))
-        if self.cfg.detector_backend == 'sim' and self.pending_sim:
+        if self.cfg.detector_backend != 'sim':
+            self._input_heard()
+        elif self.pending_sim:
             self._process_frames()    # this image may complete a pending frame
 
     def on_sim_detections(self, msg: DetectionArray) -> None:
+        self._input_heard()
         self.pending_sim.append((time.monotonic(), msg))
         self._process_frames()        # its image may be in already
+
+    def _input_heard(self) -> None:
+        back = self.input_watch.heard(time.monotonic())
+        if back:
+            self.get_logger().info(back)
 
     def on_assignments(self, msg: AssignmentArray) -> None:
         now = time.monotonic()
@@ -186,7 +202,11 @@ class LeaNode(Node):
         return None if best is None else best[1]
 
     def on_tick(self) -> None:
-        self._send(self.runtime.tick(time.monotonic()))
+        now = time.monotonic()
+        blind = self.input_watch.check(now)
+        if blind:
+            self.get_logger().warning(blind)
+        self._send(self.runtime.tick(now))
         self._process_frames()
 
     def _process_frames(self) -> None:
@@ -265,27 +285,33 @@ class LeaNode(Node):
         self.pub_status.publish(msg)
 
     def publish_diagnostics(self) -> None:
-        now = time.monotonic()
+        arr = DiagnosticArray(status=[self.diagnostic_status(time.monotonic())])
+        arr.header.stamp = self.get_clock().now().to_msg()
+        self.pub_diag.publish(arr)
+
+    def diagnostic_status(self, now: float) -> DiagnosticStatus:
         rt = self.runtime
         st = DiagnosticStatus(name=f'{self.get_name()}: {self.camera_id}',
                               hardware_id=self.camera_id)
-        level, text = DiagnosticStatus.OK, f'{rt.lea.state.name.lower()} ({rt.mode})'
+        problems = []
+        # A blind detector first: it explains the missing frames, and says where to look.
+        if self.input_watch.silent_for(now) is not None:
+            problems.append(self.input_watch.describe(now))
         if rt.head is None:
-            level, text = DiagnosticStatus.WARN, 'no ptz/state received'
-        elif self.last_frame_wall is None or now - self.last_frame_wall > 2.0:
-            level, text = DiagnosticStatus.WARN, 'no detection frames for 2 s'
+            problems.append('no ptz/state received')
+        elif not problems and (self.last_frame_wall is None or now - self.last_frame_wall > 2.0):
+            problems.append('no detection frames for 2 s')
         if self.last_error and self.errors:
-            level = max(level, DiagnosticStatus.WARN)
-            text += f'; last error: {self.last_error}'
-        st.level, st.message = level, text
+            problems.append(f'last error: {self.last_error}')
+        st.level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK
+        st.message = '; '.join([f'{rt.lea.state.name.lower()} ({rt.mode})', *problems])
         s = rt.status()
         st.values = [KeyValue(key=k, value=str(v)) for k, v in (
             ('state', s.state.name), ('mode', rt.mode), ('detector', self.cfg.detector_backend),
+            ('input', self.input_watch.topic), ('input_messages', self.input_watch.messages),
             ('policy', self.policy.name), ('target', s.target_id), ('confidence', f'{s.confidence:.3f}'),
             ('steps', s.steps), ('frames', self.frames), ('errors', self.errors))]
-        arr = DiagnosticArray(status=[st])
-        arr.header.stamp = self.get_clock().now().to_msg()
-        self.pub_diag.publish(arr)
+        return st
 
 
 def main(args=None) -> None:
