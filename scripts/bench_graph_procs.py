@@ -69,7 +69,8 @@ class Children:
             elif pids_file.exists():
                 for line in pids_file.read_text().splitlines():
                     n, pid = line.split()
-                    out[n] = int(pid)
+                    if n != 'launcher':   # the launcher itself, not a node
+                        out[n] = int(pid)
         return out
 
     def stop(self, timeout: float = 20.0) -> dict[str, int | None]:
@@ -92,6 +93,8 @@ class Children:
             status[name] = p.returncode
             if pids_file is not None and pids_file.exists():
                 for line in pids_file.read_text().splitlines():
+                    if line.startswith('launcher '):   # the launcher itself, gone already
+                        continue
                     try:
                         os.killpg(int(line.split()[1]), signal.SIGKILL)   # the launcher's leftovers
                     except (ProcessLookupError, PermissionError, ValueError, IndexError):

@@ -8,8 +8,15 @@
 #
 # Children run in their own process groups, so a Ctrl-C at the terminal reaches the launcher
 # only and every node gets exactly one SIGINT, from the launcher. LOG_DIR/pids lists
-# "NAME PID" per child. Stopping (Ctrl-C, SIGTERM, --duration over, a node died): see
-# launch_stop; LAUNCH_STOP_TIMEOUT (default 10 s) is how long each child gets after its SIGINT.
+# "NAME PID" per line: first "launcher PID", the launcher itself (SIGINT or SIGTERM to it stops
+# everything, as Ctrl-C does), then one line per child. Stopping (Ctrl-C, SIGTERM, --duration
+# over, a node died): see launch_stop; LAUNCH_STOP_TIMEOUT (default 10 s) is how long each child
+# gets after its SIGINT.
+#
+# The launcher's console (stderr) gets, besides its own "<launcher>: ..." lines, each node's
+# first ERROR line and every FATAL line of its log (ROS's console format, "[ERROR] [stamp]
+# [node]: ..."), as "NAME: LINE"; a node that dies also gets its last log line there (the
+# one-line "error: ..." of bad parameters, or a traceback's last line). The rest stays in the log.
 # Exit status of launch_supervise: 0 when the run ended by signal or duration and every child
 # exited cleanly after its SIGINT (status 0, or 130); 1 when a node died by itself, or a child
 # needed SIGTERM / SIGKILL or crashed on the way down.
@@ -19,6 +26,11 @@ LAUNCH_INSTALL="$LAUNCH_ROOT/install"
 LAUNCH_STOP_TIMEOUT="${LAUNCH_STOP_TIMEOUT:-10}"
 LAUNCH_NAMES=()
 LAUNCH_PIDS=()
+LAUNCH_LOG_FDS=()     # per child: the launcher's read end of its log ...
+LAUNCH_LOG_PART=()    # ... the unfinished line read so far ...
+LAUNCH_LOG_LAST=()    # ... its last line ...
+LAUNCH_LOG_ERROR=()   # ... 1 once its first ERROR line was copied to the console ...
+LAUNCH_LOG_ECHO=()    # ... and the line the console got last
 declare -A LAUNCH_STATUS=()
 LAUNCH_SIGNAL=''
 LAUNCH_LOG_DIR=''
@@ -74,7 +86,7 @@ launch_init() {   # LOG_DIR
   set -u
   mkdir -p "$LAUNCH_LOG_DIR" || launch_fail "cannot create the log dir '$LAUNCH_LOG_DIR'"
   LAUNCH_LOG_DIR="$(cd "$LAUNCH_LOG_DIR" && pwd)"
-  : > "$LAUNCH_LOG_DIR/pids"
+  echo "launcher $$" > "$LAUNCH_LOG_DIR/pids"
   exec {LAUNCH_SLEEP_FD}<> <(:)
   trap '_launch_on_exit' EXIT
   trap 'LAUNCH_SIGNAL=INT' INT
@@ -83,17 +95,80 @@ launch_init() {   # LOG_DIR
 
 launch_start() {   # NAME CMD...
   local name=$1; shift
+  local log="$LAUNCH_LOG_DIR/$name.log" fd
+  # The log exists before the child does, so the launcher reads it from its first byte.
+  : > "$log" || launch_fail "cannot write $log"
+  exec {fd}< "$log"
+  LAUNCH_LOG_FDS+=("$fd")
+  LAUNCH_LOG_PART+=('')
+  LAUNCH_LOG_LAST+=('')
+  LAUNCH_LOG_ERROR+=('')
+  LAUNCH_LOG_ECHO+=('')
   # Monitor mode gives the child its own process group (no terminal SIGINT, no inherited
   # "ignore SIGINT" of background jobs); env resets INT/TERM in case this launcher itself was
-  # started with them ignored.
+  # started with them ignored. The subshell closes the launcher's own descriptors (its sleep
+  # pipe, its read ends of the logs) and execs, so the child keeps the pid $! names.
   set -m
-  env --default-signal=INT,TERM "$@" > "$LAUNCH_LOG_DIR/$name.log" 2>&1 < /dev/null \
-    {LAUNCH_SLEEP_FD}<&- &
+  (
+    for LAUNCH_FD in "${LAUNCH_LOG_FDS[@]}"; do exec {LAUNCH_FD}<&-; done
+    exec env --default-signal=INT,TERM "$@"
+  ) >> "$log" 2>&1 < /dev/null {LAUNCH_SLEEP_FD}<&- &
   local pid=$!
   set +m
   LAUNCH_NAMES+=("$name")
   LAUNCH_PIDS+=("$pid")
   echo "$name $pid" >> "$LAUNCH_LOG_DIR/pids"
+}
+
+# Copy what the user must see from the children's logs to the console (see the top): read each
+# log's new complete lines. Builtins only, like the loops that call it. FINAL (after the children
+# exited) also takes a last line that has no newline.
+_launch_scan_logs() {   # [final]
+  local i k line text
+  for i in "${!LAUNCH_LOG_FDS[@]}"; do
+    # At most 2000 lines per log and call: a flooding node cannot hold up the supervision.
+    for (( k = 0; k < 2000; k++ )); do
+      if IFS= read -r -u "${LAUNCH_LOG_FDS[$i]}" line; then
+        _launch_log_line "$i" "${LAUNCH_LOG_PART[$i]}$line"
+        LAUNCH_LOG_PART[$i]=''
+      else   # the end for now: read took an unfinished line, kept until the rest arrives
+        LAUNCH_LOG_PART[$i]+=$line
+        break
+      fi
+    done
+    if [[ "${1:-}" == final && -n "${LAUNCH_LOG_PART[$i]}" ]]; then
+      text=${LAUNCH_LOG_PART[$i]}
+      LAUNCH_LOG_PART[$i]=''
+      _launch_log_line "$i" "$text"
+    fi
+  done
+}
+
+_launch_log_line() {   # INDEX LINE
+  local i=$1 line=${2%$'\r'} tag
+  [[ -n "${line//[[:space:]]/}" ]] || return 0
+  LAUNCH_LOG_LAST[$i]=$line
+  tag=${line#$'\e'\[*m}        # a colourised line starts with an escape sequence
+  if [[ "$tag" == '[ERROR]'* && -z "${LAUNCH_LOG_ERROR[$i]}" ]]; then
+    LAUNCH_LOG_ERROR[$i]=1
+    _launch_echo "$i" "$line"
+  elif [[ "$tag" == '[FATAL]'* ]]; then
+    _launch_echo "$i" "$line"
+  fi
+}
+
+_launch_echo() {   # INDEX LINE
+  echo "${LAUNCH_NAMES[$1]}: $2" >&2
+  LAUNCH_LOG_ECHO[$1]=$2
+}
+
+# A child that ended badly: its last log line too, unless the console has just had it.
+_launch_show_last() {   # INDEX
+  local i=$1
+  _launch_scan_logs final
+  if [[ -n "${LAUNCH_LOG_LAST[$i]}" && "${LAUNCH_LOG_LAST[$i]}" != "${LAUNCH_LOG_ECHO[$i]}" ]]; then
+    _launch_echo "$i" "${LAUNCH_LOG_LAST[$i]}"
+  fi
 }
 
 _launch_alive() { kill -0 "$1" 2> /dev/null; }
@@ -160,6 +235,7 @@ launch_stop() {
     _launch_reap "$i"
     kill -KILL -- "-${LAUNCH_PIDS[$i]}" 2> /dev/null || true   # anything left in its group
   done
+  _launch_scan_logs final
   for (( i = 0; i < n; i++ )); do
     local name=${LAUNCH_NAMES[$i]} rc=${LAUNCH_STATUS[$i]}
     [[ "$i" == "$LAUNCH_DIED" ]] && continue   # reported already
@@ -167,6 +243,7 @@ launch_stop() {
       echo "$LAUNCH_NAME: $name did not stop within ${LAUNCH_STOP_TIMEOUT} s of SIGINT; stopped by SIG${how[$i]} (see $LAUNCH_LOG_DIR/$name.log)" >&2
       bad=1
     elif [[ "$rc" != 0 && "$rc" != 130 ]]; then
+      _launch_show_last "$i"
       echo "$LAUNCH_NAME: $name $(_launch_describe "$rc") while stopping (see $LAUNCH_LOG_DIR/$name.log)" >&2
       bad=1
     fi
@@ -183,6 +260,7 @@ _launch_wait_gone() {   # PID SECONDS: 0 once PID has exited, 1 after SECONDS (o
     [[ "$LAUNCH_SIGNAL" == FORCE ]] && return 1
     _launch_now
     (( LAUNCH_NOW >= deadline )) && return 1
+    _launch_scan_logs
     _launch_sleep 0.05
   done
   return 0
@@ -210,12 +288,14 @@ launch_supervise() {
       fi
     done
     [[ -n "$why" ]] && break
+    _launch_scan_logs
     _launch_now
     if (( end > 0 && LAUNCH_NOW >= end )); then why=duration; break; fi
     _launch_sleep 0.2
   done
   local rc=0
   if [[ "$why" == died ]]; then
+    _launch_show_last "$LAUNCH_DIED"
     echo "$LAUNCH_NAME: ${LAUNCH_NAMES[$LAUNCH_DIED]} $(_launch_describe "${LAUNCH_STATUS[$LAUNCH_DIED]}") (see $LAUNCH_LOG_DIR/${LAUNCH_NAMES[$LAUNCH_DIED]}.log); stopping the others" >&2
     rc=1
   else

@@ -8,14 +8,17 @@
 #
 #   --cameras IDS    comma-separated camera ids to plan for (default: the files' camera_ids,
 #                    or gpa_node's cam0,cam1,cam2)
-#   --params FILE    gpa_node's ROS parameter files, in order (config/gpa.yaml documents them)
+#   --params FILE    gpa_node's ROS parameter files, in order (config/gpa.yaml documents them;
+#                    example: share/ptz_gpa_node/config/examples/gcu.yaml)
 #   --weights FILE   the planner's weights (default: the files', or the shipped gpa.pt)
 #   --duration S     stop after S seconds (0, the default: run until Ctrl-C)
-#   --log-dir DIR    gpa_node.log and "pids" there (default out/launch/gcu-<time>)
+#   --log-dir DIR    gpa_node.log and "pids" there: "launcher PID" (this script), then
+#                    "gpa_node PID" (default out/launch/gcu-<time>)
 #
-# Options given here come after the parameter files and win. Ctrl-C or SIGTERM stops gpa_node;
-# exit status 0 when it stopped cleanly, 1 when it died or did not stop cleanly, 2 for bad
-# arguments.
+# Options given here come after the parameter files and win. gpa_node's first ERROR line and
+# every FATAL line are copied here, prefixed with its name. Ctrl-C or SIGTERM (to this script:
+# the launcher pid in "pids") stops gpa_node; exit status 0 when it stopped cleanly, 1 when it
+# died or did not stop cleanly, 2 for bad arguments.
 set -euo pipefail
 LAUNCH_NAME=launch_gcu
 # shellcheck source=launch_common.sh

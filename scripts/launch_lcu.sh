@@ -3,7 +3,8 @@
 # camera's namespace /<cam_id>. The planner (gpa_node) runs elsewhere: scripts/launch_gcu.sh.
 #
 #   scripts/launch_lcu.sh --driver pelco|onvif|none [--camera cam0] [--driver-params FILE]...
-#                         [--lea-params FILE]... [--policy trained|rule|zoom_only|noop]
+#                         [--lea-params FILE]... [--sim-detections]
+#                         [--policy trained|rule|zoom_only|noop]
 #                         [--no-standalone] [--duration S] [--log-dir DIR]
 #
 #   --driver D         pelco: pelco_driver_node (Pelco-D on a serial port); onvif:
@@ -14,24 +15,33 @@
 #   --driver-params F  the driver's ROS parameter files, in order (port, address, baudrate or
 #                      host, credentials_file, calibration, limits, mount pose ...); not with none
 #   --lea-params F     lea_node's parameter files, in order (detector_backend onnx|hog and its
-#                      weights for a real camera; the camera's video must be on /<cam>/image_raw)
+#                      weights for a real camera; the camera's video must be on /<cam>/image_raw;
+#                      example: share/ptz_lea_node/config/examples/lea_onnx.yaml). Without any,
+#                      the LEA would run its default sim detector, which waits for a simulator's
+#                      detections: refused unless --sim-detections says that one publishes them
+#   --sim-detections   the LEA takes the simulator's detections from /<cam>/sim/detections
+#                      (detector_backend sim, over the files): for a camera that a sim_node on
+#                      another host stands in for
 #   --policy P         the LEA's policy (default: the files' or lea_node's, trained)
 #   --no-standalone    the LEA waits for the planner instead of enhancing on its own after 5 s
 #                      without /gpa/assignments (the default keeps that fallback for an LCU
 #                      that loses its GCU)
 #   --duration S       stop after S seconds (0, the default: run until Ctrl-C)
-#   --log-dir DIR      one log per node there, and "pids" (default out/launch/lcu-<cam>-<time>)
+#   --log-dir DIR      one log per node there, and "pids": "launcher PID" (this script) first,
+#                      then "NAME PID" per node (default out/launch/lcu-<cam>-<time>)
 #
-# Options given here come after the parameter files and win. Ctrl-C or SIGTERM stops the LEA,
-# then the driver (which stops the head); exit status 0 when all stopped cleanly, 1 when a
-# node died (the other is then stopped too) or did not stop cleanly, 2 for bad arguments.
+# Options given here come after the parameter files and win. Each node's first ERROR line and
+# every FATAL line are copied here, prefixed with its name. Ctrl-C or SIGTERM (to this script,
+# e.g. kill -INT the launcher pid in "pids") stops the LEA, then the driver (which stops the
+# head); exit status 0 when all stopped cleanly, 1 when a node died (the other is then stopped
+# too) or did not stop cleanly, 2 for bad arguments.
 set -euo pipefail
 LAUNCH_NAME=launch_lcu
 # shellcheck source=launch_common.sh
 source "$(dirname "${BASH_SOURCE[0]}")/launch_common.sh"
 
 usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; }
-driver='' camera=cam0 policy='' standalone='' duration=0 log_dir=''
+driver='' camera=cam0 policy='' standalone='' duration=0 log_dir='' sim_detections=''
 driver_files=() lea_files=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
@@ -39,6 +49,7 @@ while [[ $# -gt 0 ]]; do
     --camera) launch_need "$1" $#; launch_check_name "$1" "$2"; camera=$2; shift 2 ;;
     --driver-params) launch_need "$1" $#; launch_check_file "$1" "$2"; driver_files+=("$2"); shift 2 ;;
     --lea-params) launch_need "$1" $#; launch_check_file "$1" "$2"; lea_files+=("$2"); shift 2 ;;
+    --sim-detections) sim_detections=1; shift ;;
     --policy) launch_need "$1" $#; launch_check_choice "$1" "$2" trained rule zoom_only noop
               policy=$2; shift 2 ;;
     --no-standalone) standalone=false; shift ;;
@@ -51,6 +62,9 @@ done
 [[ -n "$driver" ]] || launch_fail "--driver pelco|onvif|none is required (see --help)"
 [[ "$driver" == none && ${#driver_files[@]} -gt 0 ]] \
   && launch_fail "--driver-params: there is no driver to give them to with --driver none"
+# An LCU has no simulator, so the LEA's default detector would hear nothing and stay idle.
+[[ ${#lea_files[@]} -eq 0 && -z "$sim_detections" ]] \
+  && launch_fail "without --lea-params the LEA would run the sim detector, which waits for a simulator on /$camera/sim/detections: give --lea-params with detector_backend onnx or hog (see install/ptz_lea_node/share/ptz_lea_node/config/examples/lea_onnx.yaml), or --sim-detections if a sim_node publishes them"
 log_dir=${log_dir:-$LAUNCH_ROOT/out/launch/lcu-$camera-$(date +%Y%m%d-%H%M%S)}
 
 launch_init "$log_dir"
@@ -65,6 +79,7 @@ lea_args=(--ros-args)
 launch_params_args lea_args "${lea_files[@]}"
 [[ -n "$policy" ]] && lea_args+=(-p "policy:=$policy")
 [[ -n "$standalone" ]] && lea_args+=(-p "standalone:=$standalone")
+[[ -n "$sim_detections" ]] && lea_args+=(-p detector_backend:=sim)
 lea_args+=(-r "__ns:=/$camera")
 
 if [[ "$driver" == none ]]; then

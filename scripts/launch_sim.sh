@@ -13,15 +13,18 @@
 #   --no-gpa          no planner: the LEAs run in standalone mode
 #   --standalone      keep the LEAs' standalone fallback (off by default while gpa_node plans)
 #   --duration S      stop everything after S seconds (0, the default: run until Ctrl-C)
-#   --log-dir DIR     one log per node there, and "pids" (default out/launch/sim-<time>)
+#   --log-dir DIR     one log per node there, and "pids": "launcher PID" (this script) first,
+#                     then "NAME PID" per node (default out/launch/sim-<time>)
 #   --*-params FILE   ROS parameter files of sim_node / each LEA / gpa_node, in order; a file's
 #                     /<cam>/lea_node: section reaches one camera's LEA (pooled or not)
 #
 # The launcher's defaults (LEA standalone off) come before the files and can be overridden by
 # them; the options given here (scenario, seed, policy, gpa camera_ids from the scenario) come
-# after them and win. Ctrl-C or SIGTERM stops every node (SIGINT, then SIGKILL after
-# LAUNCH_STOP_TIMEOUT s); exit status 0 when all stopped cleanly, 1 when a node died (the
-# others are then stopped too) or did not stop cleanly, 2 for bad arguments.
+# after them and win. Each node's first ERROR line and every FATAL line are copied here,
+# prefixed with its name. Ctrl-C or SIGTERM (to this script: the launcher pid in "pids") stops
+# every node (SIGINT, then SIGKILL after LAUNCH_STOP_TIMEOUT s); exit status 0 when all
+# stopped cleanly, 1 when a node died (the others are then stopped too) or did not stop
+# cleanly, 2 for bad arguments.
 set -euo pipefail
 LAUNCH_NAME=launch_sim
 # shellcheck source=launch_common.sh

@@ -24,8 +24,7 @@ def start(launch, script: str, *args, log_dir: Path, name: str | None = None, pr
     return proc
 
 
-def children(log_dir: Path) -> dict[str, int]:
-    """{node name: pid} of every child the launcher started (its "pids" file)."""
+def _pids(log_dir: Path) -> dict[str, int]:
     path = Path(log_dir) / 'pids'
     if not path.exists():
         return {}
@@ -34,6 +33,16 @@ def children(log_dir: Path) -> dict[str, int]:
         name, pid = line.split()
         out[name] = int(pid)
     return out
+
+
+def children(log_dir: Path) -> dict[str, int]:
+    """{node name: pid} of every child the launcher started (its "pids" file)."""
+    return {name: pid for name, pid in _pids(log_dir).items() if name != 'launcher'}
+
+
+def launcher_pid(log_dir: Path) -> int | None:
+    """The launcher's own pid, the "launcher" line of its "pids" file."""
+    return _pids(log_dir).get('launcher')
 
 
 def alive(pid: int) -> bool:

@@ -96,3 +96,29 @@ def test_launch_gcu_plans_for_the_cameras_given_and_stops_after_its_duration(lau
         assert lt.left_running(log_dir) == []
     finally:
         lt.kill_leftovers(log_dir)
+
+
+def test_a_wrong_serial_port_shows_on_the_launchers_console(launch, log_dir, tmp_path):
+    """The driver's 'cannot open' ERROR line, only in its own log before, reaches the console
+    once, prefixed with the node's name; the driver keeps retrying (FAULT), and Ctrl-C still
+    stops everything cleanly."""
+    driver_yaml = tmp_path / 'pelco.yaml'
+    driver_yaml.write_text(f'/**:\n  ros__parameters:\n    port: {tmp_path / "ttyUSB9"}\n'
+                           f'    reconnect_min: 0.1\n    reconnect_max: 0.2\n')
+    proc = lt.start(launch, 'launch_lcu.sh', '--driver', 'pelco', '--driver-params', driver_yaml,
+                    '--sim-detections', '--policy', 'noop', log_dir=log_dir)
+    deadline = time.monotonic() + 40.0
+    while not ('pelco_driver_node: [ERROR]' in proc.log()
+               and 'lea_node for cam0' in lt.node_log(log_dir, 'lea_node')):
+        assert time.monotonic() < deadline and proc.alive(), proc.log() + lt.all_logs(log_dir)
+        time.sleep(0.2)
+    assert lt.launcher_pid(log_dir) == proc.popen.pid
+    # Ctrl-C from another shell: a SIGINT to the launcher's pid alone.
+    os.kill(lt.launcher_pid(log_dir), signal.SIGINT)
+    assert lt.wait_exit(proc, 30.0) == 0, proc.log()
+    copied = [line for line in proc.log().splitlines() if line.startswith('pelco_driver_node: ')]
+    assert len(copied) == 1 and 'cannot open' in copied[0] and str(tmp_path / 'ttyUSB9') in copied[0], \
+        proc.log()
+    assert '[cam0.pelco_driver_node]' in copied[0]
+    assert lt.node_log(log_dir, 'pelco_driver_node').count('cannot open') >= 1
+    assert 'every node stopped cleanly' in proc.log() and lt.left_running(log_dir) == []

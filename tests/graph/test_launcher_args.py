@@ -36,6 +36,10 @@ CASES = [
     ('launch_lcu.sh', ['--driver', 'pelco', '--camera', '0cam'], "--camera must be a ROS name"),
     ('launch_lcu.sh', ['--driver', 'pelco', '--driver-params', '/nonexistent.yaml'], "is not a readable file"),
     ('launch_lcu.sh', ['--driver', 'none', '--driver-params', 'pytest.ini'], 'no driver to give them to'),
+    # No --lea-params: the LEA's sim detector would wait for a simulator that an LCU does not have.
+    ('launch_lcu.sh', ['--driver', 'pelco', '--camera', 'cam4'],
+     'without --lea-params the LEA would run the sim detector, which waits for a simulator on /cam4/sim/detections'),
+    ('launch_lcu.sh', ['--driver', 'none'], 'or --sim-detections if a sim_node publishes them'),
     ('launch_gcu.sh', ['--cameras', 'cam0,cam0'], "--cameras: 'cam0' is listed twice"),
     ('launch_gcu.sh', ['--cameras', 'cam0,,cam1'], '--cameras must be a ROS name'),
     ('launch_gcu.sh', ['--weights', '/nonexistent.pt'], "--weights: '/nonexistent.pt' is not a readable file"),
@@ -51,7 +55,7 @@ def test_bad_arguments_are_one_line_and_exit_2(script, args, text, tmp_path):
     lines = [line for line in res.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and text in lines[0], res.stderr
     assert lines[0].startswith(script.removesuffix('.sh') + ': ')
-    assert not (tmp_path / 'logs' / 'pids').exists() or not (tmp_path / 'logs' / 'pids').read_text()
+    assert lt.children(tmp_path / 'logs') == {}   # no node started
 
 
 def test_lea_pool_refuses_bad_cameras_in_one_line(tmp_path):

@@ -6,7 +6,7 @@ success rule with the planner in the loop, and everything is torn down afterward
 Topology of one run (``P`` = ``ptzhrl-<pytest pid>-``, so parallel runs never collide):
 
     Pworld  10.213.0.1  sim_node: the world, every camera's head and video
-    Pcam0   10.213.0.2  scripts/launch_lcu.sh --driver none --camera cam0: cam0's lea_node
+    Pcam0   10.213.0.2  scripts/launch_lcu.sh --driver none --sim-detections --camera cam0: cam0's lea_node
     Pcam1   10.213.0.3  the same for cam1
     Pcam2   10.213.0.4  the same for cam2
     Pgcu    10.213.0.5  scripts/launch_gcu.sh: gpa_node; and episode_observer.py, the test's
@@ -260,7 +260,8 @@ def test_lcus_and_gcu_on_separate_hosts_complete_an_episode(ros, launch, network
         # --no-standalone: the LEA only ever acts on assignments from the GCU's planner, so the
         # episode can only complete if the hosts reach each other.
         lcus[cam] = (lt.start(launch, 'launch_lcu.sh', '--driver', 'none', '--camera', cam,
-                              '--policy', 'rule', '--no-standalone', log_dir=d, name=f'lcu-{cam}',
+                              '--sim-detections', '--policy', 'rule', '--no-standalone',
+                              log_dir=d, name=f'lcu-{cam}',
                               prefix=network.exec_prefix(cam)), d)
     gcu_dir = tmp_path / 'gcu'
     network.log_dirs.append(gcu_dir)
