@@ -107,6 +107,23 @@ def test_no_head_state_no_decision():
     assert rt.head is None     # bad states are not kept
 
 
+def test_a_driver_without_a_pose_yet_is_waited_for_not_an_error():
+    from ptz_common.head import STATUS_FAULT, STATUS_OK, STATUS_STALE
+    rt = runtime()
+    # Before its first reading a driver publishes STALE with the pose unknown: no error.
+    assert rt.on_state(replace(make_head(), pan=math.nan, status=STATUS_STALE,
+                               status_message='no pan reply')) is False
+    assert rt.head is None and rt.head_waiting == 'no pan reply'
+    assert rt.on_state(make_head(stamp=1.0)) is True and rt.head_waiting == ''
+    # Later it may lose the head: the last good state stays, the reason is kept.
+    assert rt.on_state(replace(make_head(stamp=2.0), zoom=math.nan, status=STATUS_FAULT,
+                               status_message='port gone')) is False
+    assert rt.head.stamp == 1.0 and rt.head_waiting == 'port gone'
+    # A state that claims OK without a pose is bad input, as before.
+    with pytest.raises(ValueError, match='pan'):
+        rt.on_state(replace(make_head(), pan=math.nan, status=STATUS_OK))
+
+
 # ---- keep-alive ---------------------------------------------------------------------------
 
 def test_keep_alive_resends_the_remaining_duration():

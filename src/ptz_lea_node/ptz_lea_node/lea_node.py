@@ -297,7 +297,9 @@ class LeaNode(Node):
         # A blind detector first: it explains the missing frames, and says where to look.
         if self.input_watch.silent_for(now) is not None:
             problems.append(self.input_watch.describe(now))
-        if rt.head is None:
+        if rt.head_waiting:   # the driver has no pose to give: its own words
+            problems.append(f'head not ready: {rt.head_waiting}')
+        elif rt.head is None:
             problems.append('no ptz/state received')
         elif not problems and (self.last_frame_wall is None or now - self.last_frame_wall > 2.0):
             problems.append('no detection frames for 2 s')

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 from ptz_common.assignment import AssignmentSet
 from ptz_common.command import MODE_VELOCITY, HeadCommand
 from ptz_common.detection import Detection
-from ptz_common.head import HeadState
+from ptz_common.head import STATUS_OK, HeadState
 
 from .executor import LocalExecutor, Status
 from .standalone import StandalonePicker
@@ -90,6 +90,7 @@ class LeaRuntime:
             raise ValueError('standalone mode needs a StandalonePicker')
         self.lea, self.camera_id, self.cfg, self.picker = executor, camera_id, cfg, picker
         self.head: HeadState | None = None
+        self.head_waiting = ''             # why the head's driver has no pose to give yet
         self.wait: Wait | None = None
         self.keepalive: tuple[HeadCommand, float, float] | None = None  # (move, sent, last re-send)
         self.pending = None                # (TaskSpec | None, decision_step) not yet applied
@@ -102,12 +103,19 @@ class LeaRuntime:
         self.events: list[tuple[str, str]] = []   # (level, text) for the caller's log
 
     # ---- inputs ------------------------------------------------------------------------
-    def on_state(self, head: HeadState) -> None:
-        """A head state (its ``stamp`` is when it was read). Raises ValueError, keeping the
-        previous state, for one that cannot be used to aim or to cast rays."""
+    def on_state(self, head: HeadState) -> bool:
+        """A head state (its ``stamp`` is when it was read); False, keeping the previous state,
+        for one whose driver says it has no pose yet (STALE or FAULT with pan, tilt or zoom
+        unknown: a driver before its first reading, a port that cannot be opened), which is
+        what the driver should say then, not bad input. Raises ValueError, keeping the previous
+        state, for one that cannot be used to aim or to cast rays."""
+        if head.status != STATUS_OK and not all(map(math.isfinite, (head.pan, head.tilt, head.zoom))):
+            self.head_waiting = head.status_message or f'status {head.status}'
+            return False
         head.validate()
         _ = head.limits   # building HeadLimits checks them: ordered, zoom_min > 0, rates > 0
-        self.head = head
+        self.head, self.head_waiting = head, ''
+        return True
 
     @property
     def head_stamp(self) -> float:
