@@ -12,6 +12,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml', 'README.md']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/config/examples', glob('config/examples/*.yaml')),
     ],
     # The trained weights (weights/*.pt) are installed with the package: gpa_node loads them,
     # scripts/gpa_train.sh and maddpg_train.sh copy ptz_lab's training runs there, and ptz_lab's

@@ -45,8 +45,10 @@ def test_every_declared_executable_is_installed(package):
 
 @pytest.mark.parametrize('package', PYTHON_PACKAGES)
 def test_configs_installed(package):
-    for cfg in (ROOT / 'src' / package / 'config').glob('*.yaml'):
-        assert (INSTALL / package / 'share' / package / 'config' / cfg.name).exists()
+    for pattern in ('*.yaml', 'examples/*.yaml'):
+        for cfg in (ROOT / 'src' / package / 'config').glob(pattern):
+            rel = cfg.relative_to(ROOT / 'src' / package)
+            assert (INSTALL / package / 'share' / package / rel).exists(), rel
 
 
 # Message packages: anything ROS generates or ships as interfaces.

@@ -1,15 +1,17 @@
 """Running the shell launchers (scripts/launch_*.sh) from tests: start one through the ``launch``
 fixture, read the children it started from <log-dir>/pids, wait for it, and make sure that no
-child outlives the test even when the launcher itself had to be killed."""
+child outlives the test even when the launcher itself had to be killed; the installed example
+parameter files, and editing their values as a user would."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import time
 from pathlib import Path
 
-from harness import ROOT
+from harness import INSTALL, ROOT
 
 SCRIPTS = ROOT / 'scripts'
 _launchers: dict[Path, object] = {}   # log dir -> the launcher process writing there
@@ -112,3 +114,18 @@ def node_log(log_dir: Path, name: str) -> str:
 def all_logs(log_dir: Path, tail: int = 1500) -> str:
     return '\n'.join(f'----- {p.name} -----\n{p.read_text(errors="replace")[-tail:]}'
                      for p in sorted(Path(log_dir).glob('*.log')))
+
+
+def example(package: str, name: str) -> Path:
+    """An installed example parameter file: share/<package>/config/examples/<name>."""
+    return INSTALL / package / 'share' / package / 'config' / 'examples' / name
+
+
+def edit(text: str, **values) -> str:
+    """``text`` with the value of each ``key: value  # comment`` line replaced, the comment kept
+    (what a user does to an example file)."""
+    for key, value in values.items():
+        text, n = re.subn(rf'^(\s*{key}:\s*)[^#\n]*?(\s*#.*)?$',
+                          lambda m: f'{m.group(1)}{value}{m.group(2) or ""}', text, flags=re.M)
+        assert n == 1, f'{key}: {n} lines'
+    return text

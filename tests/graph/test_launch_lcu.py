@@ -1,7 +1,9 @@
 """scripts/launch_lcu.sh on the emulated Pelco-D head (pelco_emulator on a pseudo-terminal): the
-driver and the LEA come up in /cam0 with the parameter files given, an assignment from a
-planner elsewhere turns the head through the whole chain (LEA -> ptz/cmd -> driver -> Pelco-D
-frames -> head), and Ctrl-C stops the LEA and then the driver, which stops the head."""
+driver and the LEA come up in /cam0 with the parameter files given (the shipped Pelco-D example
+with its port changed), an assignment from a planner elsewhere turns the head through the whole
+chain (LEA -> ptz/cmd -> driver -> Pelco-D frames -> head), and Ctrl-C stops the LEA and then
+the driver, which stops the head; a wrong port shows on the launcher's console. launch_gcu.sh
+runs the shipped GCU example."""
 import math
 import os
 import signal
@@ -13,6 +15,7 @@ from ptz_interfaces.msg import Assignment, AssignmentArray, DetectionArray, LeaS
 import harness
 from drivers.emulator_status import read_status, wait_status
 from graph import launch_tools as lt
+from graph.launch_tools import edit, example
 
 pytestmark = pytest.mark.slow
 
@@ -33,14 +36,15 @@ def test_launch_lcu_drives_the_emulated_pelco_head(ros, launch, log_dir, tmp_pat
                       '--status', status_file, '--baud', '9600'], name='emulator')
     assert emu.wait_for_log('pelco_emulator: heads', 15.0), emu.log()
     driver_yaml = tmp_path / 'pelco.yaml'
-    driver_yaml.write_text(f'/**:\n  ros__parameters:\n    port: {link}\n    baudrate: 9600\n'
-                           f'    poll_rate: 10.0\n')
+    driver_yaml.write_text(edit(example('ptz_pelco_driver', 'lcu_pelco.yaml').read_text(),
+                                port=link, baudrate=9600, poll_rate=10.0))
     lea_yaml = tmp_path / 'lea.yaml'
     lea_yaml.write_text('/**:\n  ros__parameters:\n    policy: rule\n    standalone: false\n')
 
     status = ros.collect(LeaStatus, '/cam0/lea/status')
     proc = lt.start(launch, 'launch_lcu.sh', '--driver', 'pelco', '--camera', 'cam0',
-                    '--driver-params', driver_yaml, '--lea-params', lea_yaml, log_dir=log_dir)
+                    '--driver-params', driver_yaml, '--lea-params', lea_yaml, '--sim-detections',
+                    log_dir=log_dir)
     kids = lt.wait_children(log_dir, ['pelco_driver_node', 'lea_node'], 20.0)
     st = ros.wait_for_message(PtzState, '/cam0/ptz/state', timeout=30.0,
                               predicate=lambda m: m.status == PtzState.STATUS_OK)
@@ -84,8 +88,9 @@ def test_launch_gcu_plans_for_the_cameras_given_and_stops_after_its_duration(lau
     log_dir = tmp_path / 'gcu'
     try:
         t0 = time.monotonic()
-        proc = lt.start(launch, 'launch_gcu.sh', '--cameras', 'cam3,cam7', '--duration', '15',
-                        log_dir=log_dir)
+        # The shipped example's camera_ids give way to --cameras, which comes after the files.
+        proc = lt.start(launch, 'launch_gcu.sh', '--params', example('ptz_gpa_node', 'gcu.yaml'),
+                        '--cameras', 'cam3,cam7', '--duration', '15', log_dir=log_dir)
         deadline = time.monotonic() + 15.0
         while "gpa_node for ['cam3', 'cam7']" not in lt.node_log(log_dir, 'gpa_node'):
             assert time.monotonic() < deadline and proc.alive(), lt.all_logs(log_dir) + proc.log()
@@ -93,6 +98,8 @@ def test_launch_gcu_plans_for_the_cameras_given_and_stops_after_its_duration(lau
         assert lt.wait_exit(proc, 50.0) == 0, proc.log()
         assert time.monotonic() - t0 >= 15.0
         assert 'stopping (duration)' in proc.log() and 'every node stopped cleanly' in proc.log()
+        assert not [ln for ln in proc.log().splitlines() if not ln.startswith('launch_gcu: ')], \
+            proc.log()   # no ERROR or FATAL line of gpa_node's
         assert lt.left_running(log_dir) == []
     finally:
         lt.kill_leftovers(log_dir)
