@@ -50,6 +50,21 @@ def test_mode_constants_match_the_message_definition():
         assert f'uint8 MODE_{name} = {value}' in text
 
 
+def test_the_message_states_the_deadman_and_re_send_period_in_use():
+    """PtzCommand.msg's numbers are the receivers' command_timeout and lea_node's re-send period."""
+    from harness import ROOT
+    from ptz_lea_node.config import LeaNodeConfig
+    from ptz_pelco_driver.onvif_controller import OnvifControllerConfig
+    from ptz_pelco_driver.pelco_controller import ControllerConfig
+    from ptz_sim_node.sim_node import SimNodeConfig
+    text = ' '.join((ROOT / 'src/ptz_interfaces/msg/PtzCommand.msg').read_text().replace('#', ' ').split())
+    timeouts = {ControllerConfig().command_timeout, OnvifControllerConfig().command_timeout,
+                SimNodeConfig().command_timeout}
+    assert timeouts == {0.5} and 'lasts at most 0.5 s after the newest command' in text
+    assert LeaNodeConfig().keepalive_period < 0.5
+    assert f'lea_node every {LeaNodeConfig().keepalive_period} s' in text
+
+
 def test_limits_validate_and_clamp():
     lim = HeadLimits()
     assert lim.pan_limits == D.PAN_LIMITS and lim.zoom_limits == D.ZOOM_LIMITS

@@ -6,10 +6,15 @@
 # Every receiver clamps targets and rates to its configured mechanical limits and rejects
 # non-finite numbers with an error; nothing drives a head past its limits.
 #
-# Deadman: a receiver stops a MODE_VELOCITY move when no command at all arrived for its
-# command_timeout (0.5 s by default, drivers and real-time sim alike), even inside `duration`.
-# A commander keeps a long move alive by re-sending it, with the remaining duration, at least
-# every 0.2 s; if the commander dies, the head stops within about a second.
+# Deadman: a MODE_VELOCITY move lasts at most 0.5 s after the newest command, whatever its
+# `duration`: a receiver stops it when no command at all arrived for its command_timeout (0.5 s
+# by default, the drivers and the real-time simulator alike). A commander that wants a longer
+# move re-sends it with the remaining duration, faster than that: every 0.1-0.2 s (5-10 Hz;
+# lea_node every 0.15 s, its keepalive_period). Each command restarts `duration`. A commander
+# that dies therefore leaves the head stopped within about 0.5 s of its last command (0.5 s and
+# one check of the receiver's tick; measured 0.16-0.26 s after a SIGKILL on the emulated
+# Pelco-D and ONVIF heads); an ONVIF camera also stops by itself after the ContinuousMove
+# Timeout its driver sends (device_timeout, 1 s) if the driver dies too.
 
 uint8 MODE_VELOCITY = 0      # move at pan_rate/tilt_rate/zoom_rate for `duration` s, then stop
 uint8 MODE_ABSOLUTE = 1      # go to (pan, tilt, zoom); rates cap the slew (0 = head maximum)

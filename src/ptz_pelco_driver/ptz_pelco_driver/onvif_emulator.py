@@ -446,17 +446,27 @@ class FakeCameraServer:
                 pass
 
 
+STATUS_FRAME = (
+    "The status file is in ONVIF's generic spaces, not ROS's (REP 103): x and y are the pan and "
+    "tilt positions in [-1, 1], z the zoom in [0, 1], vx and vy the generic velocities. The "
+    "driver's calibration maps them to REP 103 (by default x = -1..1 is pan +180..-180 deg, "
+    "y = -1..1 is tilt -90..+90 deg, z = 0..1 is zoom 1..30x); its ptz/state gives the pose in "
+    "REP 103 units.")
+
+
 def main(argv=None) -> int:
     from .credentials import CredentialsError, load_credentials
     p = argparse.ArgumentParser(prog='onvif_emulator',
-                                description='Fake ONVIF PTZ camera on 127.0.0.1 for demos and tests.')
+                                description='Fake ONVIF PTZ camera on 127.0.0.1 for demos and tests.',
+                                epilog=STATUS_FRAME)
     p.add_argument('--port', type=int, default=8080, help='TCP port on 127.0.0.1 (0 = any free port)')
     p.add_argument('--credentials-file', default='', help='accept only these credentials (username:password)')
     p.add_argument('--credentials-env', default='', help='... or take them from this environment variable')
     p.add_argument('--unsupported', default='', help='comma-separated operations to answer with ActionNotSupported')
     p.add_argument('--reject-spaces', action='store_true', help='fault requests that name a space URI')
     p.add_argument('--reject-timeout', action='store_true', help='fault ContinuousMove with a Timeout')
-    p.add_argument('--status', default='', help='write a JSON status file here')
+    p.add_argument('--status', default='',
+                   help="write a JSON status file here (ONVIF's generic spaces, see below)")
     p.add_argument('--status-rate', type=float, default=50.0)
     p.add_argument('--pan', type=float, default=0.0, help='start pan, generic x')
     p.add_argument('--tilt', type=float, default=0.0, help='start tilt, generic y')

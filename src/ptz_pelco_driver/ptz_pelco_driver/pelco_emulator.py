@@ -269,6 +269,14 @@ class PelcoEmulator:
                 'heads': {str(a): h.status() for a, h in self.heads.items()}}
 
 
+STATUS_FRAME = (
+    "The status file is in the emulated head's own frame, not ROS's (REP 103): pan_deg and "
+    "tilt_deg are degrees as the head counts them, pan growing clockwise seen from above (the "
+    "opposite of REP 103; the driver's pan_inverted: true undoes it) and tilt growing upwards; "
+    "pan_deg_s and tilt_deg_s are deg/s; zoom_raw is the lens position, 0 (wide) to 65535 "
+    "(tele). The driver's ptz/state gives the same pose in REP 103 units (rad, magnification).")
+
+
 def _pair(text: str, what: str) -> tuple[float, float]:
     try:
         lo, hi = (float(v) for v in text.split(','))
@@ -280,12 +288,16 @@ def _pair(text: str, what: str) -> tuple[float, float]:
 def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(
         prog='pelco_emulator',
-        description='Emulated Pelco-D head(s) on a pseudo-terminal; point a driver at --link.')
+        description='Emulated Pelco-D head(s) on a pseudo-terminal; point a driver at --link.',
+        epilog=STATUS_FRAME)
     p.add_argument('--address', type=int, action='append', default=None,
                    help='head address (repeat for several heads on one bus; default 1)')
-    p.add_argument('--baud', type=int, default=2400, help='line speed (default 2400)')
+    p.add_argument('--baud', type=int, default=2400,
+                   help='line speed (default 2400): it paces the replies, but a pseudo-terminal has '
+                        'no baud rate, so a driver set to another one still works')
     p.add_argument('--link', default='', help='create this symlink to the pty (e.g. /tmp/ttyPELCO)')
-    p.add_argument('--status', default='', help='write a JSON status file here')
+    p.add_argument('--status', default='',
+                   help="write a JSON status file here (the head's own frame, see below)")
     p.add_argument('--status-rate', type=float, default=50.0, help='status file updates per second')
     p.add_argument('--frame-log', default='', help='append "monotonic_time hex" per received frame')
     p.add_argument('--echo', action='store_true', help='echo received bytes (half-duplex adapter)')
