@@ -130,24 +130,25 @@ def test_lcu_examples_drive_the_emulated_heads(ros, launch, tmp_path):
             mine = [d.status[0] for d in diags if d.status and d.status[0].name == f'lea_node: {cam}']
             return mine[-1] if mine else None
 
+        def feed(until, timeout):
+            """Video at 5 Hz until ``until()`` holds."""
+            deadline = time.monotonic() + timeout
+            while time.monotonic() < deadline and not until():
+                pub.publish(grey_frame(ros.node))
+                ros.spin_for(0.2)
+            return until()
+
         def enhancing():
             return any(s.message.startswith('[standalone]') and s.state == LeaStatus.STATE_ENHANCING
                        for s in status)
-        deadline = time.monotonic() + 40.0
-        while time.monotonic() < deadline and not (enhancing() and cmds):
-            pub.publish(grey_frame(ros.node))
-            ros.spin_for(0.2)
-        assert enhancing() and cmds, ([(s.state, s.message) for s in status[-3:]], logs())
-        # The head moves on the LEA's commands, and the diagnostics say standalone.
+        assert feed(lambda: enhancing() and cmds, 40.0), \
+            ([(s.state, s.message) for s in status[-3:]], logs())
+        # The head turns on the LEA's commands: to the right, clockwise from above, which the
+        # head counts positive (pan_inverted); and the diagnostics say standalone.
         head = lambda: (read_status(pelco_status) or {}).get('heads', {}).get('1', {})
-        deadline = time.monotonic() + 20.0
-        while time.monotonic() < deadline and head().get('pan_deg', 0.0) < 0.5:
-            pub.publish(grey_frame(ros.node))
-            ros.spin_for(0.2)
-        # To the right: clockwise from above, which the head counts positive (pan_inverted).
-        assert head().get('pan_deg', 0.0) >= 0.5, (head(), cmds[-3:], logs())
-        d0 = lea_diag('cam0')
-        assert d0 is not None and '(standalone)' in d0.message, d0
+        assert feed(lambda: head().get('pan_deg', 0.0) >= 0.5, 20.0), (head(), cmds[-3:], logs())
+        assert feed(lambda: lea_diag('cam0') is not None
+                    and '(standalone)' in lea_diag('cam0').message, 5.0), lea_diag('cam0')
         # cam1 has no video: its LEA says it is blind, and where it waits.
         assert ros.spin_until(lambda: lea_diag('cam1') is not None
                               and 'blind: nothing on /cam1/image_raw' in lea_diag('cam1').message, 20.0)

@@ -124,6 +124,10 @@ def test_a_node_that_fails_at_start_stops_the_graph_with_a_nonzero_exit(launch, 
     assert rc == 1, proc.log()
     assert 'gpa_node exited with status 2' in proc.log(), proc.log()
     assert 'missing.pt' in lt.node_log(log_dir, 'gpa_node')
+    # Its one-line error is on the launcher's console too, just before the verdict.
+    lines = proc.log().splitlines()
+    verdict = next(i for i, line in enumerate(lines) if 'gpa_node exited with status 2' in line)
+    assert lines[verdict - 1].startswith('gpa_node: ') and 'missing.pt' in lines[verdict - 1], proc.log()
     assert lt.left_running(log_dir) == []
 
 

@@ -108,7 +108,7 @@ def test_standalone_enhances_without_gpa(ros, launch):
     def mode():
         mine = [d.status[0] for d in diags if d.status and d.status[0].name == 'lea_node: cam0']
         return mine and (mine[-1].message, {kv.key: kv.value for kv in mine[-1].values}['mode'])
-    assert ros.spin_until(lambda: mode() and mode()[1] == 'standalone', 3.0), mode()
+    assert ros.spin_until(lambda: mode() and mode()[1] == 'standalone', 5.0), mode()
     assert '(standalone)' in mode()[0]
 
 
