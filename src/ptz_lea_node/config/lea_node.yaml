@@ -50,6 +50,7 @@
     input_timeout: 3.0         # s without a message on the detector's input (sim/detections, or
                                # image_raw for onnx/hog) before the LEA warns that it is blind:
                                # once on its log, and on /diagnostics for as long as it lasts
+                               # (raise it for a lock-step simulator that is stepped slowly)
     status_rate: 2.0           # Hz of lea/status heartbeats (also published on every decision)
 
     # --- standalone mode (no GPA) -------------------------------------------------------

@@ -113,20 +113,20 @@ class LeaNode(Node):
 
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         sensor = qos_profile_sensor_data
-        images = self.create_subscription(Image, 'image_raw', self.on_image, image_qos(cfg.image_qos))
+        inputs = {'image_raw': self.create_subscription(Image, 'image_raw', self.on_image,
+                                                        image_qos(cfg.image_qos))}
         self.create_subscription(PtzState, 'ptz/state', self.on_state, sensor)
         self.create_subscription(AssignmentArray, '/gpa/assignments', self.on_assignments, reliable)
-        detector_input = images
         if cfg.detector_backend == 'sim':
             # Best effort (sensor data): sim_node's writer keeps 100 samples for its reliable
             # readers, and a reliable reader here waited for the repair of a lost sample, in
             # order, up to ~3 s (its heartbeat period), with the frames behind it.
             pending = QoSProfile(depth=PENDING_FRAMES, reliability=ReliabilityPolicy.BEST_EFFORT,
                                  history=HistoryPolicy.KEEP_LAST)
-            detector_input = self.create_subscription(DetectionArray, 'sim/detections',
-                                                      self.on_sim_detections, pending)
-        _, hint = cfg.detector_input()
-        self.input_watch = InputWatch(detector_input.topic_name, cfg.input_timeout,
+            inputs['sim/detections'] = self.create_subscription(
+                DetectionArray, 'sim/detections', self.on_sim_detections, pending)
+        watched, hint = cfg.detector_input()
+        self.input_watch = InputWatch(inputs[watched].topic_name, cfg.input_timeout,
                                       time.monotonic(), hint)
         self.pub_dets = self.create_publisher(DetectionArray, 'detections', reliable)
         self.pub_cmd = self.create_publisher(PtzCommand, 'ptz/cmd', reliable)
