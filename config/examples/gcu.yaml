@@ -1,0 +1,1 @@
+../../src/ptz_gpa_node/config/examples/gcu.yaml

@@ -1,0 +1,1 @@
+../../src/ptz_pelco_driver/config/examples/lcu_onvif.yaml

@@ -1,0 +1,1 @@
+../../src/ptz_lea_node/config/examples/lea_onnx.yaml
