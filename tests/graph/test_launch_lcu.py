@@ -90,14 +90,15 @@ def test_launch_gcu_plans_for_the_cameras_given_and_stops_after_its_duration(lau
         t0 = time.monotonic()
         # The shipped example's camera_ids give way to --cameras, which comes after the files.
         proc = lt.start(launch, 'launch_gcu.sh', '--params', example('ptz_gpa_node', 'gcu.yaml'),
-                        '--cameras', 'cam3,cam7', '--duration', '20', log_dir=log_dir)
-        # gpa_node imports torch: on a loaded 2-core machine it can take 15 s to start.
-        deadline = time.monotonic() + 20.0
+                        '--cameras', 'cam3,cam7', '--duration', '30', log_dir=log_dir)
+        # gpa_node imports torch: beside another test worker on 2 cores it took over 20 s to
+        # start once.
+        deadline = time.monotonic() + 28.0
         while "gpa_node for ['cam3', 'cam7']" not in lt.node_log(log_dir, 'gpa_node'):
             assert time.monotonic() < deadline and proc.alive(), lt.all_logs(log_dir) + proc.log()
             time.sleep(0.2)
         assert lt.wait_exit(proc, 50.0) == 0, proc.log()
-        assert time.monotonic() - t0 >= 20.0
+        assert time.monotonic() - t0 >= 30.0
         assert 'stopping (duration)' in proc.log() and 'every node stopped cleanly' in proc.log()
         assert not [ln for ln in proc.log().splitlines() if not ln.startswith('launch_gcu: ')], \
             proc.log()   # no ERROR or FATAL line of gpa_node's

@@ -44,6 +44,7 @@ import math
 
 import numpy as np
 
+from ptz_common import defaults as D
 from ptz_common.angles import wrap_array
 from ptz_common.kinematics import HeadArrays
 
@@ -56,12 +57,13 @@ CAMERA_COUNTS = (3, 4, 5, 6, 7, 8)
 PER_GROUP = 10                       # scenarios per camera count
 SIZE = PER_GROUP * len(CAMERA_COUNTS)
 KINDS = {'short': dict(zoom_limits=(1.0, 4.0), hfov_wide=70 * DEG),
-         'mid': dict(zoom_limits=(1.0, 12.0), hfov_wide=60 * DEG),
-         'long': dict(zoom_limits=(1.0, 30.0), hfov_wide=50 * DEG)}
+         'mid': dict(zoom_limits=(D.ZOOM_LIMITS[0], 12.0), hfov_wide=D.HFOV_WIDE),   # the paper's lens, less zoom
+         'long': dict(zoom_limits=D.ZOOM_LIMITS, hfov_wide=50 * DEG)}                # the paper's zoom, narrower
 SPACING = (90.0, 180.0)              # m between neighbouring poles
 HEIGHT = (5.0, 10.0)                 # m, optical centre above ground
-MOUNT_SPREAD = 35 * DEG              # mount yaw within +-this of facing the field (+y)
-START_PAN = 60 * DEG                 # start pan within +-this of the mount
+# Layout angles, not camera values (those come from ptz_common.defaults):
+MOUNT_SPREAD = math.radians(35.0)    # mount yaw within +-this of facing the field (+y)
+START_PAN = math.radians(60.0)       # start pan within +-this of the mount
 DEPTH = 360.0                        # m, world bounds beyond the border line
 RANGE = (40.0, 330.0)                # m, target ground distance from the camera that spots it
 CAN, CANNOT = 0.93, 0.82             # best_expected labels (module docstring)
