@@ -19,6 +19,14 @@ def pytest_configure(config):
         signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
+def pytest_collection_modifyitems(config, items):
+    # Files with a slow test go first (keeping the order otherwise): the two xdist workers of
+    # scripts/test.sh take whole files, and a long file left to the end runs alone on one
+    # worker while the other idles.
+    slow = {item.path for item in items if item.get_closest_marker('slow')}
+    items.sort(key=lambda item: item.path not in slow)
+
+
 @pytest.fixture
 def ros_domain(monkeypatch):
     lease = harness.DomainLease()

@@ -6,6 +6,8 @@ topics stop; bad input is a WARN on /diagnostics and the node goes on deciding; 
 and weights stop it with one clear line."""
 import math
 
+import pytest
+
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from ptz_interfaces.msg import AssignmentArray, DetectionArray, GlobalTargetArray, LeaStatus, PtzState
 
@@ -182,6 +184,7 @@ def test_bad_input_is_a_warning_and_the_node_keeps_deciding(ros, launch, tmp_pat
     assert proc.alive() and 'Traceback' not in proc.log()
 
 
+@pytest.mark.slow
 def test_bad_parameters_and_weights_fail_clearly(launch, tmp_path):
     text = tmp_path / 'notes.pt'
     text.write_text('these are not weights')

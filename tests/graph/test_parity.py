@@ -31,6 +31,8 @@ from ptz_lab.stream_record import episode_from_bag
 SCENARIOS = ('base:0', 'base:2')
 TOLERANCE = {'VERA': 0.25, 'EAC_mean': 0.10, 'ACR': 0.35, 'ACR_time': 0.20}
 
+pytestmark = pytest.mark.slow   # two graph episodes through scripts/graph_eval.py
+
 
 @pytest.fixture(scope='module')
 def result(tmp_path_factory):

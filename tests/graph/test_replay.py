@@ -29,6 +29,8 @@ DEEP = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED_DEEP = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
+pytestmark = pytest.mark.slow   # a recorded episode into a fresh gpa_node
+
 
 def decisions(messages) -> list[dict]:
     """The first sending of every decision step (re-sends repeat it), as plain fields."""

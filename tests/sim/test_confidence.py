@@ -90,6 +90,7 @@ def test_head_motion_blurs():
     assert float(w.expected_confidence(0)[0]) < still
 
 
+@pytest.mark.slow
 def test_calibration_wide_views_and_well_framed_zoomed_views():
     """Wide views of the base suite's targets score 0.3-0.85 (5th-95th percentile) and every
     target, centred and zoomed to ~45 % of the image height (or full zoom), exceeds 0.9."""
