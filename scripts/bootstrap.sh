@@ -61,10 +61,8 @@ if [[ -n "${PTZ_FORCE:-}" || ! -f "$venv_stamp" || "$(cat "$venv_stamp")" != "$w
   # One resolver run for everything, so a transitive dependency cannot lift setuptools past 80.
   # A failed install stops here with pip's own error (only the local-index location noise is
   # filtered out); the stamp is not written, so the next run starts over.
-  # --no-compile: byte-compiling every installed module (torch alone has thousands) took a
-  # good part of the install; Python compiles what is imported, once, on first use.
   set +e
-  "$VENV/bin/python" -m pip install -q --no-compile --disable-pip-version-check "${reqs[@]}" 2>&1 \
+  "$VENV/bin/python" -m pip install -q --disable-pip-version-check "${reqs[@]}" 2>&1 \
     | grep -v "^WARNING: Location" >&2
   pip_rc=${PIPESTATUS[0]}
   set -e
