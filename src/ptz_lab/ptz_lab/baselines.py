@@ -132,6 +132,16 @@ def _geometry(inp: PlannerInput, targets: list[GlobalTarget], fallback_range: fl
     return wrap_array(bearing - m[:, 3:4]), elevation, ground
 
 
+def busy_targets(inp: PlannerInput, targets: list[GlobalTarget]) -> np.ndarray:
+    """[T] bool: the targets some busy LEA already works on (already taken)."""
+    col = {t.id: j for j, t in enumerate(targets)}
+    claimed = np.zeros(len(targets), dtype=bool)
+    for cam in inp.cameras:
+        if cam.lea.busy and cam.lea.target_id in col:
+            claimed[col[cam.lea.target_id]] = True
+    return claimed
+
+
 def hungarian_costs(inp: PlannerInput, targets: list[GlobalTarget], mask: np.ndarray,
                     cost: HungarianCost = HungarianCost(),
                     graph: GraphConfig = GraphConfig()) -> np.ndarray:
@@ -201,11 +211,7 @@ class GreedyPlanner(_TrackedPlanner):
 
     def _choose(self, inp, targets, mask, free):
         _, _, dist = _geometry(inp, targets, self.cfg.graph.fallback_range)
-        col = {t.id: j for j, t in enumerate(targets)}
-        claimed = np.zeros(len(targets), dtype=bool)
-        for cam in inp.cameras:                   # busy LEAs' targets are already taken
-            if cam.lea.busy and cam.lea.target_id in col:
-                claimed[col[cam.lea.target_id]] = True
+        claimed = busy_targets(inp, targets)
         choice = np.full(len(inp.cameras), NO_TARGET, dtype=np.int64)
         for c in np.flatnonzero(free):
             if not mask[c].any():
@@ -234,11 +240,7 @@ class RandomPlanner(_TrackedPlanner):
         self._rng = np.random.default_rng(self.seed)
 
     def _choose(self, inp, targets, mask, free):
-        col = {t.id: j for j, t in enumerate(targets)}
-        claimed = np.zeros(len(targets), dtype=bool)
-        for cam in inp.cameras:
-            if cam.lea.busy and cam.lea.target_id in col:
-                claimed[col[cam.lea.target_id]] = True
+        claimed = busy_targets(inp, targets)
         choice = np.full(len(inp.cameras), NO_TARGET, dtype=np.int64)
         for c in self._rng.permutation(np.flatnonzero(free)):
             pool = np.flatnonzero(mask[c] & ~claimed)
