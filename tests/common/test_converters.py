@@ -3,6 +3,7 @@ import math
 
 import numpy as np
 import pytest
+from geometry_msgs.msg import Vector3
 from ptz_interfaces.msg import Assignment as AssignmentMsg, Detection as DetectionMsg, PtzState
 
 from ptz_common.assignment import Assignment, AssignmentSet
@@ -78,7 +79,7 @@ def test_detection_without_ray_and_bad_detections():
 def test_assignment_round_trip_and_unknown_position():
     a = Assignment('cam1', 4, feature=np.array([1.0, 0.0], dtype=np.float32), bearing=0.5,
                    elevation=-0.1, world_position=(10.0, 5.0, 0.0), probabilities=(0.25, 0.75),
-                   locked=True, class_name='vehicle', distance=5.0)
+                   locked=True, class_name='vehicle', distance=5.0, velocity=(3.0, -1.5))
     s = AssignmentSet(decision_step=3, target_ids=(4, 5), assignments=(a, Assignment('cam2')),
                       stamp=1.25)
     msg = ra.assignments_to_msg(s)
@@ -90,6 +91,7 @@ def test_assignment_round_trip_and_unknown_position():
     b = back.for_camera('cam1')[0]
     assert (b.target_id, b.bearing, b.world_position, b.locked) == (4, 0.5, (10.0, 5.0, 0.0), True)
     assert (b.class_name, b.distance) == ('vehicle', 5.0) and b.position_known
+    assert b.velocity == (3.0, -1.5) and (m.world_velocity.x, m.world_velocity.y) == (3.0, -1.5)
     assert b.probabilities == pytest.approx((0.25, 0.75))
     assert np.array_equal(b.feature, a.feature)
     idle = back.for_camera('cam2')[0]
@@ -100,6 +102,11 @@ def test_assignment_round_trip_and_unknown_position():
         ra.assignment_from_msg(AssignmentMsg(bearing=math.inf))
     with pytest.raises(MessageError, match='distance'):
         ra.assignment_from_msg(AssignmentMsg(position_known=True, distance=-1.0))
+    with pytest.raises(MessageError, match='world_velocity.y is not finite'):
+        ra.assignment_from_msg(AssignmentMsg(position_known=True, world_velocity=Vector3(y=math.nan)))
+    with pytest.raises(MessageError, match='velocity is not finite'):
+        ra.assignment_to_msg(Assignment('cam0', 1, world_position=(1.0, 2.0, 0.0), distance=2.0,
+                                        velocity=(math.inf, 0.0)))
     with pytest.raises(MessageError, match='distance'):   # a position needs its distance
         ra.assignment_to_msg(Assignment('cam0', 1, world_position=(1.0, 2.0, 0.0)))
 
@@ -119,3 +126,6 @@ def test_assignment_flags_not_zero_fields_say_what_is_known():
     # Fields a flag marks invalid are ignored.
     d = ra.assignment_from_msg(AssignmentMsg(global_target_id=3, bearing=0.4, distance=9.0))
     assert not d.has_bearing and math.isnan(d.distance) and d.world_position is None
+    # A velocity without a position is not a velocity of anything known.
+    e = ra.assignment_from_msg(AssignmentMsg(global_target_id=3, world_velocity=Vector3(x=2.0)))
+    assert e.velocity == (0.0, 0.0)

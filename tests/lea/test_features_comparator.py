@@ -142,3 +142,44 @@ def test_feed_forward_keeps_pace_within_the_head_limits():
     stay = VelocityRequest(0.0, 0.0, 0.0, 0.5)
     assert stay.rates(h, (0.1, -0.02)) == pytest.approx((0.1, -0.02, 0.0))
     assert VelocityRequest(1.0, -1.0, 0.5, 0.5).rates(h, (0.1, -0.1)) == pytest.approx((0.5, -0.3, 0.5))
+
+
+def test_tracker_predicts_an_unseen_target_from_the_assignments_velocity():
+    """Before the first sighting, the assigned position moves on at the assignment's velocity
+    from the decision's stamp (at most MAX_LEAD s), the gate's age counts from that stamp, and
+    ``lead`` aims where the target will be when a slew there ends."""
+    import dataclasses
+    import math
+    from ptz_common.angles import bearing_to_point
+    from ptz_common.head import HeadState
+    from ptz_lea_node.task import TaskSpec
+    from ptz_lea_node.tracker import MAX_LEAD, TargetTracker
+    head = lambda t, pan=0.0: HeadState(pan=pan, tilt=-0.064, zoom=1.0, hfov=1.0, stamp=t,
+                                        mount_z=6.0)
+    origin = (0.0, 0.0, 6.0)
+    b0, e0 = bearing_to_point(origin, (80.0, 0.0, 0.85))     # a car's box centre 80 m east
+    spec = TaskSpec(target_id=3, bearing=b0, elevation=e0, distance=80.0, class_name='vehicle',
+                    velocity=(0.0, 10.0), stamp=2.0)          # driving north at 10 m/s
+    tr = TargetTracker(FeatureComparator())
+    tr.start(spec, head(2.0))
+    assert tr.moving_unseen
+    q = tr.predict(5.0)
+    assert (q.bearing, q.elevation) == pytest.approx(bearing_to_point(origin, (80.0, 30.0, 0.85)))
+    assert q.distance == pytest.approx(math.hypot(80.0, 30.0)) and q.age == pytest.approx(3.0)
+    far = tr.predict(2.0 + MAX_LEAD + 5.0)                    # the guess stops at MAX_LEAD
+    assert far.bearing == pytest.approx(math.atan2(10.0 * MAX_LEAD, 80.0))
+    # From pan -1 rad at the head's 10 deg/s: the slew ends where the car has got to by then.
+    h = head(2.0, pan=-1.0)
+    lead = tr.lead(h)
+    t = (lead.bearing + 1.0) / h.max_pan_rate
+    assert h.max_pan_rate == pytest.approx(math.radians(10.0))
+    assert lead.bearing == pytest.approx(math.atan2(10.0 * t, 80.0), abs=0.01)
+    assert lead.bearing > tr.predict(2.0).bearing + 0.3
+    # The car, seen where the prediction says, is found; where the assignment said, not.
+    at = lambda b: det_at(b, q.elevation, cls='vehicle')
+    assert tr.find([at(q.bearing)], head(5.0)) is not None
+    tr.start(spec, head(2.0))
+    assert tr.find([at(b0)], head(5.0)) is None
+    # Without a stamp nothing is predicted: the assignment's bearing, age 0.
+    tr.start(dataclasses.replace(spec, stamp=math.nan), head(2.0))
+    assert not tr.moving_unseen and tr.predict(5.0).bearing == b0 and tr.predict(5.0).age == 0.0

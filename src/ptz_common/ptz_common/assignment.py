@@ -26,6 +26,8 @@ class Assignment:
     class_name: str = ''                       # the target's class; '' = unknown
     distance: float = math.nan                 # m, ground distance from this camera's mount to
                                                # world_position; NaN if unknown
+    velocity: tuple[float, float] = (0.0, 0.0)  # m/s, fused ground velocity at the decision's
+                                               # stamp (with world_position); (0, 0) if unknown
 
     @property
     def idle(self) -> bool:

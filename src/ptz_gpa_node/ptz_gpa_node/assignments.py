@@ -4,7 +4,9 @@ The planner picks one global target per camera (``choice``: camera id -> target 
 NO_TARGET); ``make_assignments`` turns that into each camera's task: the target's fused
 appearance feature (eq. 7, what the LEA's comparator looks for) and class, where to look from
 *that* camera's mount, the fused ground position and its ground distance from that mount (the
-LEA's search zoom and range gate come from it) and the camera's row of probabilities.
+LEA's search zoom and range gate come from it), the track's velocity (the LEA predicts from it
+where a moving target has gone by the time its head gets there) and the camera's row of
+probabilities.
 
 Figure 4 of the paper: an LEA still working keeps its task. A camera whose LeaReport is busy
 gets its running target back with ``locked=True`` whatever the planner chose, and
@@ -109,14 +111,15 @@ def make_assignments(inp: PlannerInput, targets: Sequence[GlobalTarget], choice:
                                   locked=True))
             continue
         bearing, elevation = aim_from(cam, target)
-        pos, distance = None, math.nan
+        pos, distance, velocity = None, math.nan, (0.0, 0.0)
         if target.position_known:
             pos = (float(target.position[0]), float(target.position[1]), 0.0)
             distance = math.hypot(pos[0] - cam.head.mount_x, pos[1] - cam.head.mount_y)
+            velocity = (float(target.velocity[0]), float(target.velocity[1]))
         out.append(Assignment(camera_id=cam.camera_id, target_id=tid, feature=target.feature,
                               bearing=bearing, elevation=elevation, world_position=pos,
                               probabilities=row, locked=locked, class_name=target.class_name,
-                              distance=distance))
+                              distance=distance, velocity=velocity))
     return AssignmentSet(decision_step=int(decision_step),
                          target_ids=tuple(t.id for t in targets), assignments=tuple(out),
                          stamp=float(inp.stamp))

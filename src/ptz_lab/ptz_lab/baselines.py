@@ -13,6 +13,9 @@ them), and nothing reads simulator truth. A camera whose LEA is busy on a planne
   more cameras than targets double up on their cheapest feasible target, and when there are
   more targets than cameras the rest wait for later decisions (enhanced targets cost more, so
   the others are enhanced in turn).
+- ``hungarian_kf``: the classical scheduler: the same on Kalman-predicted positions, each
+  camera x target pair costed where the track's velocity takes the target by the time that
+  camera's slew reaches it (``hungarian_costs(lead=True)``).
 - ``greedy``: cameras in input order each take their nearest unclaimed feasible target, or the
   nearest claimed one when every feasible target is claimed.
 - ``static``: no control; every camera gets NO_TARGET (busy LEAs still keep their tasks).
@@ -44,7 +47,11 @@ from ptz_gpa_node.observation import GlobalTarget, PlannerInput
 from ptz_gpa_node.planner import (Decision, GpaPlanner, PlannerConfig, TrackedPlanner, load_planner,
                                   make_net)
 
-PLANNERS = ('gnn', 'hungarian', 'greedy', 'random', 'static')
+PLANNERS = ('gnn', 'hungarian', 'hungarian_kf', 'greedy', 'random', 'static')
+# hungarian_kf: fixed-point steps of (slew time -> predicted position -> slew time), and the
+# furthest it predicts (as the LEA's tracker: a path turns).
+LEAD_ITERATIONS = 8
+MAX_LEAD_S = 12.0
 
 
 @dataclass(frozen=True)
@@ -105,16 +112,18 @@ class _TrackedPlanner(TrackedPlanner):
         raise NotImplementedError
 
 
-def _geometry(inp: PlannerInput, targets: list[GlobalTarget], fallback_range: float):
+def _geometry(inp: PlannerInput, targets: list[GlobalTarget], fallback_range: float,
+              positions: np.ndarray | None = None):
     """(pan needed [C, T] in each head's pan coordinate, elevation [C, T], ground distance
-    [C, T]) from each mount to each target: to its fused ground point when known, else along
-    the camera's own sighting ray (NaN where the camera does not see it; such pairs are
-    infeasible anyway) at ``fallback_range``."""
+    [C, T]) from each mount to each target: to its fused ground point when known (or, per pair,
+    to ``positions`` [C, T, 2]), else along the camera's own sighting ray (NaN where the camera
+    does not see it; such pairs are infeasible anyway) at ``fallback_range``."""
     C, T = len(inp.cameras), len(targets)
     heads = [cam.head for cam in inp.cameras]
     m = np.array([[h.mount_x, h.mount_y, h.mount_z, h.mount_yaw] for h in heads]).reshape(C, 4)
     known = np.array([t.position_known for t in targets], dtype=bool)
     pos = np.array([t.position for t in targets], dtype=np.float64).reshape(T, 2)
+    pos = np.broadcast_to(pos[None], (C, T, 2)) if positions is None else positions
     s_bear = np.full((C, T), np.nan)
     s_elev = np.full((C, T), np.nan)
     col = {cam.camera_id: i for i, cam in enumerate(inp.cameras)}
@@ -123,8 +132,8 @@ def _geometry(inp: PlannerInput, targets: list[GlobalTarget], fallback_range: fl
             i = col.get(s.camera_id)
             if i is not None:
                 s_bear[i, j], s_elev[i, j] = s.bearing, s.elevation
-    dx = pos[None, :, 0] - m[:, None, 0]
-    dy = pos[None, :, 1] - m[:, None, 1]
+    dx = pos[:, :, 0] - m[:, None, 0]
+    dy = pos[:, :, 1] - m[:, None, 1]
     ground = np.hypot(dx, dy)
     bearing = np.where(known[None], np.arctan2(dy, dx), s_bear)
     elevation = np.where(known[None], np.arctan2(-m[:, 2:3], ground), s_elev)
@@ -144,19 +153,29 @@ def busy_targets(inp: PlannerInput, targets: list[GlobalTarget]) -> np.ndarray:
 
 def hungarian_costs(inp: PlannerInput, targets: list[GlobalTarget], mask: np.ndarray,
                     cost: HungarianCost = HungarianCost(),
-                    graph: GraphConfig = GraphConfig()) -> np.ndarray:
+                    graph: GraphConfig = GraphConfig(), lead: bool = False) -> np.ndarray:
     """[C, T] ``HungarianCost`` of every camera x target, ``cost.infeasible`` where ``mask``
     is False. ``graph`` gives the range scale (max_range, beyond which nothing is feasible)
     and the distance assumed for a position-unknown target (fallback_range), as the GPA's
-    graph uses them."""
+    graph uses them. ``lead``: each pair is costed where the track's Kalman velocity takes the
+    target by the time that camera's slew would reach it (``LEAD_ITERATIONS`` fixed-point
+    steps from where it is now), not where it is now."""
     heads = [cam.head for cam in inp.cameras]
     C, T = len(heads), len(targets)
     hv = np.array([[h.pan, h.tilt, h.zoom, h.zoom_min, h.zoom_max, h.max_pan_rate,
                     h.max_tilt_rate] for h in heads], dtype=np.float64).reshape(C, 7)
     pan, tilt, zoom, zmin, zmax, pan_rate, tilt_rate = (v[:, None] for v in hv.T)
-    need_pan, elevation, ground = _geometry(inp, targets, graph.fallback_range)
-    with np.errstate(invalid='ignore'):     # NaN rays of unsighted position-unknown pairs
-        slew = np.maximum(np.abs(need_pan - pan) / pan_rate, np.abs(elevation - tilt) / tilt_rate)
+    pos = np.array([t.position for t in targets], dtype=np.float64).reshape(T, 2)
+    vel = np.array([t.velocity for t in targets], dtype=np.float64).reshape(T, 2)
+    positions, arrive = None, np.zeros((C, T))
+    for _ in range(LEAD_ITERATIONS if lead else 1):
+        if lead:
+            positions = pos[None] + vel[None] * np.minimum(arrive, MAX_LEAD_S)[..., None]
+        need_pan, elevation, ground = _geometry(inp, targets, graph.fallback_range, positions)
+        with np.errstate(invalid='ignore'):     # NaN rays of unsighted position-unknown pairs
+            slew = np.maximum(np.abs(need_pan - pan) / pan_rate, np.abs(elevation - tilt) / tilt_rate)
+        arrive = np.nan_to_num(slew)
+    with np.errstate(invalid='ignore'):
         z_need = np.clip(ground / cost.metres_per_zoom, zmin, zmax)
         zoom_s = cost.zoom_time * np.abs(np.log(z_need / zoom)) / np.log(zmax / zmin)
     best = np.array([t.best_confidence for t in targets], dtype=np.float64)
@@ -194,14 +213,23 @@ class HungarianPlanner(_TrackedPlanner):
     """Optimal assignment on ``HungarianCost`` (see ``optimal_choice``)."""
 
     name = 'hungarian'
+    lead = False
 
     def __init__(self, cfg: PlannerConfig = PlannerConfig(), cost: HungarianCost = HungarianCost()):
         super().__init__(cfg)
         self.cost = cost
 
     def _choose(self, inp, targets, mask, free):
-        cost = hungarian_costs(inp, targets, mask, self.cost, self.cfg.graph)
+        cost = hungarian_costs(inp, targets, mask, self.cost, self.cfg.graph, lead=self.lead)
         return optimal_choice(cost, mask, free)
+
+
+class HungarianKfPlanner(HungarianPlanner):
+    """The classical scheduler: ``hungarian`` on the tracks' Kalman-predicted positions, each
+    pair costed where the target will be when that camera's slew gets there."""
+
+    name = 'hungarian_kf'
+    lead = True
 
 
 class GreedyPlanner(_TrackedPlanner):
@@ -278,7 +306,7 @@ def untrained_planner(weights: str | PathLike, seed: int, cfg: PlannerConfig | N
 def make_planner(name: str, weights: str | PathLike | GpaNet | None = None,
                  cfg: PlannerConfig | None = None):
     """A planner by name: 'gnn' (``weights`` a GPA weights file for ``load_planner``, or a
-    GpaNet), 'hungarian', 'greedy', 'random' or 'static' (no weights). Raises ValueError otherwise; the
+    GpaNet), 'hungarian', 'hungarian_kf', 'greedy', 'random' or 'static' (no weights). Raises ValueError otherwise; the
     GNN never silently runs with untrained weights."""
     if name == 'gnn':
         if weights is None:
@@ -286,8 +314,8 @@ def make_planner(name: str, weights: str | PathLike | GpaNet | None = None,
         if isinstance(weights, GpaNet):
             return GpaPlanner(weights, cfg or PlannerConfig())
         return load_planner(weights, cfg)
-    classes = {'hungarian': HungarianPlanner, 'greedy': GreedyPlanner, 'random': RandomPlanner,
-               'static': StaticPlanner}
+    classes = {'hungarian': HungarianPlanner, 'hungarian_kf': HungarianKfPlanner,
+               'greedy': GreedyPlanner, 'random': RandomPlanner, 'static': StaticPlanner}
     if name not in classes:
         raise ValueError(f'unknown planner {name!r}; choose one of {", ".join(PLANNERS)}')
     if weights is not None:

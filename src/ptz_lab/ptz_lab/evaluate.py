@@ -27,7 +27,8 @@ The metrics (``metrics.py``, eq. 15-19) read one ``EpisodeRecord`` per episode (
   heads itself (no LEA, ``flat_env.py``);
 - ``untrained``: the gnn's network freshly initialised from each ``--gpa-seeds`` seed, with
   its mask and decoding (``baselines.untrained_planner``): what training adds;
-- ``hungarian``, ``greedy``, ``random``, ``static``: ``baselines.py``;
+- ``hungarian``, ``hungarian_kf`` (the classical scheduler: Kalman-predicted positions, a
+  slew-plus-zoom time cost), ``greedy``, ``random``, ``static``: ``baselines.py``;
 - ``lea_only``: no planner, standalone LEAs (``lea_only.py``);
 - ``oracle``: truth-informed assignment (``oracle.py``), an upper reference.
 Learned methods report, per cell, the mean over seeds of each seed's value, and ``seed_std``
@@ -70,7 +71,7 @@ from .option_env import OptionEnv, OptionEnvConfig
 from .oracle import OraclePlanner
 
 METHODS = ('gnn', 'mlp', 'coverage_only', 'enhance_reward', 'untrained', 'maddpg', 'hungarian',
-           'greedy', 'random', 'lea_only', 'static', 'oracle')
+           'hungarian_kf', 'greedy', 'random', 'lea_only', 'static', 'oracle')
 # 'untrained' reads the gnn's file for its architecture only (baselines.untrained_planner).
 LEARNED = {'gnn': 'gpa_s{}.pt', 'mlp': 'mlp_s{}.pt', 'coverage_only': 'coverage_only_s{}.pt',
            'enhance_reward': 'enhance_reward_s{}.pt', 'untrained': 'gpa_s{}.pt',

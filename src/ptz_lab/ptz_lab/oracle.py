@@ -11,8 +11,8 @@ enhance, the cost being ``baselines.hungarian_costs`` on the true positions (sle
 range). A camera with nothing of its own to do doubles up on its cheapest target still to do,
 or, with every target done, on its cheapest one; cameras that can enhance nothing stay idle.
 
-The LEAs it drives are the same as every method's: they get a true position to aim at and no
-appearance feature, and still have to find, centre and zoom on the target themselves. It is an
+The LEAs it drives are the same as every method's: they get a true position and velocity to aim
+at and no appearance feature, and still have to find, centre and zoom on the target themselves. It is an
 upper reference for the planners, not a bound: the suite's *ceiling* is the bound no method can
 exceed, and a learned planner may beat the oracle's fixed cost.
 """
@@ -72,6 +72,7 @@ class OraclePlanner:
         best = self.env.best
         return [GlobalTarget(id=int(tid), class_name=w.scenario.targets[j].class_name, position_known=True,
                              position=(float(w.xy[j, 0]), float(w.xy[j, 1])),
+                             velocity=(float(w.vel[j, 0]), float(w.vel[j, 1])),
                              best_confidence=float(best[j]), enhanced=bool(enhanced[j]),
                              last_seen=w.time)
                 for j, tid in enumerate(w.target_ids)]

@@ -13,7 +13,8 @@ from pathlib import Path
 
 LABELS = {'gnn': 'GNN (ours)', 'mlp': 'MLP', 'coverage_only': 'GNN, coverage-only reward',
           'enhance_reward': 'GNN, + enhancement bonus', 'untrained': 'GNN, untrained',
-          'maddpg': 'MADDPG', 'hungarian': 'Hungarian', 'greedy': 'Greedy nearest',
+          'maddpg': 'MADDPG', 'hungarian': 'Hungarian', 'hungarian_kf': 'Hungarian on Kalman predictions',
+          'greedy': 'Greedy nearest',
           'random': 'Random feasible',
           'lea_only': 'LEA only (no planner)', 'static': 'Static (no control)',
           'oracle': 'Oracle (truth)'}

@@ -191,9 +191,10 @@ class LocalExecutor:
         return zoom, optics.hfov(zoom), optics.vfov(zoom)
 
     def _pointing_at_target(self, head: HeadState) -> bool:
-        if not self.query.has_position:
+        q = self.tracker.predict(head.stamp)
+        if not q.has_position:
             return True
-        pan, tilt = head.aim(self.query.bearing, self.query.elevation)
+        pan, tilt = head.aim(q.bearing, q.elevation)
         err = angle_between(head.yaw, head.tilt, wrap(head.mount_yaw + pan), tilt)
         zoom, _, _ = self._search_view(head)
         return (not head.moving and err <= self.cfg.slew_tolerance * head.hfov
@@ -202,7 +203,8 @@ class LocalExecutor:
     def _command(self, state: TaskState, head: HeadState) -> HeadCommand | None:
         if state == TaskState.SLEWING:
             zoom, _, _ = self._search_view(head)
-            pan, tilt = head.aim(self.query.bearing, self.query.elevation)
+            q = self.tracker.lead(head)       # where a moving target will be when the head is
+            pan, tilt = head.aim(q.bearing, q.elevation)
             self._set_last(LeaAction(ActionType.STAY, self.space.durations[-1]))
             return HeadCommand.absolute(pan, tilt, zoom)
         if state == TaskState.SEARCHING:
@@ -217,6 +219,10 @@ class LocalExecutor:
             dp, dt = self.cfg.search_pattern[self._search_index % len(self.cfg.search_pattern)]
             self._search_index += 1
             b, e = self._search_anchor
+            if self.tracker.moving_unseen:
+                # Never seen yet and moving: the pattern follows where its velocity takes it.
+                q = self.tracker.lead(head)
+                b, e = q.bearing, q.elevation
             pan, tilt = head.aim(b + dp * hfov, e + dt * vfov)
             return HeadCommand.absolute(pan, tilt, zoom)
         if state == TaskState.ENHANCING:

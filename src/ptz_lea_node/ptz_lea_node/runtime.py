@@ -132,7 +132,8 @@ class LeaRuntime:
         if len(rows) > 1:
             self._log('error', f'/gpa/assignments step {decision.decision_step} has {len(rows)} '
                                f'rows for {self.camera_id}; using the first')
-        spec = spec_from_assignment(rows[0], decision.decision_step, self.head) if rows else None
+        spec = (spec_from_assignment(rows[0], decision.decision_step, self.head, decision.stamp)
+                if rows else None)
         if self.mode == MODE_STANDALONE:
             self._log('info', 'GPA heard: leaving standalone mode')
             self.mode = MODE_GPA

@@ -54,17 +54,21 @@ class TaskSpec:
     distance: float = math.nan           # m, mount to target (from the GPA's fused position)
     locked: bool = False                 # the GPA repeats an earlier task of this camera
     class_name: str = ''
+    velocity: tuple[float, float] = (0.0, 0.0)   # m/s, the GPA's ground velocity of the target
+    stamp: float = math.nan              # s, when bearing, distance and velocity held (the
+                                         # decision's stamp); NaN: unknown, nothing is predicted
 
     @property
     def has_bearing(self) -> bool:
         return math.isfinite(self.bearing) and math.isfinite(self.elevation)
 
 
-def spec_from_assignment(a: Assignment, decision_step: int,
-                         head: HeadState | None) -> TaskSpec | None:
+def spec_from_assignment(a: Assignment, decision_step: int, head: HeadState | None,
+                         stamp: float = math.nan) -> TaskSpec | None:
     """The task of this camera's row of a planner decision, or None for NO_TARGET (go idle).
 
-    The bearing, elevation and class are the planner's (NaN / '' where it does not know them).
+    The bearing, elevation, class and velocity are the planner's (NaN / '' / (0, 0) where it
+    does not know them); ``stamp`` is the decision's, the instant they describe.
     The distance is the planner's (from this camera's mount to the fused position); an
     assignment with a position but no distance gets it from the mount the head state reports
     (NaN without a position, or without a distance before the first state).
@@ -77,7 +81,9 @@ def spec_from_assignment(a: Assignment, decision_step: int,
     return TaskSpec(target_id=int(a.target_id), decision_step=int(decision_step),
                     feature=a.feature, bearing=a.bearing if a.has_bearing else math.nan,
                     elevation=a.elevation if a.has_bearing else math.nan, distance=distance,
-                    locked=bool(a.locked), class_name=a.class_name)
+                    locked=bool(a.locked), class_name=a.class_name,
+                    velocity=tuple(float(v) for v in a.velocity) if a.position_known else (0.0, 0.0),
+                    stamp=float(stamp))
 
 
 @dataclass(frozen=True)

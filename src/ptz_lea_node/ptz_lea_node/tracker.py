@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from ptz_common.angles import wrap
+from ptz_common.angles import bearing_to_point, wrap
 from ptz_common.detection import Detection
 from ptz_common.head import HeadState
 
@@ -25,6 +25,15 @@ from .task import TaskSpec
 MIN_GAP = 0.1
 SMOOTHING = 0.6
 MAX_PREDICT = 3.0
+# Before the first sighting, the assignment's fused position moves on at its velocity from the
+# decision's stamp, for at most MAX_LEAD s (a path turns; a guess further out is no better than
+# searching), and the acquisition gate grows with the time since the stamp
+# (ComparatorConfig.gate_growth). A slew to a target 50 deg away takes 5 s at 10 deg/s, in which
+# a walker 80 m off moves 6 deg and a car 25 deg: the assignment's bearing alone misses both.
+# LEAD_ITERATIONS fixed-point steps (slew time -> predicted bearing -> slew time) from t = 0
+# converge on the first intercept at the ratio of the target's angular speed to the pan rate.
+MAX_LEAD = 12.0
+LEAD_ITERATIONS = 8
 
 
 @dataclasses.dataclass
@@ -42,21 +51,47 @@ class TargetTracker:
         self.query: TargetQuery | None = None
         self.match: Match | None = None
         self._last: _Sighting | None = None
+        self._route: tuple | None = None    # (aim point xyz, velocity xy, stamp) of the assignment
 
     def start(self, spec: TaskSpec | None, head: HeadState) -> None:
         """Look for ``spec``'s target (None: look for nothing)."""
         self.match = None
         self._last = None
+        self._route = None
         self.query = None if spec is None else TargetQuery(
             feature=spec.feature, bearing=spec.bearing, elevation=spec.elevation,
             class_name=spec.class_name, distance=spec.distance, origin=head.mount_position)
+        if (spec is not None and spec.has_bearing and math.isfinite(spec.stamp)
+                and math.isfinite(spec.distance) and spec.distance > 0):
+            # The point the assignment aims at (its box centre), from the mount's optical centre.
+            ox, oy, oz = head.mount_position
+            aim = (ox + spec.distance * math.cos(spec.bearing),
+                   oy + spec.distance * math.sin(spec.bearing),
+                   oz + spec.distance * math.tan(spec.elevation))
+            self._route = (aim, tuple(spec.velocity), spec.stamp)
+
+    @property
+    def moving_unseen(self) -> bool:
+        """Not yet seen, and the assignment says the target moves."""
+        return self._last is None and self._route is not None and any(self._route[1])
 
     def predict(self, now: float) -> TargetQuery | None:
-        """The query with the direction the target's motion gives for ``now``, and its age; the
-        plain query before the target has been seen."""
+        """The query with the direction the target's motion gives for ``now``, and its age:
+        before the first sighting, where the assignment's velocity takes its position (and the
+        age since the decision); after it, where the apparent motion takes the last sighting."""
         q, last = self.query, self._last
-        if q is None or last is None:
+        if q is None:
             return q
+        if last is None:
+            if self._route is None:
+                return q
+            (x, y, z), (vx, vy), stamp = self._route
+            age = max(now - stamp, 0.0)
+            dt = min(age, MAX_LEAD)
+            point = (x + vx * dt, y + vy * dt, z)
+            b, e = bearing_to_point(q.origin, point)
+            return dataclasses.replace(q, bearing=b, elevation=e, age=age,
+                                       distance=math.hypot(point[0] - q.origin[0], point[1] - q.origin[1]))
         age = max(now - last.stamp, 0.0)
         dt = min(age, MAX_PREDICT)
         return dataclasses.replace(q, bearing=wrap(last.bearing + last.rate_b * dt),
@@ -98,6 +133,19 @@ class TargetTracker:
                 new.rate_b = a * wrap(bearing - last.bearing) / gap + (1 - a) * last.rate_b
                 new.rate_e = a * (elevation - last.elevation) / gap + (1 - a) * last.rate_e
         self._last = new
+
+    def lead(self, head: HeadState) -> TargetQuery | None:
+        """The query predicted for when a slew from the head's pose to it would end (a few
+        fixed-point steps of the head's top rates): where to send the head."""
+        t, q = 0.0, self.predict(head.stamp)
+        if q is None or not q.has_position:
+            return q
+        for _ in range(LEAD_ITERATIONS):
+            pan, tilt = head.aim(q.bearing, q.elevation)
+            t = max(abs(wrap(pan - head.pan)) / head.max_pan_rate,
+                    abs(tilt - head.tilt) / head.max_tilt_rate)
+            q = self.predict(head.stamp + t)
+        return q
 
     def apparent_rate(self) -> tuple[float, float]:
         """(bearing, elevation) rad/s the target was last seen moving at; (0, 0) until it has

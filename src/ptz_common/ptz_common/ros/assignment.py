@@ -1,14 +1,14 @@
 """Assignment / AssignmentArray <-> ptz_common Assignment / AssignmentSet.
 
 The message says what is known with two flags: ``has_bearing`` (bearing and elevation valid)
-and ``position_known`` (world_position and distance valid). Fields a flag marks invalid are
+and ``position_known`` (world_position, distance and world_velocity valid). Fields a flag marks invalid are
 zero in the message and NaN / None here. A non-finite number anywhere is a bad message."""
 from __future__ import annotations
 
 import math
 
 import numpy as np
-from geometry_msgs.msg import Point
+from geometry_msgs.msg import Point, Vector3
 from ptz_interfaces.msg import Assignment as AssignmentMsg, AssignmentArray
 
 from ..assignment import Assignment, AssignmentSet
@@ -20,7 +20,8 @@ def assignment_from_msg(a: AssignmentMsg) -> Assignment:
     p = a.world_position
     for name, v in (('bearing', a.bearing), ('elevation', a.elevation), ('world_position.x', p.x),
                     ('world_position.y', p.y), ('world_position.z', p.z),
-                    ('distance', a.distance)):
+                    ('distance', a.distance), ('world_velocity.x', a.world_velocity.x),
+                    ('world_velocity.y', a.world_velocity.y)):
         if not math.isfinite(v):
             raise MessageError(f'Assignment.{name} is not finite ({v})')
     if a.position_known and a.distance < 0:
@@ -35,7 +36,9 @@ def assignment_from_msg(a: AssignmentMsg) -> Assignment:
                       probabilities=tuple(float(v) for v in a.probabilities),
                       locked=bool(a.locked),
                       class_name=a.class_name,
-                      distance=float(a.distance) if a.position_known else math.nan)
+                      distance=float(a.distance) if a.position_known else math.nan,
+                      velocity=((float(a.world_velocity.x), float(a.world_velocity.y))
+                                if a.position_known else (0.0, 0.0)))
 
 
 def assignment_to_msg(a: Assignment) -> AssignmentMsg:
@@ -54,6 +57,10 @@ def assignment_to_msg(a: Assignment) -> AssignmentMsg:
         m.world_position = Point(x=float(a.world_position[0]), y=float(a.world_position[1]),
                                  z=float(a.world_position[2]))
         m.distance = float(a.distance)
+        vx, vy = (float(v) for v in a.velocity)
+        if not (math.isfinite(vx) and math.isfinite(vy)):
+            raise MessageError(f'Assignment of {a.camera_id}: velocity is not finite ({vx}, {vy})')
+        m.world_velocity = Vector3(x=vx, y=vy, z=0.0)
     if a.feature is not None:
         m.feature = np.asarray(a.feature, dtype=np.float32).tolist()
     return m
