@@ -20,11 +20,12 @@ import torch
 from ptz_common.detection import Detection
 from ptz_common.head import HeadState
 from ptz_gpa_node.model import NO_TARGET, GpaNet
-from ptz_gpa_node.observation import (LEA_DONE, LEA_ENHANCING, CameraObservation, LeaReport,
-                                      PlannerInput)
+from ptz_gpa_node.observation import (LEA_DONE, LEA_ENHANCING, CameraObservation, GlobalTarget,
+                                      LeaReport, PlannerInput)
 from ptz_gpa_node.planner import GpaPlanner, save_planner
 from ptz_gpa_node.tracks import GlobalTracker
-from ptz_lab.baselines import (PLANNERS, GreedyPlanner, HungarianPlanner, RandomPlanner,
+from ptz_lab.baselines import (PLANNERS, GreedyPlanner, HungarianKfPlanner, HungarianPlanner,
+                               RandomPlanner,
                                StaticPlanner, hungarian_costs, make_planner, optimal_choice,
                                untrained_planner)
 
@@ -162,6 +163,28 @@ def test_hungarian_costs_follow_the_documented_terms():
     assert hungarian_costs(inp, targets, np.zeros((1, 3), dtype=bool))[0].min() >= 1e9
 
 
+def test_hungarian_kf_costs_each_pair_where_its_slew_would_meet_the_target():
+    """A car 80 m ahead of a camera looking 60 deg to its right drives away from it at 12 m/s;
+    a walker stands a little further round. Now the car is the nearer slew, but by the time the
+    head got there it would have gone 50 deg further: Hungarian takes the car, the Kalman
+    scheduler the walker. A static target costs the same either way."""
+    h = head(0, 0.0, pan=-60 * DEG)                       # looking at bearing 30 deg
+    inp = scene([h], [])
+    car = GlobalTarget(id=0, class_name='vehicle', position_known=True, position=(0.0, 80.0),
+                       velocity=(-12.0, 0.0))
+    walker = GlobalTarget(id=1, class_name='person', position_known=True, position=(-40.0, 80.0))
+    targets = [car, walker]
+    mask = np.ones((1, 2), dtype=bool)
+    now = hungarian_costs(inp, targets, mask)[0]
+    lead = hungarian_costs(inp, targets, mask, lead=True)[0]
+    assert now[0] < now[1] and lead[0] > lead[1]
+    assert lead[1] == pytest.approx(now[1])
+    free = np.ones(1, dtype=bool)
+    assert optimal_choice(now[None], mask, free).tolist() == [0]
+    assert optimal_choice(lead[None], mask, free).tolist() == [1]
+    assert HungarianKfPlanner.lead and not HungarianPlanner.lead
+
+
 # ---------------------------------------------------------------------- greedy, static
 
 
@@ -197,7 +220,8 @@ def test_infeasible_targets_are_never_chosen(cls):
     assert chosen(d) == {'cam0': 1, 'cam1': NO_TARGET}
 
 
-@pytest.mark.parametrize('cls', [HungarianPlanner, GreedyPlanner, RandomPlanner, StaticPlanner])
+@pytest.mark.parametrize('cls', [HungarianPlanner, HungarianKfPlanner, GreedyPlanner, RandomPlanner,
+                                 StaticPlanner])
 def test_infeasible_never_chosen_on_synthetic_scenes(cls):
     bench = _bench()
     sc = bench.SyntheticScene(8, 16, seed=2)
@@ -300,7 +324,7 @@ def test_scrambling_truth_ids_changes_no_planner_assignment():
 
 
 def test_make_planner(tmp_path):
-    for name in ('hungarian', 'greedy', 'random', 'static'):
+    for name in ('hungarian', 'hungarian_kf', 'greedy', 'random', 'static'):
         assert make_planner(name).name == name
     with pytest.raises(ValueError, match='unknown planner'):
         make_planner('lea_only')

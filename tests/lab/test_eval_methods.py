@@ -26,9 +26,10 @@ def test_evaluation_episodes_end_when_every_target_is_enhanced(env):
     info = steps[-1][2]
     rec = env.record()
     assert rec.steps == len(steps)
-    if all(info['enhanced']):
-        # it stops at the first step whose end has every target enhanced, not later
-        assert not rec.enhanced[:-1].all(axis=1).any() and rec.enhanced[-1].all()
+    # Hungarian enhances every target of this scene, and the episode stops at the first step
+    # whose end has every target enhanced, not later.
+    assert all(info['enhanced']) and info['step'] < env.cfg.max_steps
+    assert not rec.enhanced[:-1].all(axis=1).any() and rec.enhanced[-1].all()
     assert rec.step_times[-1] == pytest.approx(info['sim_time'])
 
 

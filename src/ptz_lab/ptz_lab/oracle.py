@@ -7,8 +7,9 @@ bring which target to the success threshold at all (the per-camera ceiling: nois
 targets frozen at their start, ``ptz_lab.ceiling``), and which targets the success rule
 has already confirmed. Each decision, the free cameras get the one-to-one assignment of least
 total cost (``baselines.optimal_choice``, Hungarian) over the targets still to do that they can
-enhance, the cost being ``baselines.hungarian_costs`` on the true positions (slew and zoom time,
-range). A camera with nothing of its own to do doubles up on its cheapest target still to do,
+enhance, the cost being ``baselines.hungarian_costs`` on the true positions and velocities (slew
+to where the target will be, zoom time, range) plus ``margin_cost``: up to ``MARGIN_COST_S`` for
+a pair whose ceiling only just clears the success threshold. A camera with nothing of its own to do doubles up on its cheapest target still to do,
 or, with every target done, on its cheapest one; cameras that can enhance nothing stay idle.
 
 The LEAs it drives are the same as every method's: they get a true position and velocity to aim
@@ -34,12 +35,30 @@ from .ceiling import scenario_ceiling
 from .option_env import OptionEnv
 
 
-def reachable_pairs(scenario) -> np.ndarray:
-    """(C, T) bool: camera c alone can bring target t to the success threshold (noise-free,
-    frozen at the start): the per-camera ceiling."""
-    rows = [scenario_ceiling(dataclasses.replace(scenario, cameras=(cam,))) >= DONE_CONFIDENCE
+# A pair whose ceiling only just clears the success threshold takes an LEA long to enhance, if
+# it manages at all (it has to frame the target almost perfectly): such a pair costs up to
+# MARGIN_COST_S seconds more, falling linearly to 0 at a ceiling of EASY_CEILING.
+EASY_CEILING = 0.97
+MARGIN_COST_S = 10.0
+
+
+def pair_ceilings(scenario) -> np.ndarray:
+    """(C, T): the best noise-free confidence camera c alone can bring target t to (frozen at
+    the start): the per-camera ceiling."""
+    rows = [scenario_ceiling(dataclasses.replace(scenario, cameras=(cam,)))
             for cam in scenario.cameras]
-    return np.array(rows, dtype=bool).reshape(len(scenario.cameras), len(scenario.targets))
+    return np.array(rows, dtype=np.float64).reshape(len(scenario.cameras), len(scenario.targets))
+
+
+def reachable_pairs(scenario) -> np.ndarray:
+    """(C, T) bool: camera c alone can bring target t to the success threshold."""
+    return pair_ceilings(scenario) >= DONE_CONFIDENCE
+
+
+def margin_cost(ceilings: np.ndarray) -> np.ndarray:
+    """Seconds added to a pair for how narrowly its ceiling clears the success threshold."""
+    short = (EASY_CEILING - ceilings) / (EASY_CEILING - DONE_CONFIDENCE)
+    return MARGIN_COST_S * np.clip(short, 0.0, 1.0)
 
 
 class OraclePlanner:
@@ -53,7 +72,7 @@ class OraclePlanner:
         self.env, self.cost, self.graph = env, cost, graph
         self._inp: PlannerInput | None = None
         self._scenario = None
-        self._reach = None
+        self._reach = self._margin = None
 
     def reset(self) -> None:
         self._inp = None
@@ -62,7 +81,9 @@ class OraclePlanner:
         self._inp = inp
         w = self.env.world
         if w.scenario is not self._scenario:      # a new episode's scenario
-            self._scenario, self._reach = w.scenario, reachable_pairs(w.scenario)
+            ceilings = pair_ceilings(w.scenario)
+            self._scenario, self._reach = w.scenario, ceilings >= DONE_CONFIDENCE
+            self._margin = margin_cost(ceilings)
         return None
 
     def _targets(self) -> list[GlobalTarget]:
@@ -88,7 +109,8 @@ class OraclePlanner:
         free = np.array([not cam.lea.busy for cam in inp.cameras], dtype=bool)
         # One-to-one over what is still to do and not already being worked on ...
         mask = reach & todo[None] & ~np.isin([t.id for t in targets], list(busy_on))[None]
-        cost = hungarian_costs(inp, targets, reach, self.cost, self.graph)
+        cost = hungarian_costs(inp, targets, reach, self.cost, self.graph, lead=True)
+        cost = np.where(reach, cost + self._margin, cost)
         choice = optimal_choice(cost, mask, free)
         # ... then cameras left over double up on what is still to do, or anything reachable.
         for c in np.flatnonzero(free & (choice == NO_TARGET)):

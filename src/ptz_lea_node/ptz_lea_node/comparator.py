@@ -39,12 +39,17 @@ class ComparatorConfig:
     gate_growth: float = 0.05        # rad per s since the target was last seen: how far it may
                                      # have strayed from where its motion predicts it
     max_age: float = 6.0             # s: the gates stop growing (a stale guess is only a guess)
+    route_gate_growth: float = 0.015  # rad per s since the decision, before the first sighting:
+                                     # the planner's position moved on with its track velocity, so
+                                     # the guess drifts by that velocity's error only
 
     def validate(self) -> None:
         if not 0.0 <= self.appearance_weight <= 1.0:
             raise ValueError(f'appearance_weight must be in [0, 1], got {self.appearance_weight}')
         if min(self.position_sigma, self.position_gate, self.track_gate) <= 0:
             raise ValueError('position_sigma, position_gate and track_gate must be > 0')
+        if min(self.gate_growth, self.route_gate_growth, self.max_age) < 0:
+            raise ValueError('gate_growth, route_gate_growth and max_age must be >= 0')
 
 
 @dataclass(frozen=True)
@@ -59,6 +64,7 @@ class TargetQuery:
     distance: float = math.nan          # m, from the mount (assignment), nan if unknown
     origin: tuple[float, float, float] | None = None   # m, the mount, to range ground points
     age: float = 0.0                    # s since bearing/distance were measured (0: just now)
+    routed: bool = False                # bearing/distance moved on with the planner's velocity
 
     @property
     def has_feature(self) -> bool:
@@ -105,7 +111,7 @@ class FeatureComparator:
         else:
             gate = c.position_gate
         age = min(max(query.age, 0.0), c.max_age)
-        gate += c.gate_growth * age
+        gate += (c.route_gate_growth if query.routed else c.gate_growth) * age
         if use_pos and ang > gate:
             return None
         pos_term = math.exp(-0.5 * (ang / c.position_sigma) ** 2) if use_pos else math.nan

@@ -3,23 +3,23 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 34750391210
+    nanoseconds: 38506467630
   files:
   - duration:
-      nanoseconds: 34750391210
-    message_count: 1367
+      nanoseconds: 38506467630
+    message_count: 1374
     path: bag.mcap
     starting_time:
-      nanoseconds_since_epoch: 1798049991699266210
-  message_count: 1367
+      nanoseconds_since_epoch: 1798069436443381244
+  message_count: 1374
   relative_file_paths:
   - bag.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1798049991699266210
+    nanoseconds_since_epoch: 1798069436443381244
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 114
+  - message_count: 116
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -42,7 +42,7 @@ rosbag2_bagfile_information:
       type: rosgraph_msgs/msg/Clock
       type_description_hash: 
         RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-  - message_count: 113
+  - message_count: 116
     topic_metadata:
       name: /sim/truth
       offered_qos_profiles:
@@ -65,7 +65,7 @@ rosbag2_bagfile_information:
       type: ptz_interfaces/msg/SimTruth
       type_description_hash: 
         RIHS01_50a943d4632f60f08d4c719a81f9de3cf7c8f7b2ac107ca4129b13e9ffaeeadf
-  - message_count: 113
+  - message_count: 116
     topic_metadata:
       name: /cam0/ptz/state
       offered_qos_profiles:
@@ -88,7 +88,7 @@ rosbag2_bagfile_information:
       type: ptz_interfaces/msg/PtzState
       type_description_hash: 
         RIHS01_63a79db74f555c31271fae73c32cf02fbbcf2928ac9ccacc7fd1540e8169df0c
-  - message_count: 113
+  - message_count: 116
     topic_metadata:
       name: /cam0/sim/detections
       offered_qos_profiles:
@@ -111,7 +111,7 @@ rosbag2_bagfile_information:
       type: ptz_interfaces/msg/DetectionArray
       type_description_hash: 
         RIHS01_ee0ef842c26d3ecc757fcda38a4cd7f518c22f13a53c5972fd9467013fff51ca
-  - message_count: 113
+  - message_count: 116
     topic_metadata:
       name: /cam1/ptz/state
       offered_qos_profiles:
@@ -134,7 +134,7 @@ rosbag2_bagfile_information:
       type: ptz_interfaces/msg/PtzState
       type_description_hash: 
         RIHS01_63a79db74f555c31271fae73c32cf02fbbcf2928ac9ccacc7fd1540e8169df0c
-  - message_count: 113
+  - message_count: 116
     topic_metadata:
       name: /cam1/sim/detections
       offered_qos_profiles:
@@ -157,7 +157,7 @@ rosbag2_bagfile_information:
       type: ptz_interfaces/msg/DetectionArray
       type_description_hash: 
         RIHS01_ee0ef842c26d3ecc757fcda38a4cd7f518c22f13a53c5972fd9467013fff51ca
-  - message_count: 113
+  - message_count: 115
     topic_metadata:
       name: /cam2/ptz/state
       offered_qos_profiles:
@@ -180,7 +180,7 @@ rosbag2_bagfile_information:
       type: ptz_interfaces/msg/PtzState
       type_description_hash: 
         RIHS01_63a79db74f555c31271fae73c32cf02fbbcf2928ac9ccacc7fd1540e8169df0c
-  - message_count: 113
+  - message_count: 115
     topic_metadata:
       name: /cam2/sim/detections
       offered_qos_profiles:
@@ -203,7 +203,7 @@ rosbag2_bagfile_information:
       type: ptz_interfaces/msg/DetectionArray
       type_description_hash: 
         RIHS01_ee0ef842c26d3ecc757fcda38a4cd7f518c22f13a53c5972fd9467013fff51ca
-  - message_count: 113
+  - message_count: 115
     topic_metadata:
       name: /cam0/detections
       offered_qos_profiles:
@@ -226,7 +226,7 @@ rosbag2_bagfile_information:
       type: ptz_interfaces/msg/DetectionArray
       type_description_hash: 
         RIHS01_ee0ef842c26d3ecc757fcda38a4cd7f518c22f13a53c5972fd9467013fff51ca
-  - message_count: 50
+  - message_count: 40
     topic_metadata:
       name: /cam0/lea/status
       offered_qos_profiles:
@@ -249,7 +249,7 @@ rosbag2_bagfile_information:
       type: ptz_interfaces/msg/LeaStatus
       type_description_hash: 
         RIHS01_60d97af9f44be2629e0b6444919c7d453a5af31dd6378f7c281ad93da60f6310
-  - message_count: 113
+  - message_count: 115
     topic_metadata:
       name: /cam1/detections
       offered_qos_profiles:
@@ -272,7 +272,7 @@ rosbag2_bagfile_information:
       type: ptz_interfaces/msg/DetectionArray
       type_description_hash: 
         RIHS01_ee0ef842c26d3ecc757fcda38a4cd7f518c22f13a53c5972fd9467013fff51ca
-  - message_count: 16
+  - message_count: 13
     topic_metadata:
       name: /cam1/lea/status
       offered_qos_profiles:
@@ -295,7 +295,7 @@ rosbag2_bagfile_information:
       type: ptz_interfaces/msg/LeaStatus
       type_description_hash: 
         RIHS01_60d97af9f44be2629e0b6444919c7d453a5af31dd6378f7c281ad93da60f6310
-  - message_count: 113
+  - message_count: 115
     topic_metadata:
       name: /cam2/detections
       offered_qos_profiles:
@@ -318,7 +318,7 @@ rosbag2_bagfile_information:
       type: ptz_interfaces/msg/DetectionArray
       type_description_hash: 
         RIHS01_ee0ef842c26d3ecc757fcda38a4cd7f518c22f13a53c5972fd9467013fff51ca
-  - message_count: 27
+  - message_count: 26
     topic_metadata:
       name: /cam2/lea/status
       offered_qos_profiles:
@@ -341,7 +341,7 @@ rosbag2_bagfile_information:
       type: ptz_interfaces/msg/LeaStatus
       type_description_hash: 
         RIHS01_60d97af9f44be2629e0b6444919c7d453a5af31dd6378f7c281ad93da60f6310
-  - message_count: 30
+  - message_count: 24
     topic_metadata:
       name: /gpa/assignments
       offered_qos_profiles:
@@ -363,5 +363,5 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: ptz_interfaces/msg/AssignmentArray
       type_description_hash: 
-        RIHS01_f9ba96763e1d2d363a73e72a6cc1d8667e1fb804c5a74eef0319957dd1df96da
+        RIHS01_ecbcf75689c25114087d12617c4126cae9e936ce334481fc14c31204f71a4325
   version: 9
