@@ -30,6 +30,10 @@ def test_groups_cameras_reach_and_more_targets_than_cameras(scenes):
         assert len(s.targets) == dispatch.num_targets(C) > C
         reach = {c.zoom_limits[1] for c in s.cameras}
         assert 4.0 in reach and 30.0 in reach, s.description     # a spotter and a long camera
+        # Half short (rounded up), a quarter long (scarce), the rest mid.
+        zooms = sorted(c.zoom_limits[1] for c in s.cameras)
+        assert zooms.count(4.0) == (C + 1) // 2 and zooms.count(30.0) == max(1, -(-C // 4))
+        assert zooms.count(12.0) == C - zooms.count(4.0) - zooms.count(30.0)
     # Target counts differ per group, so evaluate's per-count groups are the camera groups.
     assert len({dispatch.num_targets(c) for c in dispatch.CAMERA_COUNTS}) == len(dispatch.CAMERA_COUNTS)
 
@@ -48,11 +52,12 @@ def test_every_target_has_a_capable_camera_that_does_not_see_it_at_the_start(sce
 
 
 def test_spotted_targets_are_detected_and_arrivals_come_into_view(scenes):
+    kinds = set()
     for s in scenes.values():
         lay = dispatch.Layout(s.cameras)
         start = np.array([lay.start_scores(t).max() for t in s.targets])
         spotted = start >= dispatch.SPOT
-        assert spotted.any() and (~spotted).any(), s.name
+        kinds |= set(spotted.tolist())      # a small scene may draw no arrival; the three do
         # Nobody moves: an arrival is out of every view at first, then walks into a spotter's.
         w = World(s, seed=0)
         seen = np.zeros(len(s.targets), dtype=bool)
@@ -63,6 +68,7 @@ def test_spotted_targets_are_detected_and_arrivals_come_into_view(scenes):
             if not spotted[j]:
                 assert start[j] < dispatch.HIDDEN and t.speed > 0, (s.name, j)
                 assert seen[j], f'{s.name}: target {j} never comes into a start view'
+    assert kinds == {True, False}
 
 
 def test_seeded_and_fresh(scenes):

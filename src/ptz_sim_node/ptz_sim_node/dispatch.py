@@ -14,8 +14,10 @@ reach (``KINDS``):
 - ``mid``: zoom 1-12x over 60 deg, enhances up to about 200 m;
 - ``long``: the paper's 1-30x over 50 deg, enhances out to the range limit.
 
-A third of the cameras (at least one) are short, one is long, and the others mid or long at
-even odds; only short and mid cameras spot. Mounts face the field within +-35 deg,
+Half the cameras (rounded up) are short, a quarter (at least one) long, the rest mid
+(``kinds_of``): capable lenses are scarce, so which target a capable camera spends its time on
+matters, and a spotter sent to a target it cannot enhance stops watching for arrivals. Only
+short and mid cameras spot. Mounts face the field within +-35 deg,
 and each head starts wide at a random pan within +-60 deg of its mount, so the start views
 cover different sectors.
 
@@ -59,6 +61,10 @@ SIZE = PER_GROUP * len(CAMERA_COUNTS)
 KINDS = {'short': dict(zoom_limits=(1.0, 4.0), hfov_wide=70 * DEG),
          'mid': dict(zoom_limits=(D.ZOOM_LIMITS[0], 12.0), hfov_wide=D.HFOV_WIDE),   # the paper's lens, less zoom
          'long': dict(zoom_limits=D.ZOOM_LIMITS, hfov_wide=50 * DEG)}                # the paper's zoom, narrower
+# m: how far from the worker drawn for it a target is placed, by the worker's kind (a mid lens
+# reaches CAN to about 200 m; nearer placements also keep targets out of the other workers'
+# start views less often, which the labels then reject).
+PLACE_REACH = {'mid': 200.0, 'long': 250.0}
 SPACING = (90.0, 180.0)              # m between neighbouring poles
 HEIGHT = (5.0, 10.0)                 # m, optical centre above ground
 # Layout angles, not camera values (those come from ptz_common.defaults):
@@ -74,7 +80,7 @@ VIEW_MARGIN = 4 * DEG                # rad inside the start view's edge, for the
 ZOOMS = 24                           # zoom grid of best_expected
 SPEEDS = {'person': (0.5, 2.0), 'vehicle': (3.0, 12.0)}   # m/s
 ARRIVE_S = (4.0, 15.0)               # s into the episode an arrival enters its spotter's view
-PLACE_TRIES, LAYOUT_TRIES = 200, 100   # draws per target, camera layouts per scene
+PLACE_TRIES, LAYOUT_TRIES = 200, 400   # draws per target, camera layouts per scene
 KIND_SHARE = (('spotted', 0.4), ('moving', 0.3), ('arrival', 0.3))
 
 
@@ -128,9 +134,21 @@ def best_expected(cams, t: TargetSpec) -> np.ndarray:
     return Layout(cams).best(t)
 
 
+def kinds_of(n: int) -> list[str]:
+    """The reach of ``n`` cameras: half short (rounded up), a quarter long (at least one), the
+    rest mid: wide spotters are cheap and many, long lenses scarce, so which target a capable
+    camera spends its time on, and which cameras keep watching, decides the outcome."""
+    shorts, longs = (n + 1) // 2, max(1, -(-n // 4))
+    return ['short'] * shorts + ['long'] * longs + ['mid'] * (n - shorts - longs)
+
+
+def _kind(spec: CameraSpec) -> str:
+    return next(k for k, v in KINDS.items() if v['zoom_limits'] == spec.zoom_limits
+                and v['hfov_wide'] == spec.hfov_wide)
+
+
 def _cameras(rng, n: int) -> list[CameraSpec]:
-    shorts = max(1, round(n / 3))
-    kinds = ['short'] * shorts + ['long'] + [str(k) for k in rng.choice(['mid', 'long'], n - shorts - 1)]
+    kinds = kinds_of(n)
     kinds = [kinds[i] for i in rng.permutation(n)]
     gaps = rng.uniform(*SPACING, n - 1)
     xs = np.concatenate([[0.0], np.cumsum(gaps)])
@@ -161,16 +179,17 @@ def _spot(rng, lay: Layout, bounds, cls, size, difficulty, open_: np.ndarray, ed
     spotters = [c for c in lay.specs if c.zoom_limits[1] < KINDS['long']['zoom_limits'][1]]
     spotter = spotters[int(rng.integers(len(spotters)))]
     worker = lay.specs[int(rng.choice(np.flatnonzero(open_)))]
+    reach = PLACE_REACH[_kind(worker)]
     side = float(rng.choice([-1.0, 1.0]))
     half = spotter.hfov_wide / 2
     inside = rng.uniform(1, 5) * DEG if edge else rng.uniform(VIEW_MARGIN, half)
     yaw = spotter.mount_yaw + spotter.pan + side * (half - inside)
-    # The stretch of the spotter's ray within CAPABLE_RANGE of the worker:
+    # The stretch of the spotter's ray within ``reach`` of the worker:
     # |s - w + d u|^2 <= R^2, a quadratic in the distance d along the ray.
     u = (math.cos(yaw), math.sin(yaw))
     rx, ry = spotter.position[0] - worker.position[0], spotter.position[1] - worker.position[1]
     b = rx * u[0] + ry * u[1]
-    disc = b * b - (rx * rx + ry * ry - CAPABLE_RANGE ** 2)
+    disc = b * b - (rx * rx + ry * ry - reach ** 2)
     if disc <= 0:
         return None
     lo, hi = max(-b - math.sqrt(disc), RANGE[0]), min(-b + math.sqrt(disc), RANGE[1])
@@ -232,11 +251,23 @@ def _place(rng, lay: Layout, bounds, kind: str, cls: str, size, difficulty, open
     return (start, heading, speed, wps, can) if _inside(bounds, wps) else None
 
 
+def _draw_place(rng, lay: Layout, bounds, kind, cls, size, difficulty, open_, targets):
+    """``_place`` until a draw lands more than 6 m from every target placed so far (None after
+    ``PLACE_TRIES``)."""
+    for _ in range(PLACE_TRIES):
+        got = _place(rng, lay, bounds, kind, cls, size, difficulty, open_)
+        if got is not None and all(math.hypot(got[0][0] - t.position[0], got[0][1] - t.position[1]) > 6.0
+                                   for t in targets):
+            return got
+    return None
+
+
 def _targets(rng, lay: Layout, bounds, ntgt: int, apps) -> list[TargetSpec] | None:
     """Every target of one scene on these cameras, or None where one cannot be placed."""
     kinds, share = zip(*KIND_SHARE)
     # Spread the work: a camera counts a target when it is the least loaded of those that can
-    # enhance it, and takes at most one more than its even share, so targets do not pile on one camera.
+    # enhance it, and takes at most one more than its even share, so targets do not pile on one
+    # camera (a layout where that cannot be met is redrawn: its scene could not be done in time).
     workers = np.array([spec.zoom_limits[1] > KINDS['short']['zoom_limits'][1] for spec in lay.specs])
     share_ = -(-ntgt // int(workers.sum())) + 1
     load = np.zeros(len(lay.specs), dtype=int)
@@ -248,15 +279,12 @@ def _targets(rng, lay: Layout, bounds, ntgt: int, apps) -> list[TargetSpec] | No
         scale = rng.uniform(0.9, 1.1)
         size = (round(l * scale, 3), round(w * scale, 3), round(h * scale, 3))
         difficulty = round(float(rng.uniform(0, 1)), 3)
-        for _ in range(PLACE_TRIES):
-            got = _place(rng, lay, bounds, kind, cls, size, difficulty, workers & (load < share_))
-            if got is not None and all(math.hypot(got[0][0] - t.position[0], got[0][1] - t.position[1]) > 6.0
-                                       for t in targets):
-                break
-        else:
+        open_ = workers & (load < share_)
+        got = _draw_place(rng, lay, bounds, kind, cls, size, difficulty, open_, targets)
+        if got is None:
             return None
         (x, y), heading, speed, wps, can = got
-        open_ = np.flatnonzero(can & workers & (load < share_))
+        open_ = np.flatnonzero(can & open_)
         load[open_[np.argmin(load[open_])]] += 1
         targets.append(TargetSpec(
             id=k, class_name=cls, position=(round(x, 3), round(y, 3)), heading=round(heading, 6),
