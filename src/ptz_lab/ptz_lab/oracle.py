@@ -9,7 +9,8 @@ has already confirmed. Each decision, the free cameras get the one-to-one assign
 total cost (``baselines.optimal_choice``, Hungarian) over the targets still to do that they can
 enhance, the cost being ``baselines.hungarian_costs`` on the true positions and velocities (slew
 to where the target will be, zoom time, range) plus ``margin_cost``: up to ``MARGIN_COST_S`` for
-a pair whose ceiling only just clears the success threshold. A camera with nothing of its own to do doubles up on its cheapest target still to do,
+a pair whose ceiling only just clears the success threshold. A pair whose LEA gave up (FAILED
+or LOST) is not sent again in the episode unless nothing else is left for that camera. A camera with nothing of its own to do doubles up on its cheapest target still to do,
 or, with every target done, on its cheapest one; cameras that can enhance nothing stay idle.
 
 The LEAs it drives are the same as every method's: they get a true position and velocity to aim
@@ -27,7 +28,7 @@ from ptz_common.success import DONE_CONFIDENCE
 from ptz_gpa_node.assignments import make_assignments
 from ptz_gpa_node.graph import GraphConfig
 from ptz_gpa_node.model import NO_TARGET
-from ptz_gpa_node.observation import GlobalTarget, PlannerInput
+from ptz_gpa_node.observation import LEA_FAILED, LEA_LOST, GlobalTarget, PlannerInput
 from ptz_gpa_node.planner import Decision
 
 from .baselines import HungarianCost, hungarian_costs, optimal_choice
@@ -73,9 +74,11 @@ class OraclePlanner:
         self._inp: PlannerInput | None = None
         self._scenario = None
         self._reach = self._margin = None
+        self._gave_up: set[tuple[int, int]] = set()   # (camera, target column) an LEA gave up on
 
     def reset(self) -> None:
         self._inp = None
+        self._gave_up = set()
 
     def observe(self, inp: PlannerInput):
         self._inp = inp
@@ -103,18 +106,25 @@ class OraclePlanner:
         if inp is None:
             raise RuntimeError('OraclePlanner.decide: observe() a planner input first')
         targets = self._targets()
-        reach = self._reach
+        col = {t.id: j for j, t in enumerate(targets)}
+        for c, cam in enumerate(inp.cameras):
+            if cam.lea.state in (LEA_FAILED, LEA_LOST) and cam.lea.target_id in col:
+                self._gave_up.add((c, col[cam.lea.target_id]))
+        reach = self._reach.copy()
+        for c, j in self._gave_up:
+            reach[c, j] = False
         todo = ~np.array([t.enhanced for t in targets], dtype=bool)
         busy_on = {cam.lea.target_id for cam in inp.cameras if cam.lea.busy}
         free = np.array([not cam.lea.busy for cam in inp.cameras], dtype=bool)
         # One-to-one over what is still to do and not already being worked on ...
         mask = reach & todo[None] & ~np.isin([t.id for t in targets], list(busy_on))[None]
-        cost = hungarian_costs(inp, targets, reach, self.cost, self.graph, lead=True)
-        cost = np.where(reach, cost + self._margin, cost)
+        cost = hungarian_costs(inp, targets, self._reach, self.cost, self.graph, lead=True)
+        cost = np.where(self._reach, cost + self._margin, cost)
         choice = optimal_choice(cost, mask, free)
-        # ... then cameras left over double up on what is still to do, or anything reachable.
+        # ... then cameras left over double up on what is still to do, or anything reachable
+        # (a pair given up on only as the last resort).
         for c in np.flatnonzero(free & (choice == NO_TARGET)):
-            for pool in (reach[c] & todo, reach[c]):
+            for pool in (reach[c] & todo, self._reach[c] & todo, reach[c]):
                 if pool.any():
                     choice[c] = int(np.argmin(np.where(pool, cost[c], np.inf)))
                     break
