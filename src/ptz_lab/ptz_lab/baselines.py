@@ -46,12 +46,9 @@ from ptz_gpa_node.model import NO_TARGET, GpaNet
 from ptz_gpa_node.observation import GlobalTarget, PlannerInput
 from ptz_gpa_node.planner import (Decision, GpaPlanner, PlannerConfig, TrackedPlanner, load_planner,
                                   make_net)
+from ptz_lea_node.tracker import LEAD_ITERATIONS, MAX_LEAD
 
 PLANNERS = ('gnn', 'hungarian', 'hungarian_kf', 'greedy', 'random', 'static')
-# hungarian_kf: fixed-point steps of (slew time -> predicted position -> slew time), and the
-# furthest it predicts (as the LEA's tracker: a path turns).
-LEAD_ITERATIONS = 8
-MAX_LEAD_S = 12.0
 
 
 @dataclass(frozen=True)
@@ -158,8 +155,9 @@ def hungarian_costs(inp: PlannerInput, targets: list[GlobalTarget], mask: np.nda
     is False. ``graph`` gives the range scale (max_range, beyond which nothing is feasible)
     and the distance assumed for a position-unknown target (fallback_range), as the GPA's
     graph uses them. ``lead``: each pair is costed where the track's Kalman velocity takes the
-    target by the time that camera's slew would reach it (``LEAD_ITERATIONS`` fixed-point
-    steps from where it is now), not where it is now."""
+    target by the time that camera's slew would reach it, not where it is now: the LEA's own
+    lead rule (``ptz_lea_node.tracker``: ``LEAD_ITERATIONS`` fixed-point steps, at most
+    ``MAX_LEAD`` s ahead)."""
     heads = [cam.head for cam in inp.cameras]
     C, T = len(heads), len(targets)
     hv = np.array([[h.pan, h.tilt, h.zoom, h.zoom_min, h.zoom_max, h.max_pan_rate,
@@ -170,7 +168,7 @@ def hungarian_costs(inp: PlannerInput, targets: list[GlobalTarget], mask: np.nda
     positions, arrive = None, np.zeros((C, T))
     for _ in range(LEAD_ITERATIONS if lead else 1):
         if lead:
-            positions = pos[None] + vel[None] * np.minimum(arrive, MAX_LEAD_S)[..., None]
+            positions = pos[None] + vel[None] * np.minimum(arrive, MAX_LEAD)[..., None]
         need_pan, elevation, ground = _geometry(inp, targets, graph.fallback_range, positions)
         with np.errstate(invalid='ignore'):     # NaN rays of unsighted position-unknown pairs
             slew = np.maximum(np.abs(need_pan - pan) / pan_rate, np.abs(elevation - tilt) / tilt_rate)

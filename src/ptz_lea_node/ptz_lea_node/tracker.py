@@ -28,8 +28,9 @@ MAX_PREDICT = 3.0
 # Before the first sighting, the assignment's fused position moves on at its velocity from the
 # decision's stamp, for at most MAX_LEAD s (a path turns; a guess further out is no better than
 # searching), and the acquisition gate grows with the time since the stamp by the velocity's
-# error (ComparatorConfig.route_gate_growth, less than after losing a target it followed). A slew to a target 50 deg away takes 5 s at 10 deg/s, in which
-# a walker 80 m off moves 6 deg and a car 25 deg: the assignment's bearing alone misses both.
+# error (ComparatorConfig.route_gate_growth, less than after losing a target it followed). A slew
+# to a target 50 deg away takes 5 s at 10 deg/s, in which a walker 80 m off moves 6 deg and a car
+# 25 deg: the assignment's bearing alone misses both.
 # LEAD_ITERATIONS fixed-point steps (slew time -> predicted bearing -> slew time) from t = 0
 # converge on the first intercept at the ratio of the target's angular speed to the pan rate.
 MAX_LEAD = 12.0
