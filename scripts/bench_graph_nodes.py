@@ -50,7 +50,7 @@ QOS = {
     'image_pub': QoSProfile(depth=2, reliability=ReliabilityPolicy.RELIABLE,
                             history=HistoryPolicy.KEEP_LAST),
     'reliable': QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE),
-    'latched': QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+    'latched': QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL),
     'evaluation': QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                              history=HistoryPolicy.KEEP_LAST),       # sim_node's /sim/truth

@@ -188,6 +188,7 @@ def run_graph(suite: str, index: int, out: Path, max_wall: float, pooled: bool) 
                                             and time.monotonic() < deadline):
             rclpy.spin_once(node, timeout_sec=0.05)
         row['incomplete_frames'] = mon.episode.incomplete_frames()
+        row['decision_stamps'] = mon.episode.contents()['decisions']
         end = mon.episode.end_reason()
         row['end'] = end if end != 'open' else f'open after {max_wall:g} s wall'
         if end is not None:

@@ -78,7 +78,11 @@ def test_each_bag_scores_as_the_live_run(result):
     data, out = result
     for r in data['rows']:
         folder = out / r['scenario'].replace(':', '-')
-        assert summarise([episode_from_bag(folder / 'bag').record()]) == r['metrics']
+        bag = episode_from_bag(folder / 'bag')
+        # JSON keys are strings: the decision steps the live listener heard, and their stamps.
+        live = {int(k): v for k, v in r['decision_stamps'].items()}
+        assert bag.contents()['decisions'] == live, 'the bag and the live run heard other decisions'
+        assert summarise([bag.record()]) == r['metrics']
         pictures = [folder / name for name in r['images']]
         assert len(pictures) == r['cameras']
         assert all(p.stat().st_size > 1000 for p in pictures)

@@ -58,8 +58,12 @@ class GpaNode(Node):
         self.last_targets = 0
 
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        # A late-joining LEA gets the standing decision at once.
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+        # Transient local: a late-joining recorder or viewer gets the decisions so far. The
+        # depth is what keeps reliable delivery reliable: with a history of 1, a decision that
+        # a starved reader had not yet acknowledged when the next one went out was dropped for
+        # it (a bag recorded on a loaded CI machine lacked one and scored differently).
+        # Volatile readers (the LEAs) get no history and are unaffected.
+        latched = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         for cid in cfg.camera_ids:
             self.create_subscription(PtzState, f'/{cid}/ptz/state',

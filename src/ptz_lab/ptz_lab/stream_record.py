@@ -108,6 +108,12 @@ class StreamEpisode:
     def decisions(self) -> int:
         return len(self._decisions)
 
+    def contents(self) -> dict:
+        """What got through, for comparing two records of one run (a live one and its bag):
+        decision steps with their stamps, frame stamps, and per frame the cameras heard."""
+        return {'decisions': dict(sorted(self._decisions.items())),
+                'frames': {t: tuple(sorted(f.scores)) for t, f in sorted(self._frames.items())}}
+
     # ---- the record --------------------------------------------------------------------
     def _frame_at(self, stamps: list[float], t: float) -> int | None:
         i = bisect.bisect_right(stamps, t + _STAMP_SLACK) - 1
