@@ -240,3 +240,34 @@ def test_bad_inputs_are_counted_by_kind_and_never_stop_the_planner(weights_file)
     feed(rt, T0 + 2.0)
     assert rt.tick(T0 + 2.0).decision is not None
     assert not rt.warning(T0 + 5.7)
+
+
+def test_a_camera_sent_back_to_the_target_it_confirmed_holds_it_and_does_not_work(weights_file):
+    """The planner re-sends cam1 the target cam1's LEA reports DONE on: the LEA holds that task
+    (ptz_lea_node.runtime), so it is no work and its DONE never calls for another decision;
+    that would spin through decisions, one per confirmation."""
+    rt = runtime(weights_file, min_decision_interval=0.1, max_decision_period=30.0)
+    feed(rt, T0 + 0.1)
+    task = {a.camera_id: a.target_id for a in rt.tick(T0 + 0.1).decision.assignments.assignments}
+    leas = {c: lea(LEA_ENHANCING, task[c], 1, T0 + 1.0) for c in CAMERAS}
+    leas['cam1'] = lea(LEA_DONE, task['cam1'], 1, T0 + 1.0)
+    feed(rt, T0 + 1.0, leas=leas)
+    decide = rt.planner.decide
+
+    def send_cam1_back(graph, step):
+        d = decide(graph, step)
+        rows = tuple(dataclasses.replace(a, target_id=task['cam1'], locked=False)
+                     if a.camera_id == 'cam1' else a for a in d.assignments.assignments)
+        return dataclasses.replace(d, assignments=dataclasses.replace(d.assignments, assignments=rows))
+
+    rt.planner.decide = send_cam1_back
+    out = rt.tick(T0 + 1.0)
+    assert out.reason == 'cam1 finished'
+    assert 'cam1' not in rt.tasks and set(rt.tasks) == {'cam0', 'cam2'}
+    for t in (1.5, 2.0, 3.0):          # cam1 goes on reporting DONE on it: no decision
+        feed(rt, T0 + t, leas={c: dataclasses.replace(r, stamp=T0 + t) for c, r in leas.items()})
+        assert rt.tick(T0 + t).decision is None
+    leas = {c: dataclasses.replace(r, stamp=T0 + 3.5) for c, r in leas.items()}
+    leas['cam0'] = lea(LEA_DONE, task['cam0'], 1, T0 + 3.5)   # real work finishing still counts
+    feed(rt, T0 + 3.5, leas=leas)
+    assert rt.tick(T0 + 3.5).reason == 'cam0 finished'

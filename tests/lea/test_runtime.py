@@ -194,20 +194,41 @@ def finish(rt, t0, now=None):
     return t0 + n - 1
 
 
-def test_a_finished_task_restarts_on_a_new_step_unless_locked_or_same_step():
+def test_a_done_task_sent_again_is_held_and_another_target_replaces_it():
+    """Re-sent (locked, same step, or a new step) the target it confirmed, the LEA holds the
+    DONE task: restarting would confirm it again a few frames later, and each confirmation
+    would call for a new decision."""
     rt = runtime(settle_time=0.0)
     rt.on_state(make_head())
     started(rt)
     t = finish(rt, 1.0)
     done = rt.lea.machine.task
     assert done.state == TaskState.DONE
+    rt.take_events()
+    for k, d in enumerate((replace(decision(3, step=2, locked=True)), decision(3, step=1),
+                           decision(3, step=3), decision(3, step=3))):
+        rt.on_assignments(d, now=t + 1 + k)
+        res = see(rt, t + 1 + k, conf=0.5)
+        assert rt.lea.machine.task is done and rt.lea.state == TaskState.DONE and not res.commands
+        assert rt.status().decision_step == 1
+    assert [e for _, e in rt.take_events()] == ['assignment step 3: target 3 is DONE already; holding it']
+    rt.on_assignments(decision(4, step=4), now=t + 6)
+    see(rt, t + 6, conf=0.5)
+    assert rt.lea.machine.task is not done and rt.lea.spec.target_id == 4
+
+
+def test_a_lost_or_failed_task_restarts_on_a_new_step_unless_locked_or_same_step():
+    rt = runtime(settle_time=0.0)
+    rt.on_state(make_head())
+    task = started(rt)
+    task.state = TaskState.FAILED     # as a spent step budget leaves it
     for d in (replace(decision(3, step=2, locked=True)), decision(3, step=1)):
-        rt.on_assignments(d, now=t + 1)
-        see(rt, t + 1, conf=0.95)
-        assert rt.lea.machine.task is done
-    rt.on_assignments(decision(3, step=3), now=t + 2)
-    see(rt, t + 2, conf=0.5)
-    assert rt.lea.machine.task is not done and rt.lea.state == TaskState.ENHANCING
+        rt.on_assignments(d, now=2.0)
+        see(rt, 2.0, conf=0.5)
+        assert rt.lea.machine.task is task
+    rt.on_assignments(decision(3, step=3), now=3.0)
+    see(rt, 3.0, conf=0.5)
+    assert rt.lea.machine.task is not task and rt.lea.state == TaskState.ENHANCING
 
 
 def test_no_target_goes_idle_and_stops_the_head():

@@ -32,7 +32,9 @@ Assignment row, which its LEA (if it still runs) takes as "no task".
 2. the set of live cameras changed;
 3. some cameras have tasks (*work*): once ``decide_on_finished`` of them (at most all of them)
    *finished*: their LEA reported DONE, LOST or FAILED on the task, or IDLE after having taken
-   it (paper figure 4; the LEAs still busy keep their tasks, locked);
+   it (paper figure 4; the LEAs still busy keep their tasks, locked). A camera sent back to
+   the target its LEA reports DONE on does not work: the LEA holds that task instead of
+   confirming it again (``ptz_lea_node.runtime``), so it can never finish it;
 4. no camera works: every ``idle_decision_period``;
 5. ``max_decision_period`` since the last decision.
 
@@ -325,11 +327,11 @@ class GpaRuntime:
         leas = {c.camera_id: c.lea for c in inp.cameras}
         self.tasks = {}
         for a in decision.assignments.assignments:
-            if a.idle:
-                continue
+            lea = leas[a.camera_id]
+            if a.idle or (not a.locked and lea.state == LEA_DONE and lea.target_id == a.target_id):
+                continue   # idle, or a hold: the LEA keeps the target it confirmed (no work)
             step = leas[a.camera_id].decision_step if a.locked else decision.assignments.decision_step
             task = Task(target_id=int(a.target_id), step=int(step))
-            lea = leas[a.camera_id]
             task.taken = lea.target_id == task.target_id and lea.decision_step >= task.step
             self.tasks[a.camera_id] = task
         return decision

@@ -19,9 +19,9 @@ Heads that are not deciding keep executing their commands. The World's per-frame
 it keeps). The step ends at the first moment some working camera's LEA is no longer busy (DONE,
 LOST, FAILED, or idle), after every camera due at that moment has decided; the others keep
 their tasks, and ``assignments.make_assignments`` locks them in the next decision (the runtime
-does not restart a locked repeat). A step in which no camera works (every LEA idle or finished
-and none given a task) only lets ``idle_step_time`` pass; a step never lasts longer than
-``max_step_time``.
+does not restart a locked repeat, nor a DONE task sent again: it holds that one, which is no
+work). A step in which no camera works (every LEA idle or finished and none given a task) only
+lets ``idle_step_time`` pass; a step never lasts longer than ``max_step_time``.
 
 **Observation** (``PlannerInput``): per camera only what gpa_node hears: the head state now,
 the latest frame's detections as lea_node publishes them, and a LeaReport of the runtime's

@@ -231,6 +231,16 @@ class LeaRuntime:
         same = cur is not None and cur.target_id == spec.target_id
         if same and (spec.locked or self.lea.state not in TERMINAL or step == self.current_step):
             return False  # the planner repeats the running task: it keeps its target
+        if same and self.lea.state == TaskState.DONE:
+            # The target it confirmed, sent again: held, not restarted. A restart would only
+            # confirm it again a few frames later, and each such "finish" would call for another
+            # decision (a planner that re-sends a done target spun through its steps so).
+            # A LOST or FAILED task does restart: that is a retry.
+            if step != self.current_step:
+                self._log('info', f'assignment step {step}: target {spec.target_id} is DONE '
+                                  'already; holding it')
+                self.current_step = step
+            return False
         self.current_step = step
         self.wait = None
         st = self.lea.assign(spec, dets, self.head)
