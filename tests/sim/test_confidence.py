@@ -56,8 +56,9 @@ def _aim(w, c, tid, frac=None, zoom=None):
         d = float(np.linalg.norm(p - w.cam.position[c]))
         f_wide = 960 / math.tan(30 * DEG)
         zoom = min(30.0, max(1.0, frac * 1080 * d / (w.tgt.size[i, 2] * f_wide)))
-    w.command(c, HeadCommand.absolute(pan, tilt, zoom))
-    w.advance(60.0)
+    # Put there still (as a finished absolute move leaves it), not slewed there: the slew is
+    # the head model's, tested in test_kinematics; this is the confidence at the pose.
+    w.set_head_pose(c, pan, tilt, zoom)
     return float(w.expected_confidence(c)[w.target_ids.index(tid)])
 
 
