@@ -3,7 +3,6 @@ targets frozen at start). Base 100 %, complex >= 95 % (issue 9)."""
 import numpy as np
 import pytest
 
-from ptz_common.command import HeadCommand
 from ptz_lab.ceiling import suite_ceiling, target_ceiling
 from ptz_sim_node.suites import generate
 from ptz_sim_node.world import World
@@ -26,9 +25,12 @@ def test_target_ceiling_is_what_the_world_reaches_at_its_best_pose():
         best = 0.0
         for c in range(len(s.cameras)):
             pan, tilt = w.pan_tilt_towards(c, w.target_center(t.id))
+            h = w.head_state(c)
+            # Where an absolute move would leave the head, still (set_head_pose does not clamp;
+            # the slew itself is the head model's, tested with it).
+            pan, tilt = np.clip(pan, h.pan_min, h.pan_max), np.clip(tilt, h.tilt_min, h.tilt_max)
             for z in np.geomspace(1, 30, 12):
-                w.command(c, HeadCommand.absolute(pan, tilt, float(z)))
-                w.advance(30.0)
+                w.set_head_pose(c, float(pan), float(tilt), float(np.clip(z, h.zoom_min, h.zoom_max)))
                 best = max(best, float(w.expected_confidence(c)[i]))
         assert best - 1e-9 <= target_ceiling(s, i) <= best + 0.02
 
