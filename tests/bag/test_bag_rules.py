@@ -172,8 +172,11 @@ def test_every_option_has_help(parser):
 def test_option_values_are_checked(capsys):
     assert play_parser().parse_args(['b', '--fast']).fast
     assert play_parser().parse_args(['b']).rate == 1.0
+    assert play_parser().parse_args(['b']).delay == 0.0
+    assert play_parser().parse_args(['b', '--delay', '1.5']).delay == 1.5
     for argv in (['b', '--rate', '0'], ['b', '--rate', 'x'], ['b', '--fast', '--rate', '2'],
-                 ['b', '--qos-depth', '0']):
+                 ['b', '--qos-depth', '0'], ['b', '--delay', '-1'], ['b', '--delay', 'inf'],
+                 ['b', '--delay', 'nan']):
         with pytest.raises(SystemExit) as exc:
             play_parser().parse_args(argv)
         assert exc.value.code == 2

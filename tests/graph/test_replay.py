@@ -79,8 +79,11 @@ def test_recorded_inputs_into_a_fresh_gpa_node_give_the_recorded_decisions(ros, 
     gpa = launch('ptz_gpa_node', 'gpa_node', params=gpa_parameters(), name='gpa_replay')
     # Slower than recorded: the planner must finish each frame's inputs before the next /clock
     # (rclpy keeps one /clock sample, best effort), also on a loaded machine.
+    # --delay: the player matching gpa_node's subscriptions does not mean gpa_node has matched
+    # the player yet; on a loaded machine it missed a first-frame message and decided a frame
+    # later than recorded.
     player = play(launch, '--rate', '0.6', '--topics', *INPUTS, '--wait-subscribers',
-                  '--wait-timeout', '60')
+                  '--wait-timeout', '60', '--delay', '1.5')
     assert ros.spin_until(lambda: player.popen.poll() is not None, 240.0), 'play did not finish'
     assert player.popen.returncode == 0, player.log()
     ros.spin_until(lambda: len(decisions(got)) >= len(recorded), 15.0)

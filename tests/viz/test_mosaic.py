@@ -5,6 +5,7 @@ highlight colour with its offset arrow and an inset that shows it; sizes; frames
 the GIF's frame count."""
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -83,7 +84,8 @@ def check_episode(episode, frames: int):
 
 def test_bag_mosaic_boxes_where_truth_puts_them(bag_episode):
     ep = bag_episode
-    assert ep.scenario.name == 'base-s0-000' and len(ep.frames) >= 100
+    live = json.loads((BAG.parent / 'live.json').read_text())   # what the recording counted
+    assert ep.scenario.name == 'base-s0-000' and len(ep.frames) == live['frames']
     assert [c.camera_id for c in ep.frames[0].cameras] == ['cam0', 'cam1', 'cam2']
     total = check_episode(ep, 8)
     assert total['boxes'] >= 12 and total['lea'] >= 10 and total['insets'] == total['lea'], total

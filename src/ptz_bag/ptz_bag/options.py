@@ -36,6 +36,16 @@ def _positive(text: str) -> float:
     return value
 
 
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'not a number: {text!r}') from None
+    if not (value >= 0.0 and value < float('inf')):
+        raise argparse.ArgumentTypeError(f'must be a finite number >= 0, got {text}')
+    return value
+
+
 def _depth(text: str) -> int:
     try:
         value = int(text)
@@ -105,6 +115,10 @@ def play_parser() -> argparse.ArgumentParser:
     p.add_argument('--wait-timeout', type=_positive, default=30.0, metavar='S',
                    help='give up on --wait-subscribers after S seconds, exit code 1 '
                         '(default: 30)')
+    p.add_argument('--delay', type=_seconds, default=0.0, metavar='S',
+                   help='wait S seconds before the first message, after --wait-subscribers: a '
+                        'subscriber the player has matched may not yet have matched the player '
+                        'and would miss the first messages (ros2 bag play --delay; default: 0)')
     p.add_argument('--qos-depth', type=_depth, default=10, metavar='N',
                    help='keep-last depth of each publisher (default: 10, ROS 2\'s default)')
     p.add_argument('--clock', type=_positive, nargs='?', const=40.0, default=None, metavar='HZ',

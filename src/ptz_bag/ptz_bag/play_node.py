@@ -174,6 +174,7 @@ def main(args=None) -> None:
         node = Player(plan, classes, opts.qos_depth, clock=opts.clock is not None)
         if opts.wait_subscribers:
             node.wait_for_subscribers(opts.wait_timeout)
+        time.sleep(opts.delay)
         started = time.monotonic()
         play(node, reader, pacer, opts.loop, None if opts.clock is None else 1.0 / opts.clock)
         node.flush()
