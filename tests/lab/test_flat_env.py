@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from ptz_lab.flat_env import NO_SLOT, FlatEnv, FlatEnvConfig
+from ptz_lab.flat_env import FlatEnv, FlatEnvConfig
 from ptz_lea_node.action import ActionType
 from ptz_sim_node.scenario import CameraSpec, Scenario, TargetSpec
 from ptz_sim_node.suites import generate
@@ -17,12 +17,11 @@ K = 4
 
 
 def random_actions(rng, n=3, d=(0.2, 2.0)):
-    return np.stack([rng.integers(NO_SLOT, K, n), rng.integers(0, len(ActionType), n),
-                     rng.uniform(*d, n)], axis=1)
+    return np.stack([rng.integers(0, len(ActionType), n), rng.uniform(*d, n)], axis=1)
 
 
-def actions(kind: ActionType, duration: float, slot: int = 0, n: int = 3):
-    return np.array([[slot, int(kind), duration]] * n, dtype=float)
+def actions(kind: ActionType, duration: float, n: int = 3):
+    return np.array([[int(kind), duration]] * n, dtype=float)
 
 
 def run(env, seed, options, steps, action_seed=0):
@@ -56,7 +55,7 @@ def test_reset_and_step_shapes():
         assert slots[:n, -1].tolist() == [1.0] * n and not slots[n:].any()
         assert list(slots[:n, 4]) == sorted(slots[:n, 4], reverse=True)
     obs, r, term, trunc, info = env.step(random_actions(np.random.default_rng(0)))
-    assert obs.shape == (3, env.obs_dim) and isinstance(r, float) and 0.0 <= r <= 1.0
+    assert obs.shape == (3, env.obs_dim) and isinstance(r, float) and 0.0 <= r <= 2.0
     assert not term and not trunc and info['step'] == 1
 
 
@@ -65,7 +64,7 @@ def test_a_joint_step_is_frames_until_the_longest_move_plus_settle():
     env.reset(seed=0, options={'scenario': 5})
     w = env.world
     a = actions(ActionType.LEFT, 0.2)
-    a[2, 2] = 1.3
+    a[2, 1] = 1.3
     _, _, _, _, info = env.step(a)
     assert w.step_count == 15 and info['sim_time'] == pytest.approx(1.5)   # 1.3 + 0.2 s
     env.step(actions(ActionType.STAY, 0.25))
@@ -112,7 +111,7 @@ def test_heads_stay_inside_their_limits():
     for kind, steps in ((ActionType.LEFT, 20), (ActionType.RIGHT, 40), (ActionType.UP, 6),
                         (ActionType.DOWN, 10), (ActionType.ZOOM_IN, 3), (ActionType.ZOOM_OUT, 3)):
         for _ in range(steps):
-            _, _, term, trunc, _ = env.step(actions(kind, 2.0, NO_SLOT))
+            _, _, term, trunc, _ = env.step(actions(kind, 2.0))
             assert not (term or trunc)
             for c in range(3):
                 h, L = env.world.head_state(c), lim[c]
@@ -126,13 +125,11 @@ def test_heads_stay_inside_their_limits():
 
 
 @pytest.mark.parametrize('bad, match', [
-    (np.zeros((2, 3)), 'shape'), (np.zeros((3, 2)), 'shape'), (np.zeros(9), 'shape'),
-    ([[0, 0, 0.5]] * 2 + [[K, 0, 0.5]], 'slot'), ([[-2, 0, 0.5]] * 3, 'slot'),
-    ([[0.5, 0, 0.5]] * 3, 'slot'), ([[0, 7, 0.5]] * 3, 'action type'),
-    ([[0, -1, 0.5]] * 3, 'action type'), ([[0, 1.5, 0.5]] * 3, 'action type'),
-    ([[0, 0, 0.1]] * 3, 'duration'), ([[0, 0, 2.5]] * 3, 'duration'),
-    ([[0, 0, math.nan]] * 3, 'finite'), ([[0, 0, math.inf]] * 3, 'finite'),
-    ([['a', 0, 1.0]] * 3, 'numbers'),
+    (np.zeros((2, 2)), 'shape'), (np.zeros((3, 3)), 'shape'), (np.zeros(6), 'shape'),
+    ([[7, 0.5]] * 3, 'action type'), ([[-1, 0.5]] * 3, 'action type'),
+    ([[1.5, 0.5]] * 3, 'action type'), ([[0, 0.1]] * 3, 'duration'), ([[0, 2.5]] * 3, 'duration'),
+    ([[0, math.nan]] * 3, 'finite'), ([[0, math.inf]] * 3, 'finite'),
+    ([['a', 1.0]] * 3, 'numbers'),
 ])
 def test_bad_actions_raise_value_error(bad, match):
     env = FlatEnv()
@@ -158,7 +155,7 @@ def test_an_episode_is_truncated_at_60_s():
     env.reset(seed=4, options={'scenario': 140})
     done, steps = False, 0
     while not done:
-        _, _, term, trunc, info = env.step(actions(ActionType.STAY, 1.7, NO_SLOT))
+        _, _, term, trunc, info = env.step(actions(ActionType.STAY, 1.7))
         done, steps = term or trunc, steps + 1
     assert trunc and not term and info['sim_time'] == pytest.approx(60.0)
     assert steps == math.ceil(60 / 1.9)          # the last step is cut at 60 s
@@ -171,32 +168,38 @@ def test_an_episode_is_truncated_at_60_s():
 def test_an_episode_terminates_when_every_target_is_enhanced():
     env = FlatEnv(FlatEnvConfig(scenarios=(close_target_scene(),)))
     env.reset(seed=0, options={'scenario': 0})
-    _, r, term, trunc, info = env.step(actions(ActionType.STAY, 0.2, 0, n=1))
+    _, r, term, trunc, info = env.step(actions(ActionType.STAY, 0.2, n=1))
     assert term and not trunc and info['vera'] == 1.0 and info['enhanced'] == (True,)
-    # Coverage 1 and the chosen slot shows the target at > 0.9.
-    assert info['camera_confidence']['cam0'] > 0.9
-    assert r == pytest.approx(0.5 + 0.5 * info['camera_confidence']['cam0'])
+    # Coverage 1, the centred target at > 0.9, and its confirmation paid (enhance_weight 1).
+    assert info['camera_confidence']['cam0'] > 0.9 and info['newly_enhanced'] == 1
+    assert info['looked_at'] == (0,)
+    assert r == pytest.approx(0.5 + 0.5 * info['camera_confidence']['cam0'] + 1.0)
     rec = env.record()
     assert rec.steps == 1 and rec.enhanced[-1].all() and rec.covered[-1].all()
 
 
-def test_reward_is_coverage_and_the_chosen_slots_confidence():
-    env = FlatEnv()
-    obs, info = env.reset(seed=5, options={'scenario': 130})
-    truth = info['detection_truth']
-    slots = [0, NO_SLOT, 3]
-    a = np.array([[s, int(ActionType.STAY), 0.5] for s in slots], dtype=float)
-    _, r, _, _, info = env.step(a)
-    w = env.world
-    seen = w.observed_confidence()
-    cov = (seen > 0).any(axis=0).mean()
-    confs = []
-    for c, s in enumerate(slots):
-        dets = truth[f'cam{c}']
-        confs.append(0.0 if s == NO_SLOT or s >= len(dets) else seen[c, w.target_ids.index(dets[s])])
-    assert len(truth['cam0']) >= 1 and confs[0] > 0       # the test scores a real detection
-    assert r == pytest.approx(0.5 * cov + 0.5 * np.mean(confs))
-    assert info['coverage'] == pytest.approx(cov)
+def test_reward_pays_coverage_what_each_camera_centres_and_confirmations():
+    """C_i is the score of camera i's detection nearest its image centre (what it looks at, not
+    a chosen slot); a step that confirms targets pays enhance_weight per share of them."""
+    for weight in (1.0, 0.0):
+        env = FlatEnv(FlatEnvConfig(enhance_weight=weight))
+        env.reset(seed=5, options={'scenario': 130})
+        _, r, _, _, info = env.step(actions(ActionType.STAY, 0.5))
+        w = env.world
+        seen = w.observed_confidence()
+        cov = (seen > 0).any(axis=0).mean()
+        confs = []
+        for c in range(3):
+            dets = w.detections_with_rays(c)
+            centred = min(dets, key=lambda d: math.hypot(d.x_offset, d.y_offset)) if dets else None
+            confs.append(0.0 if centred is None else centred.confidence)
+            assert info['looked_at'][c] == (None if centred is None else centred.truth_id)
+        assert sum(c > 0 for c in confs) >= 1              # the test scores a real detection
+        newly = info['newly_enhanced']
+        assert r == pytest.approx(0.5 * cov + 0.5 * np.mean(confs) + weight * newly / w.num_targets)
+        assert info['coverage'] == pytest.approx(cov)
+    with pytest.raises(ValueError, match='enhance_weight'):
+        FlatEnv(FlatEnvConfig(enhance_weight=-1.0))
 
 
 def test_record_matches_the_steps():

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 
-from ptz_lab.flat_env import NO_SLOT, FlatEnv
+from ptz_lab.flat_env import FlatEnv
 from ptz_lab.maddpg import (Actors, Critics, Maddpg, MaddpgConfig, MaddpgController, ReplayBuffer,
                             load_actors, load_controller, play, save_actors)
 from ptz_lab.metrics import EpisodeRecord
@@ -22,8 +22,7 @@ def batch(n=64, seed=0):
     buf = ReplayBuffer(n, CFG, rng)
     for _ in range(n):
         a = np.zeros((3, CFG.action_dim), np.float32)
-        a[np.arange(3), rng.integers(0, CFG.num_slots, 3)] = 1
-        a[np.arange(3), CFG.num_slots + rng.integers(0, NUM_TYPES, 3)] = 1
+        a[np.arange(3), rng.integers(0, NUM_TYPES, 3)] = 1
         a[:, -1] = rng.uniform(-1, 1, 3)
         buf.add(rng.normal(size=(3, CFG.input_dim)), a, rng.uniform(), rng.normal(size=(3, CFG.input_dim)),
                 bool(rng.uniform() < 0.2))
@@ -34,7 +33,7 @@ def test_config_matches_the_env():
     env = FlatEnv()
     cfg = MaddpgConfig.for_env(env, 3)
     assert cfg == CFG and cfg.obs_dim == env.obs_dim and (cfg.d_min, cfg.d_max) == (env.d_min, env.d_max)
-    assert cfg.action_dim == 5 + 7 + 1 and cfg.input_dim == 35 + 13
+    assert cfg.action_dim == 7 + 1 and cfg.input_dim == 35 + 8
 
 
 def test_actor_and_critic_shapes_and_decentralised_actors():
@@ -43,9 +42,9 @@ def test_actor_and_critic_shapes_and_decentralised_actors():
     x = torch.randn(8, 3, CFG.input_dim)
     for explore in (True, False):
         a, raw = actors.act(x, explore)
-        assert a.shape == (8, 3, CFG.action_dim) and raw.shape == (8, 3, 5 + 7 + 2)
-        assert torch.all(a[..., :5].sum(-1) == 1) and torch.all(a[..., 5:12].sum(-1) == 1)
-        assert torch.all(a[..., :12].max(-1).values == 1) and torch.all(a[..., -1].abs() <= 1)
+        assert a.shape == (8, 3, CFG.action_dim) and raw.shape == (8, 3, 7 + 2)
+        assert torch.all(a[..., :7].sum(-1) == 1)
+        assert torch.all(a[..., :7].max(-1).values == 1) and torch.all(a[..., -1].abs() <= 1)
     assert critics(x, a).shape == (8, 3)
     # Agent 0's greedy action depends on its own input only; the critics see everyone.
     x2 = x.clone()
@@ -55,7 +54,7 @@ def test_actor_and_critic_shapes_and_decentralised_actors():
     assert not torch.allclose(critics(x, a)[:, 0], critics(x2, a)[:, 0])
     # Gumbel straight-through: the hard sample still carries a gradient to the logits.
     a, _ = actors.act(x, True)
-    a[..., :12].pow(2).mul(torch.arange(12.0)).sum().backward()
+    a[..., :7].pow(2).mul(torch.arange(7.0)).sum().backward()
     assert actors.net[0].weight.grad.abs().sum() > 0
 
 
@@ -104,9 +103,8 @@ def test_controller_actions_fit_the_env_and_remember_the_previous_action():
     assert x.shape == (3, CFG.input_dim) and np.array_equal(x[:, :CFG.obs_dim], obs)
     assert not x[:, CFG.obs_dim:].any()                 # no previous action after reset
     assert np.array_equal(ctl.inputs(obs)[:, CFG.obs_dim:], vec)
-    assert env.check_actions(act) and act.shape == (3, 3)
-    slots = vec[:, :5].argmax(1)
-    assert np.array_equal(act[:, 0], np.where(slots == 4, NO_SLOT, slots))
+    assert env.check_actions(act) and act.shape == (3, 2)
+    assert np.array_equal(act[:, 0], vec[:, :NUM_TYPES].argmax(1))
     ctl.reset()
     assert not ctl.previous.any()
     with pytest.raises(ValueError, match='shape'):
@@ -147,8 +145,13 @@ def test_load_refuses_bad_files(tmp_path):
     blob = torch.load(wrong, weights_only=True)
     blob['config']['hidden'] = 32                       # state dict of another size
     torch.save(blob, wrong)
+    old = tmp_path / 'v1.pt'                            # the slot formulation's actors
+    save_actors(old, Actors(CFG))
+    blob = torch.load(old, weights_only=True)
+    blob['version'] = 1
+    torch.save(blob, old)
     for path, match in ((junk, 'readable'), (other, 'not a MADDPG'), (wrong, 'size mismatch'),
-                        (tmp_path / 'missing.pt', 'readable')):
+                        (old, 'version 1 of the actors file.*retrain'), (tmp_path / 'missing.pt', 'readable')):
         with pytest.raises(ValueError, match=match):
             load_actors(path)
 

@@ -2,8 +2,6 @@
 
 No planner and no LEA executor: at every *joint step* each camera itself picks
 
-- a **slot**: which of its own current detections it attends (0..K-1, ranked by confidence),
-  or ``NO_SLOT`` (-1) for none;
 - an LEA **action type** (``ptz_lea_node.action.ActionType``: stay, up, down, left, right,
   zoom in, zoom out);
 - a continuous **duration** in seconds, within the LEA's duration range ``[d_min, d_max]``
@@ -31,13 +29,21 @@ its last frame. Moves shorter than the longest simply end and the head stands st
   ``[x_offset, y_offset, width / W, height / H, confidence, one-hot class (CLASSES), present]``,
   empty slots all zero. ``Detection.truth_id`` is never read for the observation.
 
-**Reward** (eq. 8-10, lambda = 0.5; simulator truth, allowed for rewards and metrics only):
-``r = lambda * coverage + (1 - lambda) * mean_i C_i`` on the step's last frame, with
-coverage the share of the scenario's targets some camera detects
-(``(World.observed_confidence() > 0).any(axis=0).mean()``), and C_i camera i's observed score,
-in that frame, of the target its chosen slot showed when it chose (the chosen detection's
-truth_id names the target); C_i = 0 for ``NO_SLOT`` or an empty slot. The mean runs over all
-cameras, so an idle camera lowers it, as in ``option_env``.
+**Reward** (eq. 8-10, lambda = 0.5, plus the success term; simulator truth, allowed for
+rewards and metrics only), on the step's last frame:
+``r = lambda * coverage + (1 - lambda) * mean_i C_i + enhance_weight * newly / targets``, with
+
+- coverage the share of the scenario's targets some camera detects
+  (``(World.observed_confidence() > 0).any(axis=0).mean()``);
+- C_i the score of what camera i looks at: its detection nearest the image centre in that frame
+  (0 without one). The mean runs over all cameras, as in ``option_env``;
+- newly the targets the success rule confirmed during the step (``World.enhanced``).
+
+Version 1 of this env (the README's 0 % rows) let each camera pick a detection "slot" whose score
+was paid, an action that moved nothing: the best-scoring box of a wide view paid more than the
+risk of zooming, so MADDPG learned to stay wide. Now the score paid is the one the camera's
+pointing and zoom produce, and confirming a target pays as it does the planner's
+``enhance_bonus`` (``option_env``).
 
 **Episode end**: terminated when the simulator's success rule holds for every target
 (``World.enhanced().all()``); truncated when ``max_episode_time`` (60 s in training; ``evaluate`` gives
@@ -62,7 +68,6 @@ from .metrics import EpisodeRecord, enhanced_share
 from .record import EpisodeRecorder
 from .scenario_pool import ScenarioPool
 
-NO_SLOT = -1
 CLASSES = ('person', 'vehicle')
 HEAD_FEATURES = ('pan', 'tilt', 'zoom')
 SLOT_FEATURES = ('x_offset', 'y_offset', 'width', 'height', 'confidence',
@@ -80,6 +85,7 @@ class FlatEnvConfig:
     settle_time: float = 0.2         # s after the longest move before the step's frame
     max_episode_time: float = 60.0   # s of simulated time before truncation
     coverage_weight: float = 0.5     # lambda of eq. 10
+    enhance_weight: float = 1.0      # reward per newly confirmed target, as a share of the targets
 
     def validate(self) -> None:
         problems = []
@@ -95,6 +101,8 @@ class FlatEnvConfig:
             problems.append(f'max_episode_time must be > 0, got {self.max_episode_time}')
         if not 0.0 <= self.coverage_weight <= 1.0:
             problems.append(f'coverage_weight must be in [0, 1], got {self.coverage_weight}')
+        if not (self.enhance_weight >= 0.0 and math.isfinite(self.enhance_weight)):
+            problems.append(f'enhance_weight must be a finite number >= 0, got {self.enhance_weight}')
         if problems:
             raise ValueError('flat env: ' + '; '.join(problems))
         self.action.validate()
@@ -122,7 +130,7 @@ def slot_features(det) -> list[float]:
 class FlatEnv:
     """Gymnasium-style: ``reset(seed, options) -> (obs, info)`` with obs of shape
     (cameras, ``obs_dim``), and ``step(actions) -> (obs, reward, terminated, truncated, info)``
-    with ``actions`` of shape (cameras, 3): slot, action type, duration (module docstring).
+    with ``actions`` of shape (cameras, 2): action type, duration (module docstring).
     ``options``: ``scenario`` (a Scenario, or an index into the suite / ``scenarios``) and
     ``world_seed`` (the World's noise stream), both drawn from the env's rng by default."""
 
@@ -163,24 +171,20 @@ class FlatEnv:
         return self.recorder.record()
 
     # ---- one joint step --------------------------------------------------------------------
-    def check_actions(self, actions) -> list[tuple[int, ActionType, float]]:
-        """(slot, type, duration) per camera from a (cameras, 3) array; ValueError otherwise."""
+    def check_actions(self, actions) -> list[tuple[ActionType, float]]:
+        """(type, duration) per camera from a (cameras, 2) array; ValueError otherwise."""
         try:
             a = np.asarray(actions, dtype=np.float64)
         except (TypeError, ValueError) as exc:
-            raise ValueError(f'flat env: actions must be numbers of shape ({self.num_cameras}, 3) '
-                             f'(slot, action type, duration): {exc}') from None
-        if a.shape != (self.num_cameras, 3):
-            raise ValueError(f'flat env: actions must have shape ({self.num_cameras}, 3) '
-                             f'(slot, action type, duration per camera), got {a.shape}')
+            raise ValueError(f'flat env: actions must be numbers of shape ({self.num_cameras}, 2) '
+                             f'(action type, duration): {exc}') from None
+        if a.shape != (self.num_cameras, 2):
+            raise ValueError(f'flat env: actions must have shape ({self.num_cameras}, 2) '
+                             f'(action type, duration per camera), got {a.shape}')
         if not np.all(np.isfinite(a)):
             raise ValueError(f'flat env: actions must be finite, got {a.tolist()}')
         out = []
-        k = self.cfg.max_detections
-        for c, (slot, kind, duration) in enumerate(a.tolist()):
-            if slot != int(slot) or not NO_SLOT <= slot < k:
-                raise ValueError(f'flat env: camera {c} slot {slot} is not an integer in '
-                                 f'{NO_SLOT} (none) .. {k - 1}')
+        for c, (kind, duration) in enumerate(a.tolist()):
             if kind != int(kind) or not 0 <= kind < NUM_TYPES:
                 raise ValueError(f'flat env: camera {c} action type {kind} is not an integer in '
                                  f'0..{NUM_TYPES - 1}')
@@ -188,7 +192,7 @@ class FlatEnv:
             if not self.d_min - 1e-9 <= duration <= self.d_max + 1e-9:
                 raise ValueError(f'flat env: camera {c} duration {duration} s is outside '
                                  f'[{self.d_min}, {self.d_max}]')
-            out.append((int(slot), ActionType(int(kind)), min(max(duration, self.d_min), self.d_max)))
+            out.append((ActionType(int(kind)), min(max(duration, self.d_min), self.d_max)))
         return out
 
     def step(self, actions):
@@ -199,18 +203,13 @@ class FlatEnv:
         chosen = self.check_actions(actions)
         w, cfg = self.world, self.cfg
         t0 = w.time
-        # Truth, for the reward only: the target each camera's chosen slot shows now.
-        attended = []
-        for c, (slot, _, _) in enumerate(chosen):
-            dets = self._dets[c]
-            ok = slot != NO_SLOT and slot < len(dets) and dets[slot].truth_id in w.target_ids
-            attended.append(w.target_ids.index(dets[slot].truth_id) if ok else None)
-        for c, (_, kind, duration) in enumerate(chosen):
+        enhanced_before = w.enhanced()
+        for c, (kind, duration) in enumerate(chosen):
             head = w.head_state(c)
             v = self.space.velocity(LeaAction(kind, duration), head.hfov)
             pan, tilt, zoom = v.rates(head)
             w.command(c, HeadCommand.velocity(pan, tilt, zoom, v.duration))
-        longest = max(d for _, _, d in chosen)
+        longest = max(d for _, d in chosen)
         frames = max(1, math.ceil((longest + cfg.settle_time) / w.scenario.dt - TIME_TOLERANCE))
         stop = self.recorder.start_time + cfg.max_episode_time
         for _ in range(frames):
@@ -226,17 +225,22 @@ class FlatEnv:
         # Truth from here on: reward, termination and metrics, never the observation.
         observed = w.observed_confidence()
         cov = float((observed > 0).any(axis=0).mean()) if w.num_targets else 1.0
-        confs = np.array([0.0 if j is None else float(observed[c, j]) for c, j in enumerate(attended)])
+        looked = [self._centred(c) for c in range(w.num_cameras)]
+        confs = np.array([0.0 if d is None else float(d.confidence) for d in looked])
+        enhanced = w.enhanced()
+        newly = int(np.count_nonzero(enhanced & ~enhanced_before))
         lam = cfg.coverage_weight
         reward = lam * cov + (1.0 - lam) * float(confs.mean())
-        enhanced = w.enhanced()
+        if w.num_targets:
+            reward += cfg.enhance_weight * newly / w.num_targets
         terminated = bool(enhanced.all())
         truncated = not terminated and w.time >= stop - TIME_TOLERANCE
         self.over = terminated or truncated
         info = {'step': self.steps, 'sim_time': w.time, 'step_time': w.time - t0,
                 'coverage': cov, 'confidence': float(confs.mean()),
                 'camera_confidence': dict(zip(w.camera_ids, confs.tolist())),
-                'attended': tuple(None if j is None else w.target_ids[j] for j in attended),
+                'looked_at': tuple(None if d is None else int(d.truth_id) for d in looked),
+                'newly_enhanced': newly,
                 'target_ids': w.target_ids, 'enhanced': tuple(bool(x) for x in enhanced),
                 'vera': enhanced_share(enhanced),
                 'detection_truth': self._detection_truth()}
@@ -244,20 +248,27 @@ class FlatEnv:
 
     # ---- what the cameras see -------------------------------------------------------------
     def _observe(self) -> np.ndarray:
-        """(cameras, obs_dim) float32 of the current frame; keeps the ranked detections so that
-        the next step can score the chosen slots (module docstring)."""
+        """(cameras, obs_dim) float32 of the current frame; keeps its detections for the
+        step's reward (module docstring)."""
         w, k = self.world, self.cfg.max_detections
         obs = np.zeros((w.num_cameras, self.obs_dim), np.float32)
-        self._dets = []
+        self._dets, self._all = [], []
         for c in range(w.num_cameras):
+            every = w.detections_with_rays(c)
+            self._all.append(every)
             # Stable sort on the score alone: the order never depends on truth ids.
-            dets = sorted(w.detections_with_rays(c), key=lambda d: -d.confidence)[:k]
+            dets = sorted(every, key=lambda d: -d.confidence)[:k]
             self._dets.append(dets)
             row = head_features(w.head_state(c))
             for d in dets:
                 row += slot_features(d)
             obs[c, :len(row)] = row
         return obs
+
+    def _centred(self, c: int):
+        """Camera ``c``'s detection nearest its image centre in the current frame, or None."""
+        dets = self._all[c]
+        return min(dets, key=lambda d: math.hypot(d.x_offset, d.y_offset)) if dets else None
 
     def _detection_truth(self) -> dict[str, tuple[int, ...]]:
         """Ground-truth id of each observed slot, camera by camera (metrics and tests only)."""

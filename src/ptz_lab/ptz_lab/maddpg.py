@@ -1,16 +1,17 @@
 r"""MADDPG (Lowe et al. 2017) for the flat camera-level env: the paper's table 2 baseline.
 
 One agent per camera i (``flat_env``). Its action is the concatenation
-:math:`a_i = [\mathrm{onehot}(slot), \mathrm{onehot}(type), u]`: a slot among its K detections
-or none (K + 1 choices), an LEA action type (7), and a duration parameter :math:`u \in [-1, 1]`
-mapped log-uniformly to seconds in the LEA's range (``ptz_lea_node.action.DurationScale``).
+:math:`a_i = [\mathrm{onehot}(type), u]`: an LEA action type (7) and a duration parameter
+:math:`u \in [-1, 1]` mapped log-uniformly to seconds in the LEA's range
+(``ptz_lea_node.action.DurationScale``). (Version 1 also chose a detection "slot" whose score
+was paid; it moved nothing, so staying wide paid best: ``flat_env`` explains the reward now.)
 
 **Actor** :math:`\mu_i(x_i)` (decentralised): an MLP on the agent's own input
 :math:`x_i = [o_i, a_i^{prev}]`, its observation and its own previous action (as the LEA's
 state carries :math:`a_{t-1}, d_{t-1}`; the controller keeps it, the env does not). It outputs
-slot logits, type logits, and the mean m and log-std s of the pre-squash duration. Sampling
+type logits, and the mean m and log-std s of the pre-squash duration. Sampling
 (training, and the targets of the update) follows the original MADDPG code's distributions:
-the discrete parts by the straight-through Gumbel-softmax (temperature tau_g: a hard one-hot
+the discrete part by the straight-through Gumbel-softmax (temperature tau_g: a hard one-hot
 forward, the gradient of :math:`\mathrm{softmax}((\ell + g) / \tau_g)` backward, g Gumbel
 noise), the duration by a reparameterised Gaussian, :math:`u = \tanh(m + e^{s}\epsilon)`
 (tanh keeps it in range and differentiable). Greedy acting (evaluation) takes the argmaxes
@@ -60,10 +61,11 @@ from torch import nn
 
 from ptz_lea_node.action import NUM_TYPES, DurationScale
 
-from .flat_env import NO_SLOT, FlatEnv
+from .flat_env import FlatEnv
 from .metrics import EpisodeRecord
 
 FORMAT = 'ptz_gpa_node.maddpg_actors'
+VERSION = 2                     # 1 had a detection-slot action (module docstring)
 LOG_STD_RANGE = (-5.0, 1.0)    # pre-squash duration noise, e^-5 (greedy-like) .. e^1 (wide)
 OUTPUT_PENALTY = 1e-3           # the original code's regulariser on the actor's outputs
 GRAD_CLIP = 0.5                 # the original code's gradient-norm clip
@@ -73,20 +75,19 @@ GRAD_CLIP = 0.5                 # the original code's gradient-norm clip
 class MaddpgConfig:
     num_agents: int = 3            # cameras
     obs_dim: int = 35              # flat_env observation per camera
-    num_slots: int = 5             # K detection slots + none
     hidden: int = 64               # two hidden layers of this width (the original code's 64)
     d_min: float = 0.2             # s, duration range of the actions
     d_max: float = 2.0
 
     def validate(self) -> None:
-        if self.num_agents < 1 or self.obs_dim < 1 or self.num_slots < 2 or self.hidden < 1:
+        if self.num_agents < 1 or self.obs_dim < 1 or self.hidden < 1:
             raise ValueError(f'maddpg config: sizes must be positive (got {self})')
         if not 0 < self.d_min < self.d_max:
             raise ValueError(f'maddpg config: need 0 < d_min < d_max (got {self.d_min}, {self.d_max})')
 
     @property
     def action_dim(self) -> int:
-        return self.num_slots + NUM_TYPES + 1
+        return NUM_TYPES + 1
 
     @property
     def input_dim(self) -> int:
@@ -95,8 +96,7 @@ class MaddpgConfig:
 
     @staticmethod
     def for_env(env: FlatEnv, num_agents: int, hidden: int = 64) -> 'MaddpgConfig':
-        return MaddpgConfig(num_agents=num_agents, obs_dim=env.obs_dim,
-                            num_slots=env.cfg.max_detections + 1, hidden=hidden,
+        return MaddpgConfig(num_agents=num_agents, obs_dim=env.obs_dim, hidden=hidden,
                             d_min=env.d_min, d_max=env.d_max)
 
 
@@ -122,13 +122,13 @@ def agent_mlp(n: int, n_in: int, hidden: int, n_out: int) -> nn.Sequential:
 
 
 class Actors(nn.Module):
-    """mu_1..mu_N: agent j's own input -> its slot logits, type logits, duration mean and
+    """mu_1..mu_N: agent j's own input -> its type logits, duration mean and
     log-std (pre-tanh). Input [B, N, input_dim]; each agent sees only its own row."""
 
     def __init__(self, cfg: MaddpgConfig):
         super().__init__()
         self.cfg = cfg
-        self.net = agent_mlp(cfg.num_agents, cfg.input_dim, cfg.hidden, cfg.num_slots + NUM_TYPES + 2)
+        self.net = agent_mlp(cfg.num_agents, cfg.input_dim, cfg.hidden, NUM_TYPES + 2)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.net(x)
@@ -137,18 +137,15 @@ class Actors(nn.Module):
         """(actions [B, N, action_dim], raw outputs [B, N, .]): a sample (module docstring)
         when ``explore``, else the greedy actions; differentiable where sampling allows."""
         out = self.net(x)
-        k = self.cfg.num_slots
-        slot, kind, mean = out[..., :k], out[..., k:k + NUM_TYPES], out[..., k + NUM_TYPES]
+        kind, mean = out[..., :NUM_TYPES], out[..., NUM_TYPES]
         if explore:
-            slot = F.gumbel_softmax(slot, tau=temperature, hard=True)
             kind = F.gumbel_softmax(kind, tau=temperature, hard=True)
             std = out[..., -1].clamp(*LOG_STD_RANGE).exp()
             u = torch.tanh(mean + std * torch.randn_like(mean))
         else:
-            slot = F.one_hot(slot.argmax(-1), k).to(out.dtype)
             kind = F.one_hot(kind.argmax(-1), NUM_TYPES).to(out.dtype)
             u = torch.tanh(mean)
-        return torch.cat([slot, kind, u[..., None]], dim=-1), out
+        return torch.cat([kind, u[..., None]], dim=-1), out
 
 
 class Critics(nn.Module):
@@ -291,7 +288,7 @@ class MaddpgController:
         return np.concatenate([obs, self.previous], axis=1)
 
     def step(self, observations):
-        """(inputs [N, input_dim], action vectors [N, action_dim], env actions [N, 3])."""
+        """(inputs [N, input_dim], action vectors [N, action_dim], env actions [N, 2])."""
         x = self.inputs(observations)
         with torch.no_grad():
             vec, _ = self.actors.act(torch.as_tensor(x)[None], self.explore, self.temperature)
@@ -302,13 +299,10 @@ class MaddpgController:
         return self.step(observations)[2]
 
     def env_actions(self, vec: np.ndarray) -> np.ndarray:
-        """Action vectors -> the env's (slot, type, duration) rows; the last slot is none."""
-        k = self.cfg.num_slots
-        slot = vec[:, :k].argmax(1)
-        slot = np.where(slot == k - 1, NO_SLOT, slot)
-        kind = vec[:, k:k + NUM_TYPES].argmax(1)
+        """Action vectors -> the env's (type, duration) rows."""
+        kind = vec[:, :NUM_TYPES].argmax(1)
         duration = self.scale.seconds(vec[:, -1])
-        return np.stack([slot, kind, duration], axis=1).astype(np.float64)
+        return np.stack([kind, duration], axis=1).astype(np.float64)
 
 
 def play(controller: MaddpgController, env: FlatEnv, seed: int | None = None,
@@ -336,7 +330,7 @@ def play(controller: MaddpgController, env: FlatEnv, seed: int | None = None,
 
 def save_actors(path, actors: Actors, meta: dict | None = None) -> None:
     """The actors (all agents' stacked parameters) and their config, for evaluation."""
-    torch.save({'format': FORMAT, 'version': 1, 'config': dataclasses.asdict(actors.cfg),
+    torch.save({'format': FORMAT, 'version': VERSION, 'config': dataclasses.asdict(actors.cfg),
                 'actors': actors.state_dict(), 'meta': meta or {}}, path)
 
 
@@ -350,6 +344,10 @@ def load_actors(path) -> tuple[Actors, dict]:
                          f'({type(exc).__name__})') from None
     if not isinstance(blob, dict) or blob.get('format') != FORMAT:
         raise ValueError(f'maddpg weights {path}: not a MADDPG actors file (format {FORMAT!r})')
+    if blob.get('version') != VERSION:
+        raise ValueError(f'maddpg weights {path}: version {blob.get("version")} of the actors '
+                         f'file, this code reads version {VERSION} (retrain: '
+                         'scripts/maddpg_train.sh)')
     try:
         cfg = MaddpgConfig(**blob['config'])
         cfg.validate()

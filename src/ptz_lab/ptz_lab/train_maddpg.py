@@ -2,7 +2,7 @@
 
     train_maddpg --seed 1 --out-dir out/maddpg_train/s1
 
-Each joint step every camera's actor samples its (slot, action type, duration) on its own
+Each joint step every camera's actor samples its (action type, duration) on its own
 input (straight-through Gumbel-softmax for the discrete parts, a tanh-squashed Gaussian for the
 duration, ``maddpg``); the env moves all heads at once with the LEA's motion primitives and
 returns the team reward of eq. 8-10. Transitions go to a replay memory; every
@@ -65,7 +65,7 @@ class Args:
     tau: float = 0.01
     """soft target update: theta' <- tau theta + (1 - tau) theta' after every update"""
     gumbel_temperature: float = 1.0
-    """temperature of the straight-through Gumbel-softmax (slot and action type)"""
+    """temperature of the straight-through Gumbel-softmax (action type)"""
     learning_starts: int = 256
     """transitions in memory before the first update (as train_gpa)"""
     train_frequency: int = 2
