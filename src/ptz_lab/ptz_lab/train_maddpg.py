@@ -19,6 +19,9 @@ per seed: seed 1 343 s of CPU (46168 joint steps), seed 2 203 s (23651), seed 3 
 per joint step. So the budget is counted in joint steps, which is deterministic and tracks
 CPU: ``total_steps`` = 46000 (~330-360 s by that fit, whether the agents learn short or long
 moves), within the GPA's 1000 episodes. ``cpu_s`` per episode in log.json shows each run's.
+(The reformulated env, flat_env version 2, retrained on the frame clock: 975-1016 s of CPU for
+42-46k joint steps per seed, with two seeds side by side: the budget in steps now gives MADDPG
+more CPU than the GPA, not less.)
 Writes ``log.json`` (args, per-episode reward and metrics, CPU and wall time, the command),
 ``curve.png`` and ``maddpg.pt`` (the actors) into ``--out-dir``.
 """
