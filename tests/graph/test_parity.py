@@ -80,8 +80,10 @@ def test_each_bag_scores_as_the_live_run(result):
         folder = out / r['scenario'].replace(':', '-')
         bag = episode_from_bag(folder / 'bag')
         # JSON keys are strings: the decision steps the live listener heard, and their stamps.
+        # The recorder stops after the listener, so the bag may hold later decisions too.
         live = {int(k): v for k, v in r['decision_stamps'].items()}
-        assert bag.contents()['decisions'] == live, 'the bag and the live run heard other decisions'
+        heard = {k: v for k, v in bag.contents()['decisions'].items() if k <= max(live)}
+        assert heard == live, 'the bag lacks or restamps decisions the live run heard'
         assert summarise([bag.record()]) == r['metrics']
         pictures = [folder / name for name in r['images']]
         assert len(pictures) == r['cameras']
