@@ -82,12 +82,22 @@ def test_frames_are_paced_at_the_wire_rate(rig):
 
 def test_a_query_reply_holds_the_line_until_it_is_in(rig):
     bus, dev, emu, _ = rig(baud=2400)
+    emu.frame_log = []
     q = bus.query(1, 'pan')
+    # Sent once the query is on the wire, so that it cannot jump the queue as a stop may.
+    assert wait_for(lambda: q.started_at is not None, 1.0)
     later = bus.send(pd.stop(1))
     assert q.wait(2.0) and later.wait(2.0)
-    if later.started_at > q.started_at:
-        # the 7-byte query and the 7-byte reply both had to leave the wire first
-        assert later.started_at >= q.started_at + 2 * 70 / 2400 - 1e-9
+    assert q.outcome == 'answered' and later.outcome == 'written'
+    assert wait_for(lambda: len(emu.frame_log) == 2, 1.0)
+    (asked, query), (stopped, stop) = emu.frame_log
+    assert query == q.frame and stop == later.frame
+    # The emulator's reply leaves the wire turnaround + 7 x 10 bits after the query came in;
+    # the stop may only go out once the bus has read it. (Not "the query start + two wire
+    # times": a pty hands the host's bytes over at once, so the query's own wire time is not
+    # spent where the emulator sees it; that bound failed once on a loaded machine.)
+    assert stopped >= asked + emu.cfg.turnaround_s + 70 / 2400 - 1e-6
+    assert later.started_at >= q.started_at + 70 / 2400 - 1e-9    # and never faster than the wire
 
 
 def test_latest_motion_wins_and_stop_cancels_queued_positioning(rig):
