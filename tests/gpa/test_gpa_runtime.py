@@ -157,13 +157,19 @@ def test_decides_when_a_working_lea_finishes_and_republishes_between(weights_fil
     assert rt.tick(T0 + 2.5).reason == 'cam0 finished'
 
 
-def test_decide_on_finished_waits_for_a_subset(weights_file):
-    rt = runtime(weights_file, decide_on_finished=2, max_decision_period=30.0)
+def working(rt, done: str):
+    """The first decision, then at T0 + 1 every LEA on its task, ``done`` DONE, the others
+    enhancing: (the tasks by camera, the LEA reports)."""
     feed(rt, T0 + 0.1)
     task = {a.camera_id: a.target_id for a in rt.tick(T0 + 0.1).decision.assignments.assignments}
-    leas = {c: lea(LEA_ENHANCING, task[c], 1, T0 + 1.0) for c in CAMERAS}
-    leas['cam0'] = lea(LEA_DONE, task['cam0'], 1, T0 + 1.0)
+    leas = {c: lea(LEA_DONE if c == done else LEA_ENHANCING, task[c], 1, T0 + 1.0) for c in CAMERAS}
     feed(rt, T0 + 1.0, leas=leas)
+    return task, leas
+
+
+def test_decide_on_finished_waits_for_a_subset(weights_file):
+    rt = runtime(weights_file, decide_on_finished=2, max_decision_period=30.0)
+    task, leas = working(rt, 'cam0')
     assert rt.tick(T0 + 1.0).decision is None
     leas['cam2'] = lea(LEA_DONE, task['cam2'], 1, T0 + 1.5)
     feed(rt, T0 + 1.5, leas=leas)
@@ -247,11 +253,7 @@ def test_a_camera_sent_back_to_the_target_it_confirmed_holds_it_and_does_not_wor
     (ptz_lea_node.runtime), so it is no work and its DONE never calls for another decision;
     that would spin through decisions, one per confirmation."""
     rt = runtime(weights_file, min_decision_interval=0.1, max_decision_period=30.0)
-    feed(rt, T0 + 0.1)
-    task = {a.camera_id: a.target_id for a in rt.tick(T0 + 0.1).decision.assignments.assignments}
-    leas = {c: lea(LEA_ENHANCING, task[c], 1, T0 + 1.0) for c in CAMERAS}
-    leas['cam1'] = lea(LEA_DONE, task['cam1'], 1, T0 + 1.0)
-    feed(rt, T0 + 1.0, leas=leas)
+    task, leas = working(rt, 'cam1')
     decide = rt.planner.decide
 
     def send_cam1_back(graph, step):

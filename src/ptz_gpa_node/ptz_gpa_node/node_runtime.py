@@ -330,7 +330,7 @@ class GpaRuntime:
             lea = leas[a.camera_id]
             if a.idle or (not a.locked and lea.state == LEA_DONE and lea.target_id == a.target_id):
                 continue   # idle, or a hold: the LEA keeps the target it confirmed (no work)
-            step = leas[a.camera_id].decision_step if a.locked else decision.assignments.decision_step
+            step = lea.decision_step if a.locked else decision.assignments.decision_step
             task = Task(target_id=int(a.target_id), step=int(step))
             task.taken = lea.target_id == task.target_id and lea.decision_step >= task.step
             self.tasks[a.camera_id] = task
