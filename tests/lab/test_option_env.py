@@ -263,8 +263,9 @@ def test_truncation_after_ten_planner_steps(base_env):
     obs, _ = base_env.reset(seed=4)
     for step in range(1, 11):
         obs, r, te, tr, info = base_env.step(idle(obs, step))
-        # Nobody works: only one frame passes, and nothing finishes.
-        assert info['step_time'] == pytest.approx(0.1) and info['finished'] == ()
+        # Nobody works: idle_step_time passes (1 s, gpa_node's idle_decision_period), and
+        # nothing finishes.
+        assert info['step_time'] == pytest.approx(1.0) and info['finished'] == ()
         assert not te and tr == (step == 10)
     with pytest.raises(RuntimeError):
         base_env.step(idle(obs, 11))

@@ -242,3 +242,50 @@ def test_search_uses_the_stale_bearing_only_after_the_target_is_lost():
     ex3.step(frame(w1, 0.3, -0.02, 0.5), w1)
     cmd, st = ex3.step([], w1)
     assert st.state == TaskState.SEARCHING and cmd.pan == pytest.approx(w1.aim(0.3, -0.02)[0])
+
+
+def _done_on(ex, spec, bearing, h):
+    """Run ``spec`` to DONE on a target held at ``bearing`` (three frames >= 0.9)."""
+    ex.assign(spec, frame(h, bearing, 0.0, 0.95, truth=spec.target_id), h)
+    st = None
+    for _ in range(3):
+        _, st = ex.step(frame(h, bearing, 0.0, 0.95, truth=spec.target_id), h)
+    assert st.state == TaskState.DONE
+    return st
+
+
+def test_a_new_target_next_to_the_one_just_confirmed_is_not_taken_for_it():
+    # Target 2 was just confirmed at bearing 0.80; target 0 is 0.035 rad (2 deg) further on,
+    # inside the acquisition gate (0.06 rad) but outside the zoomed view. The detection in view
+    # is target 2's: the new task must not find "target 0" in it and be DONE at once.
+    ex = LocalExecutor(RulePolicy(SPACE), SPACE, ExecutorConfig())
+    h = make_head(pan=0.80, zoom=20.0)
+    _done_on(ex, TaskSpec(target_id=2, bearing=0.80, elevation=0.0), 0.80, h)
+    seen_2 = frame(h, 0.80, 0.0, 0.95, truth=2)
+    st = ex.assign(TaskSpec(target_id=0, bearing=0.835, elevation=0.0), seen_2, h)
+    assert st.state == TaskState.SLEWING
+    for _ in range(3):
+        _, st = ex.step(seen_2, h)
+        assert st.state != TaskState.DONE and st.truth_id != 2
+    # Target 0 itself, once in view beside target 2, is found and enhanced.
+    h0 = make_head(pan=0.82, zoom=20.0)
+    both = frame(h0, 0.80, 0.0, 0.95, truth=2) + frame(h0, 0.835, 0.0, 0.95, truth=0)
+    assert len(both) == 2
+    for _ in range(3):
+        _, st = ex.step(both, h0)
+    assert st.state == TaskState.DONE and st.truth_id == 0
+
+
+def test_the_same_detection_is_a_candidate_again_for_a_restart_or_without_a_confirmation():
+    ex = LocalExecutor(RulePolicy(SPACE), SPACE, ExecutorConfig())
+    h = make_head(pan=0.80, zoom=20.0)
+    _done_on(ex, TaskSpec(target_id=2, bearing=0.80, elevation=0.0), 0.80, h)
+    seen = frame(h, 0.80, 0.0, 0.95, truth=2)
+    # The same target sent again with a new decision: its own detection, found at once.
+    assert ex.assign(TaskSpec(target_id=2, bearing=0.80, elevation=0.0), seen, h).state \
+        == TaskState.ENHANCING
+    # A task that did not end DONE confirms nothing: the next target may be that detection.
+    ex = LocalExecutor(RulePolicy(SPACE), SPACE, ExecutorConfig())
+    ex.assign(TaskSpec(target_id=2, bearing=0.80, elevation=0.0), seen, h)
+    assert ex.assign(TaskSpec(target_id=0, bearing=0.81, elevation=0.0), seen, h).state \
+        == TaskState.ENHANCING

@@ -21,7 +21,10 @@ LOST, FAILED, or idle), after every camera due at that moment has decided; the o
 their tasks, and ``assignments.make_assignments`` locks them in the next decision (the runtime
 does not restart a locked repeat, nor a DONE task sent again: it holds that one, which is no
 work). A step in which no camera works (every LEA idle or finished and none given a task) only
-lets ``idle_step_time`` pass; a step never lasts longer than ``max_step_time``.
+lets ``idle_step_time`` pass (1 s, as gpa_node decides every ``idle_decision_period`` while
+no camera has a task: with one frame, a planner that leaves every camera idle while it waits
+for an arrival spent ``max_steps`` in a few seconds); a step never lasts longer than
+``max_step_time``.
 
 **Observation** (``PlannerInput``): per camera only what gpa_node hears: the head state now,
 the latest frame's detections as lea_node publishes them, and a LeaReport of the runtime's
@@ -108,7 +111,7 @@ class OptionEnvConfig:
     enhance_bonus: float = 0.0       # beyond the paper: reward for each target the success rule
                                      # confirms in the step, times this / the target count
     max_step_time: float = 20.0      # s of simulated time one planner step may last at most
-    idle_step_time: float = 0.0      # s a step lasts when no LEA has a task; 0 = one frame (scenario dt)
+    idle_step_time: float = 1.0      # s a step lasts when no LEA works: gpa_node's idle_decision_period; 0 = one frame
     max_steps: int = 10              # planner steps before truncation
     done_mean_confidence: float = 0.8   # termination: mean confidence to reach ...
     done_steps: int = 2              # ... on this many consecutive steps

@@ -10,7 +10,7 @@ total cost (``baselines.optimal_choice``, Hungarian) over the targets still to d
 enhance, the cost being ``baselines.hungarian_costs`` on the true positions and velocities (slew
 to where the target will be, zoom time, range) plus ``margin_cost``: up to ``MARGIN_COST_S`` for
 a pair whose ceiling only just clears the success threshold. A pair whose LEA gave up (FAILED
-or LOST) is not sent again in the episode unless nothing else is left for that camera. A camera with nothing of its own to do doubles up on its cheapest target still to do,
+or LOST, or DONE on a target the success rule has not confirmed) is not sent again in the episode unless nothing else is left for that camera. A camera with nothing of its own to do doubles up on its cheapest target still to do,
 or, with every target done, on its cheapest one; cameras that can enhance nothing stay idle.
 
 The LEAs it drives are the same as every method's: they get a true position and velocity to aim
@@ -28,7 +28,7 @@ from ptz_common.success import DONE_CONFIDENCE
 from ptz_gpa_node.assignments import make_assignments
 from ptz_gpa_node.graph import GraphConfig
 from ptz_gpa_node.model import NO_TARGET
-from ptz_gpa_node.observation import LEA_FAILED, LEA_LOST, GlobalTarget, PlannerInput
+from ptz_gpa_node.observation import LEA_DONE, LEA_FAILED, LEA_LOST, GlobalTarget, PlannerInput
 from ptz_gpa_node.planner import Decision
 
 from .baselines import HungarianCost, hungarian_costs, optimal_choice
@@ -108,8 +108,12 @@ class OraclePlanner:
         targets = self._targets()
         col = {t.id: j for j, t in enumerate(targets)}
         for c, cam in enumerate(inp.cameras):
-            if cam.lea.state in (LEA_FAILED, LEA_LOST) and cam.lea.target_id in col:
-                self._gave_up.add((c, col[cam.lea.target_id]))
+            j = col.get(cam.lea.target_id)
+            # DONE on a target the success rule has not confirmed: the LEA enhanced something
+            # else in its place (a neighbour in the same direction), as good as giving up.
+            if j is not None and (cam.lea.state in (LEA_FAILED, LEA_LOST)
+                                  or (cam.lea.state == LEA_DONE and not targets[j].enhanced)):
+                self._gave_up.add((c, j))
         reach = self._reach.copy()
         for c, j in self._gave_up:
             reach[c, j] = False

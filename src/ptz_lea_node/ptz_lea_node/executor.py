@@ -22,6 +22,7 @@ evaluation alike; commands are ``ptz_common.command.HeadCommand`` (the PtzComman
 """
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass, field
 
@@ -122,13 +123,22 @@ class LocalExecutor:
         self._search_anchor = None
         self._search_index = 0
         self._widen = False
-        self.tracker.start(spec, head)
+        self.tracker.start(spec, head, confirmed=self._confirmed_other(spec))
         if spec is None:
             self.machine.clear()
             return self.status('no task')
         match = self.tracker.find(detections, head)
         self.machine.start(spec, match is not None, match.detection.confidence if match else 0.0)
         return self.status()
+
+    def _confirmed_other(self, spec: TaskSpec | None) -> TargetTracker | None:
+        """A copy of the tracker of the task just confirmed DONE, when ``spec`` is another
+        target (``TargetTracker.start``)."""
+        task = self.machine.task
+        if (spec is None or task is None or task.state != TaskState.DONE
+                or task.spec.target_id == spec.target_id or self.tracker.query is None):
+            return None
+        return copy.copy(self.tracker)
 
     # ---- one decision -------------------------------------------------------------------
     def step(self, detections: list[Detection], head: HeadState) -> tuple[HeadCommand | None, Status]:

@@ -53,12 +53,19 @@ class TargetTracker:
         self.match: Match | None = None
         self._last: _Sighting | None = None
         self._route: tuple | None = None    # (aim point xyz, velocity xy, stamp) of the assignment
+        self._confirmed: TargetTracker | None = None   # what the last task confirmed (see start)
 
-    def start(self, spec: TaskSpec | None, head: HeadState) -> None:
-        """Look for ``spec``'s target (None: look for nothing)."""
+    def start(self, spec: TaskSpec | None, head: HeadState,
+              confirmed: TargetTracker | None = None) -> None:
+        """Look for ``spec``'s target (None: look for nothing). ``confirmed``: the tracker of
+        the task just confirmed DONE on another target. Until this target is first seen, the
+        detection that tracker follows is not a candidate: the success rule has just said it is
+        the other target, and a neighbour a degree or two off in bearing and range would
+        otherwise pass the acquisition gates and be "enhanced" at once in the other's place."""
         self.match = None
         self._last = None
         self._route = None
+        self._confirmed = confirmed
         self.query = None if spec is None else TargetQuery(
             feature=spec.feature, bearing=spec.bearing, elevation=spec.elevation,
             class_name=spec.class_name, distance=spec.distance, origin=head.mount_position)
@@ -103,8 +110,10 @@ class TargetTracker:
         if self.query is None:
             self.match = None
             return None
-        self.match = self.comparator.find(self.predict(head.stamp), detections, head.hfov)
+        self.match = self.comparator.find(self.predict(head.stamp), self._candidates(detections, head),
+                                          head.hfov)
         if self.match is not None:
+            self._confirmed = None
             d = self.match.detection
             feature = d.feature if d.feature is not None else self.query.feature
             self._observe(head.stamp, d.bearing, d.elevation)
@@ -120,7 +129,15 @@ class TargetTracker:
         frame between decisions only feeds the success rule)."""
         if self.query is None:
             return None
-        return self.comparator.find(self.predict(head.stamp), detections, head.hfov)
+        return self.comparator.find(self.predict(head.stamp), self._candidates(detections, head),
+                                    head.hfov)
+
+    def _candidates(self, detections: list[Detection], head: HeadState) -> list[Detection]:
+        """``detections`` less the one the confirmed tracker (``start``) follows, if any."""
+        if self._confirmed is None or self._last is not None:
+            return detections
+        other = self._confirmed.peek(detections, head)
+        return detections if other is None else [d for d in detections if d is not other.detection]
 
     def _observe(self, stamp: float, bearing: float, elevation: float) -> None:
         last = self._last
