@@ -109,3 +109,29 @@ def test_moving_targets_are_scored_against_ceiling_motion():
     assert 'ceiling_motion (some camera' in md and 'scored against ceiling_motion' in md
     md = markdown({**r, 'moving_targets': False})
     assert 'VERA / ceiling %' in md and '| 50.0 | 50.0 |' in md
+
+
+def test_counts_pick_cells_and_jobs_give_the_same_json(tmp_path, capsys):
+    """--counts keeps only those target counts; --jobs 2 runs the (method, seed) jobs in two
+    processes with the same cells and per-episode rows as one process."""
+    common = ['--suite', 'base', '--seed', '7', '--per-count', '1', '--counts', '3',
+              '--methods', 'random,untrained', '--gpa-seeds', '1,2']
+    assert ev.main(common + ['--json', str(tmp_path / 'a.json')]) == 0
+    assert ev.main(common + ['--jobs', '2', '--json', str(tmp_path / 'b.json')]) == 0
+    a, b = (json.loads((tmp_path / f).read_text()) for f in ('a.json', 'b.json'))
+    assert set(a['results']['random']) == {'3'} and list(a['ceiling_by_count']) == ['3']
+    for key in ('results', 'per_seed', 'episodes'):
+        assert a[key] == b[key], key
+    row = a['episodes']['random']['3'][0]
+    assert row['scenario'] == 50 and row['targets'] == 3
+    assert a['results']['random']['3']['VERA'] == pytest.approx(row['enhanced'] / 3, abs=1e-4)
+    assert set(a['episodes']['untrained']) == {'1', '2'}
+    # A count the suite does not have, or a bad list: one clear line, exit 2.
+    assert ev.main(['--suite', 'base', '--counts', '5', '--methods', 'static',
+                    '--json', str(tmp_path / 'c.json')]) == 2
+    assert 'no scenarios with [5] targets (its counts: 2,3,4)' in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        ev.main(['--counts', 'two', '--json', str(tmp_path / 'c.json')])
+    assert exc.value.code == 2
+    with pytest.raises(ValueError, match='jobs'):
+        ev.EvalConfig(jobs=0).validate()

@@ -7,7 +7,8 @@ same scenarios, with the same LEA and the same episode rules. ROS-free.
 **Scenarios.** Without ``--seed``: the shipped suite files (``ptz_lab/suites/<suite>.yaml.gz``,
 suite seed 0, written by ``scripts/make_eval_suites.py``; training draws seed 100 and validation
 seed 50, so neither has seen them). With ``--seed S``: the suite is generated afresh from S, an
-unseen set whenever asked. ``--per-count K`` takes the first K scenarios of each target count.
+unseen set whenever asked. ``--per-count K`` takes the first K scenarios of each target count;
+``--counts 2,4`` only those target counts (a table's cell re-run alone, from its command).
 Episode k of a scenario runs the World's noise stream ``world_seed`` = its suite index, the same
 for every method.
 
@@ -17,6 +18,8 @@ after ``--max-episode-time`` s of simulated time, or (planners) ``--max-steps`` 
 Not the paper's training termination (mean confidence >= 0.8 on two steps): that rule may stop
 an episode with targets still to do, and would cap VERA by the rule instead of by the method.
 The metrics (``metrics.py``, eq. 15-19) read one ``EpisodeRecord`` per episode (``record.py``).
+The JSON's ``episodes`` keep each episode's own figures (``episode_row``) beside the cells, so
+an episode, a cell or a table can be re-run and compared exactly.
 
 **Methods.**
 - ``gnn`` (ours), ``mlp`` (table 3), ``coverage_only`` (table 4, lambda = 1) and
@@ -46,8 +49,10 @@ import argparse
 import gzip
 import json
 import math
+import multiprocessing as mp
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -86,12 +91,14 @@ class EvalConfig:
     suite: str = 'base'                  # base | complex | scale | dispatch
     seed: int | None = None              # None: the shipped suite files (suite seed 0)
     per_count: int = 50                  # scenarios per target count
+    counts: tuple = ()                   # target counts to evaluate; () = every count of the suite
     methods: tuple = METHODS
     gpa_seeds: tuple = (1, 2, 3)         # training seeds of the learned methods
     weights_dir: str = str(WEIGHTS_DIR)
     max_steps: int = 10                  # planner steps per episode at most
     max_episode_time: float = 30.0       # s of simulated time per episode at most
     features: bool = True                # appearance features, as lea_node computes them
+    jobs: int = 1                        # processes: each (method, training seed) runs in one
 
     def validate(self) -> None:
         problems = []
@@ -108,6 +115,8 @@ class EvalConfig:
             problems.append('a method is listed twice')
         if not self.gpa_seeds:
             problems.append('gpa-seeds must name at least one seed')
+        if self.jobs < 1:
+            problems.append(f'jobs must be >= 1, got {self.jobs}')
         if self.max_steps < 1 or not self.max_episode_time > 0:
             problems.append('max-steps must be >= 1 and max-episode-time > 0')
         if problems:
@@ -210,16 +219,27 @@ def episode_runner(cfg: EvalConfig, method: str, weights: Path | None, seed: int
     return run
 
 
-def run_cells(cfg: EvalConfig, groups: dict, runner, bar) -> dict[str, dict]:
-    """summarise() per target count of one runner."""
-    out = {}
+def episode_row(index: int, rec: EpisodeRecord) -> dict:
+    """One episode's own figures, keyed by its suite index."""
+    t_all = rec.all_enhanced_time()
+    return {'scenario': index, 'targets': rec.num_targets, 'enhanced': rec.enhanced_count(),
+            'steps': rec.steps, 'duration_s': _round(float(rec.duration())),
+            'time_to_all_s': None if t_all is None else _round(float(t_all)),
+            'ACR': _round(float(rec.mean_coverage()))}
+
+
+def run_cells(cfg: EvalConfig, groups: dict, runner, bar) -> tuple[dict[str, dict], dict[str, list]]:
+    """summarise() per target count of one runner, and each count's ``episode_row``s."""
+    out, rows = {}, {}
     for t, items in groups.items():
         records: list[EpisodeRecord] = []
         for i, s in items:
             records.append(runner(i, s))
-            bar.update(1)
+            if bar is not None:
+                bar.update(1)
         out[str(t)] = {k: _round(v) for k, v in summarise(records, censor_at=cfg.max_episode_time).items()}
-    return out
+        rows[str(t)] = [episode_row(i, r) for (i, _), r in zip(items, records)]
+    return out, rows
 
 
 def _round(v):
@@ -246,6 +266,12 @@ def evaluate(cfg: EvalConfig) -> dict:
     cfg.validate()
     torch.set_num_threads(1)
     groups = select(load_suite(cfg.suite, cfg.seed), cfg.per_count)
+    if cfg.counts:
+        missing = sorted(set(cfg.counts) - set(groups))
+        if missing:
+            raise ValueError(f'evaluate: the {cfg.suite} suite has no scenarios with {missing} '
+                             f'targets (its counts: {",".join(map(str, groups))})')
+        groups = {t: g for t, g in groups.items() if t in cfg.counts}
     ceil = ceiling(groups)
     ceil_m = ceiling_motion(groups, cfg.max_episode_time)
     moving = any(t.speed > 0 for items in groups.values() for _, s in items for t in s.targets)
@@ -265,25 +291,46 @@ def evaluate(cfg: EvalConfig) -> dict:
                            'per_count': cfg.per_count, 'success_rule': 'observed >= 0.9 on '
                            'consecutive frames of one camera (ptz_common.success)',
                            'gpa_seeds': list(cfg.gpa_seeds)},
-              'results': {}, 'per_seed': {}, 'wall_s': {}, 'cpu_s': {}}
-    bar = tqdm(total=episodes * len(jobs), desc=f'evaluate {cfg.suite}', unit='ep', file=sys.stderr)
+              'results': {}, 'per_seed': {}, 'episodes': {}, 'wall_s': {}, 'cpu_s': {}}
+    if cfg.jobs == 1:
+        bar = tqdm(total=episodes * len(jobs), desc=f'evaluate {cfg.suite}', unit='ep', file=sys.stderr)
+        done = []
+        for m, s, w in jobs:
+            bar.set_postfix_str(m if s is None else f'{m} seed {s}')
+            done.append(_run_job(cfg, groups, m, s, w, bar))
+        bar.close()
+    else:
+        # Every episode is seeded by its scenario alone, so a job's cells do not depend on
+        # which process ran it, or next to what: the same JSON as one process, sooner.
+        bar = tqdm(total=len(jobs), desc=f'evaluate {cfg.suite} ({cfg.jobs} processes)',
+                   unit='job', file=sys.stderr)
+        with ProcessPoolExecutor(cfg.jobs, mp_context=mp.get_context('fork')) as pool:
+            futures = [pool.submit(_run_job, cfg, groups, m, s, w) for m, s, w in jobs]
+            for f in as_completed(futures):
+                bar.update(1)
+            done = [f.result() for f in futures]
+        bar.close()
     for m in cfg.methods:
-        t0, c0 = time.perf_counter(), time.process_time()
-        mine = [j for j in jobs if j[0] == m]
+        mine = [(job, out) for job, out in zip(jobs, done) if job[0] == m]
         if m in LEARNED:
-            per_seed = {}
-            for _, s, w in mine:
-                bar.set_postfix_str(f'{m} seed {s}')
-                per_seed[s] = run_cells(cfg, groups, episode_runner(cfg, m, w, s), bar)
+            per_seed = {s: out[0] for (_, s, _), out in mine}
             result['per_seed'][m] = {str(s): v for s, v in per_seed.items()}
             result['results'][m] = over_seeds(per_seed)
+            result['episodes'][m] = {str(s): out[1] for (_, s, _), out in mine}   # by training seed
         else:
-            bar.set_postfix_str(m)
-            result['results'][m] = run_cells(cfg, groups, episode_runner(cfg, m, None), bar)
-        result['wall_s'][m] = round(time.perf_counter() - t0, 1)
-        result['cpu_s'][m] = round(time.process_time() - c0, 1)
-    bar.close()
+            result['results'][m], result['episodes'][m] = mine[0][1][0], mine[0][1][1]
+        # Each job's own process and CPU time, summed over a method's seeds.
+        result['wall_s'][m] = round(sum(out[2] for _, out in mine), 1)
+        result['cpu_s'][m] = round(sum(out[3] for _, out in mine), 1)
     return result
+
+
+def _run_job(cfg: EvalConfig, groups: dict, method: str, seed, weights, bar=None):
+    """(cells, episode rows, wall s, CPU s) of one method and training seed."""
+    torch.set_num_threads(1)
+    t0, c0 = time.perf_counter(), time.process_time()
+    cells, rows = run_cells(cfg, groups, episode_runner(cfg, method, weights, seed), bar)
+    return cells, rows, time.perf_counter() - t0, time.process_time() - c0
 
 
 # ---- command line ----------------------------------------------------------------------
@@ -296,10 +343,14 @@ def parse_args(argv=None) -> tuple[EvalConfig, argparse.Namespace]:
     ap.add_argument('--seed', type=int, default=None,
                     help='generate the suite from this seed (default: the shipped suite files)')
     ap.add_argument('--per-count', type=int, default=50, help='scenarios per target count')
+    ap.add_argument('--counts', default='', help='comma-separated target counts to evaluate '
+                    '(default: every count of the suite)')
     ap.add_argument('--methods', default=','.join(METHODS), help='comma-separated, from: ' + ','.join(METHODS))
     ap.add_argument('--gpa-seeds', default='1,2,3', help='training seeds of the learned methods')
     ap.add_argument('--weights-dir', default=str(WEIGHTS_DIR))
     ap.add_argument('--max-steps', type=int, default=10)
+    ap.add_argument('--jobs', type=int, default=1, help='processes (each method and training '
+                    'seed runs in one; the JSON is the same as with 1)')
     ap.add_argument('--max-episode-time', type=float, default=30.0)
     ap.add_argument('--json', required=True, help='write the results here')
     ap.add_argument('--markdown', help='also write the tables here')
@@ -309,10 +360,14 @@ def parse_args(argv=None) -> tuple[EvalConfig, argparse.Namespace]:
         seeds = tuple(int(s) for s in a.gpa_seeds.split(',') if s.strip())
     except ValueError:
         ap.error(f'--gpa-seeds must be comma-separated integers, got {a.gpa_seeds!r}')
-    cfg = EvalConfig(suite=a.suite, seed=a.seed, per_count=a.per_count,
+    try:
+        counts = tuple(sorted({int(s) for s in a.counts.split(',') if s.strip()}))
+    except ValueError:
+        ap.error(f'--counts must be comma-separated integers, got {a.counts!r}')
+    cfg = EvalConfig(suite=a.suite, seed=a.seed, per_count=a.per_count, counts=counts,
                      methods=tuple(m.strip() for m in a.methods.split(',') if m.strip()),
                      gpa_seeds=seeds, weights_dir=a.weights_dir, max_steps=a.max_steps,
-                     max_episode_time=a.max_episode_time)
+                     max_episode_time=a.max_episode_time, jobs=a.jobs)
     try:
         cfg.validate()
     except ValueError as exc:
