@@ -95,6 +95,15 @@ def test_state_of_limits_and_mount_and_aim():
         HeadState(hfov=0.0).validate()
     with pytest.raises(ValueError, match='pan is not finite'):
         HeadState(pan=math.nan).validate()
+    # Its limits and rates as well: a state is what planners divide by.
+    with pytest.raises(ValueError, match='zoom_min .* must be < zoom_max'):
+        HeadState(zoom_min=30.0).validate()
+    with pytest.raises(ValueError, match='pan_max must be a finite number'):
+        HeadState(pan_max=math.inf).validate()
+    with pytest.raises(ValueError, match='max_pan_rate and max_tilt_rate must be > 0'):
+        HeadState(max_tilt_rate=0.0).validate()
+    with pytest.raises(ValueError, match='zoom_rate is not finite'):
+        HeadState(zoom_rate=math.nan).validate()
 
 
 def test_default_state_vfov_follows_the_sensor_aspect():

@@ -228,11 +228,14 @@ def test_bad_inputs_are_counted_by_kind_and_never_stop_the_planner(weights_file)
     assert not rt.on_detections('cam1', 'cam7', now, frame('cam1'), [], now)     # unknown camera
     assert not rt.on_state('cam1', head('cam2', now), now)                       # another's state
     assert not rt.on_state('cam1', dataclasses.replace(head('cam1', now), mount_x=math.inf), now)
+    # A fixed lens (zoom_min == zoom_max) or a NaN limit would give the graph NaN features.
+    assert not rt.on_state('cam1', dataclasses.replace(head('cam1', now), zoom_min=30.0), now)
+    assert not rt.on_state('cam1', dataclasses.replace(head('cam1', now), pan_max=math.nan), now)
     assert not rt.on_detections('cam2', 'cam2', T0 + 0.05, frame('cam2'), [], now)  # out of order
     assert not rt.on_state('cam2', head('cam2', now + 5.0), now)                 # in the future
     assert not rt.on_lea('cam2', 'cam2', idle(now - 60.0), now)                  # 60 s old
     c = rt.bad.counts
-    assert c['invalid_value'] == 4 and c['feature_length'] == 1 and c['unknown_camera'] == 2
+    assert c['invalid_value'] == 6 and c['feature_length'] == 1 and c['unknown_camera'] == 2
     assert c['stamp'] == 3 and rt.warning(now) and set(c) <= set(BAD_KINDS)
     events = rt.take_events()
     assert len(events) == 4 and all(level == 'warn' for level, _ in events)   # one per kind

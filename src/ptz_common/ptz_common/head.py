@@ -142,6 +142,16 @@ class HeadState(_Ranges):
             raise ValueError(f'head state fov must be in (0, pi): hfov {self.hfov}, vfov {self.vfov}')
         if not self.zoom > 0:
             raise ValueError(f'head state zoom must be > 0, got {self.zoom}')
+        for name in ('pan_rate', 'tilt_rate', 'zoom_rate'):
+            v = getattr(self, name)
+            if not math.isfinite(v):
+                raise ValueError(f'head state {name} is not finite: {v}')
+        # The limits and top rates too: the planner's features divide by their ranges (a zero
+        # or NaN range gave NaN features that flowed through message passing).
+        try:
+            _ = self.limits
+        except ValueError as exc:
+            raise ValueError(f'head state {exc}') from None
 
     @property
     def yaw(self) -> float:
