@@ -37,9 +37,16 @@ def test_static_episodes_are_truncated_by_steps_and_the_time_budget_cuts_steps()
     e = OptionEnv(OptionEnvConfig(end_when='all_enhanced', max_episode_time=3.0, features=False))
     s = generate('base', 0, 120)
     steps = play(make_planner('hungarian'), e, seed=0, options={'scenario': s, 'world_seed': 0})
-    assert steps[-1][2]['sim_time'] <= 3.0 + 1e-6 or all(steps[-1][2]['enhanced'])
+    assert steps[-1][2]['sim_time'] <= 3.0 + 1e-6      # enhanced or not, 3 s is the end
+    # Static: nobody works, so each step lets idle_step_time (1 s) pass; the 3 s budget ends
+    # the episode after 3 steps, and a 2-step limit after 2.
     steps = play(make_planner('static'), e, seed=0, options={'scenario': s, 'world_seed': 0})
-    assert len(steps) == e.cfg.max_steps and e.record().enhanced_count() == 0
+    assert len(steps) == 3 and steps[-1][2]['sim_time'] == pytest.approx(3.0)
+    assert e.record().enhanced_count() == 0
+    two = OptionEnv(OptionEnvConfig(end_when='all_enhanced', max_steps=2, max_episode_time=30.0,
+                                    features=False))
+    steps = play(make_planner('static'), two, seed=0, options={'scenario': s, 'world_seed': 0})
+    assert len(steps) == 2 and steps[-1][2]['sim_time'] == pytest.approx(2.0)
     with pytest.raises(ValueError, match='end_when'):
         OptionEnvConfig(end_when='never').validate()
     with pytest.raises(ValueError, match='max_episode_time'):
