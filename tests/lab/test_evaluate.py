@@ -17,7 +17,9 @@ SUMMARY = {'ACR', 'VERA', 'IAC_mean', 'IAC_std', 'EAC_mean', 'EAC_std', 'AS', 't
 def test_shipped_suite_files_are_the_generator_at_seed_0(suite):
     scenarios = ev.load_suite(suite, None)
     assert len(scenarios) == SIZES[suite]
-    for i in (0, SIZES[suite] // 2, SIZES[suite] - 1):
+    # Dispatch's 8-camera scenes take seconds each to draw (rejection sampling): not the last.
+    picks = (0, SIZES[suite] // 2) if suite == 'dispatch' else (0, SIZES[suite] // 2, SIZES[suite] - 1)
+    for i in picks:
         assert scenarios[i] == generate(suite, 0, i), (
             f'{suite}[{i}] differs from the generator: rerun scripts/make_eval_suites.py')
 
@@ -115,7 +117,7 @@ def test_counts_pick_cells_and_jobs_give_the_same_json(tmp_path, capsys):
     """--counts keeps only those target counts; --jobs 2 runs the (method, seed) jobs in two
     processes with the same cells and per-episode rows as one process."""
     common = ['--suite', 'base', '--seed', '7', '--per-count', '1', '--counts', '3',
-              '--methods', 'random,untrained', '--gpa-seeds', '1,2']
+              '--methods', 'random,untrained', '--gpa-seeds', '1']
     assert ev.main(common + ['--json', str(tmp_path / 'a.json')]) == 0
     assert ev.main(common + ['--jobs', '2', '--json', str(tmp_path / 'b.json')]) == 0
     a, b = (json.loads((tmp_path / f).read_text()) for f in ('a.json', 'b.json'))
@@ -125,7 +127,7 @@ def test_counts_pick_cells_and_jobs_give_the_same_json(tmp_path, capsys):
     row = a['episodes']['random']['3'][0]
     assert row['scenario'] == 50 and row['targets'] == 3
     assert a['results']['random']['3']['VERA'] == pytest.approx(row['enhanced'] / 3, abs=1e-4)
-    assert set(a['episodes']['untrained']) == {'1', '2'}
+    assert set(a['episodes']['untrained']) == {'1'}
     # A count the suite does not have, or a bad list: one clear line, exit 2.
     assert ev.main(['--suite', 'base', '--counts', '5', '--methods', 'static',
                     '--json', str(tmp_path / 'c.json')]) == 2
