@@ -141,8 +141,11 @@ def test_bad_input_is_a_warning_and_the_node_keeps_deciding(ros, launch, tmp_pat
     assert cams.run_until(lambda: assigned, 30.0), proc.log()
     first = assigned[0]
     work_on(cams, first)
-    cams.run_until(lambda: False, 0.6)
-    assert not any(s.level != DiagnosticStatus.OK for s in planner_status(diags)), \
+    # Only what the node says once every camera is live: a status published before the first
+    # camera message arrived (a loaded machine) says "0/3 cameras live" and is right to.
+    del diags[:]
+    assert cams.run_until(lambda: len(planner_status(diags)) >= 2, 5.0), proc.log()
+    assert planner_status(diags)[-1].level == DiagnosticStatus.OK, \
         [s.message for s in planner_status(diags)]
 
     now = cams.now()
