@@ -34,7 +34,7 @@ def _rerun_args(table, tmp_path, method, count, per_count):
             '--max-episode-time', str(cfg.max_episode_time), '--json', str(tmp_path / 'r.json')]
     if cfg.seed is not None:
         args += ['--seed', str(cfg.seed)]
-    return cfg, args
+    return args
 
 
 @pytest.mark.slow
@@ -55,7 +55,7 @@ def test_a_cell_of_each_committed_table_reproduces_from_its_command(name, tmp_pa
     assert cell['AS'] == pytest.approx(sum(r['steps'] for r in rows) / len(rows), abs=1e-4)
     # Re-run the first episodes from the printed command: the same figures, exactly.
     k = EPISODES[name]
-    cfg, args = _rerun_args(table, tmp_path, method, count, k)
+    args = _rerun_args(table, tmp_path, method, count, k)
     assert ev.main(args) == 0
     got = json.loads((tmp_path / 'r.json').read_text())
     assert got['episodes'][method][count] == rows[:k], (name, method, count)

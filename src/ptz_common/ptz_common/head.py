@@ -133,8 +133,8 @@ class HeadState(_Ranges):
 
     def validate(self) -> None:
         """Raise ValueError unless the state can be used to aim and to cast rays."""
-        for name in ('pan', 'tilt', 'zoom', 'hfov', 'vfov', 'mount_yaw', 'mount_x', 'mount_y',
-                     'mount_z'):
+        for name in ('pan', 'tilt', 'zoom', 'pan_rate', 'tilt_rate', 'zoom_rate', 'hfov', 'vfov',
+                     'mount_yaw', 'mount_x', 'mount_y', 'mount_z'):
             v = getattr(self, name)
             if not math.isfinite(v):
                 raise ValueError(f'head state {name} is not finite: {v}')
@@ -142,10 +142,6 @@ class HeadState(_Ranges):
             raise ValueError(f'head state fov must be in (0, pi): hfov {self.hfov}, vfov {self.vfov}')
         if not self.zoom > 0:
             raise ValueError(f'head state zoom must be > 0, got {self.zoom}')
-        for name in ('pan_rate', 'tilt_rate', 'zoom_rate'):
-            v = getattr(self, name)
-            if not math.isfinite(v):
-                raise ValueError(f'head state {name} is not finite: {v}')
         # The limits and top rates too: the planner's features divide by their ranges (a zero
         # or NaN range gave NaN features that flowed through message passing).
         try:

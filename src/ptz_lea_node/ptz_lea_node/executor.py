@@ -136,7 +136,7 @@ class LocalExecutor:
         target (``TargetTracker.start``)."""
         task = self.machine.task
         if (spec is None or task is None or task.state != TaskState.DONE
-                or task.spec.target_id == spec.target_id or self.tracker.query is None):
+                or task.spec.target_id == spec.target_id):
             return None
         return copy.copy(self.tracker)
 

@@ -134,7 +134,7 @@ class TargetTracker:
 
     def _candidates(self, detections: list[Detection], head: HeadState) -> list[Detection]:
         """``detections`` less the one the confirmed tracker (``start``) follows, if any."""
-        if self._confirmed is None or self._last is not None:
+        if self._confirmed is None:        # none given, or this target already seen (find)
             return detections
         other = self._confirmed.peek(detections, head)
         return detections if other is None else [d for d in detections if d is not other.detection]
