@@ -30,10 +30,10 @@ def test_groups_cameras_reach_and_more_targets_than_cameras(scenes):
         assert len(s.targets) == dispatch.num_targets(C) > C
         reach = {c.zoom_limits[1] for c in s.cameras}
         assert 4.0 in reach and 30.0 in reach, s.description     # a spotter and a long camera
-        # Half short (rounded up), a quarter long (scarce), the rest mid.
+        # Half short (rounded down), one long (scarce), the rest mid.
         zooms = sorted(c.zoom_limits[1] for c in s.cameras)
-        assert zooms.count(4.0) == (C + 1) // 2 and zooms.count(30.0) == max(1, -(-C // 4))
-        assert zooms.count(12.0) == C - zooms.count(4.0) - zooms.count(30.0)
+        assert zooms.count(4.0) == C // 2 and zooms.count(30.0) == 1
+        assert zooms.count(12.0) == C - C // 2 - 1 >= 1
     # Target counts differ per group, so evaluate's per-count groups are the camera groups.
     assert len({dispatch.num_targets(c) for c in dispatch.CAMERA_COUNTS}) == len(dispatch.CAMERA_COUNTS)
 
@@ -69,6 +69,20 @@ def test_spotted_targets_are_detected_and_arrivals_come_into_view(scenes):
                 assert start[j] < dispatch.HIDDEN and t.speed > 0, (s.name, j)
                 assert seen[j], f'{s.name}: target {j} never comes into a start view'
     assert kinds == {True, False}
+
+
+def test_every_capable_lens_has_work_of_its_own_and_arrivals_stay(scenes):
+    """Each target is drawn for a mid or long camera that can enhance it, the least loaded
+    first: every such camera can enhance some target; an arrival stops where it came in."""
+    for s in scenes.values():
+        reach = reachable_pairs(s)
+        for c, cam in enumerate(s.cameras):
+            if cam.zoom_limits[1] > dispatch.KINDS['short']['zoom_limits'][1]:
+                assert reach[c].any(), (s.name, cam.id)
+        lay = dispatch.Layout(s.cameras)
+        for t in s.targets:
+            if (lay.start_scores(t) < dispatch.HIDDEN).all():          # an arrival
+                assert len(t.waypoints) == 1 and t.waypoints[0][2] >= dispatch.STAY_S
 
 
 def test_seeded_and_fresh(scenes):

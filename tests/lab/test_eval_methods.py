@@ -1,6 +1,7 @@
 """The evaluation's non-learned methods and episode rules: the option env's evaluation
 termination, the truth-informed oracle, the standalone lea_only loop and the recorder."""
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -93,3 +94,33 @@ def test_lea_only_enhances_by_itself_and_is_deterministic():
     assert still.enhanced_count() == 0
     with pytest.raises(ValueError, match='max_episode_time'):
         LeaOnlyRunner(max_episode_time=0)
+
+
+def test_oracle_takes_the_still_target_before_a_fast_one(env):
+    """MOTION_COST_S: of two targets side by side that one camera can enhance, the oracle
+    sends it to the still one first, whichever of the two is the mover, although the mover
+    comes straight at the camera (nearer, so cheaper to slew and zoom to by the other terms)."""
+    s = generate('base', 0, 140)
+    reach = reachable_pairs(s)
+    c, j = map(int, np.argwhere(reach)[0])
+    cam, t = s.cameras[c], s.targets[j]
+    x, y = t.position
+    home = math.atan2(cam.position[1] - y, cam.position[0] - x)      # towards the camera
+    side = (-math.sin(home), math.cos(home))
+    for mover in (0, 1):
+        pair = []
+        for k in (0, 1):
+            px, py = x + 3.0 * k * side[0], y + 3.0 * k * side[1]
+            moving = k == mover
+            pair.append(dataclasses.replace(
+                t, id=k, position=(px, py), heading=home if moving else t.heading,
+                speed=8.0 if moving else 0.0,
+                waypoints=((px + 20.0 * math.cos(home), py + 20.0 * math.sin(home), 0.0),) if moving else ()))
+        scene = dataclasses.replace(s, cameras=(cam,), targets=tuple(pair))
+        assert reachable_pairs(scene).all()
+        oracle = OraclePlanner(env)
+        obs, _ = env.reset(seed=0, options={'scenario': scene, 'world_seed': 1})
+        oracle.reset()
+        oracle.observe(obs)
+        d = oracle.decide(None, 1)
+        assert d.assignments.assignments[0].target_id == 1 - mover

@@ -46,6 +46,8 @@ tables score VERA against ``ceiling_motion``.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import functools
 import gzip
 import json
 import math
@@ -129,10 +131,11 @@ def suite_file(suite: str) -> Path:
     return SUITES_DIR / f'{suite}.yaml.gz'
 
 
-def load_suite(suite: str, seed: int | None) -> list[Scenario]:
-    """The suite's scenarios: generated from ``seed``, or read from the shipped file."""
+def load_suite(suite: str, seed: int | None, map_=map) -> list[Scenario]:
+    """The suite's scenarios: generated from ``seed`` (``map_`` maps the indices: a process
+    pool's map spreads them), or read from the shipped file."""
     if seed is not None:
-        return [generate(suite, seed, i) for i in range(SIZES[suite])]
+        return list(map_(functools.partial(generate, suite, seed), range(SIZES[suite])))
     path = suite_file(suite)
     if not path.is_file():
         raise ValueError(f'evaluate: no shipped suite file {path} (scripts/make_eval_suites.py '
@@ -168,12 +171,18 @@ def ceiling(groups: dict) -> dict:
             'reachable': reach, 'total': total}
 
 
-def ceiling_motion(groups: dict, budget: float) -> dict:
+def _reachable_in_motion(scenario: Scenario, budget: float) -> np.ndarray:
+    return scenario_ceiling_motion(scenario, budget).reachable
+
+
+def ceiling_motion(groups: dict, budget: float, map_=map) -> dict:
     """Share of the selected targets some camera can bring to >= 0.9 at some frame within
-    ``budget`` s on their true paths (``ptz_lab.ceiling_motion``), overall and per count."""
+    ``budget`` s on their true paths (``ptz_lab.ceiling_motion``), overall and per count;
+    ``map_`` maps the scenarios (a process pool's map spreads them over its processes)."""
     out, reach, total = {}, 0, 0
     for t, items in groups.items():
-        ok = np.concatenate([scenario_ceiling_motion(s, budget).reachable for _, s in items])
+        ok = np.concatenate(list(map_(functools.partial(_reachable_in_motion, budget=budget),
+                                      [s for _, s in items])))
         out[str(t)] = int(ok.sum()) / ok.size
         reach, total = reach + int(ok.sum()), total + ok.size
     return {'fraction': reach / total if total else 1.0, 'by_count': out,
@@ -262,18 +271,30 @@ def over_seeds(per_seed: dict[int, dict]) -> dict:
     return out
 
 
+@contextlib.contextmanager
+def _mapper(jobs: int):
+    """``map`` in this process, or a ``jobs``-process pool's map (scenario generation and the
+    motion ceiling, the slow serial parts before the episodes)."""
+    if jobs == 1:
+        yield map
+        return
+    with ProcessPoolExecutor(jobs, mp_context=mp.get_context('fork')) as pool:
+        yield pool.map
+
+
 def evaluate(cfg: EvalConfig) -> dict:
     cfg.validate()
     torch.set_num_threads(1)
-    groups = select(load_suite(cfg.suite, cfg.seed), cfg.per_count)
-    if cfg.counts:
-        missing = sorted(set(cfg.counts) - set(groups))
-        if missing:
-            raise ValueError(f'evaluate: the {cfg.suite} suite has no scenarios with {missing} '
-                             f'targets (its counts: {",".join(map(str, groups))})')
-        groups = {t: g for t, g in groups.items() if t in cfg.counts}
-    ceil = ceiling(groups)
-    ceil_m = ceiling_motion(groups, cfg.max_episode_time)
+    with _mapper(cfg.jobs) as map_:
+        groups = select(load_suite(cfg.suite, cfg.seed, map_), cfg.per_count)
+        if cfg.counts:
+            missing = sorted(set(cfg.counts) - set(groups))
+            if missing:
+                raise ValueError(f'evaluate: the {cfg.suite} suite has no scenarios with {missing} '
+                                 f'targets (its counts: {",".join(map(str, groups))})')
+            groups = {t: g for t, g in groups.items() if t in cfg.counts}
+        ceil = ceiling(groups)
+        ceil_m = ceiling_motion(groups, cfg.max_episode_time, map_)
     moving = any(t.speed > 0 for items in groups.values() for _, s in items for t in s.targets)
     episodes = sum(len(v) for v in groups.values())
     jobs = []

@@ -9,7 +9,9 @@ has already confirmed. Each decision, the free cameras get the one-to-one assign
 total cost (``baselines.optimal_choice``, Hungarian) over the targets still to do that they can
 enhance, the cost being ``baselines.hungarian_costs`` on the true positions and velocities (slew
 to where the target will be, zoom time, range) plus ``margin_cost``: up to ``MARGIN_COST_S`` for
-a pair whose ceiling only just clears the success threshold. A pair whose LEA gave up (FAILED
+a pair whose ceiling only just clears the success threshold, plus ``MOTION_COST_S`` per m/s of
+the target's true speed, so the quick still targets are done first (shortest task first is what
+maximises the count done within the budget). A pair whose LEA gave up (FAILED
 or LOST, or DONE on a target the success rule has not confirmed) is not sent again in the episode unless nothing else is left for that camera. A camera with nothing of its own to do doubles up on its cheapest target still to do,
 or, with every target done, on its cheapest one; cameras that can enhance nothing stay idle.
 
@@ -41,6 +43,11 @@ from .option_env import OptionEnv
 # MARGIN_COST_S seconds more, falling linearly to 0 at a ceiling of EASY_CEILING.
 EASY_CEILING = 0.97
 MARGIN_COST_S = 10.0
+# A target framed at the zoom its task needs (z ~ distance / metres_per_zoom) moves across the
+# image at about speed / (metres_per_zoom * hfov) views per second, whatever its range: fast
+# targets take an LEA longest to frame and hold, when it manages at all (a 10 m/s vehicle often
+# outruns it for the whole episode). Each m/s of a target's speed costs this many seconds.
+MOTION_COST_S = 2.0
 
 
 def pair_ceilings(scenario) -> np.ndarray:
@@ -123,7 +130,8 @@ class OraclePlanner:
         # One-to-one over what is still to do and not already being worked on ...
         mask = reach & todo[None] & ~np.isin([t.id for t in targets], list(busy_on))[None]
         cost = hungarian_costs(inp, targets, self._reach, self.cost, self.graph, lead=True)
-        cost = np.where(self._reach, cost + self._margin, cost)
+        speed = np.array([np.hypot(*t.velocity) for t in targets])
+        cost = np.where(self._reach, cost + self._margin + MOTION_COST_S * speed[None], cost)
         choice = optimal_choice(cost, mask, free)
         # ... then cameras left over double up on what is still to do, or anything reachable
         # (a pair given up on only as the last resort).

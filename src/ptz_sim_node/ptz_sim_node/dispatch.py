@@ -14,21 +14,30 @@ reach (``KINDS``):
 - ``mid``: zoom 1-12x over 60 deg, enhances up to about 200 m;
 - ``long``: the paper's 1-30x over 50 deg, enhances out to the range limit.
 
-Half the cameras (rounded up) are short, a quarter (at least one) long, the rest mid
-(``kinds_of``): capable lenses are scarce, so which target a capable camera spends its time on
-matters, and a spotter sent to a target it cannot enhance stops watching for arrivals. Only
+Half the cameras (rounded down) are short, one is long, the rest mid (``kinds_of``): capable
+lenses are scarce, so which target a capable camera spends its time on matters, a mid lens sent
+beyond its reach is lost to the episode (the LEA does not give up within 30 s), and a spotter
+sent to a target it cannot enhance stops watching for arrivals. Only
 short and mid cameras spot. Mounts face the field within +-35 deg,
 and each head starts wide at a random pan within +-60 deg of its mount, so the start views
 cover different sectors.
 
-Targets (``num_targets``: 1.5x the cameras, rounded up) are of three kinds:
+Targets (``num_targets``: 1.75x the cameras, rounded up) are of three kinds, each drawn for a
+worker (a mid or long camera) that can enhance it, the least loaded first (``_targets``):
 
-- ``spotted`` (40 %), static: in the start view of some camera that cannot enhance it (its
+- ``spotted`` (45 %), static: in the start view of some camera that cannot enhance it (its
   detection is the planner's only cue), in none of the start views of the cameras that can;
-- ``moving`` (30 %): the same at the start, then walking or driving a piecewise path (people
+- ``moving`` (10 %): the same at the start, then walking or driving a piecewise path (people
   0.5-2 m/s, vehicles 3-12 m/s);
-- ``arrival`` (30 %): starts outside every camera's start view and walks or drives straight
-  into a spotter's view, entering it 4-15 s into the episode (then turns and goes on).
+- ``arrival`` (45 %): starts outside every camera's start view and walks or drives straight
+  into a spotter's view, entering it 4-15 s into the episode, and stops there (someone reaching
+  the fence, a vehicle pulling up): it is found only by a spotter still watching its sector.
+
+Arrivals are what a planner has to keep spotters watching for; a target moving in view mostly
+tests the LEA's tracking (the complex suite's ground), and with 30 % of them the oracle lost
+more of them to the LEA than to its choices, so they are few here. These shares, the 1.75x
+and the one long lens were chosen on suite seeds 21-22 (oracle against random), not on the
+shipped seed 0 or on the fresh seeds the README reports.
 
 "Sees" means a noise-free start-view score of at least ``SPOT`` (0.35, detected through the
 frame noise), "does not see" below ``HIDDEN`` (0.15, five noise sigmas under the detector's
@@ -80,13 +89,14 @@ VIEW_MARGIN = 4 * DEG                # rad inside the start view's edge, for the
 ZOOMS = 24                           # zoom grid of best_expected
 SPEEDS = {'person': (0.5, 2.0), 'vehicle': (3.0, 12.0)}   # m/s
 ARRIVE_S = (4.0, 15.0)               # s into the episode an arrival enters its spotter's view
+STAY_S = 600.0                       # s an arrival then stands where it came in (past any episode)
 PLACE_TRIES, LAYOUT_TRIES = 200, 400   # draws per target, camera layouts per scene
-KIND_SHARE = (('spotted', 0.4), ('moving', 0.3), ('arrival', 0.3))
+KIND_SHARE = (('spotted', 0.45), ('moving', 0.1), ('arrival', 0.45))
 
 
 def num_targets(num_cameras: int) -> int:
-    """More targets than cameras: 1.5x, rounded up (5, 6, 8, 9, 11, 12 for 3..8 cameras)."""
-    return -(-3 * num_cameras // 2)
+    """More targets than cameras: 1.75x, rounded up (6, 7, 9, 11, 13, 14 for 3..8 cameras)."""
+    return -(-7 * num_cameras // 4)
 
 
 def num_cameras(index: int) -> int:
@@ -135,10 +145,11 @@ def best_expected(cams, t: TargetSpec) -> np.ndarray:
 
 
 def kinds_of(n: int) -> list[str]:
-    """The reach of ``n`` cameras: half short (rounded up), a quarter long (at least one), the
-    rest mid: wide spotters are cheap and many, long lenses scarce, so which target a capable
-    camera spends its time on, and which cameras keep watching, decides the outcome."""
-    shorts, longs = (n + 1) // 2, max(1, -(-n // 4))
+    """The reach of ``n`` cameras: half short (rounded down), one long, the rest mid: wide
+    spotters are cheap and many, the long lens is scarce, and a mid lens reaches only part of
+    the field, so which target a capable camera spends its time on, and which cameras keep
+    watching, decides the outcome."""
+    shorts, longs = n // 2, 1
     return ['short'] * shorts + ['long'] * longs + ['mid'] * (n - shorts - longs)
 
 
@@ -173,12 +184,14 @@ def _labels(lay: Layout, t: TargetSpec):
 
 
 def _spot(rng, lay: Layout, bounds, cls, size, difficulty, open_: np.ndarray, edge: bool = False):
-    """A frozen target spotted only by cameras that cannot enhance it, which some camera with
-    ``open_`` [C] True can, the spotter's side of the view it lies on (``edge``: within 1-5 deg
-    of that edge, where an arrival comes in) and the cameras that can; None if the draw failed."""
+    """A frozen target spotted only by cameras that cannot enhance it, drawn for a worker
+    among ``open_`` [C] True that can: the target, the spotter's ray yaw, the side of the view
+    it lies on (``edge``: within 1-5 deg of that edge, where an arrival comes in) and the
+    worker's index; None if the draw failed."""
     spotters = [c for c in lay.specs if c.zoom_limits[1] < KINDS['long']['zoom_limits'][1]]
     spotter = spotters[int(rng.integers(len(spotters)))]
-    worker = lay.specs[int(rng.choice(np.flatnonzero(open_)))]
+    w = int(rng.choice(np.flatnonzero(open_)))
+    worker = lay.specs[w]
     reach = PLACE_REACH[_kind(worker)]
     side = float(rng.choice([-1.0, 1.0]))
     half = spotter.hfov_wide / 2
@@ -202,9 +215,9 @@ def _spot(rng, lay: Layout, bounds, cls, size, difficulty, open_: np.ndarray, ed
     t = TargetSpec(id=0, class_name=cls, position=(x, y), heading=float(rng.uniform(-math.pi, math.pi)),
                    size=size, difficulty=difficulty)
     can, cannot, score = _labels(lay, t)
-    if not (score >= SPOT).any() or not (can & open_).any() or ((score >= HIDDEN) & ~cannot).any():
+    if not (score >= SPOT).any() or not can[w] or ((score >= HIDDEN) & ~cannot).any():
         return None
-    return t, yaw, side, can
+    return t, yaw, side, w
 
 
 def _outside(lay: Layout, bounds, xy, cls, size, difficulty) -> bool:
@@ -221,15 +234,15 @@ def _inside(bounds, points) -> bool:
 
 
 def _place(rng, lay: Layout, bounds, kind: str, cls: str, size, difficulty, open_: np.ndarray):
-    """(position, heading, speed, waypoints) of one target of ``kind`` and the cameras that can
-    enhance it (at its spot), or None."""
+    """(position, heading, speed, waypoints, worker) of one target of ``kind`` (``worker``: the
+    camera it was drawn for, which can enhance it at its spot), or None."""
     got = _spot(rng, lay, bounds, cls, size, difficulty, open_, edge=kind == 'arrival')
     if got is None:
         return None
-    t, yaw, side, can = got
+    t, yaw, side, w = got
     x, y = t.position
     if kind == 'spotted':
-        return (x, y), t.heading, 0.0, (), can
+        return (x, y), t.heading, 0.0, (), w
     speed = float(rng.uniform(*SPEEDS[cls]))
     if kind == 'moving':
         heading = float(rng.uniform(-math.pi, math.pi))
@@ -237,7 +250,7 @@ def _place(rng, lay: Layout, bounds, kind: str, cls: str, size, difficulty, open
         turn = heading + rng.choice([-1.0, 1.0]) * rng.uniform(30, 150) * DEG
         wps = ((x + leg * math.cos(heading), y + leg * math.sin(heading), float(rng.uniform(0, 4))),
                (x + leg * (math.cos(heading) + math.cos(turn)), y + leg * (math.sin(heading) + math.sin(turn)), 0.0))
-        return ((x, y), heading, speed, wps, can) if _inside(bounds, wps) else None
+        return ((x, y), heading, speed, wps, w) if _inside(bounds, wps) else None
     # An arrival crosses the spotter's view edge inwards; it starts back along its heading by
     # its entry time, where no camera sees it.
     heading = yaw - side * math.pi / 2 + rng.uniform(-30, 30) * DEG
@@ -245,10 +258,8 @@ def _place(rng, lay: Layout, bounds, kind: str, cls: str, size, difficulty, open
     start = (x - back * math.cos(heading), y - back * math.sin(heading))
     if not _outside(lay, bounds, start, cls, size, difficulty):
         return None
-    on = speed * float(rng.uniform(8.0, 20.0))
-    turn = heading + rng.choice([-1.0, 1.0]) * rng.uniform(30, 120) * DEG
-    wps = ((x, y, 0.0), (x + on * math.cos(turn), y + on * math.sin(turn), 0.0))
-    return (start, heading, speed, wps, can) if _inside(bounds, wps) else None
+    wps = ((x, y, STAY_S),)
+    return (start, heading, speed, wps, w) if _inside(bounds, wps) else None
 
 
 def _draw_place(rng, lay: Layout, bounds, kind, cls, size, difficulty, open_, targets):
@@ -265,9 +276,11 @@ def _draw_place(rng, lay: Layout, bounds, kind, cls, size, difficulty, open_, ta
 def _targets(rng, lay: Layout, bounds, ntgt: int, apps) -> list[TargetSpec] | None:
     """Every target of one scene on these cameras, or None where one cannot be placed."""
     kinds, share = zip(*KIND_SHARE)
-    # Spread the work: a camera counts a target when it is the least loaded of those that can
-    # enhance it, and takes at most one more than its even share, so targets do not pile on one
-    # camera (a layout where that cannot be met is redrawn: its scene could not be done in time).
+    # Spread the work: each target is drawn for one worker (a mid or long camera) that can
+    # enhance it, the least loaded first, or any with less than one more than its even share
+    # when none of those can take it; so every capable lens has work of its own, and targets do
+    # not pile on one camera (a layout where that cannot be met is redrawn: its scene could
+    # not be done in time).
     workers = np.array([spec.zoom_limits[1] > KINDS['short']['zoom_limits'][1] for spec in lay.specs])
     share_ = -(-ntgt // int(workers.sum())) + 1
     load = np.zeros(len(lay.specs), dtype=int)
@@ -279,13 +292,15 @@ def _targets(rng, lay: Layout, bounds, ntgt: int, apps) -> list[TargetSpec] | No
         scale = rng.uniform(0.9, 1.1)
         size = (round(l * scale, 3), round(w * scale, 3), round(h * scale, 3))
         difficulty = round(float(rng.uniform(0, 1)), 3)
-        open_ = workers & (load < share_)
-        got = _draw_place(rng, lay, bounds, kind, cls, size, difficulty, open_, targets)
+        got = None
+        for open_ in (workers & (load == load[workers].min()), workers & (load < share_)):
+            got = _draw_place(rng, lay, bounds, kind, cls, size, difficulty, open_, targets)
+            if got is not None:
+                break
         if got is None:
             return None
-        (x, y), heading, speed, wps, can = got
-        open_ = np.flatnonzero(can & open_)
-        load[open_[np.argmin(load[open_])]] += 1
+        (x, y), heading, speed, wps, worker = got
+        load[worker] += 1
         targets.append(TargetSpec(
             id=k, class_name=cls, position=(round(x, 3), round(y, 3)), heading=round(heading, 6),
             speed=round(speed, 3), size=size, difficulty=difficulty, appearance=apps[k],
