@@ -21,7 +21,7 @@ LABELS = {'gnn': 'GNN (ours)', 'mlp': 'MLP', 'coverage_only': 'GNN, coverage-onl
 TITLES = {'base': 'Base suite: 3 cameras, static targets (paper tables 2-4)',
           'complex': 'Complex suite: moving targets, occluders, haze (paper table 5)',
           'scale': 'Scale suite: 8-32 cameras, twice as many static targets',
-          'dispatch': 'Dispatch suite: 3-8 cameras of different reach, 1.5x as many targets, none '
+          'dispatch': 'Dispatch suite: 3-8 cameras of different reach, 1.75x as many targets, none '
                       'in a capable camera\'s start view'}
 
 
