@@ -3,7 +3,7 @@
 suites at suite seed 0 (never trained on: training draws seed 100, validation seed 50), as one
 gzipped multi-document YAML per suite, src/ptz_lab/ptz_lab/suites/<suite>.yaml.gz.
 
-    source scripts/env.sh && python scripts/make_eval_suites.py [--suites dispatch]
+    source scripts/env.sh && python scripts/make_eval_suites.py [--suites dispatch] [--jobs 2]
 
 `evaluate` without --seed reads these files, so a table can be reproduced even after the
 generator changes; tests/lab/test_evaluate.py checks that they still equal the generator's
@@ -12,8 +12,11 @@ output.
 from __future__ import annotations
 
 import argparse
+import functools
 import gzip
+import multiprocessing as mp
 import sys
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import yaml
@@ -29,23 +32,37 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description='write the shipped suite files (suite seed 0)')
     ap.add_argument('--suites', default=','.join(SIZES),
                     help='comma-separated, from: ' + ','.join(SIZES) + ' (default: all)')
+    ap.add_argument('--jobs', type=int, default=1,
+                    help='processes generating the scenarios (the same files whatever the count)')
     a = ap.parse_args(argv)
+    if a.jobs < 1:
+        ap.error(f'--jobs must be >= 1, got {a.jobs}')
     wanted = [x.strip() for x in a.suites.split(',') if x.strip()]
     unknown = [x for x in wanted if x not in SIZES]
     if unknown or not wanted:
         ap.error(f'--suites: {unknown or "(none)"} not among {",".join(SIZES)}')
     OUT.mkdir(parents=True, exist_ok=True)
-    for suite in wanted:
-        n = SIZES[suite]
-        docs = [scenario_to_dict(generate(suite, SEED, i)) for i in range(n)]
-        path = OUT / f'{suite}.yaml.gz'
-        # mtime=0: the same scenarios give the same bytes, so git sees no change.
-        with open(path, 'wb') as raw, gzip.GzipFile(fileobj=raw, mode='wb', mtime=0) as f:
-            f.write(yaml.safe_dump_all(docs, sort_keys=False, default_flow_style=None,
-                                       width=100).encode())
-        print(f'{path}: {n} scenarios, {path.stat().st_size} bytes', file=sys.stderr)
+    if a.jobs == 1:
+        for suite in wanted:
+            write(suite, map)
+        return 0
+    with ProcessPoolExecutor(a.jobs, mp_context=mp.get_context('fork')) as pool:
+        for suite in wanted:
+            write(suite, pool.map)
     return 0
 
+
+def write(suite: str, map_) -> None:
+    """Generate every scenario of ``suite`` (``map_``: this process's map or a pool's) and write
+    its file."""
+    n = SIZES[suite]
+    docs = [scenario_to_dict(s) for s in map_(functools.partial(generate, suite, SEED), range(n))]
+    path = OUT / f'{suite}.yaml.gz'
+    # mtime=0: the same scenarios give the same bytes, so git sees no change.
+    with open(path, 'wb') as raw, gzip.GzipFile(fileobj=raw, mode='wb', mtime=0) as f:
+        f.write(yaml.safe_dump_all(docs, sort_keys=False, default_flow_style=None,
+                                   width=100).encode())
+    print(f'{path}: {n} scenarios, {path.stat().st_size} bytes', file=sys.stderr)
 
 if __name__ == '__main__':
     raise SystemExit(main())
