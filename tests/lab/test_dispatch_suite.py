@@ -85,6 +85,35 @@ def test_every_capable_lens_has_work_of_its_own_and_arrivals_stay(scenes):
                 assert len(t.waypoints) == 1 and t.waypoints[0][2] >= dispatch.STAY_S
 
 
+def test_watchers_see_nothing_at_the_start_and_arrivals_come_to_them(scenes):
+    """Half the spotters (rounded down) watch for arrivals: their start views are empty, so a
+    planner that sends them elsewhere misses what comes in; arrivals enter their views where
+    a watcher's view can take one (all of them in these two scenes, 172 of the suite's 265 arrivals
+    in scenes with watchers)."""
+    counts = set()
+    for s in scenes.values():
+        watch = dispatch.watchers(s.cameras)
+        shorts = [c for c in s.cameras if c.zoom_limits[1] == dispatch.KINDS['short']['zoom_limits'][1]]
+        assert len(watch) == len(shorts) // 2
+        counts.add(len(watch))
+        if not watch:
+            continue
+        lay = dispatch.Layout(s.cameras)
+        w = World(s, seed=0)
+        seen = np.zeros(len(s.targets), dtype=bool)
+        while w.time < dispatch.ARRIVE_S[1] + 1.0:
+            w.advance(0.1)
+            seen |= np.max([w.expected_confidence(c) for c in watch], axis=0) >= 0.3
+        arrivals = []
+        for j, t in enumerate(s.targets):
+            start = lay.start_scores(t)
+            assert (start[watch] < dispatch.HIDDEN).all(), (s.name, j, start)
+            if (start < dispatch.HIDDEN).all():
+                arrivals.append(j)
+        assert arrivals and seen[arrivals].all(), (s.name, arrivals, seen)
+    assert counts == {0, 1, 2}                   # 3, 4 and 8 cameras
+
+
 def test_seeded_and_fresh(scenes):
     assert generate('dispatch', 0, 17) == scenes[17]
     other = generate('dispatch', 1, 17)

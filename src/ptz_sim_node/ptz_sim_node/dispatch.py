@@ -22,22 +22,30 @@ short and mid cameras spot. Mounts face the field within +-35 deg,
 and each head starts wide at a random pan within +-60 deg of its mount, so the start views
 cover different sectors.
 
+Half the short cameras (rounded down: none with 3 cameras, two with 8) are *watchers*
+(``watchers``), posts over an approach: no target is in their start views, and arrivals come
+into them (into another spotter's view only where no watcher's can take one). A planner that
+sends a watcher away, because it has nothing in view and something elsewhere is feasible, does
+not see what comes in; one that keeps it watching does.
+
 Targets (``num_targets``: 1.75x the cameras, rounded up) are of three kinds, each drawn for a
 worker (a mid or long camera) that can enhance it, the least loaded first (``_targets``):
 
 - ``spotted`` (45 %), static: in the start view of some camera that cannot enhance it (its
-  detection is the planner's only cue), in none of the start views of the cameras that can;
+  detection is the planner's only cue), in none of the start views of the cameras that can
+  nor of the watchers;
 - ``moving`` (10 %): the same at the start, then walking or driving a piecewise path (people
   0.5-2 m/s, vehicles 3-12 m/s);
 - ``arrival`` (45 %): starts outside every camera's start view and walks or drives straight
-  into a spotter's view, entering it 4-15 s into the episode, and stops there (someone reaching
-  the fence, a vehicle pulling up): it is found only by a spotter still watching its sector.
+  into a watcher's view (or, failing that, another spotter's), entering it 4-15 s into the
+  episode, and stops there (someone reaching the fence, a vehicle pulling up): it is found only
+  by a spotter still watching its sector.
 
 Arrivals are what a planner has to keep spotters watching for; a target moving in view mostly
 tests the LEA's tracking (the complex suite's ground), and with 30 % of them the oracle lost
 more of them to the LEA than to its choices, so they are few here. These shares, the 1.75x
-and the one long lens were chosen on suite seeds 21-22 (oracle against random), not on the
-shipped seed 0 or on the fresh seeds the README reports.
+and the one long lens were chosen on suite seeds 21-22 (oracle against random), the watchers
+on suite seeds 23-24, not on the shipped seed 0 or on the fresh seeds the README reports.
 
 "Sees" means a noise-free start-view score of at least ``SPOT`` (0.35, detected through the
 frame noise), "does not see" below ``HIDDEN`` (0.15, five noise sigmas under the detector's
@@ -153,6 +161,13 @@ def kinds_of(n: int) -> list[str]:
     return ['short'] * shorts + ['long'] * longs + ['mid'] * (n - shorts - longs)
 
 
+def watchers(specs) -> list[int]:
+    """Indices of the cameras that watch for arrivals: the first half (rounded down) of the short
+    cameras of ``specs`` (module docstring)."""
+    shorts = [i for i, c in enumerate(specs) if _kind(c) == 'short']
+    return shorts[:len(shorts) // 2]
+
+
 def _kind(spec: CameraSpec) -> str:
     return next(k for k, v in KINDS.items() if v['zoom_limits'] == spec.zoom_limits
                 and v['hfov_wide'] == spec.hfov_wide)
@@ -183,13 +198,18 @@ def _labels(lay: Layout, t: TargetSpec):
     return (best >= CAN) & (ground <= CAPABLE_RANGE), best < CANNOT, lay.start_scores(t)
 
 
-def _spot(rng, lay: Layout, bounds, cls, size, difficulty, open_: np.ndarray, edge: bool = False):
+def _spot(rng, lay: Layout, bounds, cls, size, difficulty, open_: np.ndarray, edge: bool = False,
+          watched: bool = True):
     """A frozen target spotted only by cameras that cannot enhance it, drawn for a worker
     among ``open_`` [C] True that can: the target, the spotter's ray yaw, the side of the view
     it lies on (``edge``: within 1-5 deg of that edge, where an arrival comes in) and the
-    worker's index; None if the draw failed."""
-    spotters = [c for c in lay.specs if c.zoom_limits[1] < KINDS['long']['zoom_limits'][1]]
-    spotter = spotters[int(rng.integers(len(spotters)))]
+    worker's index; None if the draw failed. The spotter is a watcher for an arrival
+    (``watched``; where the scene has watchers) and never one otherwise, and no watcher sees a
+    target that is not an arrival."""
+    watch = watchers(lay.specs)
+    spotters = [i for i, c in enumerate(lay.specs) if c.zoom_limits[1] < KINDS['long']['zoom_limits'][1]
+                and (i in watch) == (edge and watched and bool(watch))]
+    spotter = lay.specs[spotters[int(rng.integers(len(spotters)))]]
     w = int(rng.choice(np.flatnonzero(open_)))
     worker = lay.specs[w]
     reach = PLACE_REACH[_kind(worker)]
@@ -217,6 +237,8 @@ def _spot(rng, lay: Layout, bounds, cls, size, difficulty, open_: np.ndarray, ed
     can, cannot, score = _labels(lay, t)
     if not (score >= SPOT).any() or not can[w] or ((score >= HIDDEN) & ~cannot).any():
         return None
+    if not edge and (score[watch] >= HIDDEN).any():    # a watcher's start view stays empty
+        return None
     return t, yaw, side, w
 
 
@@ -233,10 +255,11 @@ def _inside(bounds, points) -> bool:
     return all(bounds[0] + 5 < x < bounds[2] - 5 and 20 < y < bounds[3] - 5 for x, y, *_ in points)
 
 
-def _place(rng, lay: Layout, bounds, kind: str, cls: str, size, difficulty, open_: np.ndarray):
+def _place(rng, lay: Layout, bounds, kind: str, cls: str, size, difficulty, open_: np.ndarray,
+           watched: bool = True):
     """(position, heading, speed, waypoints, worker) of one target of ``kind`` (``worker``: the
     camera it was drawn for, which can enhance it at its spot), or None."""
-    got = _spot(rng, lay, bounds, cls, size, difficulty, open_, edge=kind == 'arrival')
+    got = _spot(rng, lay, bounds, cls, size, difficulty, open_, edge=kind == 'arrival', watched=watched)
     if got is None:
         return None
     t, yaw, side, w = got
@@ -262,11 +285,12 @@ def _place(rng, lay: Layout, bounds, kind: str, cls: str, size, difficulty, open
     return (start, heading, speed, wps, w) if _inside(bounds, wps) else None
 
 
-def _draw_place(rng, lay: Layout, bounds, kind, cls, size, difficulty, open_, targets):
+def _draw_place(rng, lay: Layout, bounds, kind, cls, size, difficulty, open_, targets,
+                watched: bool = True):
     """``_place`` until a draw lands more than 6 m from every target placed so far (None after
     ``PLACE_TRIES``)."""
     for _ in range(PLACE_TRIES):
-        got = _place(rng, lay, bounds, kind, cls, size, difficulty, open_)
+        got = _place(rng, lay, bounds, kind, cls, size, difficulty, open_, watched)
         if got is not None and all(math.hypot(got[0][0] - t.position[0], got[0][1] - t.position[1]) > 6.0
                                    for t in targets):
             return got
@@ -293,8 +317,14 @@ def _targets(rng, lay: Layout, bounds, ntgt: int, apps) -> list[TargetSpec] | No
         size = (round(l * scale, 3), round(w * scale, 3), round(h * scale, 3))
         difficulty = round(float(rng.uniform(0, 1)), 3)
         got = None
-        for open_ in (workers & (load == load[workers].min()), workers & (load < share_)):
-            got = _draw_place(rng, lay, bounds, kind, cls, size, difficulty, open_, targets)
+        # An arrival comes into a watcher's view where one can take it, else into another
+        # spotter's.
+        for watched, open_ in ((True, workers & (load == load[workers].min())),
+                               (True, workers & (load < share_)),
+                               (False, workers & (load < share_))):
+            if not watched and kind != 'arrival':
+                continue
+            got = _draw_place(rng, lay, bounds, kind, cls, size, difficulty, open_, targets, watched)
             if got is not None:
                 break
         if got is None:
