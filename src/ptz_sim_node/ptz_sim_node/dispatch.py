@@ -54,7 +54,8 @@ at the target's centre over a zoom grid, the target frozen. A camera "can enhanc
 when that is >= ``CAN`` (0.93, a margin over the success threshold) and the target is within
 ``CAPABLE_RANGE`` (250 m) of it, "cannot" when < ``CANNOT``
 (0.82): targets between the two are redrawn, so the suite's labels hold with margin.
-``ptz_lab.ceiling`` is the exact bound; the suite is built so that its frozen ceiling is 100 %.
+``ptz_lab.ceiling`` is the exact bound; the suite is built so that its frozen ceiling is 100 %
+(the shipped seed's is; fresh seed 11 has one target of 110 at 6 cameras below it: 99.8 %).
 No occluders and clear air: what varies is reach, slew time and who sees what.
 """
 from __future__ import annotations
