@@ -55,7 +55,10 @@ when that is >= ``CAN`` (0.93, a margin over the success threshold) and the targ
 ``CAPABLE_RANGE`` (250 m) of it, "cannot" when < ``CANNOT``
 (0.82): targets between the two are redrawn, so the suite's labels hold with margin.
 ``ptz_lab.ceiling`` is the exact bound; the suite is built so that its frozen ceiling is 100 %
-(the shipped seed's is; fresh seed 11 has one target of 110 at 6 cameras below it: 99.8 %).
+(the shipped seed's is) where it counts, at the arrivals' entry spots: the frozen ceiling
+freezes an arrival at its start, out of every view and maybe out of reach (fresh seed 11's
+is 99.8 %: one arrival starts 0.88 from its best camera); ``ceiling_motion`` follows the
+true paths.
 No occluders and clear air: what varies is reach, slew time and who sees what.
 """
 from __future__ import annotations
