@@ -54,11 +54,11 @@ at the target's centre over a zoom grid, the target frozen. A camera "can enhanc
 when that is >= ``CAN`` (0.93, a margin over the success threshold) and the target is within
 ``CAPABLE_RANGE`` (250 m) of it, "cannot" when < ``CANNOT``
 (0.82): targets between the two are redrawn, so the suite's labels hold with margin.
-``ptz_lab.ceiling`` is the exact bound; the suite is built so that its frozen ceiling is 100 %
-(the shipped seed's is) where it counts, at the arrivals' entry spots: the frozen ceiling
-freezes an arrival at its start, out of every view and maybe out of reach (fresh seed 11's
-is 99.8 %: one arrival starts 0.88 from its best camera); ``ceiling_motion`` follows the
-true paths.
+``ptz_lab.ceiling`` is the exact bound. The labels hold where a target is worked on (an
+arrival at its entry spot), and ``ceiling_motion``, which follows the true paths, was 100 % on
+the shipped seed and on fresh seeds 11-13. The frozen ceiling freezes an arrival at its start,
+outside every view and possibly out of reach: 100 % on the shipped seed, 99.8 % on seed 11
+(one arrival starts at 0.88 from its best camera).
 No occluders and clear air: what varies is reach, slew time and who sees what.
 """
 from __future__ import annotations
