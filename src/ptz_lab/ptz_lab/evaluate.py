@@ -272,20 +272,42 @@ def over_seeds(per_seed: dict[int, dict]) -> dict:
 
 
 @contextlib.contextmanager
-def _mapper(jobs: int):
-    """``map`` in this process, or a ``jobs``-process pool's map (scenario generation and the
-    motion ceiling, the slow serial parts before the episodes)."""
+def _pool(jobs: int):
+    """None for one process, else a ``jobs``-process pool: the one pool of an evaluation, for
+    its scenario generation, its motion ceiling and its jobs."""
     if jobs == 1:
-        yield map
+        yield None
         return
     with ProcessPoolExecutor(jobs, mp_context=mp.get_context('fork')) as pool:
-        yield pool.map
+        yield pool
+
+
+def _run_jobs(cfg: EvalConfig, groups: dict, jobs: list, episodes: int, pool) -> list:
+    """Every job's ``_run_job`` output, in ``jobs`` order: here, or spread over ``pool``."""
+    if pool is None:
+        bar = tqdm(total=episodes * len(jobs), desc=f'evaluate {cfg.suite}', unit='ep', file=sys.stderr)
+        done = []
+        for m, s, w in jobs:
+            bar.set_postfix_str(m if s is None else f'{m} seed {s}')
+            done.append(_run_job(cfg, groups, m, s, w, bar))
+        bar.close()
+        return done
+    # Every episode is seeded by its scenario alone, so a job's cells do not depend on which
+    # process ran it, or next to what: the same JSON as one process, sooner.
+    bar = tqdm(total=len(jobs), desc=f'evaluate {cfg.suite} ({cfg.jobs} processes)',
+               unit='job', file=sys.stderr)
+    futures = [pool.submit(_run_job, cfg, groups, m, s, w) for m, s, w in jobs]
+    for _ in as_completed(futures):
+        bar.update(1)
+    bar.close()
+    return [f.result() for f in futures]
 
 
 def evaluate(cfg: EvalConfig) -> dict:
     cfg.validate()
     torch.set_num_threads(1)
-    with _mapper(cfg.jobs) as map_:
+    with _pool(cfg.jobs) as pool:
+        map_ = map if pool is None else pool.map
         groups = select(load_suite(cfg.suite, cfg.seed, map_), cfg.per_count)
         if cfg.counts:
             missing = sorted(set(cfg.counts) - set(groups))
@@ -295,14 +317,15 @@ def evaluate(cfg: EvalConfig) -> dict:
             groups = {t: g for t, g in groups.items() if t in cfg.counts}
         ceil = ceiling(groups)
         ceil_m = ceiling_motion(groups, cfg.max_episode_time, map_)
+        episodes = sum(len(v) for v in groups.values())
+        jobs = []
+        for m in cfg.methods:
+            if m in LEARNED:
+                jobs += [(m, s, weights_path(cfg, m, s)) for s in cfg.gpa_seeds]
+            else:
+                jobs.append((m, None, None))
+        done = _run_jobs(cfg, groups, jobs, episodes, pool)
     moving = any(t.speed > 0 for items in groups.values() for _, s in items for t in s.targets)
-    episodes = sum(len(v) for v in groups.values())
-    jobs = []
-    for m in cfg.methods:
-        if m in LEARNED:
-            jobs += [(m, s, weights_path(cfg, m, s)) for s in cfg.gpa_seeds]
-        else:
-            jobs.append((m, None, None))
     result = {'suite': cfg.suite, 'seed': cfg.seed, 'ceiling': round(ceil['fraction'], 4),
               'ceiling_by_count': {k: round(v, 4) for k, v in ceil['by_count'].items()},
               'ceiling_motion': round(ceil_m['fraction'], 4),
@@ -313,24 +336,6 @@ def evaluate(cfg: EvalConfig) -> dict:
                            'consecutive frames of one camera (ptz_common.success)',
                            'gpa_seeds': list(cfg.gpa_seeds)},
               'results': {}, 'per_seed': {}, 'episodes': {}, 'wall_s': {}, 'cpu_s': {}}
-    if cfg.jobs == 1:
-        bar = tqdm(total=episodes * len(jobs), desc=f'evaluate {cfg.suite}', unit='ep', file=sys.stderr)
-        done = []
-        for m, s, w in jobs:
-            bar.set_postfix_str(m if s is None else f'{m} seed {s}')
-            done.append(_run_job(cfg, groups, m, s, w, bar))
-        bar.close()
-    else:
-        # Every episode is seeded by its scenario alone, so a job's cells do not depend on
-        # which process ran it, or next to what: the same JSON as one process, sooner.
-        bar = tqdm(total=len(jobs), desc=f'evaluate {cfg.suite} ({cfg.jobs} processes)',
-                   unit='job', file=sys.stderr)
-        with ProcessPoolExecutor(cfg.jobs, mp_context=mp.get_context('fork')) as pool:
-            futures = [pool.submit(_run_job, cfg, groups, m, s, w) for m, s, w in jobs]
-            for f in as_completed(futures):
-                bar.update(1)
-            done = [f.result() for f in futures]
-        bar.close()
     for m in cfg.methods:
         mine = [(job, out) for job, out in zip(jobs, done) if job[0] == m]
         if m in LEARNED:
