@@ -22,6 +22,17 @@ def scenes():
     return {i: generate('dispatch', 0, i) for i in INDICES}
 
 
+def _seen_by(s, cams) -> np.ndarray:
+    """[T] whether cameras ``cams`` (indices), never moving, see each target of ``s`` at some
+    frame until the last arrival is in (noise-free score >= 0.3)."""
+    w = World(s, seed=0)
+    seen = np.zeros(len(s.targets), dtype=bool)
+    while w.time < dispatch.ARRIVE_S[1] + 1.0:
+        w.advance(0.1)
+        seen |= np.max([w.expected_confidence(c) for c in cams], axis=0) >= 0.3
+    return seen
+
+
 def test_groups_cameras_reach_and_more_targets_than_cameras(scenes):
     assert SIZES['dispatch'] == 60
     for i, s in scenes.items():
@@ -59,11 +70,7 @@ def test_spotted_targets_are_detected_and_arrivals_come_into_view(scenes):
         spotted = start >= dispatch.SPOT
         kinds |= set(spotted.tolist())      # a small scene may draw no arrival; the three do
         # Nobody moves: an arrival is out of every view at first, then walks into a spotter's.
-        w = World(s, seed=0)
-        seen = np.zeros(len(s.targets), dtype=bool)
-        while w.time < dispatch.ARRIVE_S[1] + 1.0:
-            w.advance(0.1)
-            seen |= np.max([w.expected_confidence(c) for c in range(len(s.cameras))], axis=0) >= 0.3
+        seen = _seen_by(s, range(len(s.cameras)))
         for j, t in enumerate(s.targets):
             if not spotted[j]:
                 assert start[j] < dispatch.HIDDEN and t.speed > 0, (s.name, j)
@@ -99,11 +106,7 @@ def test_watchers_see_nothing_at_the_start_and_arrivals_come_to_them(scenes):
         if not watch:
             continue
         lay = dispatch.Layout(s.cameras)
-        w = World(s, seed=0)
-        seen = np.zeros(len(s.targets), dtype=bool)
-        while w.time < dispatch.ARRIVE_S[1] + 1.0:
-            w.advance(0.1)
-            seen |= np.max([w.expected_confidence(c) for c in watch], axis=0) >= 0.3
+        seen = _seen_by(s, watch)
         arrivals = []
         for j, t in enumerate(s.targets):
             start = lay.start_scores(t)

@@ -123,6 +123,10 @@ class Layout:
         self.arrays = CameraArrays.from_specs(self.specs)
         self.start = np.asarray([[c.pan, c.tilt, math.log(c.zoom)] for c in self.specs])[None]
         self.grid = np.linspace(self.arrays.lo[:, 2], self.arrays.hi[:, 2], ZOOMS)   # (Z, C)
+        # The cameras that spot (short and mid): the watchers, and the others.
+        self.watch = watchers(self.specs)
+        self.spotters = [i for i, c in enumerate(self.specs)
+                         if c.zoom_limits[1] < KINDS['long']['zoom_limits'][1] and i not in self.watch]
 
     def expected(self, t: TargetSpec, pos: np.ndarray) -> np.ndarray:
         """Noise-free confidence of target ``t``, frozen, in every camera for still, focused
@@ -210,10 +214,9 @@ def _spot(rng, lay: Layout, bounds, cls, size, difficulty, open_: np.ndarray, ed
     worker's index; None if the draw failed. The spotter is a watcher for an arrival
     (``watched``; where the scene has watchers) and never one otherwise, and no watcher sees a
     target that is not an arrival."""
-    watch = watchers(lay.specs)
-    spotters = [i for i, c in enumerate(lay.specs) if c.zoom_limits[1] < KINDS['long']['zoom_limits'][1]
-                and (i in watch) == (edge and watched and bool(watch))]
-    spotter = lay.specs[spotters[int(rng.integers(len(spotters)))]]
+    watch = lay.watch
+    pool = watch if edge and watched and watch else lay.spotters
+    spotter = lay.specs[pool[int(rng.integers(len(pool)))]]
     w = int(rng.choice(np.flatnonzero(open_)))
     worker = lay.specs[w]
     reach = PLACE_REACH[_kind(worker)]
@@ -321,13 +324,10 @@ def _targets(rng, lay: Layout, bounds, ntgt: int, apps) -> list[TargetSpec] | No
         size = (round(l * scale, 3), round(w * scale, 3), round(h * scale, 3))
         difficulty = round(float(rng.uniform(0, 1)), 3)
         got = None
-        # An arrival comes into a watcher's view where one can take it, else into another
-        # spotter's.
-        for watched, open_ in ((True, workers & (load == load[workers].min())),
-                               (True, workers & (load < share_)),
-                               (False, workers & (load < share_))):
-            if not watched and kind != 'arrival':
-                continue
+        tries = [(True, workers & (load == load[workers].min())), (True, workers & (load < share_))]
+        if kind == 'arrival':       # into a watcher's view where one can take it, else another's
+            tries.append((False, workers & (load < share_)))
+        for watched, open_ in tries:
             got = _draw_place(rng, lay, bounds, kind, cls, size, difficulty, open_, targets, watched)
             if got is not None:
                 break
