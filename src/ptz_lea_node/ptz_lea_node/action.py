@@ -43,12 +43,34 @@ DIRECTIONS = {
 }
 
 
+# Compound types: every other (pan, tilt, zoom) combination of directions, numbered after the
+# paper's seven: pan and tilt together, or a slew with a zoom, in one action.
+COMPOUND_DIRECTIONS = tuple(
+    (p, t, z) for z in (0, 1, -1) for t in (0, 1, -1) for p in (0, 1, -1)
+    if sum(x != 0 for x in (p, t, z)) >= 2)
+TYPE_DIRECTIONS = tuple(DIRECTIONS[t] for t in ActionType) + COMPOUND_DIRECTIONS
+# How many types each action set offers (types 0..n-1 of TYPE_DIRECTIONS).
+TYPE_SETS = {'paper': NUM_TYPES, 'compound': len(TYPE_DIRECTIONS)}
+
+
+def type_name(kind: int) -> str:
+    """ActionType's name, or for a compound type its axes, e.g. 'LEFT+UP+ZOOM_IN'."""
+    if int(kind) < NUM_TYPES:
+        return ActionType(int(kind)).name
+    p, t, z = TYPE_DIRECTIONS[int(kind)]
+    parts = [n for n, on in (('LEFT', p > 0), ('RIGHT', p < 0), ('UP', t > 0), ('DOWN', t < 0),
+                             ('ZOOM_IN', z > 0), ('ZOOM_OUT', z < 0)) if on]
+    return '+'.join(parts)
+
+
 @dataclass(frozen=True)
 class LeaAction:
-    type: ActionType
+    type: int                    # an ActionType, or a compound type (TYPE_DIRECTIONS index)
     duration: float              # s
 
     def __post_init__(self):
+        if not 0 <= int(self.type) < len(TYPE_DIRECTIONS):
+            raise ValueError(f'action type must be in 0..{len(TYPE_DIRECTIONS) - 1}, got {self.type}')
         if not (math.isfinite(self.duration) and self.duration > 0):
             raise ValueError(f'action duration must be a positive number of seconds, got {self.duration}')
 
@@ -59,8 +81,15 @@ class ActionConfig:
     reference_hfov: float = 0.5          # rad (~29 deg): at or above this fov pan/tilt run at top speed
     min_rate_fraction: float = 0.02      # floor of the proportional pan/tilt speed
     zoom_rate_fraction: float = 1.0      # fraction of the head's zoom speed for zoom actions
+    types: str = 'paper'                 # 'paper': the 7 one-axis types; 'compound': all 27
+
+    @property
+    def num_types(self) -> int:
+        return TYPE_SETS[self.types]
 
     def validate(self) -> None:
+        if self.types not in TYPE_SETS:
+            raise ValueError(f'action types {self.types!r} are not one of {tuple(TYPE_SETS)}')
         if not self.durations or any(not (math.isfinite(d) and d > 0) for d in self.durations):
             raise ValueError(f'action durations must be positive seconds, got {self.durations}')
         if list(self.durations) != sorted(set(self.durations)):
@@ -118,22 +147,25 @@ class ActionSpace:
         cfg.validate()
         self.cfg = cfg
         self.durations = tuple(float(d) for d in cfg.durations)
-        self.n = NUM_TYPES * len(self.durations)
+        self.num_types = cfg.num_types
+        self.n = self.num_types * len(self.durations)
 
     def action(self, index: int) -> LeaAction:
         if not 0 <= int(index) < self.n:
             raise ValueError(f'action index {index} outside 0..{self.n - 1}')
         t, d = divmod(int(index), len(self.durations))
-        return LeaAction(ActionType(t), self.durations[d])
+        return LeaAction(ActionType(t) if t < NUM_TYPES else t, self.durations[d])
 
     def index(self, action: LeaAction) -> int:
+        if int(action.type) >= self.num_types:
+            raise ValueError(f'action type {int(action.type)} is not in the {self.cfg.types!r} set')
         return int(action.type) * len(self.durations) + self.nearest_duration_index(action.duration)
 
     def nearest_duration_index(self, duration: float) -> int:
         return min(range(len(self.durations)), key=lambda i: abs(self.durations[i] - duration))
 
     def velocity(self, action: LeaAction, hfov: float) -> VelocityRequest:
-        dp, dt, dz = DIRECTIONS[ActionType(action.type)]
+        dp, dt, dz = TYPE_DIRECTIONS[int(action.type)]
         speed = min(1.0, max(self.cfg.min_rate_fraction, hfov / self.cfg.reference_hfov))
         return VelocityRequest(pan_fraction=dp * speed, tilt_fraction=dt * speed,
                                zoom_fraction=dz * self.cfg.zoom_rate_fraction,

@@ -35,7 +35,7 @@ from .action import ActionSpace, ActionType, LeaAction
 from .comparator import ComparatorConfig, FeatureComparator, Match, TargetQuery
 from .head_model import HeadModel
 from .policy import Policy
-from .state import Observation, StateBuilder, zoom_fraction
+from .state import Context, Observation, StateBuilder, picture_speeds, zoom_fraction
 from .task import ACTIVE, TaskConfig, TaskMachine, TaskSpec, TaskState
 from .tracker import TargetTracker
 
@@ -64,6 +64,27 @@ class ExecutorConfig:
             raise ValueError('search_pattern must have at least one point')
         if not 0 < self.slew_tolerance < 1:
             raise ValueError(f'slew_tolerance must be in (0, 1), got {self.slew_tolerance}')
+
+
+def search_view(head: HeadState, distance: float, cfg: ExecutorConfig) -> tuple[float, float, float]:
+    """(zoom, hfov, vfov) used for slewing and searching: the widest view unless the
+    assignment says how far the target is (``distance``, m; NaN: unknown), then just enough zoom
+    for the detector to see it (a far target is below the detection threshold at 1x), but no
+    narrower than search_min_hfov so that the bearing's error stays inside the picture."""
+    c = cfg
+    optics = HeadModel.from_state(head).optics
+    zoom = c.search_zoom
+    if not zoom:
+        zoom = head.zoom_limits[0]
+        if math.isfinite(distance) and distance > 0:
+            # Capped below pi: a very close target simply gets the widest view.
+            vfov = min((c.search_object_height / distance) / c.search_frame_fraction,
+                       0.999 * math.pi)
+            # The hfov whose vfov that is (the aspect ratio is zoom-independent).
+            zoom = optics.zoom_for_hfov(2 * math.atan(math.tan(vfov / 2) * optics.aspect_ratio))
+        zoom = min(zoom, optics.zoom_for_hfov(c.search_min_hfov))
+    zoom = min(max(zoom, head.zoom_limits[0]), head.zoom_limits[1])
+    return zoom, optics.hfov(zoom), optics.vfov(zoom)
 
 
 @dataclass(frozen=True)
@@ -179,26 +200,8 @@ class LocalExecutor:
         return self.machine.watch(match is not None, conf) == TaskState.DONE
 
     def _search_view(self, head: HeadState) -> tuple[float, float, float]:
-        """(zoom, hfov, vfov) used for slewing and searching: the widest view unless the
-        assignment says how far the target is, then just enough zoom for the detector to see it
-        (a far target is below the detection threshold at 1x), but no narrower than
-        search_min_hfov so that the bearing's error stays inside the picture."""
-        c = self.cfg
-        optics = HeadModel.from_state(head).optics
-        zoom = c.search_zoom
         spec = self.spec
-        if not zoom:
-            zoom = head.zoom_limits[0]
-            if spec is not None and math.isfinite(spec.distance) and spec.distance > 0:
-                # Capped below pi: a very close target simply gets the widest view.
-                vfov = min((c.search_object_height / spec.distance) / c.search_frame_fraction,
-                           0.999 * math.pi)
-                # The hfov whose vfov that is (the aspect ratio is zoom-independent).
-                zoom = optics.zoom_for_hfov(
-                    2 * math.atan(math.tan(vfov / 2) * optics.aspect_ratio))
-            zoom = min(zoom, optics.zoom_for_hfov(c.search_min_hfov))
-        zoom = min(max(zoom, head.zoom_limits[0]), head.zoom_limits[1])
-        return zoom, optics.hfov(zoom), optics.vfov(zoom)
+        return search_view(head, spec.distance if spec is not None else math.nan, self.cfg)
 
     def _pointing_at_target(self, head: HeadState) -> bool:
         q = self.tracker.predict(head.stamp)
@@ -241,13 +244,29 @@ class LocalExecutor:
             else:
                 obs = Observation.from_detection(self.match.detection,
                                                  zoom_fraction(head.zoom, head.zoom_limits))
-                action = self.policy.act(self.builder.build(obs), head)
+                action = self.policy.act(self.builder.build(obs, self.context(head)), head)
                 self.builder.record(action)
             self._set_last(action)
             v = self.space.velocity(action, head.hfov)
             pr, tr, zr = v.rates(head, self.tracker.apparent_rate())
             return HeadCommand.velocity(pr, tr, zr, v.duration)
         return None
+
+    def context(self, head: HeadState) -> Context:
+        """The inputs beside the box (``state.Context``) on the frame just found."""
+        det = self.match.detection if self.match is not None else None
+        spec = self.spec
+        rate_b, rate_e = self.tracker.apparent_rate()
+        pan_speed, tilt_speed = picture_speeds(head.hfov, head.vfov, head.max_pan_rate,
+                                               head.max_tilt_rate, self.space.cfg.reference_hfov,
+                                               self.space.cfg.min_rate_fraction)
+        # Bearing grows to the left and elevation upwards; the picture's x grows to the right
+        # and y downwards.
+        return Context(hfov=head.hfov, pan_speed=pan_speed, tilt_speed=tilt_speed,
+                       vehicle=det is not None and det.class_name == 'vehicle',
+                       distance=spec.distance if spec is not None else math.nan,
+                       unseen_for=self.tracker.gap, x_rate=-rate_b / head.hfov,
+                       y_rate=-rate_e / head.vfov)
 
     def _set_last(self, action: LeaAction) -> None:
         self.last_action = action

@@ -6,6 +6,8 @@ refused with a message instead of driving the head with a mismatched action tabl
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import torch
 from ptz_common.head import HeadState
@@ -13,7 +15,7 @@ from torch import nn
 
 from .action import ActionConfig, ActionSpace, LeaAction
 from .policy import Policy
-from .state import NETWORK_INPUT_DIM, LeaState
+from .state import LeaState, input_dim
 from .weights import DEFAULT_WEIGHTS, WEIGHTS_DIR, WeightsError, read_weights, save
 
 __all__ = ['QNetwork', 'QPolicy', 'save_weights', 'load_weights', 'WeightsError',
@@ -36,15 +38,17 @@ class QNetwork(nn.Module):
         return self.value(h) + a - a.mean(-1, keepdim=True)
 
 
-def save_weights(path, net: QNetwork, action_cfg: ActionConfig, hidden: int, meta: dict) -> None:
+def save_weights(path, net: QNetwork, action_cfg: ActionConfig, hidden: int, meta: dict,
+                 inputs: str = 'v1') -> None:
     save(path, {'kind': 'dqn', 'state_dict': net.state_dict(), 'durations': list(action_cfg.durations),
-                'reference_hfov': action_cfg.reference_hfov, 'hidden': hidden, 'meta': meta})
+                'reference_hfov': action_cfg.reference_hfov, 'types': action_cfg.types,
+                'inputs': inputs, 'hidden': hidden, 'meta': meta})
 
 
 def load_weights(path) -> tuple[QNetwork, dict]:
     blob = read_weights(path, 'dqn')
     n_actions = blob['state_dict']['advantage.weight'].shape[0]
-    net = QNetwork(NETWORK_INPUT_DIM, n_actions, int(blob['hidden']))
+    net = QNetwork(input_dim(blob['inputs']), n_actions, int(blob['hidden']))
     net.load_state_dict(blob['state_dict'])
     net.eval()
     return net, blob
@@ -54,25 +58,30 @@ class QPolicy(Policy):
     """Greedy in the learned Q-values."""
     name = 'trained'
 
-    def __init__(self, net: QNetwork, space: ActionSpace):
+    def __init__(self, net: QNetwork, space: ActionSpace, inputs: str = 'v1'):
         if net.advantage.out_features != space.n:
             raise WeightsError(f'Q-network has {net.advantage.out_features} actions, the action '
                                f'space {space.n}')
-        self.net, self.space = net, space
+        self.net, self.space, self.inputs = net, space, inputs
 
     @staticmethod
     def from_file(path=DEFAULT_WEIGHTS, space: ActionSpace | None = None) -> 'QPolicy':
+        """The policy of a weights file; ``space``: the LEA's configured actions, whose
+        durations the file must have been trained with (its type set comes from the file)."""
         net, blob = load_weights(path)
-        cfg = ActionConfig(durations=tuple(blob['durations']), reference_hfov=blob['reference_hfov'])
+        cfg = ActionConfig(durations=tuple(blob['durations']), reference_hfov=blob['reference_hfov'],
+                           types=blob['types'])
         if space is not None and tuple(space.durations) != tuple(cfg.durations):
             raise WeightsError(f'{path} was trained with durations {cfg.durations}, the LEA is '
                                f'configured with {space.durations}')
-        return QPolicy(net, space or ActionSpace(cfg))
+        if space is not None:
+            cfg = dataclasses.replace(space.cfg, types=blob['types'])
+        return QPolicy(net, ActionSpace(cfg), blob['inputs'])
 
     def q_values(self, x: np.ndarray) -> np.ndarray:
         with torch.no_grad():
             return self.net(torch.as_tensor(x, dtype=torch.float32)).numpy()
 
     def act(self, state: LeaState, head: HeadState | None = None) -> LeaAction:
-        x = state.network_input(self.space.durations[-1])
+        x = state.network_input(self.space.durations[-1], self.inputs)
         return self.space.action(int(np.argmax(self.q_values(x[None])[0])))

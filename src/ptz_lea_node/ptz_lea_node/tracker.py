@@ -44,6 +44,7 @@ class _Sighting:
     elevation: float
     rate_b: float = 0.0      # rad/s
     rate_e: float = 0.0      # rad/s
+    gap: float = 0.0         # s since the previous sighting
 
 
 class TargetTracker:
@@ -144,6 +145,7 @@ class TargetTracker:
         new = _Sighting(stamp, bearing, elevation)
         if last is not None:
             gap = stamp - last.stamp
+            new.gap = max(gap, 0.0)
             if gap < MIN_GAP:       # too close in time to tell motion from box jitter
                 new.rate_b, new.rate_e = last.rate_b, last.rate_e
             else:
@@ -164,6 +166,12 @@ class TargetTracker:
                     abs(tilt - head.tilt) / head.max_tilt_rate)
             q = self.predict(head.stamp + t)
         return q
+
+    @property
+    def gap(self) -> float:
+        """s between the latest sighting and the one before it (0 before two sightings): how
+        long the target went unseen before it was found again."""
+        return 0.0 if self._last is None else self._last.gap
 
     def apparent_rate(self) -> tuple[float, float]:
         """(bearing, elevation) rad/s the target was last seen moving at; (0, 0) until it has

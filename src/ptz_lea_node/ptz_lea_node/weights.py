@@ -5,7 +5,9 @@ A file is a ``torch.save``d dict:
     kind            'dqn'  (``qnet``: Q-network over the type x duration grid) or
                     'pdqn' (``pqnet``: duration actor + Q-network over all types' durations);
                     files written before kinds existed are 'dqn'
-    n_inputs        length of the state vector it was trained on (``state.NETWORK_INPUT_DIM``)
+    inputs          which state vector it reads (``state.INPUTS``; files without it: 'v1')
+    n_inputs        length of that vector (``state.input_dim``)
+    types           dqn: the action types' set (``action.TYPE_SETS``; files without it: 'paper')
     hidden          width of the hidden layers
     reference_hfov  the action space's proportional-speed reference (rad)
     state_dict      the Q-network
@@ -26,7 +28,7 @@ from pathlib import Path
 
 import torch
 
-from .state import NETWORK_INPUT_DIM
+from .state import INPUTS, input_dim
 
 WEIGHTS_DIR = Path(__file__).resolve().parent / 'weights'
 DEFAULT_WEIGHTS = WEIGHTS_DIR / 'lea.pt'     # the shipped policy (either kind)
@@ -55,9 +57,13 @@ def read_weights(path, kind: str | None = None) -> dict:
         raise WeightsError(f'{path!r} has kind {blob["kind"]!r}, expected one of {KINDS}')
     if kind is not None and blob['kind'] != kind:
         raise WeightsError(f'{path!r} holds {blob["kind"]} weights, not {kind}')
-    if blob.get('n_inputs') != NETWORK_INPUT_DIM:
+    blob.setdefault('inputs', 'v1')  # files from before the context inputs
+    blob.setdefault('types', 'paper')
+    if blob['inputs'] not in INPUTS:
+        raise WeightsError(f'{path!r} reads inputs {blob["inputs"]!r}, this LEA builds {INPUTS}')
+    if blob.get('n_inputs') != input_dim(blob['inputs']):
         raise WeightsError(f'{path!r} was trained on {blob.get("n_inputs")} state inputs, this '
-                           f'LEA builds {NETWORK_INPUT_DIM}')
+                           f'LEA builds {input_dim(blob["inputs"])} for inputs {blob["inputs"]!r}')
     return blob
 
 
@@ -65,4 +71,5 @@ def save(path, blob: dict) -> None:
     if blob.get('kind') not in KINDS:
         raise WeightsError(f'weights kind must be one of {KINDS}, got {blob.get("kind")!r}')
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    torch.save({**blob, 'n_inputs': NETWORK_INPUT_DIM}, str(path))
+    inputs = blob.get('inputs', 'v1')
+    torch.save({**blob, 'inputs': inputs, 'n_inputs': input_dim(inputs)}, str(path))

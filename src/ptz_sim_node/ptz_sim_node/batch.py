@@ -20,6 +20,8 @@ from ptz_common.angles import wrap_array
 from ptz_common.kinematics import (AXIS_GOTO, AXIS_IDLE, AXIS_VELOCITY, HeadArrays,
                                    advance as advance_heads)
 
+from ptz_common.head import HeadState
+from ptz_common.optics import tan_half_hfov_loglinear
 from ptz_common.success import DEFAULT_RULE, SuccessRule
 
 from . import confidence as conf_model
@@ -100,37 +102,71 @@ class BatchSim:
         self.streak = np.zeros((self.N, self.C, self.T), dtype=np.int64)
         self.enhanced = np.zeros((self.N, self.T), dtype=bool)
 
-    def command_velocity(self, rates: np.ndarray, durations) -> None:
+    def command_velocity(self, rates: np.ndarray, durations, where=None) -> None:
         """Velocity-with-duration on every head: ``rates`` (N, C, 3) fractions of the head's
-        maximum pan/tilt/zoom speed in [-1, 1], ``durations`` (N, C) s (or a scalar)."""
+        maximum pan/tilt/zoom speed in [-1, 1], ``durations`` (N, C) s (or a scalar).
+        ``where`` (N, C) bool: only those heads take the command, the others carry on (None:
+        all)."""
         r = _clip(np.asarray(rates, dtype=np.float64), -1.0, 1.0) * self.cam.max_rate
         d = np.broadcast_to(np.asarray(durations, dtype=np.float64), (self.N, self.C))
-        if not np.all(d > 0):
+        w = self._where(where)
+        if not np.all(d[w] > 0):
             raise ValueError('durations: must be > 0 s')
         moving = r != 0
-        self.head.mode = np.where(moving, AXIS_VELOCITY, AXIS_IDLE).astype(np.int8)
-        self.head.rate = r
-        self.head.remaining = np.where(moving, d[..., None], 0.0)
-        self._view = None
+        self._set(w, mode=np.where(moving, AXIS_VELOCITY, AXIS_IDLE).astype(np.int8), rate=r,
+                  remaining=np.where(moving, d[..., None], 0.0))
 
-    def command_absolute(self, pan, tilt, zoom) -> None:
+    def command_absolute(self, pan, tilt, zoom, where=None) -> None:
         """Slew every head to (pan, tilt, zoom) (N, C) at full speed; pan is wrapped into
-        [-pi, pi) and everything clamped to the limits, as World does."""
+        [-pi, pi) and everything clamped to the limits, as World does. ``where`` as in
+        ``command_velocity``."""
         target = np.stack(np.broadcast_arrays(wrap_array(pan), np.asarray(tilt, float),
                                               np.log(np.asarray(zoom, float))), -1)
         target = _clip(np.broadcast_to(target, (self.N, self.C, 3)), self.cam.lo, self.cam.hi)
-        self.head.mode = np.full((self.N, self.C, 3), AXIS_GOTO, dtype=np.int8)
-        self.head.rate = self.cam.max_rate.copy()
-        self.head.target = target.copy()
-        self.head.remaining = np.zeros((self.N, self.C, 3))
+        self._set(self._where(where), mode=np.full((self.N, self.C, 3), AXIS_GOTO, dtype=np.int8),
+                  rate=self.cam.max_rate.copy(), target=target.copy(),
+                  remaining=np.zeros((self.N, self.C, 3)))
+
+    def stop(self, where=None) -> None:
+        """Stop every head (``where``: those heads): axes brake at their acceleration (at once
+        where it is infinite)."""
+        self._set(self._where(where), mode=np.full((self.N, self.C, 3), AXIS_IDLE, dtype=np.int8),
+                  remaining=np.zeros((self.N, self.C, 3)),
+                  current=np.where(np.isinf(self.cam.accel), 0.0, self.head.current))
+
+    def _where(self, where) -> np.ndarray:
+        if where is None:
+            return np.ones((self.N, self.C), dtype=bool)
+        w = np.asarray(where, dtype=bool)
+        if w.shape != (self.N, self.C):
+            raise ValueError(f'where: shape must be ({self.N}, {self.C}), got {w.shape}')
+        return w
+
+    def _set(self, where: np.ndarray, **axes) -> None:
+        """Set head arrays (N, C, 3) on the heads ``where`` says."""
+        w = where[..., None]
+        for name, value in axes.items():
+            old = getattr(self.head, name)
+            setattr(self.head, name, np.where(w, value, old).astype(old.dtype))
         self._view = None
 
-    def stop(self) -> None:
-        """Stop every head: axes brake at their acceleration (at once where it is infinite)."""
-        self.head.mode[...] = AXIS_IDLE
-        self.head.remaining[...] = 0.0
-        self.head.current = np.where(np.isinf(self.cam.accel), 0.0, self.head.current)
-        self._view = None
+    def head_state(self, n: int, c: int = 0) -> HeadState:
+        """Head ``c`` of world ``n`` as a PtzState, as ``World.head_state`` builds it."""
+        s = self.scenarios[n].cameras[c]
+        pan, tilt, lz = self.head.pos[n, c].tolist()
+        cur = self.head.current[n, c].tolist()
+        th = float(tan_half_hfov_loglinear(self.cam.log_tan_wide[n, c], self.cam.log_tan_slope[n, c],
+                                           lz, self.cam.lo[n, c, 2]))
+        aspect = float(self.cam.sensor_h[n, c] / self.cam.sensor_w[n, c])
+        return HeadState(pan=pan, tilt=tilt, zoom=math.exp(lz), pan_rate=cur[0], tilt_rate=cur[1],
+                         zoom_rate=cur[2] / float(self.cam.max_rate[n, c, 2]),
+                         hfov=2 * math.atan(th), vfov=2 * math.atan(th * aspect),
+                         moving=any(x != 0 for x in cur), stamp=float(self.time[n]),
+                         pan_min=s.pan_limits[0], pan_max=s.pan_limits[1], tilt_min=s.tilt_limits[0],
+                         tilt_max=s.tilt_limits[1], zoom_min=s.zoom_limits[0], zoom_max=s.zoom_limits[1],
+                         max_pan_rate=s.max_pan_rate, max_tilt_rate=s.max_tilt_rate,
+                         mount_x=s.position[0], mount_y=s.position[1], mount_z=s.height,
+                         mount_yaw=s.mount_yaw, camera_id=s.id)
 
     def advance(self, dt) -> None:
         """Move every world on by ``dt`` s (scalar, or (N,) per world)."""
