@@ -7,7 +7,11 @@ MOTA, id switches, precision and recall (motmetrics) per suite: overall, per see
         --suite base,complex --seed 0,1,2 --scenarios 20 --duration 60 \\
         > src/ptz_gpa_node/doc/association.json
 
-Scanning cameras by default (``--static`` keeps every head at its start pose)."""
+Scanning cameras by default (``--static`` keeps every head at its start pose).
+``--errors-out F`` also writes the assignment errors themselves (up to ``--error-rows`` per
+suite, drawn evenly), the pool ``lea_cases`` draws its out-of-view assignments from:
+
+    ... --errors-out src/ptz_lab/ptz_lab/suites/assignment_errors.json"""
 from __future__ import annotations
 
 import argparse
@@ -15,7 +19,7 @@ import dataclasses
 import json
 import sys
 
-from ptz_lab.association_eval import EvalConfig, config_dict, evaluate
+from ptz_lab.association_eval import ERROR_KEYS, EvalConfig, config_dict, evaluate
 from ptz_sim_node.suites import SIZES
 
 
@@ -30,6 +34,8 @@ def main(argv=None) -> int:
     p.add_argument('--duration', type=float, default=60.0, help='simulated s per scenario (default 60)')
     p.add_argument('--period', type=float, default=0.5, help='s between tracker updates (default 0.5)')
     p.add_argument('--static', action='store_true', help='cameras keep their start pose (no scan)')
+    p.add_argument('--errors-out', default='', help='also write the assignment error rows here (JSON)')
+    p.add_argument('--error-rows', type=int, default=4000, help='most error rows per suite (default 4000)')
     a = p.parse_args(argv)
     suites = [s for s in a.suite.split(',') if s]
     bad = [s for s in suites if s not in SIZES]
@@ -46,11 +52,22 @@ def main(argv=None) -> int:
     cfg = dataclasses.replace(EvalConfig(), duration=a.duration, period=a.period, scan=not a.static)
     out = {'command': 'python scripts/eval_association.py ' + ' '.join(sys.argv[1:] if argv is None else argv),
            'config': config_dict(cfg), 'suites': {}}
+    pools = {}
     for s in suites:
         try:
             out['suites'][s] = evaluate(s, seeds, a.scenarios, cfg)
         except ValueError as e:
             p.error(str(e))
+        rows = out['suites'][s].pop('error_rows')
+        keep = sorted({int(i * len(rows) / a.error_rows) for i in range(a.error_rows)}) \
+            if len(rows) > a.error_rows else range(len(rows))
+        pools[s] = [[round(v, 6) for v in rows[i]] for i in keep]
+    if a.errors_out:
+        with open(a.errors_out, 'w') as f:
+            json.dump({'command': out['command'], 'columns': list(ERROR_KEYS),
+                       'units': 'rad, rad, ln(m/m), m/s, m/s, s',
+                       'suites': pools}, f, separators=(',', ':'))
+            f.write('\n')
     json.dump(out, sys.stdout, indent=1)
     sys.stdout.write('\n')
     return 0

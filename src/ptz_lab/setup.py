@@ -12,7 +12,7 @@ setup(
     ],
     # The evaluation's shipped suite files. The trained weights stay with the packages that load
     # them (ptz_lea_node/weights, ptz_gpa_node/weights).
-    package_data={package_name: ['suites/*.yaml.gz']},
+    package_data={package_name: ['suites/*.yaml.gz', 'suites/*.json']},
     include_package_data=True,
     install_requires=['setuptools'],
     zip_safe=False,

@@ -34,6 +34,7 @@ class Fixed(Policy):
 
 def runtime(policy=None, now=0.0, **cfg):
     cfg.setdefault('standalone', False)
+    cfg.setdefault('patrol', 'off')      # the patrol tests turn it on
     rc = RuntimeConfig(**cfg)
     picker = StandalonePicker(StandaloneConfig(timeout=rc.standalone_timeout)) if rc.standalone else None
     ex = LocalExecutor(policy or Fixed(), SPACE, ExecutorConfig())
@@ -184,13 +185,16 @@ def test_a_new_target_replaces_the_task_and_its_wait():
     assert any('assignment step 2: target 4' in t for _, t in rt.take_events())
 
 
-def finish(rt, t0, now=None):
+def finish(rt, t0, now=None, last=None):
     """Frames at 0.95 on the success rule's confirm_frames decisions (the Fixed policy's 1 s
-    moves, no settle) from ``t0``: the task is DONE on the last; returns its stamp."""
+    moves, no settle) from ``t0``: the task is DONE on the last (whose FrameResult goes to
+    ``last``); returns its stamp."""
     n = rt.lea.cfg.task.confirm_frames
     for k in range(n):
-        see(rt, t0 + k, conf=0.95, now=None if now is None else now + k)
+        res = see(rt, t0 + k, conf=0.95, now=None if now is None else now + k)
         assert rt.lea.state == (TaskState.DONE if k == n - 1 else TaskState.ENHANCING)
+    if last is not None:
+        last(res)
     return t0 + n - 1
 
 
@@ -245,6 +249,45 @@ def test_no_target_goes_idle_and_stops_the_head():
     started(rt, step=4)
     rt.on_assignments(decision(3, step=5, camera='cam1'), now=1.0)
     assert [c.mode for c in see(rt, 1.0).commands] == [MODE_STOP]
+
+
+def test_a_finished_task_gives_the_view_back_at_the_start_pose():
+    """Patrol 'start': after DONE the head goes back to the pose of the first head state; a new
+    task on the way cancels the return; NO_TARGET goes back too; 'off' holds the view."""
+    last = []
+    rt = runtime(settle_time=0.0, patrol='start')
+    rt.on_state(make_head(pan=0.1, tilt=-0.05, zoom=1.0))
+    started(rt)
+    t = finish(rt, 1.0, last=lambda res: last.append(res))
+    assert [(c.mode, c.pan, c.tilt, c.zoom) for c in last[0].commands] == [(MODE_ABSOLUTE, 0.1, -0.05, 1.0)]
+    assert see(rt, t + 0.2).commands == ()          # sent once, on the DONE frame
+    rt.take_events()
+    rt.on_assignments(decision(4, step=2), now=t + 0.3)
+    see(rt, t + 0.3)
+    assert rt.lea.spec.target_id == 4
+    assert not any('patrol' in e for _, e in rt.take_events())   # the new task drives the head
+    rt.on_assignments(decision(NO_TARGET, step=3), now=t + 0.4)
+    res = see(rt, t + 0.4)
+    assert [c.mode for c in res.commands] == [MODE_STOP, MODE_ABSOLUTE]
+    off = runtime(settle_time=0.0, patrol='off')
+    off.on_state(make_head())
+    started(off)
+    last.clear()
+    t = finish(off, 1.0, last=lambda res: last.append(res))
+    assert last[0].commands == () and see(off, t + 0.1).commands == ()
+
+
+def test_a_fixed_patrol_pose_is_clamped_to_the_head_and_bad_ones_are_refused():
+    rt = runtime(settle_time=0.0, patrol='fixed', patrol_pan=4.0, patrol_tilt=0.2, patrol_zoom=50.0)
+    rt.on_state(make_head())
+    started(rt)
+    last = []
+    finish(rt, 1.0, last=lambda res: last.append(res))
+    (c,) = last[0].commands
+    assert c.mode == MODE_ABSOLUTE and c.pan == pytest.approx(math.radians(175)) and c.zoom == 30.0
+    for bad in (dict(patrol='home'), dict(patrol_zoom=0.0), dict(patrol_pan=math.nan)):
+        with pytest.raises(ValueError, match='patrol'):
+            RuntimeConfig(**bad).validate()
 
 
 def test_two_rows_for_one_camera_use_the_first_and_say_so():

@@ -18,6 +18,14 @@ association could find it), nor is a coasting track (it is a memory, not a claim
 target is there now). A track matches a target within ``match_distance`` m (default 3 m: half
 the simulator's minimum start spacing of 6 m between targets, so a matched track is about that
 target and not its neighbour, and above the foot point's typical error at 100-200 m).
+
+Beside the MOT metrics, ``assignment_errors``: what an assignment built from a matched track
+(``ptz_gpa_node.assignments.aim_from`` and the distance and velocity ``make_assignments`` sends)
+gets wrong for each camera that does not see the target then (the out-of-view case an LEA is
+sent on): bearing and elevation against the true box centre from that camera's optical centre,
+ln of the distance against the true one, and the track's velocity against the true one, with
+the track's age (s since a camera last saw it). ``lea_cases`` draws its out-of-view
+assignments with these errors.
 Distance matrices are built here (motmetrics' ``distances`` helpers call ``np.asfarray``,
 which numpy 2 removed).
 """
@@ -31,6 +39,8 @@ from typing import Sequence
 import motmetrics as mm
 import numpy as np
 from ptz_common.command import HeadCommand
+from ptz_common.angles import bearing_to_point, wrap
+from ptz_gpa_node.assignments import aim_from
 from ptz_gpa_node.observation import CameraObservation, PlannerInput
 from ptz_gpa_node.tracks import GlobalTracker, TrackerConfig
 from ptz_lea_node.features import FeatureExtractor
@@ -96,14 +106,54 @@ def planner_input(world: World, features: FeatureExtractor | None) -> PlannerInp
     return PlannerInput(stamp=world.time, cameras=cams)
 
 
+ERROR_KEYS = ('bearing', 'elevation', 'log_distance', 'velocity_x', 'velocity_y', 'age')
+
+
+def assignment_errors(world: World, inp: PlannerInput, track, tid: int) -> list[tuple]:
+    """(bearing, elevation, ln distance, vx, vy error, age) of the assignment ``track`` gives
+    each camera that does not see target ``tid`` now (truth: scoring only)."""
+    out = []
+    i = [t.id for t in world.scenario.targets].index(tid)
+    centre = world.target_center(tid)
+    visible = world.visible_matrix()[:, i]
+    for c, cam in enumerate(inp.cameras):
+        if visible[c]:
+            continue
+        b, e = aim_from(cam, track)
+        h = cam.head
+        tb, te = bearing_to_point((h.mount_x, h.mount_y, h.mount_z), tuple(centre))
+        d = math.hypot(track.position[0] - h.mount_x, track.position[1] - h.mount_y)
+        td = math.hypot(centre[0] - h.mount_x, centre[1] - h.mount_y)
+        vx, vy = world.vel[i]
+        out.append((wrap(b - tb), e - te, math.log(max(d, 1e-3) / max(td, 1e-3)),
+                    track.velocity[0] - vx, track.velocity[1] - vy, inp.stamp - track.last_seen))
+    return out
+
+
+def summarise_errors(rows: list[tuple]) -> dict:
+    """Mean, std and the 50th / 90th percentiles of |error| per key (angles in degrees)."""
+    if not rows:
+        return {'count': 0}
+    a = np.asarray(rows, dtype=np.float64)
+    out = {'count': int(len(a))}
+    for k, key in enumerate(ERROR_KEYS):
+        x = a[:, k] / DEG if key in ('bearing', 'elevation') else a[:, k]
+        name = key + ('_deg' if key in ('bearing', 'elevation') else '')
+        out[name] = {'mean': round(float(x.mean()), 4), 'std': round(float(x.std()), 4),
+                     'abs_p50': round(float(np.percentile(np.abs(x), 50)), 4),
+                     'abs_p90': round(float(np.percentile(np.abs(x), 90)), 4)}
+    return out
+
+
 def run_scenario(scenario: Scenario, seed: int, cfg: EvalConfig,
                  features: FeatureExtractor | None) -> tuple[mm.MOTAccumulator, dict]:
-    """One scenario: the accumulator of every decision, and counts of tracks and targets."""
+    """One scenario: the accumulator of every decision, and counts of tracks and targets (and
+    the assignment errors of the matched tracks, ``errors``)."""
     world = World(scenario, seed=seed)
     tracker = GlobalTracker(cfg.tracker)
     scanner = _Scanner(world, cfg) if cfg.scan else None
     acc = mm.MOTAccumulator(auto_id=True)
-    ids_seen, targets_seen = set(), set()
+    ids_seen, targets_seen, errors = set(), set(), []
     steps = int(round(cfg.duration / cfg.period))
     for _ in range(steps + 1):
         inp = planner_input(world, features)
@@ -119,12 +169,17 @@ def run_scenario(scenario: Scenario, seed: int, cfg: EvalConfig,
                 if d <= cfg.match_distance:
                     dist[i, j] = d
         acc.update(gt, [h.id for h in hyp], dist)
+        for i, tid in enumerate(gt):
+            j = int(np.nanargmin(dist[i])) if np.isfinite(dist[i]).any() else -1
+            if j >= 0:
+                errors += assignment_errors(world, inp, hyp[j], tid)
         ids_seen.update(t.id for t in targets)
         targets_seen.update(gt)
         if scanner is not None:
             scanner.command(world)
         world.advance(cfg.period)
-    return acc, {'tracks_started': len(ids_seen), 'targets_detected': len(targets_seen)}
+    return acc, {'tracks_started': len(ids_seen), 'targets_detected': len(targets_seen),
+                 'errors': errors}
 
 
 def evaluate(suite: str, seeds: int | Sequence[int], count: int, cfg: EvalConfig = EvalConfig()) -> dict:
@@ -132,12 +187,13 @@ def evaluate(suite: str, seeds: int | Sequence[int], count: int, cfg: EvalConfig
     seeds' decisions pooled), per seed and per scenario, as plain JSON-ready numbers."""
     seeds = [seeds] if isinstance(seeds, int) else list(seeds)
     features = FeatureExtractor()
-    accs, names, extra, by_seed = [], [], {}, {}
+    accs, names, extra, by_seed, errors = [], [], {}, {}, []
     start = time.perf_counter()
     for seed in seeds:
         for index in scenario_indices(suite, count):
             scenario = generate(suite, seed, index)
             acc, counts = run_scenario(scenario, seed * 100003 + index, cfg, features)
+            errors += counts.pop('errors')
             accs.append(acc)
             names.append(scenario.name)
             extra[scenario.name] = counts
@@ -155,6 +211,7 @@ def evaluate(suite: str, seeds: int | Sequence[int], count: int, cfg: EvalConfig
                                   names=[names[i] for i in idx], generate_overall=True)
             per_seed[str(seed)] = _with_counts(_row(sub.loc['OVERALL']), [extra[names[i]] for i in idx])
     return {'suite': suite, 'seeds': seeds, 'scenarios': names, 'overall': overall,
+            'assignment_errors': summarise_errors(errors), 'error_rows': errors,
             'per_seed': per_seed, 'per_scenario': rows,
             'wall_s': round(time.perf_counter() - start, 2)}
 

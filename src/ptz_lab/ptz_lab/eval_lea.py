@@ -73,13 +73,14 @@ class EpisodeResult:
 def case_assignment(case: LeaCase, world: World, cam: int = 0) -> AssignmentSet:
     """The planner decision a GPA would send for the case: its target id, appearance feature
     and (noisy) bearing, and a fused position on the ground at the case's range along that
-    bearing, from which the runtime takes the distance as it does from a GPA's position."""
+    bearing, from which the runtime takes the distance as it does from a GPA's position, with
+    the track's ground velocity."""
     m = world.head_state(cam)
     pos = (m.mount_x + case.distance * math.cos(case.bearing),
            m.mount_y + case.distance * math.sin(case.bearing), 0.0)
     a = Assignment(camera_id=world.camera_ids[cam], target_id=case.target_id,
                    feature=case.feature, bearing=case.bearing, elevation=case.elevation,
-                   world_position=pos)
+                   world_position=pos, velocity=case.velocity)
     return AssignmentSet(decision_step=1, target_ids=(case.target_id,), assignments=(a,),
                          stamp=world.time)
 
@@ -182,32 +183,62 @@ def ceiling_motion_summary(cases_by_kind: dict, threshold: float, budget: float)
                       "head rates, the LEA's budget)"}
 
 
+_POLICIES: dict = {}
+
+
+def _episode(job) -> EpisodeResult:
+    """One case in a worker (or here): the policy is built once per process."""
+    name, weights, case, cfg, features = job
+    key = (name, weights)
+    if key not in _POLICIES:
+        _POLICIES[key] = make_policy(name, cfg.action_space(), weights, cfg.rule_zoom_time)
+    return run_episode(case, _POLICIES[key], cfg.action_space(), cfg, features)
+
+
 def evaluate(policies, kinds, count: int, seed: int, weights: str | None = None,
              max_steps: int = EVAL_CONFIG.max_steps, details: bool = False,
-             features: bool = True, suite: str = 'base', ceiling: bool = True) -> dict:
+             features: bool = True, suite: str = 'base', ceiling: bool = True,
+             variants: dict | None = None, jobs: int = 1) -> dict:
+    """``variants``: name -> weights file of further trained policies, each a row of its own;
+    ``jobs``: processes the episodes run in (every episode is seeded by its case alone, so the
+    figures do not depend on it)."""
     cfg = replace(EVAL_CONFIG, max_steps=max_steps)
     cfg.validate()
-    space = cfg.action_space()
+    variants = dict(variants or {})
+    rows = [(name, weights if name == 'trained' else None) for name in policies]
+    rows += [(f'variant:{n}', str(path)) for n, path in variants.items()]
     out = {'suite': suite, 'seed': seed, 'cases': count, 'max_steps': cfg.max_steps,
            'success_threshold': cfg.success_threshold, 'confirm_frames': cfg.confirm_frames,
            'settle_time': cfg.settle_time, 'features': features,
-           'weights': str(weights) if weights else 'shipped', 'ceiling': None,
+           'weights': str(weights) if weights else 'shipped',
+           'variants': {n: str(p) for n, p in variants.items()}, 'ceiling': None,
            'ceiling_motion': None, 'moving_targets': None, 'results': {}}
+    for name, path in rows:          # a bad name or weights file fails here, not in a worker
+        make_policy('trained' if name.startswith('variant:') else name, cfg.action_space(), path,
+                    cfg.rule_zoom_time)
+    pool = None
+    if jobs > 1:
+        import multiprocessing as mp
+        pool = mp.get_context('fork').Pool(jobs)
     cases_by_kind = {}
     for kind in kinds:
         cases = make_cases(kind, count, seed, CaseConfig(success_threshold=cfg.success_threshold,
                                                          features=features, suite=suite))
         cases_by_kind[kind] = cases
         out['results'][kind] = {}
-        for name in policies:
-            policy = make_policy(name, space, weights, cfg.rule_zoom_time)
+        for name, path in rows:
+            policy_name = 'trained' if name.startswith('variant:') else name
             t0 = time.perf_counter()
-            res = [run_episode(c, policy, space, cfg, features) for c in cases]
+            job = [(policy_name, path, c, cfg, features) for c in cases]
+            res = pool.map(_episode, job, chunksize=4) if pool is not None else list(map(_episode, job))
             summary = summarise(res)
             summary['wall_s'] = round(time.perf_counter() - t0, 2)
             if details:
                 summary['episodes_detail'] = [asdict(r) for r in res]
             out['results'][kind][name] = summary
+    if pool is not None:
+        pool.close()
+        pool.join()
     out['moving_targets'] = any(c.scenario.targets[[x.id for x in c.scenario.targets].index(c.target_id)].speed > 0
                                 for cases in cases_by_kind.values() for c in cases)
     if ceiling:
@@ -233,6 +264,9 @@ def main(argv=None) -> int:
     ap.add_argument('--kinds', default=','.join(KINDS), help='comma list of ' + '/'.join(KINDS))
     ap.add_argument('--weights', default=None,
                     help='trained weights, dqn or pdqn (default: the shipped ones)')
+    ap.add_argument('--variants', default='',
+                    help='further trained policies as NAME=PATH,NAME=PATH (rows variant:NAME)')
+    ap.add_argument('--jobs', type=int, default=1, help='processes for the episodes (default 1)')
     ap.add_argument('--max-steps', type=int, default=EVAL_CONFIG.max_steps)
     ap.add_argument('--details', action='store_true', help='include every episode')
     ap.add_argument('--no-features', action='store_true',
@@ -249,15 +283,21 @@ def main(argv=None) -> int:
     for k in kinds:
         if k not in KINDS:
             ap.error(f'unknown kind {k!r}; expected some of {KINDS}')
-    if a.cases < 1:
-        ap.error('--cases must be >= 1')
+    if a.cases < 1 or a.jobs < 1:
+        ap.error('--cases and --jobs must be >= 1')
+    variants = {}
+    for item in (x for x in a.variants.split(',') if x):
+        name, sep, path = item.partition('=')
+        if not sep or not name or not path or name in variants:
+            ap.error(f'--variants: {item!r} is not NAME=PATH with a new NAME')
+        variants[name] = path
     try:
         check_evaluation_seed(a.seed)
     except ValueError as exc:
         ap.error(str(exc))
     try:
         res = evaluate(policies, kinds, a.cases, a.seed, a.weights, a.max_steps, a.details,
-                       not a.no_features, a.suite, not a.no_ceiling)
+                       not a.no_features, a.suite, not a.no_ceiling, variants, a.jobs)
     except (ValueError, OSError) as exc:
         print(f'eval_lea: error: {exc}', file=sys.stderr)
         return 2

@@ -25,7 +25,7 @@ where it is (the next target is taken from a zoomed view, as in planner mode) or
 the camera's start pose (``home_probability``); the next target is one in view below the success
 threshold, or (``unseen_probability``) one out of view, which the head first slews to at the
 executor's search zoom (``executor.search_view``), aimed at the planner's bearing, distance and
-velocity with the errors of ``assignment_noise``. A world's scenarios are drawn anew every
+velocity with the errors a planner's track has (``AssignmentNoise``). A world's scenarios are drawn anew every
 ``horizon`` seconds; tasks still running then are dropped.
 
 Simulator truth serves as in ``LeaEnv`` only: drawing the task and its assignment, the reward (a
@@ -51,6 +51,7 @@ from ptz_lea_node.tracker import MAX_PREDICT, MIN_GAP, SMOOTHING
 from ptz_sim_node.batch import BatchSim
 from ptz_sim_node.confidence import DEFAULT_PARAMS
 
+from .lea_cases import error_pool
 from .lea_env import LeaEnvConfig
 from .lea_reward import lea_reward
 
@@ -60,11 +61,11 @@ START, HOMING, SLEWING, ACTING, DECIDING, IDLE = range(6)
 
 @dataclass(frozen=True)
 class AssignmentNoise:
-    """Errors of the planner's assignment (its fused track) against truth."""
-    bearing: float = math.radians(1.0)      # rad, std
-    elevation: float = math.radians(0.3)    # rad, std
-    distance: float = 0.1                   # std of ln(distance)
-    velocity: float = 0.5                   # m/s, std per axis
+    """Errors of the planner's assignment against truth, as ``lea_cases`` draws them: in view,
+    Gaussian bearing and elevation and the true distance; out of view, a row of the fused
+    tracker's measured errors (``lea_cases.error_pool`` of the scenario's suite)."""
+    bearing: float = math.radians(1.0)      # rad, std (in view)
+    elevation: float = math.radians(0.3)    # rad, std (in view)
 
 
 @dataclass(frozen=True)
@@ -415,7 +416,7 @@ class BatchLeaEnv:
             unseen = self._unseen_candidates(i)
         if len(unseen):
             t = int(self.rng.choice(unseen))
-            self._assign(i, t)
+            self._assign(i, t, unseen=True)
             zoom, _, _ = search_view(self.sim.head_state(i), float(self.assigned[i, 2]), self.cfg.executor)
             b = self._lead(i)
             cam = self.scen[i].cameras[0]
@@ -426,7 +427,7 @@ class BatchLeaEnv:
             self._go(i, pan, tilt, zoom, SLEWING)
             return
         if in_view.size:
-            self._assign(i, int(self.rng.choice(in_view)))
+            self._assign(i, int(self.rng.choice(in_view)), unseen=False)
             self._acquire(i, f)
             return
         if not self.at_home[i]:
@@ -449,21 +450,25 @@ class BatchLeaEnv:
                 out.append(t)
         return out
 
-    def _assign(self, i: int, t: int) -> None:
+    def _assign(self, i: int, t: int, unseen: bool) -> None:
         """The planner's assignment of target ``t`` to world ``i``: truth with its errors."""
         nz, sim = self.cfg.assignment_noise, self.sim
         cam = self.scen[i].cameras[0]
         tgt = self.scen[i].targets[t]
         dx, dy = sim.xy[i, t] - np.asarray(cam.position)
         dist = math.hypot(dx, dy)
-        dz = 0.5 * tgt.size[2] - cam.height
-        e = math.atan2(dz, dist)
-        g = self.rng.standard_normal(5)
+        e = math.atan2(0.5 * tgt.size[2] - cam.height, dist)
         self.focus[i] = t
         self.kind_vehicle[i] = bool(self.vehicle[i, t])
-        self.assigned[i] = (math.atan2(dy, dx) + nz.bearing * g[0], e + nz.elevation * g[1],
-                            dist * math.exp(nz.distance * g[2]))
-        self.assigned_vel[i] = sim.vel[i, t] + nz.velocity * g[3:5]
+        if unseen:
+            pool = error_pool(self.scen[i].name.split('-')[0])
+            eb, ee, ed, evx, evy, _ = pool[int(self.rng.integers(len(pool)))]
+            self.assigned[i] = (math.atan2(dy, dx) + eb, e + ee, dist * math.exp(ed))
+            self.assigned_vel[i] = sim.vel[i, t] + (evx, evy)
+        else:
+            g = self.rng.standard_normal(2)
+            self.assigned[i] = (math.atan2(dy, dx) + nz.bearing * g[0], e + nz.elevation * g[1], dist)
+            self.assigned_vel[i] = 0.0
         self.assigned_t[i] = float(sim.time[i])
         self.tracking[i] = False
         self.gap[i] = 0.0

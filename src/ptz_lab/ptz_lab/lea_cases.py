@@ -9,8 +9,14 @@ other targets in view are distractors) and one focus target the LEA is assigned:
   target, the paper's figures 10-11), within ``max_distance`` and the pan limits; the LEA gets
   its bearing and distance as the GPA would send them.
 
-The assignment's bearing/elevation are the true ones plus Gaussian noise (``bearing_noise``),
-standing in for the error of a fused GPA position. Its appearance feature is what the GPA would
+An ``in_view`` assignment's bearing/elevation are the true ones plus Gaussian noise
+(``bearing_noise``), with the true distance. An ``out_of_view`` one is what the planner would
+really send (``CaseConfig.errors = 'measured'``): the true bearing, elevation, distance and
+ground velocity with one row of errors drawn from the fused tracker's, as measured against truth
+by ``scripts/eval_association.py --errors-out`` (``suites/assignment_errors.json``, the suite's
+own pool: cameras that do not see the target, tracks matched to it), so the LEA also leads the
+target's motion with the velocity error a planner's track has. ``errors = 'gaussian'`` gives
+out-of-view cases the in-view noise and no velocity instead (the cases of earlier tables). Its appearance feature is what the GPA would
 hold: the feature of the target's crop in the rendered starting view of a camera of the full
 scenario that sees it (this camera for in_view, a neighbour for out_of_view; none if no camera
 sees it). Cases are drawn in a fixed order from
@@ -20,8 +26,11 @@ than evaluation.
 from __future__ import annotations
 
 import dataclasses
+import functools
+import json
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -65,6 +74,7 @@ class LeaCase:
     world_seed: int             # noise stream of the episode
     source: str                 # which suite scenario / camera it came from
     feature: np.ndarray | None = None   # the assignment's appearance feature
+    velocity: tuple[float, float] = (0.0, 0.0)   # m/s, the assignment's ground velocity
 
 
 @dataclass(frozen=True)
@@ -76,6 +86,27 @@ class CaseConfig:
     elevation_noise: float = math.radians(0.3)  # rad
     suite: str = 'base'
     features: bool = True            # give assignments an appearance feature (rendered crop)
+    errors: str = 'measured'         # out_of_view assignment errors: 'measured' | 'gaussian'
+
+    def validate(self) -> None:
+        if self.errors not in ERROR_MODELS:
+            raise ValueError(f'case errors {self.errors!r} are not one of {ERROR_MODELS}')
+
+
+ERROR_MODELS = ('measured', 'gaussian')
+ERRORS_FILE = Path(__file__).resolve().parent / 'suites' / 'assignment_errors.json'
+
+
+@functools.lru_cache(maxsize=None)
+def error_pool(suite: str) -> np.ndarray:
+    """(rows, 6) measured assignment errors of ``suite``: bearing, elevation (rad), ln distance,
+    velocity x, y (m/s), age (s) (``association_eval.ERROR_KEYS``)."""
+    with open(ERRORS_FILE) as f:
+        blob = json.load(f)
+    rows = blob['suites'].get(suite)
+    if not rows:
+        raise ValueError(f'{ERRORS_FILE} has no assignment errors of suite {suite!r}')
+    return np.asarray(rows, dtype=np.float64)
 
 
 def single_camera(scenario: Scenario, cam: int) -> Scenario:
@@ -92,6 +123,7 @@ def make_cases(kind: str, count: int, seed: int, cfg: CaseConfig = CaseConfig())
         raise ValueError(f'case suite {cfg.suite!r} is not one of {SUITES}')
     if count < 1:
         raise ValueError(f'case count must be >= 1, got {count}')
+    cfg.validate()
     out: list[LeaCase] = []
     suite_seed = seed
     while len(out) < count:
@@ -130,6 +162,8 @@ def _draw(kind, full: Scenario, cam: int, rng, cfg: CaseConfig, source: str) -> 
     # Draw the noise whether or not the camera has a case, so later cases do not shift.
     pick = int(rng.integers(1 << 30))
     nb, ne = rng.standard_normal(2)
+    measured = kind == 'out_of_view' and cfg.errors == 'measured'
+    row = int(rng.integers(1 << 30)) if measured else 0
     if not eligible:
         return None
     i = eligible[pick % len(eligible)]
@@ -138,6 +172,14 @@ def _draw(kind, full: Scenario, cam: int, rng, cfg: CaseConfig, source: str) -> 
     dist = float(np.linalg.norm(world.target_center(tid) - world.cam.position[0]))
     feature = assignment_feature(full, cam if kind == 'in_view' else None, tid, world_seed) \
         if cfg.features else None
+    if measured:
+        pool = error_pool(cfg.suite)
+        eb, ee, ed, evx, evy, _ = pool[row % len(pool)]
+        vx, vy = world.vel[i]
+        return LeaCase(kind=kind, scenario=sc, target_id=tid, bearing=b + eb, elevation=e + ee,
+                       distance=dist * math.exp(ed), start_expected=float(expected[i]),
+                       world_seed=world_seed, source=source, feature=feature,
+                       velocity=(float(vx + evx), float(vy + evy)))
     return LeaCase(kind=kind, scenario=sc, target_id=tid, bearing=b + cfg.bearing_noise * nb,
                    elevation=e + cfg.elevation_noise * ne, distance=dist,
                    start_expected=float(expected[i]), world_seed=world_seed, source=source,

@@ -57,3 +57,13 @@
     standalone: true           # enhance the lowest-confidence target in view when no GPA is heard
     standalone_timeout: 5.0    # s without any /gpa/assignments before standalone mode starts
     standalone_hold: 2.0       # s an enhanced view is held before returning to the home view
+
+    # --- giving the view back (planner mode) ---------------------------------------------
+    patrol: start              # once a task is DONE, LOST or FAILED, or the GPA sends no target,
+                               # the head returns to its patrol pose so that the other targets
+                               # come back into the picture: 'start' = the pose of the first
+                               # ptz/state (the wide start view), 'fixed' = patrol_pan/tilt/zoom,
+                               # 'off' = hold the view the task left
+    patrol_pan: 0.0            # rad, the 'fixed' patrol pose (clamped to the head's limits)
+    patrol_tilt: 0.0           # rad
+    patrol_zoom: 1.0           # magnification

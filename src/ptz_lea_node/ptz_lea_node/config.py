@@ -64,6 +64,11 @@ class LeaNodeConfig:
     standalone: bool = True            # enhance by itself when no GPA is heard
     standalone_timeout: float = 5.0    # s without assignments before standalone mode
     standalone_hold: float = 2.0       # s to keep an enhanced view in standalone mode
+    patrol: str = 'start'              # after a task (planner mode): back to the 'start' pose (the
+                                       # head's first state), a 'fixed' one (patrol_*), or 'off'
+    patrol_pan: float = 0.0            # rad, the 'fixed' patrol pose
+    patrol_tilt: float = 0.0           # rad
+    patrol_zoom: float = 1.0           # magnification
     status_rate: float = 2.0           # Hz of LeaStatus heartbeats
     rule_zoom_time: float = D.ZOOM_TIME  # s, zoom_min -> zoom_max (not in PtzState; rule policy)
 
@@ -118,7 +123,9 @@ class LeaNodeConfig:
         return RuntimeConfig(settle_time=self.settle_time, keepalive_period=self.keepalive_period,
                              slew_timeout=self.slew_timeout, standalone=self.standalone,
                              standalone_timeout=self.standalone_timeout,
-                             standalone_hold=self.standalone_hold)
+                             standalone_hold=self.standalone_hold, patrol=self.patrol,
+                             patrol_pan=self.patrol_pan, patrol_tilt=self.patrol_tilt,
+                             patrol_zoom=self.patrol_zoom)
 
     def standalone_config(self) -> StandaloneConfig:
         return StandaloneConfig(timeout=self.standalone_timeout, hold=self.standalone_hold,

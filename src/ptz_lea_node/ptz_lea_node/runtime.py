@@ -16,6 +16,11 @@ what happens between decisions:
 - **Keep-alive.** A running velocity move is re-sent with its remaining duration every
   ``keepalive_period`` (PtzCommand's deadman convention: the receivers stop a move after 0.5 s
   without a command).
+- **Patrol.** Once a task has ended (DONE, LOST, FAILED) or the planner sent NO_TARGET, the
+  head goes back to the camera's patrol pose (``patrol``: 'start', the pose of the first head
+  state, i.e. the wide start view; 'fixed', ``patrol_pan``/``patrol_tilt``/``patrol_zoom``; 'off',
+  the head holds where the task left it), so that the other targets come back into the picture;
+  a new task from there or on the way starts from wherever the head is.
 - **Standalone.** With no planner heard for ``standalone_timeout``, the LEA picks the
   lowest-confidence unhandled detection itself (``standalone.StandalonePicker``), holds an
   enhanced view for ``standalone_hold``, and returns to its home view (the wide view it had
@@ -45,6 +50,7 @@ from .task import TERMINAL, TaskState, spec_from_assignment
 # a microsecond of the moment a command ends counts as after it.
 STAMP_TOLERANCE = 1e-6
 MODE_GPA, MODE_STANDALONE = 'gpa', 'standalone'
+PATROL_MODES = ('start', 'fixed', 'off')
 
 
 @dataclass(frozen=True)
@@ -56,9 +62,19 @@ class RuntimeConfig:
     standalone: bool = True            # enhance by itself when no planner is heard
     standalone_timeout: float = 5.0    # s without assignments before standalone mode
     standalone_hold: float = 2.0       # s to keep an enhanced view in standalone mode
+    patrol: str = 'start'              # after a task: 'start' pose, 'fixed' pose, or 'off'
+    patrol_pan: float = 0.0            # rad, the 'fixed' patrol pose
+    patrol_tilt: float = 0.0           # rad
+    patrol_zoom: float = 1.0           # magnification
 
     def validate(self) -> None:
         problems = []
+        if self.patrol not in PATROL_MODES:
+            problems.append(f'patrol {self.patrol!r} is not one of {PATROL_MODES}')
+        if not all(map(math.isfinite, (self.patrol_pan, self.patrol_tilt, self.patrol_zoom))) \
+                or not self.patrol_zoom > 0:
+            problems.append('patrol_pan and patrol_tilt must be finite and patrol_zoom > 0, got '
+                            f'{self.patrol_pan}, {self.patrol_tilt}, {self.patrol_zoom}')
         for name in ('settle_time', 'keepalive_period', 'keepalive_min', 'standalone_hold'):
             if not getattr(self, name) >= 0:
                 problems.append(f'{name} must be >= 0, got {getattr(self, name)}')
@@ -100,6 +116,9 @@ class LeaRuntime:
         self.mode = MODE_GPA
         self.home: HeadCommand | None = None
         self.terminal_since: float | None = None
+        self.patrol_pose: tuple[float, float, float] | None = (
+            (cfg.patrol_pan, cfg.patrol_tilt, cfg.patrol_zoom) if cfg.patrol == 'fixed' else None)
+        self.patrol_due = False            # a task ended: the head goes back to patrol
         self.events: list[tuple[str, str]] = []   # (level, text) for the caller's log
 
     # ---- inputs ------------------------------------------------------------------------
@@ -115,6 +134,8 @@ class LeaRuntime:
         head.validate()
         _ = head.limits   # building HeadLimits checks them: ordered, zoom_min > 0, rates > 0
         self.head, self.head_waiting = head, ''
+        if self.patrol_pose is None and self.cfg.patrol == 'start':
+            self.patrol_pose = (head.pan, head.tilt, head.zoom)
         return True
 
     @property
@@ -154,20 +175,39 @@ class LeaRuntime:
                 # The success rule held on frames taken during the move: the task is done, and
                 # the head stops where it is instead of zooming on past what the rule needed.
                 self._stop(cmds)
+                self.patrol_due = True
                 st = self.lea.status()
                 self._log('info', f'target {st.target_id}: {before.name} -> DONE between decisions, '
                                   f'confidence {st.confidence:.3f}: {st.message}')
                 report = True
+            self._patrol(stamp, now, cmds)
             return FrameResult(tuple(cmds), report)
         before = self.lea.state
         cmd, status = self.lea.step(detections, self.head)
         if cmd is not None:
             self._send(cmd, stamp, now, cmds)
         if status.state != before:
+            self.patrol_due = self.patrol_due or status.state in TERMINAL
             self._log('info', f'target {status.target_id}: {before.name} -> {status.state.name} '
                               f'after {status.steps} steps, confidence {status.confidence:.3f} '
                               f'(start {status.start_confidence:.3f}): {status.message}')
+        self._patrol(stamp, now, cmds)
         return FrameResult(tuple(cmds), True)
+
+    def _patrol(self, stamp: float, now: float, cmds: list[HeadCommand]) -> None:
+        """Back to the patrol pose once a task has ended, in planner mode (standalone mode has
+        its own home view), unless the head has not been commanded since."""
+        if not self.patrol_due or self.mode != MODE_GPA or self.pending is not None:
+            return
+        self.patrol_due = False
+        if self.cfg.patrol == 'off' or self.patrol_pose is None:
+            return
+        pan, tilt, zoom = self.patrol_pose
+        h = self.head
+        zoom = min(max(zoom, h.zoom_min), h.zoom_max)
+        self._send(HeadCommand.absolute(min(max(pan, h.pan_min), h.pan_max),
+                                        min(max(tilt, h.tilt_min), h.tilt_max), zoom), stamp, now, cmds)
+        self._log('info', f'task over: back to the patrol pose ({pan:.3f}, {tilt:.3f}, {zoom:.2f})')
 
     def tick(self, now: float) -> list[HeadCommand]:
         """Re-send a running velocity move with its remaining duration, so that a move longer
@@ -227,6 +267,7 @@ class LeaRuntime:
             self._log('info', f'assignment step {step}: no target, going idle')
             self.lea.assign(None, dets, self.head)
             self._stop(cmds)
+            self.patrol_due = True
             return True
         same = cur is not None and cur.target_id == spec.target_id
         if same and (spec.locked or self.lea.state not in TERMINAL or step == self.current_step):
@@ -243,6 +284,7 @@ class LeaRuntime:
             return False
         self.current_step = step
         self.wait = None
+        self.patrol_due = False
         st = self.lea.assign(spec, dets, self.head)
         self._log('info', f'assignment step {step}: target {spec.target_id} -> {st.state.name}')
         return True
