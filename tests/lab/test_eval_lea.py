@@ -25,6 +25,37 @@ def test_cases_are_seeded_and_match_their_kind():
         make_cases('sideways', 3, seed=0)
 
 
+def test_out_of_view_assignments_carry_the_trackers_measured_errors():
+    """Out of view the assignment is truth plus a row of the fused tracker's errors (bearing,
+    elevation, ln distance, velocity) from the shipped pool; 'gaussian' is the old model."""
+    import math
+    import numpy as np
+    from ptz_lab.lea_cases import ERRORS_FILE, CaseConfig, error_pool
+    from ptz_sim_node.world import World
+    pool = error_pool('complex')
+    assert pool.shape[1] == 6 and len(pool) > 1000
+    blob = json.loads(ERRORS_FILE.read_text())
+    assert blob['command'].startswith('python scripts/eval_association.py') and set(blob['suites']) == {'base', 'complex'}
+    cases = make_cases('out_of_view', 6, seed=3, cfg=CaseConfig(suite='complex'))
+    rows = {tuple(np.round(r[:5], 6)) for r in pool}
+    moving = 0
+    for c in cases:
+        w = World(c.scenario, seed=c.world_seed)
+        i = w.target_ids.index(c.target_id)
+        b, e = w.bearing_to(0, w.target_center(c.target_id))
+        d = float(np.linalg.norm(w.target_center(c.target_id) - w.cam.position[0]))
+        err = (round(math.remainder(c.bearing - b, 2 * math.pi), 6), round(c.elevation - e, 6),
+               round(math.log(c.distance / d), 6), round(c.velocity[0] - w.vel[i][0], 6),
+               round(c.velocity[1] - w.vel[i][1], 6))
+        assert any(all(abs(x - y) < 2e-6 for x, y in zip(err, r)) for r in rows), err
+        moving += any(c.velocity)
+    assert moving > 0
+    old = make_cases('out_of_view', 6, seed=3, cfg=CaseConfig(suite='complex', errors='gaussian'))
+    assert all(c.velocity == (0.0, 0.0) for c in old)
+    with pytest.raises(ValueError, match='errors'):
+        make_cases('out_of_view', 1, seed=3, cfg=CaseConfig(errors='exact'))
+
+
 def test_rule_beats_noop_and_out_of_view_slews_first():
     space = ActionSpace(ActionConfig())
     cases = make_cases('in_view', 10, seed=7)
@@ -75,3 +106,22 @@ def test_eval_lea_command_line(tmp_path):
     bad = subprocess.run([exe, '--policies', 'trained', '--weights', '/nonexistent.pt',
                           '--cases', '1'], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and 'does not exist' in bad.stderr and 'Traceback' not in bad.stderr
+    bad = subprocess.run([exe, '--policies', 'rule', '--variants', 'x=/nonexistent.pt',
+                          '--cases', '1'], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and 'does not exist' in bad.stderr
+    bad = subprocess.run([exe, '--variants', 'nameonly'], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and 'NAME=PATH' in bad.stderr
+
+
+def test_variants_are_rows_of_their_own_and_jobs_change_nothing():
+    from ptz_lab.eval_lea import evaluate
+    from ptz_lea_node.weights import DEFAULT_WEIGHTS
+    one = evaluate(['rule'], ['in_view'], 4, 3, suite='complex', ceiling=False,
+                   variants={'shipped': str(DEFAULT_WEIGHTS)})
+    two = evaluate(['rule'], ['in_view'], 4, 3, suite='complex', ceiling=False,
+                   variants={'shipped': str(DEFAULT_WEIGHTS)}, jobs=2)
+    assert set(one['results']['in_view']) == {'rule', 'variant:shipped'}
+    for name in one['results']['in_view']:
+        a, b = one['results']['in_view'][name], two['results']['in_view'][name]
+        a.pop('wall_s'), b.pop('wall_s')
+        assert a == b

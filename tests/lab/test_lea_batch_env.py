@@ -102,10 +102,10 @@ def test_n_step_returns_sum_discounted_rewards_and_stop_at_the_episode_end():
     ns = NStep(3, 0.5, 2)
     assert ns.add(_T([0], [1.0], [False], [False], [[0]], [[1]])) is None
     assert ns.add(_T([0], [2.0], [False], [False], [[1]], [[2]])) is None
-    obs, act, ret, nxt, done, disc = ns.add(_T([0], [4.0], [False], [False], [[2]], [[3]]))
+    obs, act, ret, nxt, done, disc, _ = ns.add(_T([0], [4.0], [False], [False], [[2]], [[3]]))
     assert ret[0] == pytest.approx(1 + 0.5 * 2 + 0.25 * 4) and disc[0] == 0.125 and nxt[0, 0] == 3
     # A terminal transition flushes the world's window: shorter returns, no bootstrap.
-    obs, act, ret, nxt, done, disc = ns.add(_T([0], [8.0], [True], [True], [[3]], [[9]]))
+    obs, act, ret, nxt, done, disc, _ = ns.add(_T([0], [8.0], [True], [True], [[3]], [[9]]))
     assert list(ret) == pytest.approx([2 + 0.5 * 4 + 0.25 * 8, 4 + 0.5 * 8, 8.0])
     assert list(done) == [1.0, 1.0, 1.0] and list(obs[:, 0]) == [1, 2, 3]
 

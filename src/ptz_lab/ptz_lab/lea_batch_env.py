@@ -103,6 +103,7 @@ class Transitions:
     ids: np.ndarray               # which world
     ended: np.ndarray             # the transition ended its episode (terminal or truncated)
     success: np.ndarray           # the episode ended with the target enhanced (truth: metrics)
+    params: np.ndarray | None = None   # what ``send`` was given with the action (or None)
 
 
 class BatchLeaEnv:
@@ -125,6 +126,7 @@ class BatchLeaEnv:
         self.builders = [StateBuilder() for _ in range(cfg.num_envs)]
         self.decisions = 0
         self._done: list[tuple] = []
+        self.params: np.ndarray | None = None
         self._new_worlds()
 
     # ---- worlds -------------------------------------------------------------------------
@@ -244,27 +246,41 @@ class BatchLeaEnv:
                 return waiting, self.prev_vec[waiting].copy(), self._flush()
             self._advance()
 
-    def send(self, ids: np.ndarray, actions: np.ndarray) -> None:
+    def send(self, ids: np.ndarray, actions: np.ndarray, durations=None, params=None) -> None:
+        """Actions for waiting worlds ``ids``: indices of the space's (type x duration grid), or
+        with ``durations`` (s, clipped to the grid's range; P-DQN's continuous parameter) types.
+        ``params`` (len(ids), P): whatever the learner wants back with the transition (P-DQN:
+        every type's duration parameter), returned in ``Transitions.params``."""
         ids = np.asarray(ids, dtype=np.int64)
         actions = np.asarray(actions, dtype=np.int64)
         if np.any(self.phase[ids] != DECIDING):
             raise ValueError('send: some of these worlds are not waiting for an action')
-        for i, a in zip(ids.tolist(), actions.tolist()):
-            act = self.space.action(a)
-            self.builders[i].record(act)
-            self.action[i] = a
+        grid = np.asarray(self.space.durations)
+        if durations is None:
+            kinds, di = np.divmod(actions, len(grid))
+            seconds = grid[di]
+        else:
+            kinds = actions
+            seconds = np.clip(np.asarray(durations, dtype=np.float64), grid[0], grid[-1])
+        if np.any((kinds < 0) | (kinds >= self.space.num_types)):
+            raise ValueError(f'send: action types must be in 0..{self.space.num_types - 1}')
+        for i, k, d in zip(ids.tolist(), kinds.tolist(), seconds.tolist()):
+            self.builders[i].record(LeaAction(k if k >= len(ActionType) else ActionType(k), d))
+        self.action[ids] = actions
+        if params is not None:
+            params = np.asarray(params, dtype=np.float32)
+            if self.params is None or self.params.shape[1] != params.shape[1]:
+                self.params = np.zeros((self.cfg.num_envs, params.shape[1]), np.float32)
+            self.params[ids] = params
         self.elapsed[ids] = 0.0
-        self._command(ids, actions)
+        self._command(ids, kinds, seconds)
         self.steps[ids] += 1
         self.decisions += len(ids)
 
-    def _command(self, ids: np.ndarray, actions: np.ndarray, duration=None) -> None:
-        """Velocity commands for worlds ``ids`` (``actions``: indices; ``duration``: override,
-        a STAY of it), keeping pace with the followed target's apparent motion."""
-        nd = len(self.space.durations)
-        kinds, di = np.divmod(actions, nd)
-        dur = np.asarray(self.space.durations)[di] if duration is None else np.full(len(ids), duration)
-        dirs = self.directions[kinds] if duration is None else np.zeros((len(ids), 3))
+    def _command(self, ids: np.ndarray, kinds: np.ndarray, dur: np.ndarray) -> None:
+        """Velocity commands of types ``kinds`` for ``dur`` s on worlds ``ids``, keeping pace
+        with the followed target's apparent motion."""
+        dirs = self.directions[kinds]
         f = self.frame
         speed = np.clip(f['hfov'][ids] / self.space.cfg.reference_hfov, self.space.cfg.min_rate_fraction, 1.0)
         follow = np.where(self.tracking[ids, None], self.last[ids, 3:5], 0.0)
@@ -321,7 +337,7 @@ class BatchLeaEnv:
             m = rows[miss]
             self.misses[m] += 1
             self.elapsed[m] += now[miss] - self.cmd_start[m]
-            self._command(m, np.zeros(len(m), dtype=np.int64), duration=self.ecfg.miss_wait)
+            self._command(m, np.zeros(len(m), dtype=np.int64), np.full(len(m), self.ecfg.miss_wait))
         for k in np.flatnonzero(decide & ~miss).tolist():
             self._decision(int(rows[k]), int(slot[k]), bool(confirmed[k]), f)
 
@@ -356,7 +372,8 @@ class BatchLeaEnv:
         vec = self._vector(i, obs, slot, f)
         truncated = not terminal and self.steps[i] >= self.ecfg.max_steps
         self._done.append((self.prev_vec[i].copy(), self.action[i], reward, vec, terminal, i,
-                           terminal or truncated, confirmed and not wrong))
+                           terminal or truncated, confirmed and not wrong,
+                           None if self.params is None else self.params[i].copy()))
         self.prev_obs[i], self.prev_vec[i] = obs, vec
         self.phase[i] = START if (terminal or truncated) else DECIDING
 
@@ -368,10 +385,11 @@ class BatchLeaEnv:
                                np.zeros((0, self.dim), np.float32), z.astype(bool),
                                z.astype(np.int64), z.astype(bool), z.astype(bool))
         cols = list(zip(*d))
+        params = None if any(p is None for p in cols[8]) else np.stack(cols[8])
         return Transitions(np.stack(cols[0]), np.asarray(cols[1], np.int64),
                            np.asarray(cols[2], np.float64), np.stack(cols[3]),
                            np.asarray(cols[4], bool), np.asarray(cols[5], np.int64),
-                           np.asarray(cols[6], bool), np.asarray(cols[7], bool))
+                           np.asarray(cols[6], bool), np.asarray(cols[7], bool), params)
 
     # ---- task starts --------------------------------------------------------------------
     def _start_tasks(self) -> None:

@@ -182,14 +182,17 @@ def td_and_margin(q, target, batch, gamma: float, margin: float, demo: torch.Ten
 
 class NStep:
     """Turns each world's 1-step transitions into n-step ones (r_t + ... + gamma^(n-1) r_(t+n-1),
-    the state n decisions on, and whether the episode ended in between), world by world."""
+    the state n decisions on, and whether the episode ended in between), world by world.
+    ``add`` returns (obs, action, return, next obs, done, discount gamma^k, params of the first
+    transition or None), or None when no window closed."""
 
     def __init__(self, n: int, gamma: float, worlds: int):
         self.n, self.gamma = n, gamma
         self.open: list[list] = [[] for _ in range(worlds)]
 
-    def add(self, tr) -> tuple:
+    def add(self, tr) -> tuple | None:
         out = []
+        params = getattr(tr, 'params', None)
         for k in range(len(tr.reward)):
             i = int(tr.ids[k])
             q = self.open[i]
@@ -199,7 +202,7 @@ class NStep:
                     out.append(self._first(q))
                     q.pop(0)
             q.append((tr.obs[k], int(tr.action[k]), float(tr.reward[k]), tr.next_obs[k],
-                      bool(tr.terminal[k])))
+                      bool(tr.terminal[k]), None if params is None else params[k]))
             if tr.ended[k]:
                 while q:                       # flush: shorter returns up to the episode's end
                     out.append(self._first(q))
@@ -209,18 +212,19 @@ class NStep:
                 q.pop(0)
         if not out:
             return None
-        obs, act, ret, nxt, done, disc = zip(*out)
+        obs, act, ret, nxt, done, disc, par = zip(*out)
         return (np.stack(obs), np.asarray(act), np.asarray(ret), np.stack(nxt),
-                np.asarray(done, np.float32), np.asarray(disc, np.float32))
+                np.asarray(done, np.float32), np.asarray(disc, np.float32),
+                None if any(p is None for p in par) else np.stack(par))
 
     def _first(self, q: list) -> tuple:
         ret, g = 0.0, 1.0
-        for obs, act, r, nxt, done in q:
+        for obs, act, r, nxt, done, _ in q:
             ret += g * r
             g *= self.gamma
             if done:
                 break
-        return q[0][0], q[0][1], ret, nxt, float(done), g
+        return q[0][0], q[0][1], ret, nxt, float(done), g, q[0][5]
 
 
 def cat_batches(a, b):
@@ -252,7 +256,7 @@ def train(args: Args) -> dict:
     def store(buffer, tr) -> None:
         b = nstep.add(tr)
         if b is not None:
-            obs, act, ret, nxt, done, disc = b
+            obs, act, ret, nxt, done, disc, _ = b
             buffer.add(obs, nxt, act, ret, done, disc[:, None])
     log = {'args': dataclasses.asdict(args), 'algorithm': 'dqfd', 'action_types': args.types,
            'inputs': args.inputs, 'action_durations': list(space.durations), 'losses': [],
