@@ -31,7 +31,8 @@ def _rerun_args(table, tmp_path, method, count, per_count):
     cfg, _ = ev.parse_args(argv[1:])
     args = ['--suite', cfg.suite, '--per-count', str(per_count), '--counts', str(count),
             '--methods', method, '--max-steps', str(cfg.max_steps),
-            '--max-episode-time', str(cfg.max_episode_time), '--json', str(tmp_path / 'r.json')]
+            '--max-episode-time', str(cfg.max_episode_time), '--lea-patrol', cfg.lea_patrol,
+            '--json', str(tmp_path / 'r.json')]
     if cfg.seed is not None:
         args += ['--seed', str(cfg.seed)]
     return args

@@ -65,6 +65,7 @@ from tqdm import tqdm
 
 from ptz_common.success import DONE_CONFIDENCE
 from ptz_gpa_node.planner import SHIPPED_WEIGHTS
+from ptz_lea_node.config import LeaNodeConfig
 from ptz_sim_node.scenario import Scenario, ScenarioError, load_scenario
 from ptz_sim_node.suites import SIZES, generate
 
@@ -101,6 +102,8 @@ class EvalConfig:
     max_episode_time: float = 30.0       # s of simulated time per episode at most
     features: bool = True                # appearance features, as lea_node computes them
     jobs: int = 1                        # processes: each (method, training seed) runs in one
+    lea_patrol: str = 'off'              # the LEAs' patrol parameter (lea_node's); 'off': the view
+                                         # a task left is held, as the shipped tables were measured
 
     def validate(self) -> None:
         problems = []
@@ -115,6 +118,8 @@ class EvalConfig:
             problems.append(f'methods {unknown or "(none)"}: choose from {",".join(METHODS)}')
         if len(set(self.methods)) != len(self.methods):
             problems.append('a method is listed twice')
+        if self.lea_patrol not in ('start', 'off'):
+            problems.append(f"lea-patrol must be 'start' or 'off', got {self.lea_patrol!r}")
         if not self.gpa_seeds:
             problems.append('gpa-seeds must name at least one seed')
         if self.jobs < 1:
@@ -202,7 +207,8 @@ def episode_runner(cfg: EvalConfig, method: str, weights: Path | None, seed: int
     """A function (index, scenario) -> EpisodeRecord for one method (and one weights file and
     training seed)."""
     if method == 'lea_only':
-        runner = LeaOnlyRunner(features=cfg.features, max_episode_time=cfg.max_episode_time)
+        runner = LeaOnlyRunner(LeaNodeConfig(patrol=cfg.lea_patrol), features=cfg.features,
+                               max_episode_time=cfg.max_episode_time)
         return lambda i, s: runner.play(s, world_seed=i)
     if method == 'maddpg':
         from .maddpg import load_controller, play as play_maddpg
@@ -212,7 +218,8 @@ def episode_runner(cfg: EvalConfig, method: str, weights: Path | None, seed: int
         return lambda i, s: play_maddpg(controller, env, seed=i, scenario=s, world_seed=i)
     env = OptionEnv(OptionEnvConfig(suite=cfg.suite, end_when='all_enhanced',
                                     max_steps=cfg.max_steps, max_episode_time=cfg.max_episode_time,
-                                    features=cfg.features))
+                                    features=cfg.features,
+                                    lea=LeaNodeConfig(standalone=False, patrol=cfg.lea_patrol)))
     if method == 'oracle':
         planner = OraclePlanner(env)
     elif method == 'untrained':
@@ -334,7 +341,7 @@ def evaluate(cfg: EvalConfig) -> dict:
               'protocol': {'max_steps': cfg.max_steps, 'max_episode_time_s': cfg.max_episode_time,
                            'per_count': cfg.per_count, 'success_rule': 'observed >= 0.9 on '
                            'consecutive frames of one camera (ptz_common.success)',
-                           'gpa_seeds': list(cfg.gpa_seeds)},
+                           'gpa_seeds': list(cfg.gpa_seeds), 'lea_patrol': cfg.lea_patrol},
               'results': {}, 'per_seed': {}, 'episodes': {}, 'wall_s': {}, 'cpu_s': {}}
     for m in cfg.methods:
         mine = [(job, out) for job, out in zip(jobs, done) if job[0] == m]
@@ -378,6 +385,8 @@ def parse_args(argv=None) -> tuple[EvalConfig, argparse.Namespace]:
     ap.add_argument('--jobs', type=int, default=1, help='processes (each method and training '
                     'seed runs in one; the JSON is the same as with 1)')
     ap.add_argument('--max-episode-time', type=float, default=30.0)
+    ap.add_argument('--lea-patrol', default='off', choices=('start', 'off'),
+                    help="the LEAs' patrol after a task (lea_node's parameter; default off)")
     ap.add_argument('--json', required=True, help='write the results here')
     ap.add_argument('--markdown', help='also write the tables here')
     ap.add_argument('--plots', help='also write bar charts into this folder')
@@ -393,7 +402,7 @@ def parse_args(argv=None) -> tuple[EvalConfig, argparse.Namespace]:
     cfg = EvalConfig(suite=a.suite, seed=a.seed, per_count=a.per_count, counts=counts,
                      methods=tuple(m.strip() for m in a.methods.split(',') if m.strip()),
                      gpa_seeds=seeds, weights_dir=a.weights_dir, max_steps=a.max_steps,
-                     max_episode_time=a.max_episode_time, jobs=a.jobs)
+                     max_episode_time=a.max_episode_time, jobs=a.jobs, lea_patrol=a.lea_patrol)
     try:
         cfg.validate()
     except ValueError as exc:

@@ -59,11 +59,13 @@
     standalone_hold: 2.0       # s an enhanced view is held before returning to the home view
 
     # --- giving the view back (planner mode) ---------------------------------------------
-    patrol: start              # once a task is DONE, LOST or FAILED, or the GPA sends no target,
+    patrol: 'off'              # once a task is DONE, LOST or FAILED, or the GPA sends no target,
                                # the head returns to its patrol pose so that the other targets
                                # come back into the picture: 'start' = the pose of the first
                                # ptz/state (the wide start view), 'fixed' = patrol_pan/tilt/zoom,
-                               # 'off' = hold the view the task left
+                               # 'off' = hold the view the task left. Off by default: measured
+                               # on the base suite with Hungarian it lowered ACR_time and VERA
+                               # (README, known limits)
     patrol_pan: 0.0            # rad, the 'fixed' patrol pose (clamped to the head's limits)
     patrol_tilt: 0.0           # rad
     patrol_zoom: 1.0           # magnification

@@ -64,7 +64,7 @@ class LeaNodeConfig:
     standalone: bool = True            # enhance by itself when no GPA is heard
     standalone_timeout: float = 5.0    # s without assignments before standalone mode
     standalone_hold: float = 2.0       # s to keep an enhanced view in standalone mode
-    patrol: str = 'start'              # after a task (planner mode): back to the 'start' pose (the
+    patrol: str = 'off'                # after a task (planner mode): back to the 'start' pose (the
                                        # head's first state), a 'fixed' one (patrol_*), or 'off'
     patrol_pan: float = 0.0            # rad, the 'fixed' patrol pose
     patrol_tilt: float = 0.0           # rad

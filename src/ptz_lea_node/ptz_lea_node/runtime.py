@@ -62,7 +62,7 @@ class RuntimeConfig:
     standalone: bool = True            # enhance by itself when no planner is heard
     standalone_timeout: float = 5.0    # s without assignments before standalone mode
     standalone_hold: float = 2.0       # s to keep an enhanced view in standalone mode
-    patrol: str = 'start'              # after a task: 'start' pose, 'fixed' pose, or 'off'
+    patrol: str = 'off'                # after a task: 'start' pose, 'fixed' pose, or 'off'
     patrol_pan: float = 0.0            # rad, the 'fixed' patrol pose
     patrol_tilt: float = 0.0           # rad
     patrol_zoom: float = 1.0           # magnification
