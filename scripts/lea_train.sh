@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
 # Train an LEA policy on the simulator (base + complex scenarios mixed, suite seeds 100..999):
-#   scripts/lea_train.sh [--algo dqn|pdqn] [--seed 1] [--budget 400000] [--ship] [train args]
+#   scripts/lea_train.sh [--algo dqn|pdqn|dqfd|mpdqn] [--seed 1] [--budget N] [--ship] [train args]
 #
 # --algo   dqn: double DQN over the (type x duration grid) actions (train_lea);
-#          pdqn: P-DQN, a continuous duration per type (train_lea_pdqn). Same budget, same envs.
-# --budget environment decisions (train_*'s --total-timesteps; default 400000 for both)
+#          pdqn: P-DQN, a continuous duration per type (train_lea_pdqn); both on 16 LeaEnv;
+#          dqfd: rule demonstrations + double DQN on the batched env (train_lea_dqfd);
+#          mpdqn: rule demonstrations + MP-DQN on the batched env (train_lea_mpdqn);
+#          the last two take --types paper|compound (default compound) among the train args.
+# --budget environment decisions (train_*'s --total-timesteps; default 400000 for dqn/pdqn,
+#          2000000 for dqfd/mpdqn)
 # --ship   also copy the best weights to the package's shipped policy (weights/lea.pt); without
 #          it they go to weights/lea_<algo>.pt only, so both variants can be evaluated first
 #          (scripts/lea_eval.sh --weights ...) and the winner shipped afterwards.
@@ -16,7 +20,7 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 algo=dqn
 seed=1
-budget=400000
+budget=
 ship=0
 extra=()
 while [[ $# -gt 0 ]]; do
@@ -29,23 +33,34 @@ while [[ $# -gt 0 ]]; do
   esac
 done
 case "$algo" in
-  dqn) exe=train_lea ;;
-  pdqn) exe=train_lea_pdqn ;;
-  *) echo "lea_train: --algo must be dqn or pdqn, got '$algo'" >&2; exit 2 ;;
+  dqn) exe=train_lea; budget=${budget:-400000} ;;
+  pdqn) exe=train_lea_pdqn; budget=${budget:-400000} ;;
+  dqfd) exe=train_lea_dqfd; budget=${budget:-2000000} ;;
+  mpdqn) exe=train_lea_mpdqn; budget=${budget:-2000000} ;;
+  *) echo "lea_train: --algo must be dqn, pdqn, dqfd or mpdqn, got '$algo'" >&2; exit 2 ;;
 esac
+# The batched trainers' files are named by variant and seed: lea_<algo>_<types>_s<seed>.
+tag=$algo
+if [[ $algo == dqfd || $algo == mpdqn ]]; then
+  types=compound
+  for ((i = 0; i < ${#extra[@]}; i++)); do
+    [[ ${extra[$i]} == --types ]] && types=${extra[$((i + 1))]:-}
+  done
+  tag="${algo}_${types}_s$seed"
+fi
 bash scripts/bootstrap.sh
 set +u; source scripts/env.sh; set -u
-run="$ROOT/out/lea_train/$algo-s$seed"
+run="$ROOT/out/lea_train/$tag"
 rm -rf "$run"
 install/ptz_lab/lib/ptz_lab/$exe --seed "$seed" --total-timesteps "$budget" \
   --progress false --out-dir "$run" "${extra[@]}"
 pkg="$ROOT/src/ptz_lea_node"
-cp "$run/lea_$algo.pt" "$pkg/ptz_lea_node/weights/lea_$algo.pt"
-cp "$run/training_log.json" "$pkg/doc/training_log_$algo.json"
-cp "$run/training_curve.png" "$pkg/doc/training_curve_$algo.png"
+cp "$run/lea_$algo.pt" "$pkg/ptz_lea_node/weights/lea_$tag.pt"
+cp "$run/training_log.json" "$pkg/doc/training_log_$tag.json"
+cp "$run/training_curve.png" "$pkg/doc/training_curve_$tag.png"
 if [[ $ship -eq 1 ]]; then
   cp "$run/lea_$algo.pt" "$pkg/ptz_lea_node/weights/lea.pt"
-  echo "lea_train: $algo shipped as weights/lea.pt" >&2
+  echo "lea_train: $tag shipped as weights/lea.pt" >&2
 fi
-echo "lea_train: weights/lea_$algo.pt, doc/training_log_$algo.json and the curve written; next:" \
-     "scripts/lea_eval.sh --weights $pkg/ptz_lea_node/weights/lea_$algo.pt --out-dir out/eval_$algo" >&2
+echo "lea_train: weights/lea_$tag.pt, doc/training_log_$tag.json and the curve written; next:" \
+     "scripts/lea_eval.sh --weights $pkg/ptz_lea_node/weights/lea_$tag.pt --out-dir out/eval_$tag" >&2

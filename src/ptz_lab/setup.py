@@ -26,6 +26,8 @@ setup(
         'console_scripts': [
             'train_lea = ptz_lab.train_lea:main',
             'train_lea_pdqn = ptz_lab.train_lea_pdqn:main',
+            'train_lea_dqfd = ptz_lab.train_lea_dqfd:main',
+            'train_lea_mpdqn = ptz_lab.train_lea_mpdqn:main',
             'eval_lea = ptz_lab.eval_lea:main',
             'train_gpa = ptz_lab.train_gpa:main',
             'train_maddpg = ptz_lab.train_maddpg:main',

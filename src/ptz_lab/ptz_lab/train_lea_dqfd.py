@@ -39,7 +39,7 @@ import torch.nn.functional as F
 from tqdm import tqdm
 
 from ptz_lea_node.action import ActionConfig, ActionSpace
-from ptz_lea_node.policy import RulePolicy
+from ptz_lea_node.policies import make_policy
 from ptz_lea_node.qnet import QNetwork, QPolicy, save_weights
 from ptz_lea_node.state import INPUTS, input_dim
 
@@ -87,6 +87,8 @@ class Args:
     """n-step returns: rewards summed over n decisions, then the bootstrap gamma^n"""
     demo_decisions: int = 100_000
     """rule-controller decisions in the demonstration buffer"""
+    demonstrator: str = 'rule_compound'
+    """the demonstrations' controller: 'rule' or 'rule_compound' (compound types only)"""
     pretrain_steps: int = 20_000
     """gradient steps on the demonstrations before RL"""
     demo_fraction: float = 0.2
@@ -131,7 +133,15 @@ def problems(args: Args) -> list[str]:
         out.append('--demo-decisions must be >= --batch-size when demonstrations are used')
     if args.train_every < 1 or args.n_step < 1:
         out.append('--train-every and --n-step must be >= 1')
-    return out
+    return out + demonstrator_problems(args)
+
+
+def demonstrator_problems(args) -> list[str]:
+    if args.demonstrator not in ('rule', 'rule_compound'):
+        return ["--demonstrator must be 'rule' or 'rule_compound'"]
+    if args.demonstrator == 'rule_compound' and args.types != 'compound':
+        return ['--demonstrator rule_compound needs --types compound']
+    return []
 
 
 def parse_args(argv=None) -> Args:
@@ -308,7 +318,7 @@ def train(args: Args) -> dict:
         tqdm.write(json.dumps(v), file=sys.stderr)
 
     # 1. demonstrations: the rule controller drives every camera
-    rule = RulePolicy(space)
+    rule = make_policy(args.demonstrator, space)
     while len(demo_rb) < args.demo_decisions:
         ids, _, tr = env.recv()
         store(demo_rb, tr)

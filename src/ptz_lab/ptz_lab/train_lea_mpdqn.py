@@ -35,7 +35,7 @@ import torch.nn.functional as F
 from tqdm import tqdm
 
 from ptz_lea_node.action import ActionConfig, ActionSpace, DurationScale
-from ptz_lea_node.policy import RulePolicy
+from ptz_lea_node.policies import make_policy
 from ptz_lea_node.pqnet import ParamActor, ParamQNetwork, PDQNPolicy, save_pdqn_weights
 from ptz_lea_node.state import INPUTS, input_dim
 
@@ -45,7 +45,7 @@ from .lea_reward import RewardConfig
 from .train_common import (ReplayBuffer, common_problems, linear_schedule, parse_dataclass_args,
                            parse_seeds, parse_suites, run_main, seed_everything,
                            training_scenarios, validate, validation_cases, validation_key, wrap_up)
-from .train_lea_dqfd import Episodes, NStep
+from .train_lea_dqfd import Episodes, NStep, demonstrator_problems
 from .train_lea_pdqn import soft_update
 
 
@@ -91,6 +91,8 @@ class Args:
     """n-step returns"""
     demo_decisions: int = 100_000
     """rule-controller decisions in the demonstration buffer"""
+    demonstrator: str = 'rule_compound'
+    """the demonstrations' controller: 'rule' or 'rule_compound' (compound types only)"""
     pretrain_steps: int = 20_000
     """gradient steps on the demonstrations before RL"""
     demo_fraction: float = 0.1
@@ -131,7 +133,7 @@ def problems(args: Args) -> list[str]:
         out.append(f'--inputs must be one of {INPUTS} (v2 for compound types)')
     if not 0.0 <= args.demo_fraction < 1.0 or args.train_every < 1 or args.n_step < 1:
         out.append('--demo-fraction in [0, 1), --train-every and --n-step >= 1')
-    return out
+    return out + demonstrator_problems(args)
 
 
 def parse_args(argv=None) -> Args:
@@ -260,7 +262,7 @@ def train(args: Args) -> dict:
         tqdm.write(json.dumps(v), file=sys.stderr)
 
     # 1. demonstrations: the rule controller's (type, duration), u for every type
-    rule = RulePolicy(space)
+    rule = make_policy(args.demonstrator, space)
     while len(demo_rb) < args.demo_decisions:
         ids, obs, tr = env.recv()
         if len(tr.reward):

@@ -22,6 +22,7 @@
 
     # --- policy and task ----------------------------------------------------------------
     policy: trained            # trained (the shipped weights) | rule (centre, then zoom)
+                               # | rule_compound (the rule, zooming while it centres)
                                # | zoom_only (zoom in/out, never pan or tilt: a baseline) | noop
     policy_weights: ''         # '' = ptz_lea_node/weights/lea.pt inside the package; a dqn
                                # (duration grid) or pdqn (continuous duration) file, told by its kind

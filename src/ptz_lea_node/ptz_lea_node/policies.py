@@ -8,9 +8,9 @@ from __future__ import annotations
 from ptz_common import defaults as D
 
 from .action import ActionSpace
-from .policy import NoopPolicy, Policy, RulePolicy, ZoomOnlyPolicy
+from .policy import CompoundRulePolicy, NoopPolicy, Policy, RulePolicy, ZoomOnlyPolicy
 
-POLICIES = ('trained', 'rule', 'zoom_only', 'noop')
+POLICIES = ('trained', 'rule', 'rule_compound', 'zoom_only', 'noop')
 
 
 def make_policy(name: str, space: ActionSpace, weights: str | None = None,
@@ -23,6 +23,11 @@ def make_policy(name: str, space: ActionSpace, weights: str | None = None,
         return load_policy(weights or DEFAULT_WEIGHTS, space)
     if name == 'rule':
         return RulePolicy(space, zoom_time)
+    if name == 'rule_compound':
+        from dataclasses import replace
+        if space.cfg.types != 'compound':    # its moves need the compound types
+            space = ActionSpace(replace(space.cfg, types='compound'))
+        return CompoundRulePolicy(space, zoom_time)
     if name == 'zoom_only':
         return ZoomOnlyPolicy(space, zoom_time)
     if name == 'noop':

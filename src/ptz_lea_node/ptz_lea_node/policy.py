@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from ptz_common import defaults as D
 from ptz_common.head import HeadState
 
-from .action import ActionSpace, ActionType, LeaAction
+from .action import NUM_TYPES, TYPE_DIRECTIONS, ActionSpace, ActionType, LeaAction
 from .head_model import HeadModel
 from .state import LeaState
 
@@ -104,6 +104,33 @@ class RulePolicy(Policy):
             if size < c.max_size:
                 return LeaAction(ActionType.ZOOM_IN, self.space.durations[0])
         return LeaAction(ActionType.STAY, self.space.durations[0])
+
+
+class CompoundRulePolicy(RulePolicy):
+    """The rule controller with compound moves: where it would pan or tilt to centre a box
+    that it will then zoom in on (small, unsure, not cut, short of the tele end), it zooms in
+    during the same move, for the centring move's duration. Needs an action space with the
+    compound types (``ActionConfig(types='compound')``). A baseline of its own, and the
+    demonstrator of the compound-action learners."""
+    name = 'rule_compound'
+
+    def __init__(self, space: ActionSpace, zoom_time: float = D.ZOOM_TIME,
+                 cfg: RuleConfig = RuleConfig()):
+        if space.num_types <= NUM_TYPES:
+            raise ValueError("rule_compound needs the compound action types (types='compound')")
+        super().__init__(space, zoom_time, cfg)
+        self._index = {d: k for k, d in enumerate(TYPE_DIRECTIONS)}
+
+    def act(self, s: LeaState, head: HeadState | None = None) -> LeaAction:
+        a = super().act(s, head)
+        if not s.visible or a.type in (ActionType.STAY, ActionType.ZOOM_IN, ActionType.ZOOM_OUT):
+            return a
+        size = math.sqrt(max(s.area_target, 1e-12))
+        if (s.zoom_fraction < 1.0 and s.c_target < self.cfg.success_threshold
+                and size < self.cfg.target_size and not s.truncated):
+            pan, tilt, _ = TYPE_DIRECTIONS[int(a.type)]
+            return LeaAction(self._index[(pan, tilt, 1)], a.duration)
+        return a
 
 
 class ZoomOnlyPolicy(RulePolicy):
