@@ -178,6 +178,22 @@ def test_executor_idle_without_task():
     assert ex.step([], make_head()) == (None, ex.status())
 
 
+def test_rule_compound_zooms_while_it_centres_a_small_box_and_is_the_rule_otherwise():
+    from ptz_lea_node.action import TYPE_DIRECTIONS, type_name
+    from ptz_lea_node.policy import CompoundRulePolicy
+    rc, rule = CompoundRulePolicy(ActionSpace(ActionConfig(types='compound'))), RulePolicy(SPACE)
+    a, r = rc.act(state(x=0.3)), rule.act(state(x=0.3))
+    assert TYPE_DIRECTIONS[a.type] == (-1, 0, 1) and type_name(a.type) == 'RIGHT+ZOOM_IN'
+    assert a.duration == r.duration                       # the centring move's duration
+    assert TYPE_DIRECTIONS[rc.act(state(y=-0.3, x=0.1)).type] == (0, 1, 1)
+    # A box large enough, a sure one, one cut by the border or at the tele end: the rule's move.
+    for s in (state(x=0.3, area=0.05), state(x=0.3, c=0.95), state(x=0.3, truncated=True),
+              state(x=0.3, zf=1.0), state(area=1e-4), state(visible=False)):
+        assert rc.act(s) == rule.act(s)
+    with pytest.raises(ValueError, match='compound'):
+        CompoundRulePolicy(SPACE)
+
+
 def test_zoom_only_never_pans_or_tilts():
     from ptz_lea_node.policy import ZoomOnlyPolicy
     z = ZoomOnlyPolicy(SPACE)
