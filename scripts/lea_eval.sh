@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# The LEA acceptance measurement on both suites: trained / rule / zoom_only / no-op on seeded
+# The LEA acceptance measurement on both suites: trained / rule / rule_compound / zoom_only /
+# no-op (and any --variants NAME=PATH,...) on seeded
 # in-view and out-of-view-with-bearing cases (case seed 0: never used by training, which draws
 # suite seeds 100..999, nor by its validation, seed 50). Writes one JSON per suite:
 #   <out-dir>/evaluation_base.json and <out-dir>/evaluation_complex.json
 #
-#   scripts/lea_eval.sh [--weights PATH] [--out-dir DIR] [--cases 200] [--seed 0] [eval_lea args]
+#   scripts/lea_eval.sh [--weights PATH] [--out-dir DIR] [--cases 200] [--seed 0] [--jobs 2]
+#                       [eval_lea args, e.g. --variants dqfd=weights/lea_dqfd_compound_s1.pt]
 #
 # --weights: any weights file, dqn or pdqn (default: the package's shipped weights/lea.pt);
 # --out-dir: default src/ptz_lea_node/doc (the shipped tables); evaluate a candidate elsewhere,
@@ -32,7 +34,7 @@ mkdir -p "$out_dir"
 for suite in base complex; do
   start=$SECONDS
   install/ptz_lab/lib/ptz_lab/eval_lea --suite "$suite" --seed "$seed" --cases "$cases" \
-    --policies trained,rule,zoom_only,noop --kinds in_view,out_of_view \
+    --policies trained,rule,rule_compound,zoom_only,noop --kinds in_view,out_of_view \
     --out "$out_dir/evaluation_$suite.json" "${extra[@]}" > /dev/null
   echo "lea_eval: $suite -> $out_dir/evaluation_$suite.json ($((SECONDS - start)) s)" >&2
 done

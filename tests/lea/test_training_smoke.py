@@ -59,6 +59,36 @@ def test_train_lea_pdqn_smoke(tmp_path):
         assert isinstance(load_policy(weights, ActionSpace(ActionConfig())), PDQNPolicy)
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize('exe', ['train_lea_dqfd', 'train_lea_mpdqn'])
+def test_batched_trainers_smoke(exe, tmp_path):
+    """Demonstrations, pre-training and RL on the batched env for a few hundred decisions; the
+    weights read inputs v2 over the compound types and load into the node's policy."""
+    import numpy as np
+    from ptz_lea_node.state import Observation, StateBuilder, Context, input_dim
+    out = tmp_path / 'run'
+    cmd = [str(executable('ptz_lab', exe)), '--total-timesteps', '600', '--num-envs', '16',
+           '--demo-decisions', '400', '--pretrain-steps', '20', '--batch-size', '32',
+           '--train-every', '4', '--eval-every', '600', '--eval-cases', '2',
+           '--suite-seeds', '107', '--out-dir', str(out), '--seed', '3', '--progress', 'false']
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr[-3000:]
+    log = json.loads((out / 'training_log.json').read_text())
+    assert log['phases']['demonstrations']['decisions'] >= 400 and log['inputs'] == 'v2'
+    assert len(log['validation']) == 2 and log['validation'][-1]['step'] >= 600
+    assert sum(log['curve']['episodes']) > 0 and log['command'].startswith(exe)
+    name = 'lea_dqfd' if exe == 'train_lea_dqfd' else 'lea_mpdqn'
+    for weights in (out / f'{name}.pt', out / f'{name}_last.pt'):
+        blob = read_weights(weights)
+        assert blob['inputs'] == 'v2' and blob['n_inputs'] == input_dim('v2')
+        policy = load_policy(weights, ActionSpace(ActionConfig()))
+        s = StateBuilder().build(Observation(True, 0.1, 0.0, 0.01, 0.5, zoom_fraction=0.2),
+                                 Context(hfov=0.5, pan_speed=0.3, tilt_speed=0.5, distance=80.0))
+        a = policy.act(s)
+        assert 0 <= int(a.type) < 27 and 0.2 <= a.duration <= 2.0
+    assert np.isfinite(json.loads(res.stdout)['decisions_per_s'])
+
+
 @pytest.mark.parametrize('module', [train_lea, train_lea_pdqn], ids=['train_lea', 'train_lea_pdqn'])
 def test_train_lea_rejects_bad_arguments(module, capsys):
     # Seeds outside 100..999 belong to evaluation (0, ...) or validation (50). In-process: the
