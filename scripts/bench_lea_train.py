@@ -5,8 +5,9 @@ ratios compare like with like on a shared machine):
     source scripts/env.sh && python scripts/bench_lea_train.py [--quick]
 
 - ``serial_lea_env``: decisions per second of the old training env, 16 ``LeaEnv`` in a gymnasium
-  ``SyncVectorEnv`` (one World each, rendered features), random actions: what ``train_lea``
-  steps (164 decisions/s in its shipped log);
+  ``SyncVectorEnv`` (one World each, rendered features), with random actions (which lose the
+  target and reset often) and with the rule controller's: what ``train_lea`` steps (164
+  decisions/s in its shipped log, learner included);
 - ``batch_lea_env``: decisions per second of ``BatchLeaEnv`` (``--num-envs`` cameras on one
   ``BatchSim``, perception in arrays), with random actions and with the rule controller's
   (which builds a ``HeadState`` per decision in Python);
@@ -16,7 +17,7 @@ ratios compare like with like on a shared machine):
   two cores), decisions per second summed.
 
 Every env draws training scenarios (base + complex, suite seed 101). Ratios are against the
-serial env of the same run.
+serial env of the same run with the same policy.
 """
 from __future__ import annotations
 
@@ -36,19 +37,26 @@ def _scenarios():
     return training_scenarios(['base', 'complex'], [101])
 
 
-def serial(decisions: int) -> float:
+def serial(decisions: int, policy: str = 'random') -> float:
     import gymnasium as gym
     from ptz_lab.lea_env import LeaEnv, LeaEnvConfig
+    from ptz_lea_node.policy import RulePolicy
     sc = _scenarios()
     envs = gym.vector.SyncVectorEnv([lambda: LeaEnv(sc, LeaEnvConfig())] * 16,
                                     autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
     rng = np.random.default_rng(0)
     envs.reset(seed=0)
     n = envs.single_action_space.n
+    space = envs.envs[0].space
+    rule = RulePolicy(space)
     t0 = time.perf_counter()
     done = 0
     while done < decisions:
-        envs.step(rng.integers(n, size=16))
+        if policy == 'rule':
+            acts = [space.index(rule.act(e.state, e.sim.world.head_state(e.sim.cam))) for e in envs.envs]
+        else:
+            acts = rng.integers(n, size=16)
+        envs.step(np.asarray(acts))
         done += 16
     return done / (time.perf_counter() - t0)
 
@@ -118,7 +126,9 @@ def main() -> int:
     out = {'machine': {'cpus': os.cpu_count(), 'python': platform.python_version()},
            'repeats': reps, 'num_envs': a.num_envs}
     s = med(lambda: serial(n_serial))
-    out['serial_lea_env_decisions_per_s'] = round(s, 1)
+    out['serial_lea_env_random_decisions_per_s'] = round(s, 1)
+    s_rule = med(lambda: serial(n_serial, 'rule'))
+    out['serial_lea_env_rule_decisions_per_s'] = round(s_rule, 1)
     r = med(lambda: batch(n_batch, a.num_envs, 'random'))
     out['batch_lea_env_random_decisions_per_s'] = round(r, 1)
     ru = med(lambda: batch(n_batch, a.num_envs, 'rule'))
@@ -129,9 +139,9 @@ def main() -> int:
         rates = pool.map(_worker, [(n_batch, a.num_envs, 1), (n_batch, a.num_envs, 2)])
         out['two_processes_wall_s'] = round(time.perf_counter() - t1, 1)
     out['batch_lea_env_two_processes_decisions_per_s'] = round(sum(rates), 1)
-    out['ratio_batch_random_to_serial'] = round(r / s, 2)
-    out['ratio_batch_rule_to_serial'] = round(ru / s, 2)
-    out['ratio_two_processes_to_serial'] = round(sum(rates) / s, 2)
+    out['ratio_batch_random_to_serial_random'] = round(r / s, 2)
+    out['ratio_batch_rule_to_serial_rule'] = round(ru / s_rule, 2)
+    out['ratio_two_processes_to_serial_random'] = round(sum(rates) / s, 2)
     out['wall_s'] = round(time.perf_counter() - t0, 1)
     print(json.dumps(out, indent=2))
     return 0
