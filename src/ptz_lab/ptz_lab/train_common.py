@@ -276,6 +276,14 @@ def finish_log(log: dict, episodes: EpisodeLog, args, defaults, prog: str, out: 
     plot_curve(log, out / 'training_curve.png', title)
 
 
+def partial_log(log: dict, episodes, args, defaults, prog: str, out: Path, title: str,
+                t0: float) -> None:
+    """The log and curve so far (``partial``: true), written at each validation, so that a run
+    cut off before its end keeps its curve with the best weights saved so far."""
+    snapshot = dict(log, partial=True, wall_s=round(time.perf_counter() - t0, 1))
+    finish_log(snapshot, episodes, args, defaults, prog, out, title)
+
+
 def wrap_up(log: dict, episodes: EpisodeLog, args, defaults, prog: str, out: Path, title: str,
             t0: float, decisions: int, best_key, best_step: int, best_file: str) -> dict:
     """The end of a training run, the same for both trainers: wall time and throughput, the best
@@ -310,4 +318,4 @@ def run_main(parse_args, train, argv=None) -> int:
 __all__ = ['TRAINING_SEEDS', 'parse_dataclass_args', 'common_problems', 'parse_seeds',
            'parse_suites', 'training_scenarios', 'validation_cases', 'validate', 'validation_key',
            'ReplayBuffer', 'linear_schedule', 'seed_everything', 'EpisodeLog', 'bin_episodes',
-           'plot_curve', 'finish_log', 'wrap_up', 'run_main']
+           'plot_curve', 'finish_log', 'partial_log', 'wrap_up', 'run_main']

@@ -48,7 +48,12 @@ from .lea_env import LeaEnvConfig
 from .lea_reward import RewardConfig
 from .train_common import (ReplayBuffer, common_problems, linear_schedule, parse_dataclass_args,
                            parse_seeds, parse_suites, run_main, seed_everything,
-                           training_scenarios, validate, validation_cases, validation_key, wrap_up)
+                           training_scenarios, validate, validation_cases, validation_key, wrap_up,
+                           partial_log)
+
+
+PROG = 'train_lea_dqfd'
+TITLE = 'LEA DQfD ({a.types} actions, inputs {a.inputs})'
 
 
 @dataclass
@@ -316,6 +321,7 @@ def train(args: Args) -> dict:
             save_weights(out / 'lea_dqfd.pt', q, action_cfg, args.hidden,
                          {**meta, 'validation': v, 'step': step}, inputs=args.inputs)
         tqdm.write(json.dumps(v), file=sys.stderr)
+        partial_log(log, episodes, args, Args, PROG, out, TITLE.format(a=args), t0)
 
     # 1. demonstrations: the rule controller drives every camera
     rule = make_policy(args.demonstrator, space)
@@ -367,8 +373,7 @@ def train(args: Args) -> dict:
     save_weights(out / 'lea_dqfd_last.pt', q, action_cfg, args.hidden, {**meta, 'step': step},
                  inputs=args.inputs)
     log['gradient_steps'] = grad_steps
-    return wrap_up(log, episodes, args, Args, 'train_lea_dqfd', out,
-                   f'LEA DQfD ({args.types} actions, inputs {args.inputs})', t0, step,
+    return wrap_up(log, episodes, args, Args, PROG, out, TITLE.format(a=args), t0, step,
                    best_key, best_step, 'lea_dqfd.pt')
 
 

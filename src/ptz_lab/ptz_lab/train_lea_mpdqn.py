@@ -44,9 +44,14 @@ from .lea_env import LeaEnvConfig
 from .lea_reward import RewardConfig
 from .train_common import (ReplayBuffer, common_problems, linear_schedule, parse_dataclass_args,
                            parse_seeds, parse_suites, run_main, seed_everything,
-                           training_scenarios, validate, validation_cases, validation_key, wrap_up)
+                           training_scenarios, validate, validation_cases, validation_key, wrap_up,
+                           partial_log)
 from .train_lea_dqfd import Episodes, NStep, demonstrator_problems
 from .train_lea_pdqn import soft_update
+
+
+PROG = 'train_lea_mpdqn'
+TITLE = 'LEA MP-DQN ({a.types} actions, inputs {a.inputs})'
 
 
 @dataclass
@@ -260,6 +265,7 @@ def train(args: Args) -> dict:
             save_pdqn_weights(out / 'lea_mpdqn.pt', actor, q, scale, action_cfg, args.hidden,
                               {**meta, 'validation': v, 'step': step}, inputs=args.inputs)
         tqdm.write(json.dumps(v), file=sys.stderr)
+        partial_log(log, episodes, args, Args, PROG, out, TITLE.format(a=args), t0)
 
     # 1. demonstrations: the rule controller's (type, duration), u for every type
     rule = make_policy(args.demonstrator, space)
@@ -321,8 +327,7 @@ def train(args: Args) -> dict:
     save_pdqn_weights(out / 'lea_mpdqn_last.pt', actor, q, scale, action_cfg, args.hidden,
                       {**meta, 'step': step}, inputs=args.inputs)
     log['gradient_steps'] = grad_steps + args.pretrain_steps
-    return wrap_up(log, episodes, args, Args, 'train_lea_mpdqn', out,
-                   f'LEA MP-DQN ({args.types} actions, inputs {args.inputs})', t0, step,
+    return wrap_up(log, episodes, args, Args, PROG, out, TITLE.format(a=args), t0, step,
                    best_key, best_step, 'lea_mpdqn.pt')
 
 
