@@ -1,3 +1,4 @@
+import os
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -13,7 +14,8 @@ setup(
         ('share/' + package_name, ['package.xml', 'README.md']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/config/examples', glob('config/examples/*.yaml')),
-        ('share/' + package_name + '/doc', glob('doc/*')),
+        ('share/' + package_name + '/doc', [f for f in glob('doc/*') if os.path.isfile(f)]),
+        ('share/' + package_name + '/doc/exploratory', glob('doc/exploratory/*')),
     ],
     package_data={package_name: ['weights/*.pt']},
     include_package_data=True,
