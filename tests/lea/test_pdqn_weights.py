@@ -108,3 +108,22 @@ def test_weights_round_trip_for_both_kinds(tmp_path):
     legacy = {k: v for k, v in torch.load(tmp_path / 'd.pt', weights_only=True).items() if k != 'kind'}
     torch.save(legacy, tmp_path / 'old.pt')
     assert isinstance(load_policy(tmp_path / 'old.pt', SPACE), QPolicy)
+
+
+def test_multipass_q_values_each_type_on_its_own_parameter_only():
+    """MP-DQN: Q_mp(s, u)_k = Q(s, u * e_k)_k, so changing u_j moves Q_j and no other type's
+    value; the plain P-DQN network is coupled."""
+    torch.manual_seed(0)
+    mp = ParamQNetwork(NETWORK_INPUT_DIM, NUM_TYPES, 16, multipass=True)
+    x, u = torch.randn(4, NETWORK_INPUT_DIM), torch.rand(4, NUM_TYPES) * 2 - 1
+    q = mp(x, u)
+    assert q.shape == (4, NUM_TYPES)
+    for k in range(NUM_TYPES):
+        expect = mp.net(torch.cat([x, u * torch.eye(NUM_TYPES)[k]], -1))[:, k]
+        assert torch.allclose(q[:, k], expect, atol=1e-6)
+    u2 = u.clone()
+    u2[:, 2] = -u2[:, 2]
+    d = (mp(x, u2) - q).abs().amax(0)
+    assert d[2] > 1e-4 and torch.all(d[[k for k in range(NUM_TYPES) if k != 2]] == 0)
+    plain = ParamQNetwork(NETWORK_INPUT_DIM, NUM_TYPES, 16)
+    assert ((plain(x, u2) - plain(x, u)).abs().amax(0) > 1e-6).sum() > 1

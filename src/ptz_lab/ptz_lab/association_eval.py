@@ -109,15 +109,16 @@ def planner_input(world: World, features: FeatureExtractor | None) -> PlannerInp
 ERROR_KEYS = ('bearing', 'elevation', 'log_distance', 'velocity_x', 'velocity_y', 'age')
 
 
-def assignment_errors(world: World, inp: PlannerInput, track, tid: int) -> list[tuple]:
+def assignment_errors(world: World, inp: PlannerInput, track, tid: int,
+                      visible: np.ndarray) -> list[tuple]:
     """(bearing, elevation, ln distance, vx, vy error, age) of the assignment ``track`` gives
-    each camera that does not see target ``tid`` now (truth: scoring only)."""
+    each camera that does not see target ``tid`` now (``visible``: ``World.visible_matrix()``;
+    truth: scoring only)."""
     out = []
-    i = [t.id for t in world.scenario.targets].index(tid)
+    i = world.target_ids.index(tid)
     centre = world.target_center(tid)
-    visible = world.visible_matrix()[:, i]
     for c, cam in enumerate(inp.cameras):
-        if visible[c]:
+        if visible[c, i]:
             continue
         b, e = aim_from(cam, track)
         h = cam.head
@@ -169,10 +170,10 @@ def run_scenario(scenario: Scenario, seed: int, cfg: EvalConfig,
                 if d <= cfg.match_distance:
                     dist[i, j] = d
         acc.update(gt, [h.id for h in hyp], dist)
+        visible = world.visible_matrix()
         for i, tid in enumerate(gt):
-            j = int(np.nanargmin(dist[i])) if np.isfinite(dist[i]).any() else -1
-            if j >= 0:
-                errors += assignment_errors(world, inp, hyp[j], tid)
+            if np.isfinite(dist[i]).any():
+                errors += assignment_errors(world, inp, hyp[int(np.nanargmin(dist[i]))], tid, visible)
         ids_seen.update(t.id for t in targets)
         targets_seen.update(gt)
         if scanner is not None:

@@ -205,17 +205,17 @@ def evaluate(policies, kinds, count: int, seed: int, weights: str | None = None,
     cfg = replace(EVAL_CONFIG, max_steps=max_steps)
     cfg.validate()
     variants = dict(variants or {})
-    rows = [(name, weights if name == 'trained' else None) for name in policies]
-    rows += [(f'variant:{n}', str(path)) for n, path in variants.items()]
+    # (row name, policy, weights file)
+    rows = [(name, name, weights if name == 'trained' else None) for name in policies]
+    rows += [(f'variant:{n}', 'trained', str(path)) for n, path in variants.items()]
     out = {'suite': suite, 'seed': seed, 'cases': count, 'max_steps': cfg.max_steps,
            'success_threshold': cfg.success_threshold, 'confirm_frames': cfg.confirm_frames,
            'settle_time': cfg.settle_time, 'features': features,
            'weights': str(weights) if weights else 'shipped',
            'variants': {n: str(p) for n, p in variants.items()}, 'ceiling': None,
            'ceiling_motion': None, 'moving_targets': None, 'results': {}}
-    for name, path in rows:          # a bad name or weights file fails here, not in a worker
-        make_policy('trained' if name.startswith('variant:') else name, cfg.action_space(), path,
-                    cfg.rule_zoom_time)
+    for _, policy_name, path in rows:   # a bad name or weights file fails here, not in a worker
+        make_policy(policy_name, cfg.action_space(), path, cfg.rule_zoom_time)
     pool = None
     if jobs > 1:
         import multiprocessing as mp
@@ -226,8 +226,7 @@ def evaluate(policies, kinds, count: int, seed: int, weights: str | None = None,
                                                          features=features, suite=suite))
         cases_by_kind[kind] = cases
         out['results'][kind] = {}
-        for name, path in rows:
-            policy_name = 'trained' if name.startswith('variant:') else name
+        for name, policy_name, path in rows:
             t0 = time.perf_counter()
             job = [(policy_name, path, c, cfg, features) for c in cases]
             res = pool.map(_episode, job, chunksize=4) if pool is not None else list(map(_episode, job))

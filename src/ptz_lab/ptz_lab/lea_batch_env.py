@@ -46,10 +46,12 @@ from ptz_lea_node.action import TYPE_DIRECTIONS, ActionSpace, ActionType, LeaAct
 from ptz_lea_node.comparator import ComparatorConfig
 from ptz_lea_node.executor import ExecutorConfig, search_view
 from ptz_lea_node.runtime import STAMP_TOLERANCE
-from ptz_lea_node.state import Context, Observation, StateBuilder, input_dim, zoom_fraction
+from ptz_lea_node.state import (Context, Observation, StateBuilder, input_dim, picture_speeds,
+                                zoom_fraction)
 from ptz_lea_node.tracker import MAX_PREDICT, MIN_GAP, SMOOTHING
 from ptz_sim_node.batch import BatchSim
 from ptz_sim_node.confidence import DEFAULT_PARAMS
+from ptz_sim_node.geometry import tan_half_hfov
 
 from .lea_cases import error_pool
 from .lea_env import LeaEnvConfig
@@ -179,8 +181,7 @@ class BatchLeaEnv:
         y = o['y_offset'][:, 0] + p.box_noise * h * noise[1]
         area = o['area_ratio'][:, 0] * np.exp(p.box_noise * (noise[2] + noise[3]))
         pan, tilt, lz = (self.sim.head.pos[:, 0, k] for k in range(3))
-        cam = self.sim.cam
-        th = np.exp(cam.log_tan_wide[:, 0] + cam.log_tan_slope[:, 0] * (lz - cam.lo[:, 0, 2]))
+        th = tan_half_hfov(self.sim.cam, self.sim.head.pos[..., 2])[:, 0]
         hfov = 2 * np.arctan(th)
         vfov = 2 * np.arctan(th * self.aspect)
         yaw = self.mount_yaw + pan
@@ -282,7 +283,7 @@ class BatchLeaEnv:
         with the followed target's apparent motion."""
         dirs = self.directions[kinds]
         f = self.frame
-        speed = np.clip(f['hfov'][ids] / self.space.cfg.reference_hfov, self.space.cfg.min_rate_fraction, 1.0)
+        speed = self.space.cfg.proportional_speed(f['hfov'][ids])
         follow = np.where(self.tracking[ids, None], self.last[ids, 3:5], 0.0)
         mr = self.max_rate[ids]
         pan = np.clip(dirs[:, 0] * speed * mr[:, 0] + follow[:, 0], -mr[:, 0], mr[:, 0]) / mr[:, 0]
@@ -352,9 +353,9 @@ class BatchLeaEnv:
     def _vector(self, i: int, obs: Observation, slot: int, f: dict) -> np.ndarray:
         cam = self.scen[i].cameras[0]
         hfov, vfov = float(f['hfov'][i]), float(f['vfov'][i])
-        speed = min(1.0, max(self.space.cfg.min_rate_fraction, hfov / self.space.cfg.reference_hfov))
-        ctx = Context(hfov=hfov, pan_speed=speed * cam.max_pan_rate / hfov,
-                      tilt_speed=speed * cam.max_tilt_rate / vfov,
+        pan_speed, tilt_speed = picture_speeds(hfov, vfov, cam.max_pan_rate, cam.max_tilt_rate,
+                                               self.space.cfg)
+        ctx = Context(hfov=hfov, pan_speed=pan_speed, tilt_speed=tilt_speed,
                       vehicle=bool(slot >= 0 and self.vehicle[i, slot]),
                       distance=float(self.assigned[i, 2]), unseen_for=float(self.gap[i]),
                       x_rate=-float(self.last[i, 3]) / hfov if self.tracking[i] else 0.0,

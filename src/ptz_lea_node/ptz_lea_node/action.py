@@ -87,6 +87,13 @@ class ActionConfig:
     def num_types(self) -> int:
         return TYPE_SETS[self.types]
 
+    def proportional_speed(self, hfov):
+        """The fraction of the head's top pan/tilt rate a move runs at in a view ``hfov`` rad
+        wide (scalar or array): ``hfov / reference_hfov``, floored at ``min_rate_fraction``,
+        at most 1."""
+        return np.clip(np.asarray(hfov, dtype=np.float64) / self.reference_hfov,
+                       self.min_rate_fraction, 1.0)
+
     def validate(self) -> None:
         if self.types not in TYPE_SETS:
             raise ValueError(f'action types {self.types!r} are not one of {tuple(TYPE_SETS)}')
@@ -166,7 +173,7 @@ class ActionSpace:
 
     def velocity(self, action: LeaAction, hfov: float) -> VelocityRequest:
         dp, dt, dz = TYPE_DIRECTIONS[int(action.type)]
-        speed = min(1.0, max(self.cfg.min_rate_fraction, hfov / self.cfg.reference_hfov))
+        speed = float(self.cfg.proportional_speed(hfov))
         return VelocityRequest(pan_fraction=dp * speed, tilt_fraction=dt * speed,
                                zoom_fraction=dz * self.cfg.zoom_rate_fraction,
                                duration=action.duration)

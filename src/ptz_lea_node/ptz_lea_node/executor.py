@@ -258,8 +258,7 @@ class LocalExecutor:
         spec = self.spec
         rate_b, rate_e = self.tracker.apparent_rate()
         pan_speed, tilt_speed = picture_speeds(head.hfov, head.vfov, head.max_pan_rate,
-                                               head.max_tilt_rate, self.space.cfg.reference_hfov,
-                                               self.space.cfg.min_rate_fraction)
+                                               head.max_tilt_rate, self.space.cfg)
         # Bearing grows to the left and elevation upwards; the picture's x grows to the right
         # and y downwards.
         return Context(hfov=head.hfov, pan_speed=pan_speed, tilt_speed=tilt_speed,

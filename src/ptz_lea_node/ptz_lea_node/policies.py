@@ -5,6 +5,8 @@ without it.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 from ptz_common import defaults as D
 
 from .action import ActionSpace
@@ -24,7 +26,6 @@ def make_policy(name: str, space: ActionSpace, weights: str | None = None,
     if name == 'rule':
         return RulePolicy(space, zoom_time)
     if name == 'rule_compound':
-        from dataclasses import replace
         if space.cfg.types != 'compound':    # its moves need the compound types
             space = ActionSpace(replace(space.cfg, types='compound'))
         return CompoundRulePolicy(space, zoom_time)

@@ -80,7 +80,7 @@ class RulePolicy(Policy):
         if s.truncated and s.zoom_fraction > 0 and math.sqrt(s.area_target) > c.target_size:
             return LeaAction(ActionType.ZOOM_OUT, self.space.durations[0])
         hfov, vfov = h.hfov(s.zoom_fraction), h.vfov(s.zoom_fraction)
-        speed = min(1.0, max(self.space.cfg.min_rate_fraction, hfov / self.space.cfg.reference_hfov))
+        speed = float(self.space.cfg.proportional_speed(hfov))
         # Frame fractions per second that panning / tilting shifts the picture by.
         x_rate = speed * h.max_pan_rate / hfov
         y_rate = speed * h.max_tilt_rate / vfov

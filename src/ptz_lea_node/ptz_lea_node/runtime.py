@@ -203,10 +203,9 @@ class LeaRuntime:
         if self.cfg.patrol == 'off' or self.patrol_pose is None:
             return
         pan, tilt, zoom = self.patrol_pose
-        h = self.head
-        zoom = min(max(zoom, h.zoom_min), h.zoom_max)
-        self._send(HeadCommand.absolute(min(max(pan, h.pan_min), h.pan_max),
-                                        min(max(tilt, h.tilt_min), h.tilt_max), zoom), stamp, now, cmds)
+        lim = self.head.limits
+        zoom = lim.clamp_zoom(zoom)
+        self._send(HeadCommand.absolute(lim.clamp_pan(pan), lim.clamp_tilt(tilt), zoom), stamp, now, cmds)
         self._log('info', f'task over: back to the patrol pose ({pan:.3f}, {tilt:.3f}, {zoom:.2f})')
 
     def tick(self, now: float) -> list[HeadCommand]:

@@ -13,8 +13,8 @@ tele end does nothing). ``network_input`` is that extended vector, with a_{t-1} 
 
 Inputs 'v2' add the ``Context`` the rule controller reads beside the box, and more of what the
 executor knows: the field of view, how fast a full pan or tilt action moves the picture at this
-zoom, the class, the planner's distance, the time since the target was last seen and the
-track's apparent motion across the picture. A policy's weights say which inputs it reads.
+zoom, the class, the planner's distance, how long the target went unseen before this sighting
+and the track's apparent motion across the picture. A policy's weights say which inputs it reads.
 """
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .action import NUM_TYPES, TYPE_DIRECTIONS, ActionType, LeaAction
+from .action import NUM_TYPES, TYPE_DIRECTIONS, ActionConfig, ActionType, LeaAction
 
 STATE_NAMES = ('x_offset', 'y_offset', 'area_target', 'c_target', 'a_prev', 'd_prev',
                'x_trend', 'y_trend')
@@ -66,7 +66,8 @@ class Context:
     tilt_speed: float = 0.0      # frame heights per second an UP/DOWN action moves it
     vehicle: bool = False        # the followed detection's class is 'vehicle'
     distance: float = math.nan   # m, the planner's distance to the target (NaN: not known)
-    unseen_for: float = 0.0      # s since the target was last seen (0: seen on this frame)
+    unseen_for: float = 0.0      # s the target went unseen before this sighting (the gap since
+                                 # the one before it; 0 before two sightings)
     x_rate: float = 0.0          # frame widths per second the track moves right in the picture
     y_rate: float = 0.0          # frame heights per second it moves down
 
@@ -82,10 +83,10 @@ class Context:
 
 
 def picture_speeds(hfov: float, vfov: float, max_pan_rate: float, max_tilt_rate: float,
-                   reference_hfov: float, min_rate_fraction: float) -> tuple[float, float]:
+                   action: ActionConfig) -> tuple[float, float]:
     """(frame widths, frame heights) per second a full pan / tilt action shifts the picture by,
-    with the action's proportional speed (``action.ActionSpace.velocity``)."""
-    speed = min(1.0, max(min_rate_fraction, hfov / reference_hfov))
+    at the action's proportional speed (``ActionConfig.proportional_speed``)."""
+    speed = float(action.proportional_speed(hfov))
     return speed * max_pan_rate / hfov, speed * max_tilt_rate / vfov
 
 
