@@ -125,3 +125,28 @@ def test_variants_are_rows_of_their_own_and_jobs_change_nothing():
         a, b = one['results']['in_view'][name], two['results']['in_view'][name]
         a.pop('wall_s'), b.pop('wall_s')
         assert a == b
+
+
+def test_lea_params_reach_every_row_and_bad_ones_are_refused(tmp_path):
+    """--lea-param sets an lea_node parameter for the evaluation: it is in the JSON, it changes
+    the episodes that use it (a search that watches each point takes longer to give up), and a
+    bad name, type or value is a clear error."""
+    from ptz_lab.eval_lea import evaluate
+    def run(params):
+        r = evaluate(['noop'], ['out_of_view'], 8, 3, suite='complex', ceiling=False,
+                     details=True, lea_params=params)
+        return r, [(e['final_state'], e['sim_time']) for e in
+                   r['results']['out_of_view']['noop']['episodes_detail']]
+    base, plain = run({})
+    dwell, watched = run({'search_dwell': 2.0, 'search_pattern': 'centred'})
+    assert dwell['lea_params'] == {'search_dwell': 2.0, 'search_pattern': 'centred'}
+    assert base['lea_params'] == {}
+    # Some of these targets are hidden or missed on arrival: their searches differ.
+    assert any(s == 'LOST' for s, _ in plain) and watched != plain
+    exe = str(executable('ptz_lab', 'eval_lea'))
+    for arg, text in (('search_dwel=2', 'unknown'), ('search_dwell=abc', 'expected float'),
+                      ('search_pattern=spiral', 'is not one of'), ('search_dwell=-1', 'search_dwell'),
+                      ('nonsense', 'NAME=VALUE')):
+        bad = subprocess.run([exe, '--cases', '1', '--lea-param', arg], capture_output=True,
+                             text=True, timeout=60)
+        assert bad.returncode == 2 and text in bad.stderr and 'Traceback' not in bad.stderr, bad.stderr

@@ -13,6 +13,7 @@ from ptz_lea_node.executor import ExecutorConfig, LocalExecutor
 from ptz_lea_node.policy import NoopPolicy, RulePolicy
 from ptz_lea_node.state import Observation, StateBuilder
 from ptz_lea_node.task import TaskConfig, TaskMachine, TaskSpec, TaskState
+from ptz_lea_node.tracker import SMOOTHING
 
 
 def test_in_view_goes_straight_to_enhancing_then_done():
@@ -305,3 +306,51 @@ def test_the_same_detection_is_a_candidate_again_for_a_restart_or_without_a_conf
     ex.assign(TaskSpec(target_id=2, bearing=0.80, elevation=0.0), seen, h)
     assert ex.assign(TaskSpec(target_id=0, bearing=0.81, elevation=0.0), seen, h).state \
         == TaskState.ENHANCING
+
+
+def test_search_dwell_watches_each_point_keeping_pace_and_follow_carries_a_lost_mover():
+    """search_dwell: a point the head is at is watched (a velocity STAY at the prediction's
+    rate) before the pattern moves on; search_follow: the pattern of a target lost while it
+    moved is centred where its apparent motion takes it, not where it was lost."""
+    cfg = ExecutorConfig(task=TaskConfig(lost_after=1, search_steps=20), search_dwell=1.5,
+                         search_follow=10.0, search_pattern=((0.0, 0.0), (0.5, 0.0)))
+    rate = SMOOTHING * 0.02          # the tracker's smoothed estimate of 0.02 rad/s (leftwards)
+
+    def lost_mover(cfg):
+        ex = LocalExecutor(RulePolicy(SPACE), SPACE, cfg)
+        h0, h1 = make_head(stamp=0.0), make_head(stamp=1.0)
+        ex.assign(TaskSpec(target_id=3, bearing=0.0, elevation=-0.02), frame(h0, 0.0, -0.02, 0.5), h0)
+        ex.step(frame(h0, 0.0, -0.02, 0.5), h0)
+        ex.step(frame(h1, 0.02, -0.02, 0.5), h1)
+        return ex
+
+    ex = lost_mover(cfg)
+    # Lost at t = 2 s, in a wide view that still points at it: watched at once, panning with it.
+    cmd, st = ex.step([], make_head(stamp=2.0))
+    assert st.state == TaskState.SEARCHING and cmd.mode == MODE_VELOCITY
+    assert cmd.duration == pytest.approx(1.5) and cmd.pan_rate == pytest.approx(rate)
+    assert (cmd.tilt_rate, cmd.zoom_rate) == (pytest.approx(0.0), 0.0)
+    # Then the next point, half a view left of where the motion has taken it by t = 6 s.
+    h3 = make_head(stamp=6.0)
+    cmd, st = ex.step([], h3)
+    assert cmd.mode == MODE_ABSOLUTE
+    ahead = 0.02 + rate * 5.0
+    assert cmd.pan - 0.5 * h3.hfov == pytest.approx(ahead, abs=0.01)
+    # Arrived: watched before moving on.
+    h4 = make_head(pan=cmd.pan, tilt=cmd.tilt, zoom=cmd.zoom, stamp=6.0)
+    cmd, _ = ex.step([], h4)
+    assert cmd.mode == MODE_VELOCITY and cmd.pan_rate == pytest.approx(rate)
+    cmd, _ = ex.step([], h4)
+    assert cmd.mode == MODE_ABSOLUTE and cmd.pan < h4.pan      # back to the first point
+    # Without search_follow the pattern stays around where the target was lost.
+    ex = lost_mover(replace(cfg, search_follow=0.0))
+    ex.step([], make_head(stamp=2.0))
+    cmd, _ = ex.step([], h3)
+    assert cmd.pan - 0.5 * h3.hfov == pytest.approx(0.02 + rate * 1.0, abs=1e-3)
+
+
+def test_search_settings_are_checked():
+    with pytest.raises(ValueError, match='search_dwell'):
+        ExecutorConfig(search_dwell=-1.0).validate()
+    with pytest.raises(ValueError, match='search_follow'):
+        ExecutorConfig(search_follow=float('nan')).validate()

@@ -37,7 +37,9 @@ import time
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
+import yaml
 from ptz_common.assignment import Assignment, AssignmentSet
+from ptz_common.params import coerce, dataclass_defaults
 from ptz_common.success import SuccessRule
 from ptz_lea_node.action import ActionSpace
 from ptz_lea_node.config import LeaNodeConfig, make_runtime
@@ -198,11 +200,18 @@ def _episode(job) -> EpisodeResult:
 def evaluate(policies, kinds, count: int, seed: int, weights: str | None = None,
              max_steps: int = EVAL_CONFIG.max_steps, details: bool = False,
              features: bool = True, suite: str = 'base', ceiling: bool = True,
-             variants: dict | None = None, jobs: int = 1) -> dict:
+             variants: dict | None = None, jobs: int = 1, lea_params: dict | None = None) -> dict:
     """``variants``: name -> weights file of further trained policies, each a row of its own;
     ``jobs``: processes the episodes run in (every episode is seeded by its case alone, so the
-    figures do not depend on it)."""
-    cfg = replace(EVAL_CONFIG, max_steps=max_steps)
+    figures do not depend on it); ``lea_params``: lea_node parameters that differ from the
+    evaluation's (``EVAL_CONFIG``), e.g. ``{'search_dwell': 2.0}``, for every row."""
+    lea_params = dict(lea_params or {})
+    defaults = dataclass_defaults(LeaNodeConfig)
+    unknown = sorted(set(lea_params) - set(defaults))
+    if unknown:
+        raise ValueError(f'lea_node parameters: unknown {unknown}')
+    cfg = replace(EVAL_CONFIG, max_steps=max_steps,
+                  **{k: coerce(k, v, defaults[k]) for k, v in lea_params.items()})
     cfg.validate()
     variants = dict(variants or {})
     # (row name, policy, weights file)
@@ -212,7 +221,8 @@ def evaluate(policies, kinds, count: int, seed: int, weights: str | None = None,
            'success_threshold': cfg.success_threshold, 'confirm_frames': cfg.confirm_frames,
            'settle_time': cfg.settle_time, 'features': features,
            'weights': str(weights) if weights else 'shipped',
-           'variants': {n: str(p) for n, p in variants.items()}, 'ceiling': None,
+           'variants': {n: str(p) for n, p in variants.items()},
+           'lea_params': {k: getattr(cfg, k) for k in lea_params}, 'ceiling': None,
            'ceiling_motion': None, 'moving_targets': None, 'results': {}}
     for _, policy_name, path in rows:   # a bad name or weights file fails here, not in a worker
         make_policy(policy_name, cfg.action_space(), path, cfg.rule_zoom_time)
@@ -272,6 +282,9 @@ def main(argv=None) -> int:
                     help='no rendering: the comparator matches by position only')
     ap.add_argument('--no-ceiling', action='store_true',
                     help='skip the ceilings (ceiling and ceiling_motion null)')
+    ap.add_argument('--lea-param', action='append', default=[], metavar='NAME=VALUE',
+                    help='an lea_node parameter for every row (repeatable; VALUE in YAML, as '
+                         'ros2 param takes it), e.g. search_dwell=2.0')
     ap.add_argument('--out', default=None, help='also write the JSON here')
     a = ap.parse_args(argv)
     policies = [p for p in a.policies.split(',') if p]
@@ -290,13 +303,22 @@ def main(argv=None) -> int:
         if not sep or not name or not path or name in variants:
             ap.error(f'--variants: {item!r} is not NAME=PATH with a new NAME')
         variants[name] = path
+    lea_params = {}
+    for item in a.lea_param:
+        name, sep, text = item.partition('=')
+        if not sep or not name or name in lea_params:
+            ap.error(f'--lea-param: {item!r} is not NAME=VALUE with a new NAME')
+        try:
+            lea_params[name] = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            ap.error(f'--lea-param {name}: {text!r} is not a YAML value ({exc})')
     try:
         check_evaluation_seed(a.seed)
     except ValueError as exc:
         ap.error(str(exc))
     try:
         res = evaluate(policies, kinds, a.cases, a.seed, a.weights, a.max_steps, a.details,
-                       not a.no_features, a.suite, not a.no_ceiling, variants, a.jobs)
+                       not a.no_features, a.suite, not a.no_ceiling, variants, a.jobs, lea_params)
     except (ValueError, OSError) as exc:
         print(f'eval_lea: error: {exc}', file=sys.stderr)
         return 2

@@ -33,6 +33,12 @@
                                # success_threshold; a frame without the target resets the count
     max_steps: 40              # actions per task before FAILED
     search_steps: 8            # search moves around the bearing before LOST
+    search_pattern: wide       # wide: out to 1.2 search views from the bearing, each point once;
+                               # centred: nearer points, back to the bearing half-way
+    search_dwell: 0.0          # s to watch a search point once there, the head keeping pace with
+                               # the target's predicted motion (hidden, not gone); 0: move on at once
+    search_follow: 0.0         # s past its last sighting that a lost moving target's apparent
+                               # motion carries the search; 0: search around where it was lost
     lost_after: 3              # frames without the target while enhancing before searching again
     rule_zoom_time: 3.5        # s, the rule policy's assumed zoom_min -> zoom_max time
 

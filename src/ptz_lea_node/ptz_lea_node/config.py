@@ -15,7 +15,7 @@ from ptz_common.params import config_from_values, dataclass_defaults
 from .action import ActionConfig, ActionSpace
 from .comparator import ComparatorConfig
 from .detectors import BACKENDS, DetectorConfig
-from .executor import ExecutorConfig, LocalExecutor
+from .executor import SEARCH_PATTERNS, ExecutorConfig, LocalExecutor
 from .features import FeatureConfig
 from .policies import POLICIES
 from .policy import Policy
@@ -50,6 +50,11 @@ class LeaNodeConfig:
     confirm_frames: int = 3            # success rule: consecutive frames of the camera at it for DONE
     max_steps: int = 40                # actions per task before FAILED
     search_steps: int = 8              # search moves before LOST
+    search_pattern: str = 'wide'       # 'wide' | 'centred' (executor.SEARCH_PATTERNS)
+    search_dwell: float = 0.0          # s to watch each search point, keeping pace with the
+                                       # target's predicted motion; 0 = move straight on
+    search_follow: float = 0.0         # s past its last sighting that a lost moving target's
+                                       # motion carries the search; 0 = search where it was lost
     lost_after: int = 3                # missed frames while enhancing before searching again
     position_gate: float = 0.06        # rad, acquisition gate around the assigned bearing
     appearance_weight: float = 0.6     # comparator: appearance vs position
@@ -98,7 +103,12 @@ class LeaNodeConfig:
             problems.append(f'status_rate must be > 0, got {self.status_rate}')
         if not self.input_timeout > 0:
             problems.append(f'input_timeout must be > 0, got {self.input_timeout}')
-        for build in (self.runtime_config, self.executor_config):
+        builds = [self.runtime_config, self.executor_config]
+        if self.search_pattern not in SEARCH_PATTERNS:
+            problems.append(f'search_pattern {self.search_pattern!r} is not one of '
+                            f'{tuple(SEARCH_PATTERNS)}')
+            builds.pop()
+        for build in builds:
             try:
                 build().validate()
             except ValueError as exc:
@@ -117,7 +127,9 @@ class LeaNodeConfig:
                             search_steps=self.search_steps, lost_after=self.lost_after),
             comparator=ComparatorConfig(position_gate=self.position_gate,
                                         appearance_weight=self.appearance_weight,
-                                        min_appearance=self.min_appearance))
+                                        min_appearance=self.min_appearance),
+            search_pattern=SEARCH_PATTERNS[self.search_pattern], search_dwell=self.search_dwell,
+            search_follow=self.search_follow)
 
     def runtime_config(self) -> RuntimeConfig:
         return RuntimeConfig(settle_time=self.settle_time, keepalive_period=self.keepalive_period,

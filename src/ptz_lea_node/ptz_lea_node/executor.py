@@ -37,7 +37,19 @@ from .head_model import HeadModel
 from .policy import Policy
 from .state import Context, Observation, StateBuilder, picture_speeds, zoom_fraction
 from .task import ACTIVE, TaskConfig, TaskMachine, TaskSpec, TaskState
-from .tracker import TargetTracker
+from .tracker import MAX_PREDICT, TargetTracker
+
+
+# Named search patterns (lea_node's ``search_pattern``). 'wide' sweeps out to 1.2 search views
+# from the bearing, each point once; 'centred' stays closer and comes back to the bearing after
+# the near points, for a target that is where it should be but hidden (behind a building, a
+# planner's bearing errs by a fraction of a degree) more often than far from it.
+SEARCH_PATTERNS = {
+    'wide': ((0.0, 0.0), (-0.6, 0.0), (0.6, 0.0), (0.0, -0.6), (0.0, 0.6), (-1.2, 0.0),
+             (1.2, 0.0), (-0.6, -0.6)),
+    'centred': ((0.0, 0.0), (-0.3, 0.0), (0.3, 0.0), (0.0, 0.0), (-0.6, 0.0), (0.6, 0.0),
+                (0.0, -0.5), (0.0, 0.5)),
+}
 
 
 @dataclass(frozen=True)
@@ -50,11 +62,16 @@ class ExecutorConfig:
     search_min_hfov: float = math.radians(12)  # rad, never search narrower (bearing errors)
     slew_tolerance: float = 0.15     # fraction of the hfov: pointing error that counts as arrived
     # Search pattern around the expected bearing: (pan, tilt) offsets in fractions of the
-    # search view's hfov / vfov; the first is the bearing itself.
-    search_pattern: tuple[tuple[float, float], ...] = (
-        (0.0, 0.0), (-0.6, 0.0), (0.6, 0.0), (0.0, -0.6), (0.0, 0.6), (-1.2, 0.0), (1.2, 0.0),
-        (-0.6, -0.6))
+    # search view's hfov / vfov; the first is the bearing itself (SEARCH_PATTERNS['wide']).
+    search_pattern: tuple[tuple[float, float], ...] = SEARCH_PATTERNS['wide']
     miss_wait: float = 0.2           # s: a STAY while the target is briefly missing
+    # s: how far past its last sighting a lost moving target's apparent motion is followed by
+    # the search (0: the pattern stays around where it was lost).
+    search_follow: float = 0.0
+    # s: a search point the head already points at is watched this long, the head keeping pace
+    # with where the target is predicted to move (a target behind a building comes out where
+    # its motion takes it); 0: every search step moves on to the next point.
+    search_dwell: float = 0.0
     widen_ratio: float = 1.05        # lost while zoomed in beyond this x the search zoom: widen in place first
 
     def validate(self) -> None:
@@ -62,6 +79,10 @@ class ExecutorConfig:
         self.comparator.validate()
         if not self.search_pattern:
             raise ValueError('search_pattern must have at least one point')
+        if not (math.isfinite(self.search_dwell) and self.search_dwell >= 0):
+            raise ValueError(f'search_dwell must be >= 0 s, got {self.search_dwell}')
+        if not (math.isfinite(self.search_follow) and self.search_follow >= 0):
+            raise ValueError(f'search_follow must be >= 0 s, got {self.search_follow}')
         if not 0 < self.slew_tolerance < 1:
             raise ValueError(f'slew_tolerance must be in (0, 1), got {self.slew_tolerance}')
 
@@ -119,6 +140,7 @@ class LocalExecutor:
         self._search_anchor: tuple[float, float] | None = None
         self._search_index = 0
         self._widen = False      # lost while enhancing: the next search move widens in place
+        self._dwelt = False      # the search has watched the point it last moved to
 
     @property
     def query(self) -> TargetQuery | None:
@@ -144,6 +166,7 @@ class LocalExecutor:
         self._search_anchor = None
         self._search_index = 0
         self._widen = False
+        self._dwelt = False
         self.tracker.start(spec, head, confirmed=self._confirmed_other(spec))
         if spec is None:
             self.machine.clear()
@@ -179,6 +202,7 @@ class LocalExecutor:
             q = self.tracker.predict(head.stamp)
             self._search_anchor = (q.bearing, q.elevation) if q.has_position else (head.yaw, head.tilt)
             self._search_index = 0
+            self._dwelt = False
             self._widen = before == TaskState.ENHANCING
             self.tracker.widen()
         if state != TaskState.SEARCHING:
@@ -229,14 +253,20 @@ class LocalExecutor:
                 self._widen = False
                 if head.zoom > zoom * self.cfg.widen_ratio:
                     return HeadCommand.absolute(head.pan, head.tilt, zoom)
-            dp, dt = self.cfg.search_pattern[self._search_index % len(self.cfg.search_pattern)]
+            if self.cfg.search_dwell > 0 and not self._dwelt:
+                # Each point is watched once the head is there; a point that moved on with the
+                # prediction while the head went to it is aimed at again (search_steps bound it).
+                k = max(self._search_index - 1, 0)
+                pan, tilt = self._search_point(head, k, hfov, vfov)
+                self._search_index = k + 1
+                if self._at(head, pan, tilt, zoom):
+                    self._dwelt = True
+                    rate_b, rate_e = self._predicted_rate(head)
+                    return HeadCommand.velocity(rate_b, rate_e, 0.0, self.cfg.search_dwell)
+                return HeadCommand.absolute(pan, tilt, zoom)
+            self._dwelt = False
+            pan, tilt = self._search_point(head, self._search_index, hfov, vfov)
             self._search_index += 1
-            b, e = self._search_anchor
-            if self.tracker.moving_unseen:
-                # Never seen yet and moving: the pattern follows where its velocity takes it.
-                q = self.tracker.lead(head)
-                b, e = q.bearing, q.elevation
-            pan, tilt = head.aim(b + dp * hfov, e + dt * vfov)
             return HeadCommand.absolute(pan, tilt, zoom)
         if state == TaskState.ENHANCING:
             if self.match is None:
@@ -251,6 +281,39 @@ class LocalExecutor:
             pr, tr, zr = v.rates(head, self.tracker.apparent_rate())
             return HeadCommand.velocity(pr, tr, zr, v.duration)
         return None
+
+    def _search_point(self, head: HeadState, k: int, hfov: float, vfov: float) -> tuple[float, float]:
+        """(pan, tilt) of the search pattern's k-th point around the search's bearing."""
+        dp, dt = self.cfg.search_pattern[k % len(self.cfg.search_pattern)]
+        b, e = self._search_anchor
+        if self.tracker.moving_unseen:
+            # Never seen yet and moving: the pattern follows where its velocity takes it.
+            q = self.tracker.lead(head)
+            b, e = q.bearing, q.elevation
+        elif self.cfg.search_follow > 0 and self.tracker.moving_lost:
+            # Lost while moving: the pattern follows where its apparent motion takes it.
+            q = self.tracker.lead(head, self.cfg.search_follow)
+            b, e = q.bearing, q.elevation
+        return head.aim(b + dp * hfov, e + dt * vfov)
+
+    def _at(self, head: HeadState, pan: float, tilt: float, zoom: float) -> bool:
+        """The head is still at (pan, tilt, zoom), within the slew tolerance."""
+        err = angle_between(head.yaw, head.tilt, wrap(head.mount_yaw + pan), tilt)
+        return (not head.moving and err <= self.cfg.slew_tolerance * head.hfov
+                and abs(math.log(head.zoom / zoom)) < 0.05)
+
+    def _predicted_rate(self, head: HeadState) -> tuple[float, float]:
+        """(bearing, elevation) rad/s the search's prediction of the target moves at now,
+        within the head's top rates."""
+        horizon = self.cfg.search_follow if self.tracker.moving_lost else MAX_PREDICT
+        q0 = self.tracker.predict(head.stamp, horizon)
+        q1 = self.tracker.predict(head.stamp + 0.5, horizon)
+        if q0 is None or not (q0.has_position and q1.has_position):
+            return 0.0, 0.0
+        rb = wrap(q1.bearing - q0.bearing) / 0.5
+        re = (q1.elevation - q0.elevation) / 0.5
+        return (min(max(rb, -head.max_pan_rate), head.max_pan_rate),
+                min(max(re, -head.max_tilt_rate), head.max_tilt_rate))
 
     def context(self, head: HeadState) -> Context:
         """The inputs beside the box (``state.Context``) on the frame just found."""

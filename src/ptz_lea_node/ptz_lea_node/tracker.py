@@ -84,10 +84,11 @@ class TargetTracker:
         """Not yet seen, and the assignment says the target moves."""
         return self._last is None and self._route is not None and any(self._route[1])
 
-    def predict(self, now: float) -> TargetQuery | None:
+    def predict(self, now: float, horizon: float = MAX_PREDICT) -> TargetQuery | None:
         """The query with the direction the target's motion gives for ``now``, and its age:
         before the first sighting, where the assignment's velocity takes its position (and the
-        age since the decision); after it, where the apparent motion takes the last sighting."""
+        age since the decision); after it, where the apparent motion takes the last sighting,
+        for at most ``horizon`` s past it."""
         q, last = self.query, self._last
         if q is None:
             return q
@@ -102,7 +103,7 @@ class TargetTracker:
             return dataclasses.replace(q, bearing=b, elevation=e, age=age, routed=True,
                                        distance=math.hypot(point[0] - q.origin[0], point[1] - q.origin[1]))
         age = max(now - last.stamp, 0.0)
-        dt = min(age, MAX_PREDICT)
+        dt = min(age, horizon)
         return dataclasses.replace(q, bearing=wrap(last.bearing + last.rate_b * dt),
                                    elevation=last.elevation + last.rate_e * dt, age=age)
 
@@ -154,18 +155,26 @@ class TargetTracker:
                 new.rate_e = a * (elevation - last.elevation) / gap + (1 - a) * last.rate_e
         self._last = new
 
-    def lead(self, head: HeadState) -> TargetQuery | None:
+    def lead(self, head: HeadState, horizon: float = MAX_PREDICT) -> TargetQuery | None:
         """The query predicted for when a slew from the head's pose to it would end (a few
-        fixed-point steps of the head's top rates): where to send the head."""
-        t, q = 0.0, self.predict(head.stamp)
+        fixed-point steps of the head's top rates): where to send the head. ``horizon``: as in
+        ``predict``."""
+        t, q = 0.0, self.predict(head.stamp, horizon)
         if q is None or not q.has_position:
             return q
         for _ in range(LEAD_ITERATIONS):
             pan, tilt = head.aim(q.bearing, q.elevation)
             t = max(abs(wrap(pan - head.pan)) / head.max_pan_rate,
                     abs(tilt - head.tilt) / head.max_tilt_rate)
-            q = self.predict(head.stamp + t)
+            q = self.predict(head.stamp + t, horizon)
         return q
+
+    @property
+    def moving_lost(self) -> bool:
+        """Seen moving, and no longer followed (lost, ``widen``)."""
+        last = self._last
+        return (last is not None and self.query is not None and not self.query.tracking
+                and (last.rate_b != 0.0 or last.rate_e != 0.0))
 
     @property
     def gap(self) -> float:
