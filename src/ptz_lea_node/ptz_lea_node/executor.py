@@ -231,11 +231,8 @@ class LocalExecutor:
         q = self.tracker.predict(head.stamp)
         if not q.has_position:
             return True
-        pan, tilt = head.aim(q.bearing, q.elevation)
-        err = angle_between(head.yaw, head.tilt, wrap(head.mount_yaw + pan), tilt)
         zoom, _, _ = self._search_view(head)
-        return (not head.moving and err <= self.cfg.slew_tolerance * head.hfov
-                and abs(math.log(head.zoom / zoom)) < 0.05)
+        return self._at(head, *head.aim(q.bearing, q.elevation), zoom)
 
     def _command(self, state: TaskState, head: HeadState) -> HeadCommand | None:
         if state == TaskState.SLEWING:
