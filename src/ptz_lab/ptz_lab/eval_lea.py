@@ -93,10 +93,16 @@ def max_task_time(cfg: LeaNodeConfig) -> float:
 
 
 def run_episode(case: LeaCase, policy: Policy, space: ActionSpace,
-                cfg: LeaNodeConfig = EVAL_CONFIG, features: bool = True) -> EpisodeResult:
+                cfg: LeaNodeConfig = EVAL_CONFIG, features: bool = True,
+                on_world=None) -> EpisodeResult:
+    """One case through the runtime. ``on_world(world, target_index)``, if given, is called
+    with the episode's World before the task starts: a probe that reads truth (an oracle
+    teacher, ``scripts/probe_lea_oracle.py``) binds to it; no policy of the evaluation does."""
     runtime = make_runtime(cfg, case.scenario.cameras[0].id, policy, space, now=0.0)
     # The World keeps the noise-free variant of the LEA's own rule on every frame of the clock.
     world = World(case.scenario, seed=case.world_seed, rule=runtime.lea.machine.rule)
+    if on_world is not None:
+        on_world(world, [x.id for x in case.scenario.targets].index(case.target_id))
     fx = FeatureExtractor(cfg.feature_config()) if features else None
     if not features:
         case = replace(case, feature=None)
