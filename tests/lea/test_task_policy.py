@@ -354,3 +354,23 @@ def test_search_settings_are_checked():
         ExecutorConfig(search_dwell=-1.0).validate()
     with pytest.raises(ValueError, match='search_follow'):
         ExecutorConfig(search_follow=float('nan')).validate()
+
+
+def test_budget_policy_counts_only_the_policys_actions():
+    """budget 'all' (the default) charges a STAY that waits out a missing target to max_steps;
+    'policy' charges only the policy's actions (the wait is still bounded by lost_after)."""
+    steps = {}
+    for budget in ('all', 'policy'):
+        cfg = ExecutorConfig(task=TaskConfig(lost_after=3, max_steps=40), budget=budget)
+        ex = LocalExecutor(RulePolicy(SPACE), SPACE, cfg)
+        h = make_head(pan=0.0, zoom=8.0)
+        ex.assign(TaskSpec(target_id=3, bearing=0.0, elevation=-0.02), frame(h, 0.0, -0.02, 0.5), h)
+        ex.step(frame(h, 0.0, -0.02, 0.5), h)            # a policy action
+        for _ in range(2):                               # two waits while it is missing
+            cmd, st = ex.step([], h)
+            assert st.state == TaskState.ENHANCING and cmd.mode == MODE_VELOCITY
+        cmd, st = ex.step(frame(h, 0.0, -0.02, 0.5), h)  # back: a policy action
+        steps[budget] = st.steps
+    assert steps == {'all': 4, 'policy': 2}
+    with pytest.raises(ValueError, match='budget'):
+        ExecutorConfig(budget='time').validate()

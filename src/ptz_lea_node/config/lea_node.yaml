@@ -39,6 +39,9 @@
                                # the target's predicted motion (hidden, not gone); 0: move on at once
     search_follow: 0.0         # s past its last sighting that a lost moving target's apparent
                                # motion carries the search; 0: search around where it was lost
+    budget: all                # what max_steps counts: all (every command: slews, search moves,
+                               # waits for a missing target, the policy's actions) or policy (its
+                               # actions only; search_steps and lost_after still bound the rest)
     lost_after: 3              # frames without the target while enhancing before searching again
     rule_zoom_time: 3.5        # s, the rule policy's assumed zoom_min -> zoom_max time
 

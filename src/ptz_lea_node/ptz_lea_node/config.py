@@ -55,6 +55,7 @@ class LeaNodeConfig:
                                        # target's predicted motion; 0 = move straight on
     search_follow: float = 0.0         # s past its last sighting that a lost moving target's
                                        # motion carries the search; 0 = search where it was lost
+    budget: str = 'all'                # what max_steps counts: 'all' commands, or the 'policy' actions
     lost_after: int = 3                # missed frames while enhancing before searching again
     position_gate: float = 0.06        # rad, acquisition gate around the assigned bearing
     appearance_weight: float = 0.6     # comparator: appearance vs position
@@ -129,7 +130,7 @@ class LeaNodeConfig:
                                         appearance_weight=self.appearance_weight,
                                         min_appearance=self.min_appearance),
             search_pattern=SEARCH_PATTERNS[self.search_pattern], search_dwell=self.search_dwell,
-            search_follow=self.search_follow)
+            search_follow=self.search_follow, budget=self.budget)
 
     def runtime_config(self) -> RuntimeConfig:
         return RuntimeConfig(settle_time=self.settle_time, keepalive_period=self.keepalive_period,

@@ -52,6 +52,9 @@ SEARCH_PATTERNS = {
 }
 
 
+BUDGETS = ('all', 'policy')
+
+
 @dataclass(frozen=True)
 class ExecutorConfig:
     task: TaskConfig = field(default_factory=TaskConfig)
@@ -72,6 +75,10 @@ class ExecutorConfig:
     # with where the target is predicted to move (a target behind a building comes out where
     # its motion takes it); 0: every search step moves on to the next point.
     search_dwell: float = 0.0
+    # What max_steps counts: 'all' commands of the task (slews, search moves, the STAYs that wait
+    # out a missing target, the policy's actions), or only the 'policy' actions (the paper's
+    # budget is the LEA's actions; the search keeps search_steps, a miss lost_after).
+    budget: str = 'all'
     widen_ratio: float = 1.05        # lost while zoomed in beyond this x the search zoom: widen in place first
 
     def validate(self) -> None:
@@ -81,6 +88,8 @@ class ExecutorConfig:
             raise ValueError('search_pattern must have at least one point')
         if not (math.isfinite(self.search_dwell) and self.search_dwell >= 0):
             raise ValueError(f'search_dwell must be >= 0 s, got {self.search_dwell}')
+        if self.budget not in BUDGETS:
+            raise ValueError(f'budget must be one of {BUDGETS}, got {self.budget!r}')
         if not (math.isfinite(self.search_follow) and self.search_follow >= 0):
             raise ValueError(f'search_follow must be >= 0 s, got {self.search_follow}')
         if not 0 < self.slew_tolerance < 1:
@@ -141,6 +150,7 @@ class LocalExecutor:
         self._search_index = 0
         self._widen = False      # lost while enhancing: the next search move widens in place
         self._dwelt = False      # the search has watched the point it last moved to
+        self._policy_acted = False   # the command just made is the policy's action
 
     @property
     def query(self) -> TargetQuery | None:
@@ -208,10 +218,11 @@ class LocalExecutor:
         if state != TaskState.SEARCHING:
             self._search_anchor = None
             self._widen = False
+        self._policy_acted = False
         cmd = self._command(state, head)
         if cmd is not None:
             # The budget is checked on the next observation, so the last action still counts.
-            self.machine.acted()
+            self.machine.acted(self.cfg.budget == 'all' or self._policy_acted)
         return cmd, self.status()
 
     def watch(self, detections: list[Detection], head: HeadState) -> bool:
@@ -273,6 +284,7 @@ class LocalExecutor:
                                                  zoom_fraction(head.zoom, head.zoom_limits))
                 action = self.policy.act(self.builder.build(obs, self.context(head)), head)
                 self.builder.record(action)
+                self._policy_acted = True
             self._set_last(action)
             v = self.space.velocity(action, head.hfov)
             pr, tr, zr = v.rates(head, self.tracker.apparent_rate())

@@ -215,12 +215,14 @@ class TaskMachine:
             self._check_done()
         return t.state
 
-    def acted(self) -> None:
-        """Count one command issued for the task."""
+    def acted(self, budget: bool = True) -> None:
+        """Count one command issued for the task: against ``max_steps`` when ``budget``, and
+        always against the search's and the slew's own limits."""
         t = self.task
         if t is None or t.state not in ACTIVE:
             return
-        t.steps += 1
+        if budget:
+            t.steps += 1
         if t.state == TaskState.SEARCHING:
             t.search_count += 1
         elif t.state == TaskState.SLEWING:
