@@ -39,7 +39,7 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 import yaml
 from ptz_common.assignment import Assignment, AssignmentSet
-from ptz_common.params import coerce, dataclass_defaults
+from ptz_common.params import config_from_values
 from ptz_common.success import SuccessRule
 from ptz_lea_node.action import ActionSpace
 from ptz_lea_node.config import LeaNodeConfig, make_runtime
@@ -212,12 +212,9 @@ def evaluate(policies, kinds, count: int, seed: int, weights: str | None = None,
     figures do not depend on it); ``lea_params``: lea_node parameters that differ from the
     evaluation's (``EVAL_CONFIG``), e.g. ``{'search_dwell': 2.0}``, for every row."""
     lea_params = dict(lea_params or {})
-    defaults = dataclass_defaults(LeaNodeConfig)
-    unknown = sorted(set(lea_params) - set(defaults))
-    if unknown:
-        raise ValueError(f'lea_node parameters: unknown {unknown}')
-    cfg = replace(EVAL_CONFIG, max_steps=max_steps,
-                  **{k: coerce(k, v, defaults[k]) for k, v in lea_params.items()})
+    # lea_node's own parameter check (names, types, values), then onto the evaluation's config.
+    checked = config_from_values(LeaNodeConfig, lea_params, 'lea_node')
+    cfg = replace(EVAL_CONFIG, max_steps=max_steps, **{k: getattr(checked, k) for k in lea_params})
     cfg.validate()
     variants = dict(variants or {})
     # (row name, policy, weights file)

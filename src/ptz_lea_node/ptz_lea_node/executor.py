@@ -88,10 +88,10 @@ class ExecutorConfig:
             raise ValueError('search_pattern must have at least one point')
         if not (math.isfinite(self.search_dwell) and self.search_dwell >= 0):
             raise ValueError(f'search_dwell must be >= 0 s, got {self.search_dwell}')
-        if self.budget not in BUDGETS:
-            raise ValueError(f'budget must be one of {BUDGETS}, got {self.budget!r}')
         if not (math.isfinite(self.search_follow) and self.search_follow >= 0):
             raise ValueError(f'search_follow must be >= 0 s, got {self.search_follow}')
+        if self.budget not in BUDGETS:
+            raise ValueError(f'budget must be one of {BUDGETS}, got {self.budget!r}')
         if not 0 < self.slew_tolerance < 1:
             raise ValueError(f'slew_tolerance must be in (0, 1), got {self.slew_tolerance}')
 
@@ -295,15 +295,16 @@ class LocalExecutor:
         """(pan, tilt) of the search pattern's k-th point around the search's bearing."""
         dp, dt = self.cfg.search_pattern[k % len(self.cfg.search_pattern)]
         b, e = self._search_anchor
-        if self.tracker.moving_unseen:
-            # Never seen yet and moving: the pattern follows where its velocity takes it.
-            q = self.tracker.lead(head)
-            b, e = q.bearing, q.elevation
-        elif self.cfg.search_follow > 0 and self.tracker.moving_lost:
-            # Lost while moving: the pattern follows where its apparent motion takes it.
-            q = self.tracker.lead(head, self.cfg.search_follow)
+        # Never seen yet and moving: the pattern follows where its velocity takes it; lost while
+        # moving (search_follow): where its apparent motion takes it.
+        if self.tracker.moving_unseen or (self.cfg.search_follow > 0 and self.tracker.moving_lost):
+            q = self.tracker.lead(head, self._follow_horizon())
             b, e = q.bearing, q.elevation
         return head.aim(b + dp * hfov, e + dt * vfov)
+
+    def _follow_horizon(self) -> float:
+        """s past the last sighting that the search follows the target's predicted motion."""
+        return self.cfg.search_follow if self.tracker.moving_lost else MAX_PREDICT
 
     def _at(self, head: HeadState, pan: float, tilt: float, zoom: float) -> bool:
         """The head is still at (pan, tilt, zoom), within the slew tolerance."""
@@ -314,7 +315,7 @@ class LocalExecutor:
     def _predicted_rate(self, head: HeadState) -> tuple[float, float]:
         """(bearing, elevation) rad/s the search's prediction of the target moves at now,
         within the head's top rates."""
-        horizon = self.cfg.search_follow if self.tracker.moving_lost else MAX_PREDICT
+        horizon = self._follow_horizon()
         q0 = self.tracker.predict(head.stamp, horizon)
         q1 = self.tracker.predict(head.stamp + 0.5, horizon)
         if q0 is None or not (q0.has_position and q1.has_position):
