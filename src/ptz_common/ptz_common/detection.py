@@ -15,6 +15,9 @@ from .camera_model import PinholeView
 from .head import HeadState
 
 NO_ID = -1
+# px: no image side, box centre or box size beyond this is real (a 100k-pixel frame), so such
+# a value is a corrupt message, not a detection.
+MAX_PIXELS = 1e5
 
 
 class DetectionError(ValueError):
@@ -41,12 +44,15 @@ class Detection:
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        if self.image_width <= 0 or self.image_height <= 0:
-            raise DetectionError(f'detection image size must be positive, got '
-                                 f'{self.image_width}x{self.image_height}')
+        if not (0 < self.image_width <= MAX_PIXELS and 0 < self.image_height <= MAX_PIXELS):
+            raise DetectionError(f'detection image size must be positive and at most '
+                                 f'{MAX_PIXELS:g} px, got {self.image_width}x{self.image_height}')
         for name in ('confidence', 'cx', 'cy', 'width', 'height'):
-            if not math.isfinite(getattr(self, name)):
-                raise DetectionError(f'detection {name} is not finite: {getattr(self, name)}')
+            v = getattr(self, name)
+            if not math.isfinite(v):
+                raise DetectionError(f'detection {name} is not finite: {v}')
+            if abs(v) > MAX_PIXELS:
+                raise DetectionError(f'detection |{name}| must be <= {MAX_PIXELS:g}, got {v}')
         if self.width < 0 or self.height < 0:
             raise DetectionError(f'detection size must be >= 0, got {self.width}x{self.height}')
 

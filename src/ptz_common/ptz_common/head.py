@@ -16,6 +16,15 @@ STATUS_OK = 0       # head answers and state is fresh
 STATUS_STALE = 1    # no fresh position reading within the driver's timeout
 STATUS_FAULT = 2    # link down or device fault; see status_message
 
+# Plausibility bounds of a head state, far outside any real head or site: values beyond them
+# are a corrupt message or a wrong unit, and squared distances or exponentials of them
+# overflow downstream (a 1e300 m mount gave inf in the planner's graph).
+WORLD_EXTENT = 1e6       # m, |x| and |y| of a mount or a ground point from the world origin
+MAX_HEIGHT = 1e4         # m, |z| of a mount
+MAX_RATE = 100.0         # rad/s, |pan_rate|, |tilt_rate| and the top rates
+MAX_ZOOM = 1e4           # magnification
+MAX_ZOOM_RATE = 10.0     # |zoom_rate|, in fractions of the zoom speed (nominally within 1)
+
 
 def _finite(owner: str, **values) -> None:
     for name, value in values.items():
@@ -66,6 +75,11 @@ class HeadLimits(_Ranges):
             raise ValueError(f'limits: zoom_min must be > 0, got {self.zoom_min}')
         if self.max_pan_rate <= 0 or self.max_tilt_rate <= 0:
             raise ValueError('limits: max_pan_rate and max_tilt_rate must be > 0')
+        if self.max_pan_rate > MAX_RATE or self.max_tilt_rate > MAX_RATE:
+            raise ValueError(f'limits: max_pan_rate and max_tilt_rate must be <= {MAX_RATE} rad/s, got '
+                             f'{self.max_pan_rate}, {self.max_tilt_rate}')
+        if self.zoom_max > MAX_ZOOM:
+            raise ValueError(f'limits: zoom_max must be <= {MAX_ZOOM:g}, got {self.zoom_max}')
 
     def clamp_pan(self, value: float) -> float:
         return min(max(value, self.pan_min), self.pan_max)
@@ -138,10 +152,16 @@ class HeadState(_Ranges):
             v = getattr(self, name)
             if not math.isfinite(v):
                 raise ValueError(f'head state {name} is not finite: {v}')
+        bounds = (('pan', 2 * math.pi), ('mount_yaw', 2 * math.pi), ('tilt', math.pi),
+                  ('pan_rate', MAX_RATE), ('tilt_rate', MAX_RATE), ('zoom_rate', MAX_ZOOM_RATE),
+                  ('mount_x', WORLD_EXTENT), ('mount_y', WORLD_EXTENT), ('mount_z', MAX_HEIGHT))
+        for name, bound in bounds:
+            if abs(getattr(self, name)) > bound:
+                raise ValueError(f'head state |{name}| must be <= {bound:g}, got {getattr(self, name)}')
         if not (0 < self.hfov < math.pi and 0 < self.vfov < math.pi):
             raise ValueError(f'head state fov must be in (0, pi): hfov {self.hfov}, vfov {self.vfov}')
-        if not self.zoom > 0:
-            raise ValueError(f'head state zoom must be > 0, got {self.zoom}')
+        if not 0 < self.zoom <= MAX_ZOOM:
+            raise ValueError(f'head state zoom must be in (0, {MAX_ZOOM:g}], got {self.zoom}')
         # The limits and top rates too: the planner's features divide by their ranges (a zero
         # or NaN range gave NaN features that flowed through message passing).
         try:

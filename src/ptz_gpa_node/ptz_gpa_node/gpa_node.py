@@ -49,8 +49,10 @@ def declare_config(node: Node) -> GpaNodeConfig:
 
 
 class GpaNode(Node):
-    def __init__(self):
-        super().__init__('gpa_node')
+    def __init__(self, **node_options):
+        # node_options (context, parameter_overrides, ...) go to rclpy's Node: tests build the
+        # node in-process with them.
+        super().__init__('gpa_node', **node_options)
         self.cfg = cfg = declare_config(self)
         planner = load_node_planner(cfg)
         self.runtime = GpaRuntime(cfg, planner, self.now())

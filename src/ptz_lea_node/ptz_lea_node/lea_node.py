@@ -148,6 +148,11 @@ class LeaNode(Node):
         self.last_error = text
 
     def on_state(self, msg: PtzState) -> None:
+        if msg.camera_id and msg.camera_id != self.camera_id:
+            # a remap gone wrong: aiming with another camera's head moves this one blindly
+            self._error(f'ignoring ptz/state of camera_id {msg.camera_id[:40]!r}: this LEA is '
+                        f'{self.camera_id!r}')
+            return
         try:
             self.runtime.on_state(state_from_msg(msg))
         except ValueError as exc:   # MessageError, or a state that cannot be aimed with

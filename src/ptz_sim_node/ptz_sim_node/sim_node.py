@@ -109,8 +109,10 @@ def read_config(node: Node) -> SimNodeConfig:
 
 
 class SimNode(Node):
-    def __init__(self):
-        super().__init__('sim_node')
+    def __init__(self, **node_options):
+        # node_options (context, parameter_overrides, ...) go to rclpy's Node: tests build the
+        # node in-process with them.
+        super().__init__('sim_node', **node_options)
         self.cfg = validate(read_config(self))
         self.lockstep = self.cfg.lockstep
         self.reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)

@@ -12,8 +12,11 @@ from geometry_msgs.msg import Point, Vector3
 from ptz_interfaces.msg import Assignment as AssignmentMsg, AssignmentArray
 
 from ..assignment import Assignment, AssignmentSet
+from ..head import WORLD_EXTENT
 from . import MessageError
 from .ptz import sec_to_stamp, stamp_to_sec
+
+MAX_SPEED = 1e3   # m/s: no ground target tracked here moves faster; beyond it a track is corrupt
 
 
 def assignment_from_msg(a: AssignmentMsg) -> Assignment:
@@ -24,8 +27,21 @@ def assignment_from_msg(a: AssignmentMsg) -> Assignment:
                     ('world_velocity.y', a.world_velocity.y)):
         if not math.isfinite(v):
             raise MessageError(f'Assignment.{name} is not finite ({v})')
-    if a.position_known and a.distance < 0:
-        raise MessageError(f'Assignment.distance must be >= 0 when position_known, got {a.distance}')
+    if a.has_bearing and not (abs(a.bearing) <= 2 * math.pi and abs(a.elevation) <= math.pi / 2):
+        raise MessageError(f'Assignment bearing and elevation must be within 2 pi and pi/2 rad, '
+                           f'got {a.bearing}, {a.elevation}')
+    if a.position_known:
+        if not 0 <= a.distance <= 2 * WORLD_EXTENT:
+            raise MessageError(f'Assignment.distance must be in [0, {2 * WORLD_EXTENT:g}] m when '
+                               f'position_known, got {a.distance}')
+        if not all(abs(v) <= WORLD_EXTENT for v in (p.x, p.y, p.z)):
+            raise MessageError(f'Assignment.world_position must lie within {WORLD_EXTENT:g} m of the '
+                               f'origin, got ({p.x}, {p.y}, {p.z})')
+        if not math.hypot(a.world_velocity.x, a.world_velocity.y) <= MAX_SPEED:
+            raise MessageError(f'Assignment.world_velocity must be at most {MAX_SPEED:g} m/s, got '
+                               f'({a.world_velocity.x}, {a.world_velocity.y})')
+    if not all(0.0 <= v <= 1.0 for v in a.probabilities):   # False for NaN too
+        raise MessageError('Assignment.probabilities must be numbers in [0, 1]')
     feature = np.asarray(a.feature, dtype=np.float32) if len(a.feature) else None
     if feature is not None and not np.all(np.isfinite(feature)):
         raise MessageError('Assignment.feature has non-finite values')

@@ -8,6 +8,7 @@ from geometry_msgs.msg import Point
 from ptz_interfaces.msg import Detection as DetectionMsg, DetectionArray
 
 from ..detection import Detection, DetectionError
+from ..head import WORLD_EXTENT
 from . import MessageError
 
 
@@ -15,6 +16,13 @@ def detection_from_msg(m: DetectionMsg, width: int, height: int) -> Detection:
     """A Detection of a ``width`` x ``height`` image. An all-zero bearing and elevation is the
     message's "no ray" and becomes NaN."""
     ray = bool(m.bearing or m.elevation)
+    if ray and not (abs(m.bearing) <= 2 * math.pi and abs(m.elevation) <= math.pi / 2):
+        raise MessageError(f'Detection ray must have |bearing| <= 2 pi and |elevation| <= pi/2 '
+                           f'rad (both 0: no ray), got {m.bearing}, {m.elevation}')
+    g = m.ground_position
+    if m.has_ground_position and not all(abs(v) <= WORLD_EXTENT for v in (g.x, g.y, g.z)):
+        raise MessageError(f'Detection.ground_position must be finite and within {WORLD_EXTENT:g} m '
+                           f'of the origin, got ({g.x}, {g.y}, {g.z})')
     feature = np.asarray(m.feature, dtype=np.float32) if len(m.feature) else None
     if feature is not None and not np.all(np.isfinite(feature)):
         raise MessageError('Detection.feature has non-finite values')

@@ -1,0 +1,187 @@
+"""10^4 malformed messages into each node's subscriptions (issue 23, item 4): the node never
+raises, numpy never warns, every non-finite value in a field it reads is refused and counted,
+/diagnostics says WARN with the count, and the node still works on valid input afterwards."""
+from __future__ import annotations
+
+import random
+
+import numpy as np
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticStatus
+from rclpy.parameter import Parameter
+
+from ptz_common.ros.detection import detections_to_msg
+from ptz_common.ros.ptz import sec_to_stamp, state_to_msg
+from ptz_gpa_node.observation import LeaReport
+from ptz_gpa_node.ros.convert import lea_report_to_msg
+
+from gpa.gpa_inputs import CAMERAS, frame, head, weights
+from reliability.flood import call_strict, flood, tick_timers
+
+N = 10_000
+
+
+class Captured:
+    """A publisher stand-in that keeps what the node publishes."""
+
+    def __init__(self):
+        self.msgs = []
+
+    def publish(self, msg):
+        self.msgs.append(msg)
+
+
+def test_gpa_node_refuses_and_counts_a_flood_and_still_decides(ros, tmp_path):
+    from ptz_gpa_node.gpa_node import GpaNode
+    node = GpaNode(context=ros.context, parameter_overrides=[
+        Parameter('weights', value=weights(tmp_path / 'gpa.pt')),
+        Parameter('camera_ids', value=list(CAMERAS))])
+    try:
+        now = node.now
+        diags, assigned = Captured(), Captured()
+        node.pub_diag, node.pub_assign = diags, assigned
+
+        def dets(c):
+            msg = detections_to_msg(frame(c), c, 640, 360)
+            msg.header.stamp = sec_to_stamp(now())
+            return msg
+        templates = {}
+        for c in CAMERAS:
+            templates[f'/{c}/ptz/state'] = lambda c=c: state_to_msg(head(c, now()))
+            templates[f'/{c}/detections'] = lambda c=c: dets(c)
+            templates[f'/{c}/lea/status'] = lambda c=c: lea_report_to_msg(LeaReport(stamp=now()), c)
+        # Fields gpa_node does not read, so a NaN there changes nothing: the offsets and area
+        # are recomputed from the box, truth_id is cleared, the rest is not in LeaReport.
+        ignored = {t: {'detections[].truth_id': 'cleared', 'detections[].x_offset': 'from cx',
+                       'detections[].y_offset': 'from cy', 'detections[].area_ratio': 'from the box',
+                       'start_confidence': 'not planned on', 'last_action_duration': 'not planned on'}
+                   for t in templates}
+        # A camera id other than the topic's camera is refused, on every topic.
+        wrong_camera = lambda topic, v: v.path == 'camera_id'   # noqa: E731
+        report = flood(node, templates, N, random.Random(1), lambda: node.runtime.bad.total,
+                       ignored, expect_reject=wrong_camera)
+        print(report.summary(), dict(report.kinds))
+        assert not report.crashes and not report.accepted_nonfinite, report.findings()
+        assert report.must_reject > 500 and report.rejected >= report.must_reject
+
+        # The diagnostics say so, with the count.
+        call_strict(node.publish_diagnostics)
+        st = diags.msgs[-1].status[0]
+        values = {kv.key: kv.value for kv in st.values}
+        assert st.level == DiagnosticStatus.WARN and 'bad input' in st.message
+        assert int(values['bad_inputs']) == node.runtime.bad.total >= report.rejected
+
+        # Valid input afterwards: a decision over every camera, from finite inputs.
+        before = len(assigned.msgs)
+        for _ in range(3):
+            for c in CAMERAS:
+                for t in (f'/{c}/ptz/state', f'/{c}/detections', f'/{c}/lea/status'):
+                    sub = next(s for s in node.subscriptions if s.topic_name == t)
+                    call_strict(sub.callback, templates[t]())
+            tick_timers(node)
+        node.runtime.decided_at = -1e9      # no min_decision_interval wait
+        node.runtime.standing_cameras = ()  # the live set "changed": decide now
+        call_strict(node.on_tick)
+        assert len(assigned.msgs) > before
+        rows = assigned.msgs[-1].assignments
+        assert sorted(a.camera_id for a in rows) == sorted(CAMERAS)
+    finally:
+        node.destroy_node()
+
+
+def test_lea_node_refuses_and_counts_a_flood_and_still_works(ros):
+    """The sim backend, with its images, the head's state and the planner's assignments."""
+    import math
+
+    from sensor_msgs.msg import Image
+
+    from ptz_common.assignment import Assignment, AssignmentSet
+    from ptz_common.detection import Detection
+    from ptz_common.head import HeadState
+    from ptz_common.ros.assignment import assignments_to_msg
+    from ptz_lea_node.lea_node import LeaNode
+    node = LeaNode(namespace='/cam0', context=ros.context, tick_timer=True, parameter_overrides=[
+        Parameter('policy', value='rule'), Parameter('standalone', value=False),
+        Parameter('sync_timeout', value=0.0)])
+    try:
+        clock = lambda: node.get_clock().now().nanoseconds * 1e-9   # noqa: E731
+        cmds, diags = Captured(), Captured()
+        node.pub_cmd, node.pub_diag = cmds, diags
+        node.pub_dets = node.pub_status = Captured()
+
+        def state():
+            return state_to_msg(HeadState(camera_id='cam0', stamp=clock(), mount_y=-50.0,
+                                          mount_yaw=math.pi / 2))
+
+        def sim_dets():
+            det = Detection(class_name='person', confidence=0.5, cx=330.0, cy=170.0, width=6.0,
+                            height=14.0, image_width=640, image_height=360, truth_id=3,
+                            feature=np.full(16, 0.25, dtype=np.float32))
+            msg = detections_to_msg([det], 'cam0', 640, 360)
+            msg.header.stamp = sec_to_stamp(clock())
+            return msg
+
+        def assignment():
+            a = Assignment(camera_id='cam0', target_id=3, bearing=math.pi / 2, elevation=-0.05,
+                           world_position=(0.0, 60.0, 0.0), distance=110.0, class_name='person',
+                           probabilities=(1.0,), velocity=(1.0, 0.0),
+                           feature=np.full(16, 0.25, dtype=np.float32))
+            return assignments_to_msg(AssignmentSet(decision_step=1, target_ids=(3,),
+                                                    assignments=(a,), stamp=clock()))
+
+        def image():
+            msg = Image(height=36, width=64, encoding='rgb8', step=64 * 3, data=bytes(36 * 64 * 3))
+            msg.header.stamp = sec_to_stamp(clock())
+            return msg
+        templates = {'/cam0/ptz/state': state, '/cam0/sim/detections': sim_dets,
+                     '/gpa/assignments': assignment, '/cam0/image_raw': image}
+        # Fields lea_node does not read: offsets and area come from the box; the sim detector
+        # recasts rays from its own head state, truth_id is the sim's evaluation id.
+        # The template's detection has no ground point (has_ground_position false) and its
+        # assignment a ground velocity, whose z is not read.
+        ignored = {'/cam0/sim/detections': {f'detections[].{f}': '' for f in (
+            'x_offset', 'y_offset', 'area_ratio', 'bearing', 'elevation', 'truth_id',
+            'ground_position.x', 'ground_position.y', 'ground_position.z')},
+            '/gpa/assignments': {'assignments[].world_velocity.z': ''}}
+        # Another camera's head state is refused (an empty camera_id is allowed: not every
+        # driver names its camera).
+        wrong_camera = lambda topic, v: (topic.endswith('ptz/state') and v.path == 'camera_id'   # noqa: E731
+                                         and v.msg.camera_id not in ('', 'cam0'))
+        report = flood(node, templates, N, random.Random(2), lambda: node.errors, ignored,
+                       check=lambda topic, v: _command_problem(cmds), expect_reject=wrong_camera)
+        print(report.summary(), dict(report.kinds))
+        assert not report.crashes and not report.accepted_nonfinite, report.findings()
+        assert report.must_reject > 500 and report.rejected >= report.must_reject
+
+        call_strict(node.publish_diagnostics)
+        st = diags.msgs[-1].status[0]
+        values = {kv.key: kv.value for kv in st.values}
+        assert st.level == DiagnosticStatus.WARN and 'last error' in st.message
+        assert int(values['errors']) == node.errors >= report.rejected
+
+        # Valid input afterwards: the LEA takes the planner's task and works on it.
+        subs = {s.topic_name: s for s in node.subscriptions}
+        node.runtime.current_step = None
+        for _ in range(5):
+            for topic in ('/cam0/ptz/state', '/gpa/assignments', '/cam0/sim/detections'):
+                msg = templates[topic]()
+                if topic == '/gpa/assignments':
+                    msg.decision_step = 10**6      # newer than anything the flood sent
+                call_strict(subs[topic].callback, msg)
+            tick_timers(node)
+        status = node.runtime.status()
+        assert status.target_id == 3 and status.state.name != 'IDLE', status
+    finally:
+        node.destroy_node()
+
+
+def _command_problem(cmds) -> str | None:
+    """A PtzCommand the LEA sent that is not finite (the head clamps to its limits itself)."""
+    import math
+    for msg in cmds.msgs:
+        values = (msg.pan, msg.tilt, msg.zoom, msg.pan_rate, msg.tilt_rate, msg.zoom_rate, msg.duration)
+        if not all(math.isfinite(v) for v in values):
+            return f'non-finite PtzCommand sent: {values}'
+    cmds.msgs.clear()
+    return None
