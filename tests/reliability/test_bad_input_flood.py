@@ -185,3 +185,122 @@ def _command_problem(cmds) -> str | None:
             return f'non-finite PtzCommand sent: {values}'
     cmds.msgs.clear()
     return None
+
+
+def _head_problem(world) -> str | None:
+    """A simulated head outside its limits or with a non-finite pose, or None."""
+    import math
+    for c in range(world.num_cameras):
+        h = world.head_state(c)
+        pose = (h.pan, h.tilt, h.zoom, h.pan_rate, h.tilt_rate, h.zoom_rate)
+        if not all(math.isfinite(v) for v in pose):
+            return f'{h.camera_id}: non-finite pose {pose}'
+        eps = 1e-9
+        if not (h.pan_min - eps <= h.pan <= h.pan_max + eps and h.tilt_min - eps <= h.tilt <= h.tilt_max + eps
+                and h.zoom_min - eps <= h.zoom <= h.zoom_max + eps):
+            return f'{h.camera_id}: pose {pose[:3]} outside its limits'
+        if abs(h.pan_rate) > h.max_pan_rate + eps or abs(h.tilt_rate) > h.max_tilt_rate + eps:
+            return f'{h.camera_id}: rates {pose[3:5]} above the top rates'
+    return None
+
+
+def test_sim_node_refuses_and_counts_bad_commands_and_keeps_heads_in_their_limits(ros):
+    from ptz_common.command import HeadCommand
+    from ptz_common.ros.ptz import command_to_msg
+    from ptz_sim_node.sim_node import SimNode
+    node = SimNode(context=ros.context, parameter_overrides=[
+        Parameter('scenario', value='demo'), Parameter('publish_images', value=False)])
+    try:
+        diags = Captured()
+        node.diag_pub = diags
+        rng = random.Random(3)
+
+        def command():
+            mode = rng.choice((0, 1, 2, 3))
+            return command_to_msg(HeadCommand(mode=mode, pan=rng.uniform(-1, 1), tilt=rng.uniform(-0.5, 0.2),
+                                              zoom=rng.uniform(1, 10) if mode == 1 else 0.0,
+                                              pan_rate=rng.uniform(0, 0.5), tilt_rate=rng.uniform(0, 0.3),
+                                              zoom_rate=rng.uniform(0, 1), duration=rng.uniform(0.1, 1.0),
+                                              stamp=node.get_clock().now().nanoseconds * 1e-9))
+        templates = {f'/{c}/ptz/cmd': command for c in node.world.camera_ids}
+        # The stamp is not read (a command acts on arrival); every number field is, whatever
+        # the mode, so a NaN anywhere else must be refused.
+        report = flood(node, templates, N, random.Random(4), lambda: node.rejected,
+                       check=lambda topic, v: _head_problem(node.world), timers_every=5)
+        print(report.summary(), dict(report.kinds))
+        assert not report.crashes and not report.accepted_nonfinite, report.findings()
+        assert report.must_reject > 500 and report.rejected >= report.must_reject
+
+        call_strict(node._publish_diagnostics)
+        sim = diags.msgs[-1].status[0]
+        values = {kv.key: kv.value for kv in sim.values}
+        assert sim.level == DiagnosticStatus.WARN, sim.message
+        assert int(values['rejected_commands']) == node.rejected >= report.rejected
+    finally:
+        node.destroy_node()
+
+
+def test_pelco_driver_refuses_and_counts_bad_commands_and_keeps_the_head_in_its_limits(ros, tmp_path):
+    """The driver in-process against the Pelco-D emulator on a pseudo-terminal; the head's
+    position is read off the emulator after every command."""
+    import math
+    import time
+
+    from ptz_common.command import HeadCommand
+    from ptz_common.ros.ptz import command_to_msg
+    from ptz_pelco_driver.pelco_driver_node import PelcoDriverNode
+    from ptz_pelco_driver.pelco_emulator import EmulatorConfig, PelcoEmulator
+    from ptz_pelco_driver.pty_device import PtyDevice
+    D = math.radians
+    limits = dict(pan_min=D(-20.0), pan_max=D(20.0), tilt_min=D(-10.0), tilt_max=D(15.0))
+    device = PtyDevice(PelcoEmulator(EmulatorConfig(baudrate=9600)), 9600,
+                       link=str(tmp_path / 'ttyPELCO')).start()
+    node = None
+    try:
+        node = PelcoDriverNode(namespace='/cam0', context=ros.context, parameter_overrides=[
+            Parameter('port', value=str(tmp_path / 'ttyPELCO')), Parameter('baudrate', value=9600),
+            *(Parameter(k, value=v) for k, v in limits.items())])
+        diags = Captured()
+        node.diag_pub = diags
+        sent = [0]
+
+        def command():
+            # Velocity moves at the top rate, into one limit after the other (2000 messages,
+            # about 2.5 s, each), so that the limits are hit while the flood goes on.
+            sent[0] += 1
+            pan, tilt = ((1, 0), (0, 1), (-1, 0), (0, -1), (1, 1))[(sent[0] // 2000) % 5]
+            return command_to_msg(HeadCommand(mode=0, pan_rate=pan * 1.0, tilt_rate=tilt * 1.0,
+                                              duration=0.5))
+        # REP 103 pan +20 deg is the emulated head's -20 (pan_inverted, the default); 0.05 deg
+        # of slack for the stop frame's wire time.
+        worst = [0.0, 0.0]
+
+        def head_problem(topic, v):
+            h = device.status()['heads']['1']
+            worst[0], worst[1] = max(worst[0], abs(h['pan_deg'])), max(worst[1], abs(h['tilt_deg']))
+            if not (-20.05 <= h['pan_deg'] <= 20.05 and -10.05 <= h['tilt_deg'] <= 15.05):
+                return f'emulated head at pan {h["pan_deg"]:.3f}, tilt {h["tilt_deg"]:.3f} deg: outside the limits'
+            return None
+        report = flood(node, {'/cam0/ptz/cmd': command}, N, random.Random(6),
+                       lambda: node.heads[1].refused.count, check=head_problem, timers_every=5)
+        end = time.monotonic() + 1.0      # the moves still running end inside the limits too
+        while time.monotonic() < end:
+            tick_timers(node)
+            problem = head_problem('', None)
+            assert problem is None, problem
+            time.sleep(0.02)
+        print(report.summary(), dict(report.kinds), '|pan|, |tilt| at most (deg):', worst)
+        assert not report.crashes and not report.accepted_nonfinite, report.findings()
+        assert report.must_reject > 500 and report.rejected >= report.must_reject
+        # The limits were reached, less the travel limit_lookahead keeps clear of them.
+        assert worst[0] > 17.0 and worst[1] > 12.0, worst
+
+        call_strict(node._diagnostics)
+        st = diags.msgs[-1].status[0]
+        values = {kv.key: kv.value for kv in st.values}
+        assert st.level >= DiagnosticStatus.WARN and 'commands refused, last:' in st.message
+        assert int(values['refused_commands']) == node.heads[1].refused.count >= report.rejected
+    finally:
+        if node is not None:
+            node.destroy_node()
+        device.close()

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticStatus
 
 from ptz_common.command import HeadCommand
 from ptz_common.head import STATUS_OK
@@ -126,3 +127,7 @@ def test_truth_metrics_camera_info_and_diagnostics():
     assert status.name == 'sim_node: cam2 head' and status.hardware_id == 'cam2'
     sim = convert.simulator_status(w, lockstep=True, rejected=2)
     assert sim.message == 'lock-step' and {kv.key: kv.value for kv in sim.values}['rejected_commands'] == '2'
+    assert sim.level == DiagnosticStatus.OK       # no recent rejection
+    sim = convert.simulator_status(w, lockstep=False, rejected=3, last_rejected='cam0: mode: 9 is not a mode')
+    assert sim.level == DiagnosticStatus.WARN
+    assert sim.message == 'real-time; 3 commands rejected, last: cam0: mode: 9 is not a mode'

@@ -20,8 +20,8 @@ from .onvif_calibration import OnvifCalibration
 from .onvif_client import OnvifClient
 from .onvif_controller import OnvifController, OnvifControllerConfig
 from .onvif_session import OnvifSession
-from .ros.driver_plumbing import (diagnostic_status, log_on_shutdown, namespace_camera_id,
-                                  publish_state, require_positive_rates, run)
+from .ros.driver_plumbing import (Refusals, diagnostic_status, log_on_shutdown,
+                                  namespace_camera_id, publish_state, require_positive_rates, run)
 from .ros.head_params import MODEL_SPECS, build_model
 from .ros.params import ConfigError, Spec, declare_all
 
@@ -73,8 +73,10 @@ CONTROLLER_FIELDS = ('command_timeout', 'stale_timeout', 'limit_lookahead', 'dev
 
 
 class OnvifDriverNode(Node):
-    def __init__(self):
-        super().__init__('onvif_driver_node')
+    def __init__(self, **node_options):
+        # node_options (context, parameter_overrides, ...) go to rclpy's Node: tests build the
+        # node in-process with them.
+        super().__init__('onvif_driver_node', **node_options)
         self._lock = threading.RLock()
         conn = declare_all(self, CONNECTION_SPECS)
         rates = declare_all(self, NODE_SPECS)
@@ -100,7 +102,7 @@ class OnvifDriverNode(Node):
             raise ConfigError(f'parameter error: {err}') from None
         self.frame_id = v['frame_id'] or f'{camera_id}_base'
         self._last_error = ('', 0.0)
-        self._last_refused = ''        # why the last command was refused, for /diagnostics
+        self.refused = Refusals()      # commands refused, for /diagnostics
         self._last_event = ''
 
         def make_client():
@@ -154,7 +156,7 @@ class OnvifDriverNode(Node):
             result = self.controller.command(command_from_msg(msg), time.monotonic())
             self.session.submit(result.ops)
         if result.error:
-            self._last_refused = result.error
+            self.refused.add(result.error, time.monotonic())
             self._complain(f'command refused: {result.error}')
         for note in result.notes:
             self.get_logger().info(note, throttle_duration_sec=5.0)
@@ -175,16 +177,17 @@ class OnvifDriverNode(Node):
         publish_state(state, self.frame_id, self.state_pub, self.joint_pub)
 
     def _diagnostics(self) -> None:
+        now = time.monotonic()
         with self._lock:
-            st = self.controller.state(time.monotonic(), 0.0, self.session.connected, self.session.link_message)
+            st = self.controller.state(now, 0.0, self.session.connected, self.session.link_message)
         client = self.session.client
-        values = dict(self.session.counts, last_refused=self._last_refused or 'none')
+        values = dict(self.session.counts)
         if client is not None:
             values.update(unsupported=','.join(sorted(client.unsupported)), spaces=client.use_spaces)
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
         arr.status.append(diagnostic_status(f'{self.get_name()}: {st.camera_id}',
-                                            f'onvif {self.endpoint}', st, values))
+                                            f'onvif {self.endpoint}', st, values, self.refused, now))
         self.diag_pub.publish(arr)
 
     def destroy_node(self):

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import threading
 import time
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 from diagnostic_msgs.msg import DiagnosticArray
 from ptz_common.ros.ptz import command_from_msg
@@ -21,8 +22,8 @@ from sensor_msgs.msg import JointState
 
 from .pelco_calibration import PelcoCalibration
 from .pelco_controller import ControllerConfig, PelcoController
-from .ros.driver_plumbing import (diagnostic_status, log_on_shutdown, namespace_camera_id,
-                                  publish_state, require_positive_rates, run)
+from .ros.driver_plumbing import (Refusals, diagnostic_status, log_on_shutdown,
+                                  namespace_camera_id, publish_state, require_positive_rates, run)
 from .ros.head_params import MODEL_SPECS, build_model
 from .ros.params import ConfigError, Spec, declare_all
 from .serial_bus import BusConfig, PelcoBus
@@ -88,8 +89,8 @@ class Head:
     frame_id: str
     state_pub: object
     joint_pub: object
-    last_error: str = ''
-    last_error_time: float = 0.0
+    refused: Refusals = field(default_factory=Refusals)
+    last_logged: float = -math.inf      # monotonic time the last refusal was logged
     last_event: str = ''
 
 
@@ -106,8 +107,10 @@ def build_head(camera_id: str, v: dict, where: str) -> tuple[PelcoController, st
 
 
 class PelcoDriverNode(Node):
-    def __init__(self):
-        super().__init__('pelco_driver_node')
+    def __init__(self, **node_options):
+        # node_options (context, parameter_overrides, ...) go to rclpy's Node: tests build the
+        # node in-process with them.
+        super().__init__('pelco_driver_node', **node_options)
         self._lock = threading.RLock()
         bus_v = declare_all(self, BUS_SPECS)
         node_v = declare_all(self, NODE_SPECS)
@@ -183,9 +186,10 @@ class PelcoDriverNode(Node):
         if result.error:
             now = time.monotonic()
             # the same complaint at most once a second: a commander at 10 Hz would flood the log
-            if result.error != head.last_error or now - head.last_error_time > 1.0:
+            if result.error != head.refused.last or now - head.last_logged > 1.0:
                 self.get_logger().error(f'{cam}: command refused: {result.error}')
-                head.last_error, head.last_error_time = result.error, now
+                head.last_logged = now
+            head.refused.add(result.error, now)
         for note in result.notes:
             self.get_logger().info(f'{cam}: {note}', throttle_duration_sec=5.0)
 
@@ -221,10 +225,11 @@ class PelcoDriverNode(Node):
         now = time.monotonic()
         for address, head in self.heads.items():
             st = head.controller.state(now, 0.0, self.bus.connected, self.bus.link_message)
-            # the last refused command's reason, so an operator sees why a head ignored one
-            values = dict(stats, last_refused=head.last_error or 'none')
+            # with the refused commands' count and the last reason, so an operator sees why a
+            # head ignored one
             arr.status.append(diagnostic_status(f'{self.get_name()}: {head.controller.camera_id}',
-                                                f'pelco-d {self.cfg.bus.port} address {address}', st, values))
+                                                f'pelco-d {self.cfg.bus.port} address {address}', st,
+                                                stats, head.refused, now))
         self.diag_pub.publish(arr)
 
     def destroy_node(self):

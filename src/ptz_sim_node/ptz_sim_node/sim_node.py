@@ -9,7 +9,9 @@ every step (and after a load or reset), so tests and evaluation through ROS are 
 """
 from __future__ import annotations
 
+import math
 import sys
+import time
 from dataclasses import dataclass
 
 import rclpy
@@ -35,6 +37,8 @@ from .render import render
 from .ros import convert
 from .scenario import Scenario, ScenarioError, load_scenario
 from .world import World
+
+REJECT_WARN_HOLD = 10.0   # s /diagnostics stays WARN after a rejected command (as gpa_node's warn_hold)
 
 
 class ConfigError(ValueError):
@@ -128,6 +132,7 @@ class SimNode(Node):
         self.metrics_pub = self.create_publisher(SimMetrics, '/sim/metrics', self.evaluation)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', self.reliable)
         self.rejected = 0
+        self.last_rejected = (-math.inf, '')   # (monotonic time, reason) of the latest
         self.world: World | None = None
         self._install(resolve(self.cfg.scenario), self.cfg.seed)
         self.create_service(LoadScenario, '/sim/load_scenario', self._on_load)
@@ -198,7 +203,10 @@ class SimNode(Node):
             self.last_cmd_time[c] = self.world.time
         except CommandError as exc:
             self.rejected += 1
-            self.get_logger().error(f'{cid}/ptz/cmd rejected, head unchanged: {exc}')
+            self.last_rejected = (time.monotonic(), f'{cid}: {exc}')
+            # at most once a second: a commander gone wrong at 10 Hz would flood the log
+            self.get_logger().error(f'{cid}/ptz/cmd rejected, head unchanged: {exc}',
+                                    throttle_duration_sec=1.0)
 
     def _on_timer(self) -> None:
         if self.lockstep:
@@ -269,8 +277,10 @@ class SimNode(Node):
 
     def _publish_diagnostics(self) -> None:
         w = self.world
+        at, reason = self.last_rejected
+        recent = reason if time.monotonic() - at <= REJECT_WARN_HOLD else ''
         arr = DiagnosticArray(header=convert.header(self.get_clock().now().to_msg(), ''),
-                              status=[convert.simulator_status(w, self.lockstep, self.rejected)]
+                              status=[convert.simulator_status(w, self.lockstep, self.rejected, recent)]
                               + [convert.camera_status(w.head_state(c)) for c in range(w.num_cameras)])
         self.diag_pub.publish(arr)
 

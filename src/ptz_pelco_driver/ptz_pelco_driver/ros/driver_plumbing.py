@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 import sys
+from dataclasses import dataclass
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
@@ -30,12 +31,40 @@ def publish_state(state, frame_id: str, state_pub, joint_pub) -> None:
         joint_pub.publish(joint_state_to_msg(state, frame_id))
 
 
-def diagnostic_status(name: str, hardware_id: str, state, values: dict) -> DiagnosticStatus:
+REFUSED_WARN_HOLD = 10.0   # s /diagnostics stays WARN after a refused command
+
+
+@dataclass
+class Refusals:
+    """Commands a driver refused (bad input): how many, the latest reason and when."""
+    count: int = 0
+    last: str = ''
+    at: float = -math.inf     # time.monotonic() of the latest
+
+    def add(self, reason: str, now: float) -> None:
+        self.count += 1
+        self.last, self.at = reason, now
+
+    def recent(self, now: float) -> str:
+        """The latest reason while it is under REFUSED_WARN_HOLD s old, else ''."""
+        return self.last if now - self.at <= REFUSED_WARN_HOLD else ''
+
+
+def diagnostic_status(name: str, hardware_id: str, state, values: dict,
+                      refusals: Refusals | None = None, now: float = 0.0) -> DiagnosticStatus:
+    """The head's status level and message (OK, STALE -> WARN, FAULT -> ERROR); at least WARN,
+    with the reason, after a recently refused command; ``refused_commands`` counts them all."""
     s = DiagnosticStatus()
     s.name = name
     s.hardware_id = hardware_id
     s.level = (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR)[state.status]
     s.message = state.status_message or 'ok'
+    if refusals is not None:
+        values = dict(values, refused_commands=refusals.count, last_refused=refusals.last or 'none')
+        recent = refusals.recent(now)
+        if recent:
+            s.level = max(s.level, DiagnosticStatus.WARN)
+            s.message += f'; {refusals.count} commands refused, last: {recent}'
     s.values = [KeyValue(key=k, value=str(v)) for k, v in sorted(values.items())]
     return s
 

@@ -88,10 +88,15 @@ def camera_status(state: HeadState) -> DiagnosticStatus:
                             message='simulated head', hardware_id=cid, values=kv)
 
 
-def simulator_status(world: World, lockstep: bool, rejected: int) -> DiagnosticStatus:
-    """sim_node's own /diagnostics entry: scenario, step, sim time, rejected commands."""
-    return DiagnosticStatus(level=DiagnosticStatus.OK, name='sim_node: simulator', hardware_id='sim',
-                            message='lock-step' if lockstep else 'real-time',
+def simulator_status(world: World, lockstep: bool, rejected: int,
+                     last_rejected: str = '') -> DiagnosticStatus:
+    """sim_node's own /diagnostics entry: scenario, step, sim time, rejected commands; WARN,
+    naming the reason, while ``last_rejected`` (the latest refused command's, when recent) is set."""
+    mode = 'lock-step' if lockstep else 'real-time'
+    return DiagnosticStatus(level=DiagnosticStatus.WARN if last_rejected else DiagnosticStatus.OK,
+                            name='sim_node: simulator', hardware_id='sim',
+                            message=(f'{mode}; {rejected} commands rejected, last: {last_rejected}'
+                                     if last_rejected else mode),
                             values=[KeyValue(key='scenario', value=world.scenario.name),
                                     KeyValue(key='step', value=str(world.step_count)),
                                     KeyValue(key='sim_time', value=f'{world.time:.3f}'),
