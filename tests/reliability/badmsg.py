@@ -10,7 +10,7 @@ field's ``path``):
 - ``bad_enum``: a uint8 constant field (state, status, mode) outside its constants;
 - ``array_nan``, ``array_length``, ``array_huge``: a float array (an appearance feature) with a
   NaN, a wrong length, or 10^4 values;
-- ``oversized``: a message array (detections, assignments) repeated to 500 items;
+- ``oversized``: a message array (detections, assignments) repeated to 200 items;
 - ``string``: a string field (camera id, frame id, class) unknown, empty, 10^4 long or not ASCII;
 - ``stamp_future``, ``stamp_past``, ``stamp_bad_ns``: the header stamp 10^5 s ahead, at 0, or
   with nanoseconds >= 10^9.
@@ -36,6 +36,7 @@ FLOATS = ('float', 'double', 'float32', 'float64')
 FLOAT_KINDS = ('nan', 'inf', 'huge', 'negative')
 NONFINITE = ('nan', 'inf', 'array_nan')
 STAMP_KINDS = ('stamp_future', 'stamp_past', 'stamp_bad_ns')
+OVERSIZED = 200      # items of an oversized message array (a frame of 200 boxes, 200 assignments)
 
 
 @dataclass(frozen=True)
@@ -146,7 +147,7 @@ def _mutate(msg, leaf: Leaf, kind: str, rng: random.Random, constants: dict) -> 
         _set(msg, leaf.path, [0.01] * 10_000)
     elif kind == 'oversized':
         items = list(value)
-        _set(msg, leaf.path, (items * (500 // max(1, len(items)) + 1))[:500] if items else [])
+        _set(msg, leaf.path, (items * (OVERSIZED // max(1, len(items)) + 1))[:OVERSIZED] if items else [])
     elif kind == 'string':
         _set(msg, leaf.path, rng.choice(('cam_unknown', '', 'x' * 10_000, 'c\u00e4m\u2603',
                                          '../cam0', 'cam0 ')))

@@ -1,6 +1,10 @@
-"""10^4 malformed messages into each node's subscriptions (issue 23, item 4): the node never
-raises, numpy never warns, every non-finite value in a field it reads is refused and counted,
-/diagnostics says WARN with the count, and the node still works on valid input afterwards."""
+"""10^4 malformed messages per message type into each node's subscriptions (issue 23, item 4):
+the node never raises, numpy never warns, every non-finite value in a field it reads is refused
+and counted, /diagnostics says WARN with the count, the heads stay inside their limits (checked
+at the simulator and at the emulators), and the node still works on valid input afterwards.
+
+The nodes run in-process and their callbacks and timers are called directly (no DDS in between:
+10^4 messages take seconds, and what is tested is the node, not the middleware)."""
 from __future__ import annotations
 
 import random
@@ -19,7 +23,8 @@ from ptz_gpa_node.ros.convert import lea_report_to_msg
 from gpa.gpa_inputs import CAMERAS, frame, head, weights
 from reliability.flood import call_strict, flood, tick_timers
 
-N = 10_000
+N = 10_000   # malformed messages per message type a node subscribes (spread over its cameras)
+pytestmark = pytest.mark.slow
 
 
 class Captured:
@@ -59,7 +64,7 @@ def test_gpa_node_refuses_and_counts_a_flood_and_still_decides(ros, tmp_path):
                    for t in templates}
         # A camera id other than the topic's camera is refused, on every topic.
         wrong_camera = lambda topic, v: v.path == 'camera_id'   # noqa: E731
-        report = flood(node, templates, N, random.Random(1), lambda: node.runtime.bad.total,
+        report = flood(node, templates, 3 * N, random.Random(1), lambda: node.runtime.bad.total,
                        ignored, expect_reject=wrong_camera)
         print(report.summary(), dict(report.kinds))
         assert not report.crashes and not report.accepted_nonfinite, report.findings()
@@ -148,7 +153,7 @@ def test_lea_node_refuses_and_counts_a_flood_and_still_works(ros):
         # driver names its camera).
         wrong_camera = lambda topic, v: (topic.endswith('ptz/state') and v.path == 'camera_id'   # noqa: E731
                                          and v.msg.camera_id not in ('', 'cam0'))
-        report = flood(node, templates, N, random.Random(2), lambda: node.errors, ignored,
+        report = flood(node, templates, 4 * N, random.Random(2), lambda: node.errors, ignored,
                        check=lambda topic, v: _command_problem(cmds), expect_reject=wrong_camera)
         print(report.summary(), dict(report.kinds))
         assert not report.crashes and not report.accepted_nonfinite, report.findings()
@@ -262,13 +267,12 @@ def test_pelco_driver_refuses_and_counts_bad_commands_and_keeps_the_head_in_its_
             *(Parameter(k, value=v) for k, v in limits.items())])
         diags = Captured()
         node.diag_pub = diags
-        sent = [0]
+        start = time.monotonic()
 
         def command():
-            # Velocity moves at the top rate, into one limit after the other (2000 messages,
-            # about 2.5 s, each), so that the limits are hit while the flood goes on.
-            sent[0] += 1
-            pan, tilt = ((1, 0), (0, 1), (-1, 0), (0, -1), (1, 1))[(sent[0] // 2000) % 5]
+            # Velocity moves at the top rate (10 deg/s), into one limit after the other, 3 s
+            # each, so that the limits are hit while the flood goes on.
+            pan, tilt = ((1, 0), (0, 1), (-1, 0), (0, -1), (1, 1))[int((time.monotonic() - start) / 3.0) % 5]
             return command_to_msg(HeadCommand(mode=0, pan_rate=pan * 1.0, tilt_rate=tilt * 1.0,
                                               duration=0.5))
         # REP 103 pan +20 deg is the emulated head's -20 (pan_inverted, the default); 0.05 deg
@@ -304,3 +308,69 @@ def test_pelco_driver_refuses_and_counts_bad_commands_and_keeps_the_head_in_its_
         if node is not None:
             node.destroy_node()
         device.close()
+
+
+def test_onvif_driver_refuses_and_counts_bad_commands_and_keeps_the_camera_in_its_limits(ros):
+    """The driver in-process against the fake ONVIF camera (HTTP on 127.0.0.1); the camera's
+    position is read off it after every command."""
+    import math
+    import time
+
+    from ptz_common.command import HeadCommand
+    from ptz_common.ros.ptz import command_to_msg
+    from ptz_pelco_driver.onvif_driver_node import OnvifDriverNode
+    from ptz_pelco_driver.onvif_emulator import FakeCameraConfig, FakeCameraServer
+    D = math.radians
+    limits = dict(pan_min=D(-30.0), pan_max=D(30.0), tilt_min=D(-10.0), tilt_max=D(20.0))
+    camera = FakeCameraServer(FakeCameraConfig()).start()
+    node = None
+    try:
+        node = OnvifDriverNode(namespace='/cam0', context=ros.context, parameter_overrides=[
+            Parameter('host', value='127.0.0.1'), Parameter('port', value=camera.port),
+            Parameter('credentials_env', value=''), Parameter('poll_rate', value=10.0),
+            *(Parameter(k, value=v) for k, v in limits.items())])
+        deadline = time.monotonic() + 30.0
+        while not node.session.connected and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert node.session.connected, node.session.link_message
+        diags = Captured()
+        node.diag_pub = diags
+        start = time.monotonic()
+
+        def command():
+            # Velocity moves at the top rate (10 deg/s), into one limit after the other, 4 s each.
+            pan, tilt = ((1, 0), (0, 1), (-1, 0), (0, -1), (1, 1))[int((time.monotonic() - start) / 4.0) % 5]
+            return command_to_msg(HeadCommand(mode=0, pan_rate=pan * 1.0, tilt_rate=tilt * 1.0,
+                                              duration=0.5))
+        worst = [0.0, 0.0]
+
+        def camera_problem(topic, v):
+            # The generic spaces: x = -1..1 is pan +180..-180 deg, y = -1..1 tilt -90..+90 deg.
+            st = camera.camera.status()
+            pan, tilt = -180.0 * st['x'], 90.0 * st['y']
+            worst[0], worst[1] = max(worst[0], abs(pan)), max(worst[1], abs(tilt))
+            if not (-30.05 <= pan <= 30.05 and -10.05 <= tilt <= 20.05):
+                return f'camera at pan {pan:.3f}, tilt {tilt:.3f} deg: outside the limits'
+            return None
+        report = flood(node, {'/cam0/ptz/cmd': command}, N, random.Random(7),
+                       lambda: node.refused.count, check=camera_problem, timers_every=5)
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            tick_timers(node)
+            problem = camera_problem('', None)
+            assert problem is None, problem
+            time.sleep(0.02)
+        print(report.summary(), dict(report.kinds), '|pan|, |tilt| at most (deg):', worst)
+        assert not report.crashes and not report.accepted_nonfinite, report.findings()
+        assert report.must_reject > 500 and report.rejected >= report.must_reject
+        assert worst[0] > 25.0 and worst[1] > 8.0, worst
+
+        call_strict(node._diagnostics)
+        st = diags.msgs[-1].status[0]
+        values = {kv.key: kv.value for kv in st.values}
+        assert st.level >= DiagnosticStatus.WARN and 'commands refused, last:' in st.message
+        assert int(values['refused_commands']) == node.refused.count >= report.rejected
+    finally:
+        if node is not None:
+            node.destroy_node()
+        camera.close()

@@ -32,6 +32,7 @@ re-sends running moves. Images are converted to BGR only when their frame is pro
 from __future__ import annotations
 
 import collections
+import math
 import dataclasses
 import time
 
@@ -65,6 +66,7 @@ TICK_PERIOD = 0.02    # s, on_tick
 # default); also the depth of the sim/detections subscription, so that a node held up for that
 # long loses no frame, and one that falls further behind keeps the newest.
 PENDING_FRAMES = 3
+ERROR_LOG_PERIOD = 1.0   # s, at most one error line per period on the log
 
 
 def image_qos(name: str) -> QoSProfile:
@@ -109,6 +111,7 @@ class LeaNode(Node):
         self.frames = 0
         self.errors = 0
         self.last_error = ''
+        self.last_error_logged = -math.inf
         self.last_frame_wall = None
 
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -142,9 +145,14 @@ class LeaNode(Node):
 
     # ---- inputs ------------------------------------------------------------------------
     def _error(self, text: str) -> None:
+        """Count one refused input or failure; log it unless it repeats the last one, and at
+        most one line per ERROR_LOG_PERIOD: a flood of bad messages must not flood the log too
+        (the count and the last text are on /diagnostics)."""
         self.errors += 1
-        if text != self.last_error:
-            self.get_logger().error(text)
+        now = time.monotonic()
+        if text != self.last_error and now - self.last_error_logged >= ERROR_LOG_PERIOD:
+            self.get_logger().error(text + (f' ({self.errors} errors so far)' if self.errors > 1 else ''))
+            self.last_error_logged = now
         self.last_error = text
 
     def on_state(self, msg: PtzState) -> None:
