@@ -6,6 +6,13 @@
 #   launch_start NAME CMD...      # a child; its stdout+stderr in LOG_DIR/NAME.log
 #   launch_supervise DURATION     # returns the launcher's exit status (see below)
 #
+# LAUNCH_RESPAWN (a launcher's --respawn N, default 0): a child that exits by itself is started
+# again, with the same command and log (appended), up to N times per child, after a backoff of
+# LAUNCH_RESPAWN_DELAY_MS (default 500 ms) doubling at each restart of that child, at most 5 s; the
+# console gets one "respawning" line per restart, and "pids" a new "NAME PID" line (the last
+# line of a name is its current process). Once a child has used its N restarts, its next exit
+# stops everything as without --respawn.
+#
 # Children run in their own process groups, so a Ctrl-C at the terminal reaches the launcher
 # only and every node gets exactly one SIGINT, from the launcher. LOG_DIR/pids lists
 # "NAME PID" per line: first "launcher PID", the launcher itself (SIGINT or SIGTERM to it stops
@@ -24,8 +31,12 @@
 LAUNCH_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 LAUNCH_INSTALL="$LAUNCH_ROOT/install"
 LAUNCH_STOP_TIMEOUT="${LAUNCH_STOP_TIMEOUT:-10}"
+LAUNCH_RESPAWN="${LAUNCH_RESPAWN:-0}"
+LAUNCH_RESPAWN_DELAY_MS="${LAUNCH_RESPAWN_DELAY_MS:-500}"
 LAUNCH_NAMES=()
 LAUNCH_PIDS=()
+LAUNCH_CMDS=()        # per child: its command, shell-quoted (printf %q), for a respawn
+LAUNCH_RESPAWNS=()    # per child: how often it was started again
 LAUNCH_LOG_FDS=()     # per child: the launcher's read end of its log ...
 LAUNCH_LOG_PART=()    # ... the unfinished line read so far ...
 LAUNCH_LOG_LAST=()    # ... its last line ...
@@ -57,6 +68,11 @@ launch_check_choice() {   # OPT VALUE CHOICE...
   for c in "$@"; do [[ "$value" == "$c" ]] && return 0; done
   local list="$*"
   launch_fail "$opt must be ${list// /, } (got '$value')"
+}
+launch_check_respawn() {   # OPT VALUE: sets LAUNCH_RESPAWN
+  launch_check_uint "$1" "$2"
+  (( 10#$2 <= 100 )) || launch_fail "$1 must be at most 100 restarts per node, got '$2'"
+  LAUNCH_RESPAWN=$(( 10#$2 ))
 }
 launch_check_name() {   # OPT VALUE: one ROS name token (a camera id, a namespace)
   [[ "$2" =~ ^[A-Za-z][A-Za-z0-9_]*$ ]] \
@@ -104,6 +120,18 @@ launch_start() {   # NAME CMD...
   LAUNCH_LOG_LAST+=('')
   LAUNCH_LOG_ERROR+=('')
   LAUNCH_LOG_ECHO+=('')
+  LAUNCH_NAMES+=("$name")
+  LAUNCH_CMDS+=("$(printf '%q ' "$@")")
+  LAUNCH_RESPAWNS+=(0)
+  LAUNCH_PIDS+=('')
+  _launch_spawn $(( ${#LAUNCH_NAMES[@]} - 1 ))
+}
+
+# Start child INDEX (again) from its recorded command, its output appended to its log.
+_launch_spawn() {   # INDEX
+  local i=$1 name=${LAUNCH_NAMES[$1]}
+  local -a cmd
+  eval "cmd=(${LAUNCH_CMDS[$i]})"
   # Monitor mode gives the child its own process group (no terminal SIGINT, no inherited
   # "ignore SIGINT" of background jobs); env resets INT/TERM in case this launcher itself was
   # started with them ignored. The subshell closes the launcher's own descriptors (its sleep
@@ -111,13 +139,37 @@ launch_start() {   # NAME CMD...
   set -m
   (
     for LAUNCH_FD in "${LAUNCH_LOG_FDS[@]}"; do exec {LAUNCH_FD}<&-; done
-    exec env --default-signal=INT,TERM "$@"
-  ) >> "$log" 2>&1 < /dev/null {LAUNCH_SLEEP_FD}<&- &
+    exec env --default-signal=INT,TERM "${cmd[@]}"
+  ) >> "$LAUNCH_LOG_DIR/$name.log" 2>&1 < /dev/null {LAUNCH_SLEEP_FD}<&- &
   local pid=$!
   set +m
-  LAUNCH_NAMES+=("$name")
-  LAUNCH_PIDS+=("$pid")
+  LAUNCH_PIDS[$i]=$pid
+  unset "LAUNCH_STATUS[$i]"
   echo "$name $pid" >> "$LAUNCH_LOG_DIR/pids"
+}
+
+# Child INDEX exited by itself: start it again after its backoff if it has restarts left (0),
+# else 1. The backoff sleeps in short steps, scanning logs, and gives up on INT/TERM.
+_launch_respawn() {   # INDEX
+  local i=$1 k=${LAUNCH_RESPAWNS[$1]} name=${LAUNCH_NAMES[$1]}
+  (( k < LAUNCH_RESPAWN )) || return 1
+  local ms=$(( 10#$LAUNCH_RESPAWN_DELAY_MS << (k < 10 ? k : 10) )) deadline
+  (( ms > 5000 )) && ms=5000
+  local frac
+  printf -v frac '%03d' $(( ms % 1000 ))
+  _launch_show_last "$i"
+  echo "$LAUNCH_NAME: $name $(_launch_describe "${LAUNCH_STATUS[$i]}"); respawning in $(( ms / 1000 )).$frac s ($(( k + 1 )) of $LAUNCH_RESPAWN)" >&2
+  _launch_now
+  deadline=$(( LAUNCH_NOW + ms * 1000000 ))
+  while (( LAUNCH_NOW < deadline )); do
+    [[ -n "$LAUNCH_SIGNAL" ]] && return 0      # stopping anyway: launch_supervise sees it
+    _launch_scan_logs
+    _launch_sleep 0.05
+    _launch_now
+  done
+  LAUNCH_RESPAWNS[$i]=$(( k + 1 ))
+  _launch_spawn "$i"
+  return 0
 }
 
 # Copy what the user must see from the children's logs to the console (see the top): read each
@@ -282,6 +334,7 @@ launch_supervise() {
     for i in "${!LAUNCH_PIDS[@]}"; do
       if ! _launch_alive "${LAUNCH_PIDS[$i]}"; then
         _launch_reap "$i"
+        _launch_respawn "$i" && continue
         LAUNCH_DIED=$i
         why=died
         break

@@ -5,7 +5,7 @@
 #   scripts/launch_lcu.sh --driver pelco|onvif|none [--camera cam0] [--driver-params FILE]...
 #                         [--lea-params FILE]... [--sim-detections]
 #                         [--policy trained|rule|zoom_only|noop]
-#                         [--no-standalone] [--duration S] [--log-dir DIR]
+#                         [--no-standalone] [--duration S] [--respawn N] [--log-dir DIR]
 #
 #   --driver D         pelco: pelco_driver_node (Pelco-D on a serial port); onvif:
 #                      onvif_driver_node (an ONVIF camera); see src/ptz_pelco_driver/README.md;
@@ -27,6 +27,8 @@
 #                      without /gpa/assignments (the default keeps that fallback for an LCU
 #                      that loses its GCU)
 #   --duration S       stop after S seconds (0, the default: run until Ctrl-C)
+#   --respawn N       start a node that died again, up to N times each (backoff 0.5 s doubling,
+#                     at most 5 s); 0, the default: a node that dies stops the launcher
 #   --log-dir DIR      one log per node there, and "pids": "launcher PID" (this script) first,
 #                      then "NAME PID" per node (default out/launch/lcu-<cam>-<time>)
 #
@@ -54,6 +56,7 @@ while [[ $# -gt 0 ]]; do
               policy=$2; shift 2 ;;
     --no-standalone) standalone=false; shift ;;
     --duration) launch_need "$1" $#; launch_check_seconds "$1" "$2"; duration=$2; shift 2 ;;
+    --respawn) launch_need "$1" $#; launch_check_respawn "$1" "$2"; shift 2 ;;
     --log-dir) launch_need "$1" $#; log_dir=$2; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) launch_fail "unknown argument '$1' (see --help)" ;;

@@ -3,7 +3,7 @@
 # scenario, one lea_node per camera in its namespace /<cam_id>, and the planner gpa_node.
 #
 #   scripts/launch_sim.sh [--scenario demo] [--seed 0] [--policy trained|rule|zoom_only|noop]
-#                         [--pooled] [--no-gpa] [--standalone] [--duration S] [--log-dir DIR]
+#                         [--pooled] [--no-gpa] [--standalone] [--duration S] [--respawn N] [--log-dir DIR]
 #                         [--sim-params FILE]... [--lea-params FILE]... [--gpa-params FILE]...
 #
 #   --scenario NAME|PATH|suite:<base|complex|scale>:<seed>:<index>   (sim_node's scenario)
@@ -13,8 +13,11 @@
 #   --no-gpa          no planner: the LEAs run in standalone mode
 #   --standalone      keep the LEAs' standalone fallback (off by default while gpa_node plans)
 #   --duration S      stop everything after S seconds (0, the default: run until Ctrl-C)
+#   --respawn N       start a node that died again, up to N times each (backoff 0.5 s doubling,
+#                     at most 5 s); 0, the default: a node that dies stops the launcher
 #   --log-dir DIR     one log per node there, and "pids": "launcher PID" (this script) first,
-#                     then "NAME PID" per node (default out/launch/sim-<time>)
+#                     then "NAME PID" per node (default out/launch/sim-<time>); gpa_state.pkl,
+#                     the planner's checkpoint, which a respawned gpa_node resumes
 #   --*-params FILE   ROS parameter files of sim_node / each LEA / gpa_node, in order; a file's
 #                     /<cam>/lea_node: section reaches one camera's LEA (pooled or not)
 #
@@ -43,6 +46,7 @@ while [[ $# -gt 0 ]]; do
     --no-gpa) gpa=false; shift ;;
     --standalone) standalone=true; shift ;;
     --duration) launch_need "$1" $#; launch_check_seconds "$1" "$2"; duration=$2; shift 2 ;;
+    --respawn) launch_need "$1" $#; launch_check_respawn "$1" "$2"; shift 2 ;;
     --log-dir) launch_need "$1" $#; log_dir=$2; shift 2 ;;
     --sim-params) launch_need "$1" $#; launch_check_file "$1" "$2"; sim_files+=("$2"); shift 2 ;;
     --lea-params) launch_need "$1" $#; launch_check_file "$1" "$2"; lea_files+=("$2"); shift 2 ;;
@@ -84,7 +88,11 @@ launch_params_args lea_args "${lea_files[@]}"
 [[ -n "$policy" ]] && lea_args+=(-p "policy:=$policy")
 
 csv=$(IFS=,; echo "${cam_list[*]}")
-gpa_args=(--ros-args)
+# The planner's checkpoint (before the files, which may change it): a gpa_node respawned within
+# this launch resumes its targets' ids; one left by an earlier launch in this log dir is removed,
+# as it belongs to another episode.
+rm -f "$LAUNCH_LOG_DIR/gpa_state.pkl"
+gpa_args=(--ros-args -p "state_file:=$LAUNCH_LOG_DIR/gpa_state.pkl")
 launch_params_args gpa_args "${gpa_files[@]}"
 gpa_args+=(-p "camera_ids:=[$csv]")
 

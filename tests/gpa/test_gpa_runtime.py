@@ -11,6 +11,7 @@ import torch
 import yaml
 
 from harness import INSTALL, ROOT
+from ptz_common.head import STATUS_FAULT, STATUS_STALE
 from ptz_gpa_node.node_config import PACKAGE_WEIGHTS, GpaNodeConfig, load_node_planner
 from ptz_gpa_node.node_runtime import BAD_KINDS, GpaRuntime
 from ptz_gpa_node.observation import LEA_DONE, LEA_ENHANCING, LEA_IDLE, LeaReport
@@ -208,6 +209,111 @@ def test_stale_camera_is_planned_without(weights_file):
     assert [a.camera_id for a in out.decision.assignments.assignments] == ['cam0', 'cam1']
     feed(rt, T0 + 2.0)
     assert rt.tick(T0 + 2.0).reason == "cameras changed: back ['cam2']"
+
+
+def test_a_dropped_cameras_target_goes_to_a_spare_camera(weights_file):
+    """Issue 23 item 2: the camera working on a target drops out (its LEA died); the decision made
+    without it hands that target to a camera that doubles up on another one, unlocked, so the
+    target is not left alone until someone finishes."""
+    rt = runtime(weights_file, stale_timeout=1.0)
+    feed(rt, T0 + 0.1)
+    first = rt.tick(T0 + 0.1).decision
+    ids = list(first.assignments.target_ids)
+    x = rt.tasks['cam0'].target_id if 'cam0' in rt.tasks else ids[0]
+    z = next(i for i in ids if i != x)
+    leas = {'cam0': lea(LEA_ENHANCING, x, 1, T0 + 0.5), 'cam1': lea(LEA_ENHANCING, z, 1, T0 + 0.5),
+            'cam2': lea(LEA_ENHANCING, z, 1, T0 + 0.5)}
+    feed(rt, T0 + 0.5, leas=leas)
+    rt.tasks['cam0'].target_id = x            # cam0's task is x, whatever the planner chose
+    for t in (1.0, 1.4):
+        feed(rt, T0 + t, cams=('cam1', 'cam2'), leas={c: lea(LEA_ENHANCING, z, 1, T0 + t) for c in CAMERAS})
+    out = rt.tick(T0 + 1.6)
+    assert out.reason == "cameras changed: stale ['cam0']"
+    rows = {a.camera_id: a for a in out.decision.assignments.assignments}
+    assert sorted(rows) == ['cam1', 'cam2']
+    took = [c for c, a in rows.items() if a.target_id == x]
+    assert len(took) == 1 and not rows[took[0]].locked and rows[took[0]].has_bearing
+    kept = [c for c in rows if c not in took]
+    assert rows[kept[0]].target_id == z and rows[kept[0]].locked
+    assert rt.tasks[took[0]].target_id == x and not rt.tasks[took[0]].taken
+    assert ('info', f'{took[0]} takes target {x} over from a camera that dropped out') in rt.take_events()
+
+
+def test_every_camera_gone_and_back_calls_for_a_decision(weights_file):
+    """The simulator (or the network) gone for longer than stale_timeout: no camera is live, so
+    no decision can be made; when they are back, the set of live cameras is the standing one,
+    but the world went on without the plan: a new decision."""
+    rt = runtime(weights_file, stale_timeout=1.0)
+    feed(rt, T0 + 0.1)
+    assert rt.tick(T0 + 0.1).decision is not None
+    for t in (1.5, 2.5, 3.5):
+        assert rt.live(T0 + t) == [] and rt.tick(T0 + t).decision is None
+    feed(rt, T0 + 4.0)
+    out = rt.tick(T0 + 4.0)
+    assert out.reason == "cameras changed: back ['cam0', 'cam1', 'cam2']"
+    feed(rt, T0 + 4.6)
+    assert rt.tick(T0 + 4.6).decision is None           # once, not at every check after
+
+
+@pytest.mark.parametrize('status', [STATUS_FAULT, STATUS_STALE])
+def test_a_head_its_driver_reports_faulted_or_stale_is_planned_without_until_it_recovers(
+        weights_file, status):
+    """Issue 23 item 2: a camera whose driver reports FAULT or STALE is out of the plan at the
+    next check (check_rate 10 Hz: 0.1 s), with the reason on /diagnostics, and back with its
+    first OK state. Its topics keep arriving meanwhile: staleness of topics alone would not see it."""
+    rt = runtime(weights_file)
+    feed(rt, T0 + 0.1)
+    assert rt.tick(T0 + 0.1).decision is not None
+    feed(rt, T0 + 0.6)
+    assert rt.tick(T0 + 0.65).decision is None          # past min_decision_interval, nothing due
+    word = {STATUS_FAULT: 'FAULT', STATUS_STALE: 'STALE'}[status]
+    t, first_bad, out = T0 + 0.7, None, None
+    while t < T0 + 3.0:
+        feed(rt, t, cams=('cam0', 'cam2'))
+        bad = dataclasses.replace(head('cam1', t), status=status, status_message='link down')
+        assert rt.on_state('cam1', bad, t)             # accepted: it is what the driver knows
+        assert rt.on_lea('cam1', 'cam1', idle(t), t)
+        assert rt.on_detections('cam1', 'cam1', t, frame('cam1', -1), [], t)
+        first_bad = first_bad or t
+        out = rt.tick(t + 0.05)                         # the node's check, between messages
+        if out.decision is not None:
+            break
+        t += 0.1
+    assert out.reason == "cameras changed: stale ['cam1']"
+    taken_out = t + 0.05 - first_bad
+    assert taken_out <= 0.15
+    assert [a.camera_id for a in out.decision.assignments.assignments] == ['cam0', 'cam2']
+    assert rt.cameras['cam1'].missing(t + 0.05, rt.cfg.stale_timeout) == [f'head {word}: link down']
+    t += 1.0
+    feed(rt, t)                                         # an OK state again
+    back = rt.tick(t)
+    assert back.reason == "cameras changed: back ['cam1']"
+    assert [a.camera_id for a in back.decision.assignments.assignments] == ['cam0', 'cam1', 'cam2']
+    print(f'head {word}: out of the plan {taken_out:.2f} s after its first {word} state, '
+          f'back at its first OK state')
+
+
+def test_first_decision_without_cameras_leaves_them_out_of_the_graph(weights_file):
+    """Issue 23: a first decision made while two cameras had no accepted state once computed
+    their features from placeholders (a log of zoom 0 in the graph: NaN features through message
+    passing). Cameras without every input accepted are absent from the graph; what is in it is
+    finite, with numpy's floating-point errors raised."""
+    rt = runtime(weights_file, stale_timeout=1.0)
+    bad = dataclasses.replace(head('cam1', T0 + 0.1), zoom=0.0)   # refused: not live
+    assert not rt.on_state('cam1', bad, T0 + 0.1)
+    assert rt.on_state('cam0', head('cam0', T0 + 0.1), T0 + 0.1)  # state only: not live
+    for t in (0.1, 0.6, 1.1):
+        feed(rt, T0 + t, cams=('cam2',))
+    assert rt.tick(T0 + 0.6).decision is None        # stale_timeout not over yet
+    with np.errstate(all='raise'):
+        out = rt.tick(T0 + 1.1)
+    assert out.reason == "first decision, without ['cam0', 'cam1']"
+    g = out.decision.graph
+    assert g.cam_x.shape[0] == 1 and g.tgt_x.shape[0] >= 1
+    for name in ('cam_x', 'tgt_x', 'edge_attr'):
+        assert torch.isfinite(getattr(g, name)).all(), name
+    assert [a.camera_id for a in out.decision.assignments.assignments] == ['cam2']
+    assert rt.bad.counts['invalid_value'] == 1
 
 
 def test_bad_inputs_are_counted_by_kind_and_never_stop_the_planner(weights_file):

@@ -2,7 +2,8 @@
 as separate processes: an episode completes with the planner in the loop and every target the
 simulator counts as enhanced met the success rule on the detections it published; the pooled
 mode runs every camera's LEA, with its own parameters, in one process; Ctrl-C and SIGTERM stop
-every child cleanly; a node that dies takes the launcher down with a non-zero status."""
+every child cleanly; a node that dies takes the launcher down with a non-zero status, or with
+--respawn N is started again up to N times."""
 import os
 import signal
 import time
@@ -112,6 +113,41 @@ def test_a_node_that_dies_stops_the_graph_with_a_nonzero_exit(ros, launch, log_d
     assert rc == 1, proc.log()
     assert 'sim_node was killed by SIGKILL' in proc.log(), proc.log()
     assert lt.left_running(log_dir) == []
+
+
+@pytest.mark.slow
+def test_respawn_restarts_a_dead_node_until_its_restarts_are_spent(ros, launch, log_dir):
+    """--respawn 1: a SIGKILLed LEA is started again (same command, same log) and publishes
+    again; killed a second time, with its one restart spent, it stops the graph as without
+    --respawn."""
+    statuses = ros.collect(LeaStatus, '/cam0/lea/status', DEEP)
+    proc = lt.start(launch, 'launch_sim.sh', '--scenario', 'single_camera', '--policy', 'rule',
+                    '--respawn', '1', log_dir=log_dir)
+    kids = lt.wait_children(log_dir, ['sim_node', 'lea_node_cam0', 'gpa_node'], 20.0)
+    assert ros.spin_until(lambda: statuses, 40.0), proc.log()
+    first = kids['lea_node_cam0']
+    os.kill(first, signal.SIGKILL)
+    killed = time.monotonic()
+    deadline = killed + 30.0
+    while lt.children(log_dir)['lea_node_cam0'] == first and time.monotonic() < deadline:
+        ros.spin_for(0.05)
+    respawned = time.monotonic() - killed
+    second = lt.children(log_dir)['lea_node_cam0']
+    assert second != first and lt.alive(second), proc.log()
+    statuses.clear()
+    assert ros.spin_until(lambda: statuses, 30.0), lt.node_log(log_dir, 'lea_node_cam0')
+    publishing = time.monotonic() - killed
+    assert 'lea_node_cam0 was killed by SIGKILL (status 137); respawning in 0.500 s (1 of 1)' in proc.log()
+    assert lt.alive(kids['sim_node']) and lt.alive(kids['gpa_node'])     # the others untouched
+    assert lt.node_log(log_dir, 'lea_node_cam0').count('lea_node for cam0') == 2  # one log, both runs
+
+    os.kill(second, signal.SIGKILL)           # no restart left: the graph stops, status 1
+    rc = lt.wait_exit(proc, 30.0)
+    assert rc == 1, proc.log()
+    assert proc.log().count('respawning') == 1 and 'stopping the others' in proc.log()
+    assert lt.left_running(log_dir) == []
+    print(f'respawn: new lea_node process {respawned:.2f} s after the SIGKILL (0.5 s backoff), '
+          f'its first lea/status {publishing:.2f} s after')
 
 
 @pytest.mark.slow

@@ -91,9 +91,11 @@ def test_sim_node_over_topics_in_lockstep(ros, launch):
     sim.step(5)
     assert sim.states[-1].pan == pytest.approx(s0.pan + 0.1 - math.radians(10))
 
-    # Invalid commands are rejected with a logged error; the head does not move.
+    # Invalid commands are rejected with a logged error; the head does not move. The log takes
+    # one line a second at most (a flood must not flood it; /diagnostics counts every one).
     before = sim.states[-1].pan
     sim.send(mode=PtzCommand.MODE_VELOCITY, pan_rate=0.1, duration=0.0)
+    ros.spin_for(1.1)
     sim.send(mode=PtzCommand.MODE_ABSOLUTE, pan=float('nan'))
     sim.step(5)
     assert sim.states[-1].pan == pytest.approx(before)

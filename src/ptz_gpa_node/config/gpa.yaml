@@ -16,7 +16,7 @@
     check_rate: 10.0           # Hz of the decision-trigger check
 
     # --- inputs -------------------------------------------------------------------------------
-    stale_timeout: 2.0         # s without an accepted message on one of a camera's topics: it is planned without
+    stale_timeout: 1.5         # s without an accepted message on one of a camera's topics: it is planned without
     stamp_tolerance: 0.5       # s a message stamp may be ahead of this node's clock (clock skew)
     warn_hold: 10.0            # s /diagnostics stays WARN after a bad input
 
@@ -26,3 +26,7 @@
     neighbour_radius: 0.0      # ... plus every mount within this (m; 0 = none)
     cam_target_k: 0            # > 0: camera-target message edges only to the k nearest feasible targets (dense scenes); 0 = all
     max_coast: 30.0            # s a global target nobody sees is remembered
+
+    # --- restart --------------------------------------------------------------------------------
+    state_file: ''             # checkpoint (tracker and decision step) written after every decision and resumed from at start, so a restarted planner keeps the targets' ids; '' = off
+    resume_max_age: 30.0       # s: a checkpoint older than this is not resumed from (its tracks would have expired)

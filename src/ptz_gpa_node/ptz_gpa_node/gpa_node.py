@@ -12,6 +12,9 @@ Publishes:
   /diagnostics       diagnostic_msgs/DiagnosticArray at 1 Hz: WARN after bad input or while a
                      camera is stale, with the bad-input counts per kind
 
+With ``state_file`` set, every decision is checkpointed there and a restarted node resumes from
+it (``resume``), so the targets keep their ids across a restart.
+
 The node converts messages (``ptz_common.ros``, ``ros.convert``) and keeps the clock; every rule
 (bad input, staleness, when to decide, re-sending) is ``node_runtime.GpaRuntime``'s, and the
 decision itself is ``planner.GpaPlanner``'s, the planner the DQN trains.
@@ -19,6 +22,7 @@ decision itself is ``planner.GpaPlanner``'s, the planner the DQN trains.
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -32,6 +36,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 
+from . import resume
 from .node_config import GpaNodeConfig, load_node_planner
 from .node_runtime import BAD_KINDS, GpaRuntime
 from .ros.convert import global_targets_to_msg, lea_report_from_msg, planner_detections_from_msg
@@ -58,6 +63,8 @@ class GpaNode(Node):
         self.runtime = GpaRuntime(cfg, planner, self.now())
         self.decisions = 0
         self.last_targets = 0
+        self.resumed = self._resume()
+        self.save_error = ''
 
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         # Transient local: a late-joining recorder or viewer gets the decisions so far. The
@@ -86,6 +93,28 @@ class GpaNode(Node):
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
+
+    # ---- restart (resume.py) -------------------------------------------------------------
+    def _resume(self) -> str:
+        if not self.cfg.state_file:
+            return 'off'
+        path = Path(self.cfg.state_file).expanduser()
+        got = resume.load(path, self.runtime, self.now(), self.cfg.resume_max_age)
+        if isinstance(got, str):
+            (self.get_logger().info if got.startswith('no checkpoint') else
+             self.get_logger().warning)(f'not resumed: {got}; starting fresh')
+            return f'no: {got}'
+        self.get_logger().info(f'resumed from {path}: {got.describe()}')
+        return f'step {got.step}, {len(got.track_ids)} targets, {got.age:.1f} s old'
+
+    def _checkpoint(self) -> None:
+        try:
+            resume.save(Path(self.cfg.state_file).expanduser(), self.runtime, self.now())
+            self.save_error = ''
+        except OSError as exc:
+            if not self.save_error:    # once per run of failures, not at every decision
+                self.get_logger().error(f'cannot write state_file: {exc}')
+            self.save_error = str(exc)
 
     # ---- inputs ------------------------------------------------------------------------
     def on_state(self, camera: str, msg: PtzState) -> None:
@@ -127,6 +156,8 @@ class GpaNode(Node):
                                                            d.assignments.stamp))
             self.decisions += 1
             self.last_targets = len(d.targets)
+            if self.cfg.state_file:
+                self._checkpoint()
             rows = ', '.join(f'{a.camera_id}->{a.target_id}{" (locked)" if a.locked else ""}'
                              for a in d.assignments.assignments)
             self.get_logger().info(f'decision {d.assignments.decision_step} ({out.reason}): '
@@ -156,12 +187,15 @@ class GpaNode(Node):
             level = DiagnosticStatus.WARN
             kind, text, _ = rt.bad.latest()
             parts.append(f'bad input ({kind}): {text}')
+        if self.save_error:
+            level = DiagnosticStatus.WARN
+            parts.append(f'state_file not written: {self.save_error}')
         st.level, st.message = level, '; '.join(parts)
         values = [('decision_step', rt.step), ('last_reason', rt.last_reason),
                   ('targets', self.last_targets), ('live_cameras', ' '.join(live)),
                   ('stale_cameras', ' '.join(stale)),
                   ('decision_ms', f'{rt.decision_seconds * 1e3:.1f}'),
-                  ('bad_inputs', rt.bad.total),
+                  ('bad_inputs', rt.bad.total), ('resumed', self.resumed),
                   *((f'bad_{k}', rt.bad.counts.get(k, 0)) for k in BAD_KINDS)]
         st.values = [KeyValue(key=k, value=str(v)) for k, v in values]
         arr = DiagnosticArray(status=[st])

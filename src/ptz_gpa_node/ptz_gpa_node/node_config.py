@@ -42,7 +42,7 @@ class GpaNodeConfig:
     republish_period: float = 1.0      # s between re-sends of the standing decision
     check_rate: float = 10.0           # Hz of the trigger check
     # --- inputs ---------------------------------------------------------------------------
-    stale_timeout: float = 2.0         # s without a camera's topic before it is left out
+    stale_timeout: float = 1.5         # s without a camera's topic before it is left out
     stamp_tolerance: float = 0.5       # s a message stamp may be ahead of this node's clock
     warn_hold: float = 10.0            # s /diagnostics stays WARN after a bad input
     # --- planner ----------------------------------------------------------------------------
@@ -51,6 +51,10 @@ class GpaNodeConfig:
     neighbour_radius: float = 0.0      # ... and to all within this (m; 0 = none)
     cam_target_k: int = 0              # > 0: camera-target edges only to the k nearest (0 = all)
     max_coast: float = 30.0            # s an unseen global target is remembered
+    # --- restart ------------------------------------------------------------------------
+    state_file: str = ''               # checkpoint written after every decision and read at start
+                                       # (resume.py); '' = off (the launchers set one in their log dir)
+    resume_max_age: float = 30.0       # s: an older checkpoint is not resumed from
 
     @staticmethod
     def defaults() -> dict:
@@ -78,7 +82,8 @@ class GpaNodeConfig:
         if self.decide_on_finished < 1:
             problems.append(f'decide_on_finished must be >= 1, got {self.decide_on_finished}')
         for name in ('max_decision_period', 'idle_decision_period', 'republish_period',
-                     'check_rate', 'stale_timeout', 'warn_hold', 'max_range', 'max_coast'):
+                     'check_rate', 'stale_timeout', 'warn_hold', 'max_range', 'max_coast',
+                     'resume_max_age'):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 problems.append(f'{name} must be a finite number > 0, got {v}')

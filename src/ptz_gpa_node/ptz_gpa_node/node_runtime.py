@@ -22,14 +22,22 @@ the whole message. A detection message's ``truth_id`` never reaches the planner 
 clears it).
 
 **Stale cameras.** A camera is *live* while each of its three topics was heard (with an accepted
-message) within ``stale_timeout``. Decisions cover the live cameras only; a stale camera gets no
+message) within ``stale_timeout`` and its driver reports the head OK: a head whose PtzState says
+STALE (no fresh position reading) or FAULT (link down) cannot be aimed, so it is left out at the
+next check and taken back with its first OK state. Decisions cover the live cameras only; a stale camera gets no
 Assignment row, which its LEA (if it still runs) takes as "no task".
+
+**Hand-over.** A decision made because cameras dropped out gives each task they had (a target
+no live camera is on) to a spare camera: one the planner left idle, else one doubling up on a
+target with another camera, whose lock it lifts. With no spare, the target waits until a camera
+finishes (busy LEAs keep their tasks, paper figure 4).
 
 **When to decide** (first match, never sooner than ``min_decision_interval`` after the last):
 
 1. no decision yet: once every camera is live, or ``stale_timeout`` after the first accepted
    message with the cameras live then;
-2. the set of live cameras changed;
+2. the set of live cameras changed, or a camera of the standing decision dropped out and is back
+   (also when every camera was gone and no decision could be made meanwhile);
 3. some cameras have tasks (*work*): once ``decide_on_finished`` of them (at most all of them)
    *finished*: their LEA reported DONE, LOST or FAILED on the task, or IDLE after having taken
    it (paper figure 4; the LEAs still busy keep their tasks, locked). A camera sent back to
@@ -49,14 +57,16 @@ standalone timeout (5 s).
 from __future__ import annotations
 
 import collections
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 from ptz_common.assignment import AssignmentSet
 from ptz_common.detection import NO_ID, Detection
-from ptz_common.head import HeadState
+from ptz_common.head import STATUS_FAULT, STATUS_OK, HeadState
 
+from .assignments import make_assignments
 from .input_check import TrackerInputError, check_input
 from .node_config import GpaNodeConfig
 from .observation import LEA_DONE, LEA_FAILED, LEA_IDLE, LEA_LOST, CameraObservation, LeaReport, PlannerInput
@@ -82,11 +92,19 @@ class CameraInputs:
     lea_recv: float = _NEVER
 
     def live(self, now: float, timeout: float) -> bool:
-        return min(self.head_recv, self.det_recv, self.lea_recv) >= now - timeout
+        return (min(self.head_recv, self.det_recv, self.lea_recv) >= now - timeout
+                and self.head.status == STATUS_OK)
 
     def missing(self, now: float, timeout: float) -> list[str]:
-        return [topic for topic, t in (('ptz/state', self.head_recv), ('detections', self.det_recv),
-                                       ('lea/status', self.lea_recv)) if t < now - timeout]
+        """Why the camera is not live: the topics not heard within ``timeout``, and a head
+        whose driver reports STALE or FAULT."""
+        out = [topic for topic, t in (('ptz/state', self.head_recv), ('detections', self.det_recv),
+                                      ('lea/status', self.lea_recv)) if t < now - timeout]
+        if self.head is not None and self.head.status != STATUS_OK:
+            word = 'FAULT' if self.head.status == STATUS_FAULT else 'STALE'
+            why = f': {self.head.status_message}' if self.head.status_message else ''
+            out.append(f'head {word}{why}')
+        return out
 
 
 @dataclass
@@ -135,6 +153,7 @@ class GpaRuntime:
         self.step = 0
         self.standing: Decision | None = None
         self.standing_cameras: tuple[str, ...] = ()
+        self.dropped: set[str] = set()            # standing cameras not live at some check since
         self.tasks: dict[str, Task] = {}
         self.decided_at = _NEVER
         self.published_at = _NEVER
@@ -273,6 +292,10 @@ class GpaRuntime:
         """Why a decision is due now, or None (module docstring)."""
         cfg = self.cfg
         live = self.live(now)
+        # A camera of the standing decision that dropped out and is back counts as changed even
+        # when no decision could be made meanwhile (every camera stale: the simulator or the
+        # network was gone): the world went on without the plan.
+        self.dropped |= set(self.standing_cameras) - set(live)
         if not live:
             return None
         if self.standing is None:
@@ -284,9 +307,9 @@ class GpaRuntime:
         since = now - self.decided_at
         if since < cfg.min_decision_interval:
             return None
-        if tuple(live) != self.standing_cameras:
+        if tuple(live) != self.standing_cameras or self.dropped & set(live):
             gone = sorted(set(self.standing_cameras) - set(live))
-            new = sorted(set(live) - set(self.standing_cameras))
+            new = sorted((set(live) - set(self.standing_cameras)) | (self.dropped & set(live)))
             return 'cameras changed:' + (f' stale {gone}' if gone else '') + (f' back {new}' if new else '')
         if self.tasks:
             done = self.finished()
@@ -318,10 +341,12 @@ class GpaRuntime:
                 c.detections = ()
             return None
         decision = self.planner.decide(graph, self.step + 1)
+        decision = self._hand_over(inp, decision, now)
         self.step += 1
         self.last_stamp = inp.stamp
         self.standing = decision
         self.standing_cameras = inp.camera_ids
+        self.dropped = set()
         self.decided_at = now
         self.last_reason = reason
         leas = {c.camera_id: c.lea for c in inp.cameras}
@@ -335,6 +360,36 @@ class GpaRuntime:
             task.taken = lea.target_id == task.target_id and lea.decision_step >= task.step
             self.tasks[a.camera_id] = task
         return decision
+
+    def _hand_over(self, inp: PlannerInput, decision: Decision, now: float) -> Decision:
+        """The tasks of cameras that dropped out, to spare cameras (module docstring)."""
+        live = set(inp.camera_ids)
+        orphans = [t.target_id for cid, t in self.tasks.items() if cid not in live]
+        rows = {a.camera_id: a for a in decision.assignments.assignments}
+        known = {t.id for t in decision.targets}
+        choice = {cid: a.target_id for cid, a in rows.items() if not a.idle}
+        freed = set()
+        for orphan in orphans:
+            if orphan in choice.values() or orphan not in known:
+                continue
+            on = collections.Counter(choice.values())
+            spares = [cid for cid in rows if cid not in choice] + \
+                     [cid for cid in rows if cid in choice and on[choice[cid]] > 1]
+            if not spares:
+                continue
+            choice[spares[0]] = orphan
+            freed.add(spares[0])
+            self.events.append(('info', f'{spares[0]} takes target {orphan} over from a camera '
+                                        'that dropped out'))
+        if not freed:
+            return decision
+        # A freed camera's LEA is no longer locked on what it was doing: it is sent the orphan.
+        cams = tuple(dataclasses.replace(c, lea=dataclasses.replace(c.lea, state=LEA_IDLE))
+                     if c.camera_id in freed else c for c in inp.cameras)
+        probs = {cid: a.probabilities for cid, a in rows.items() if a.probabilities}
+        sets = make_assignments(dataclasses.replace(inp, cameras=cams), decision.targets, choice,
+                                decision.assignments.decision_step, probabilities=probs or None)
+        return dataclasses.replace(decision, assignments=sets)
 
     def tick(self, now: float) -> Output:
         reason = self.due(now)

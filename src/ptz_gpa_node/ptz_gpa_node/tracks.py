@@ -241,6 +241,10 @@ class GlobalTracker:
         """Stamp of the last accepted input (None after reset)."""
         return self._stamp
 
+    def track_ids(self) -> list[int]:
+        """Ids of the tracks held now, reported or not yet (sorted)."""
+        return sorted(self._tracks)
+
     def update(self, inp: PlannerInput) -> list[GlobalTarget]:
         """One planner decision: associate the cameras' new frames, return the reported
         targets (sorted by id) at ``inp.stamp``. Raises TrackerInputError (state unchanged)

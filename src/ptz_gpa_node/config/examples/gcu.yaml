@@ -13,7 +13,7 @@
     camera_ids: [cam0, cam1]  # one per LCU (its --camera): /<id>/ptz/state, detections, lea/status
     weights: ''               # '' = the planner weights shipped in ptz_gpa_node (gpa.pt)
     max_range: 350.0          # m: a target farther than this from a camera's mount is not its task
-    stale_timeout: 2.0        # s without a camera's topics before it is planned without (raise it
+    stale_timeout: 1.5        # s without a camera's topics before it is planned without (raise it
                               # on a slow network)
     republish_period: 1.0     # s between re-sends of the standing decision; an LEA that hears
                               # none for its standalone_timeout (5 s) enhances on its own
