@@ -172,3 +172,64 @@ def test_unreachable_camera_and_bad_parameters(ros, rig, launch):
     bad.popen.wait(timeout=20)
     assert bad.popen.returncode == 2 and 'resend_interval must be shorter than device_timeout' in bad.log()
     assert 'Traceback' not in bad.log()
+
+
+def test_credentials_appear_in_no_output_of_an_onvif_run(ros, rig, launch, tmp_path, monkeypatch):
+    """Issue 23 item 9: an ONVIF run with the right password (from the environment, debug
+    logging), then one with a wrong one (from a file), recorded whole (every topic, /rosout and
+    /diagnostics among them): neither password, nor its user:password or base64 form, is in any
+    log (the process's own output and the ROS log files), the bag, the diagnostics, the node's
+    parameters (all read back through its parameter services) or the fault messages."""
+    import base64
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rcl_interfaces.srv import GetParameters, ListParameters
+    wrong = 'Wrong-Fi1e-Secret-77'
+    secrets = [s.encode() for s in (PASSWORD, wrong, f'admin:{PASSWORD}', f'admin:{wrong}')]
+    secrets += [base64.b64encode(s) for s in secrets[2:]]
+    monkeypatch.setenv('ROS_LOG_DIR', str(tmp_path / 'roslog'))
+    start_camera, start_driver, status = rig
+    camera, port = start_camera()
+    bag = tmp_path / 'bag'
+    recorder = launch.cmd([harness.executable('ptz_bag', 'record'), '-o', bag, '--all'], name='record')
+    diags = ros.collect(DiagnosticArray, '/diagnostics')
+    driver = start_driver(port)
+    ok_state(ros)
+    pub = ros.node.create_publisher(PtzCommand, '/cam0/ptz/cmd', 10)
+    ros.wait_for_subscribers(pub)
+    pub.publish(cmd(PtzCommand.MODE_VELOCITY, pan_rate=D(5), duration=0.5))
+    assert ros.spin_until(lambda: len(diags) >= 2, 10.0)
+    names = ros.call(ListParameters, '/cam0/onvif_driver_node/list_parameters',
+                     ListParameters.Request()).result.names
+    values = ros.call(GetParameters, '/cam0/onvif_driver_node/get_parameters',
+                      GetParameters.Request(names=names)).values
+    assert 'credentials_env' in names and len(values) == len(names)
+    params = repr(list(zip(names, values))).encode()
+    assert driver.stop() == 0
+
+    cred = tmp_path / 'wrong.cred'
+    cred.write_text(f'admin:{wrong}\n')
+    cred.chmod(0o600)
+    driver2 = start_driver(port, name='driver2', credentials_file=str(cred))
+    fault = ros.wait_for_message(PtzState, '/cam0/ptz/state', 20.0,
+                                 predicate=lambda m: m.status == PtzState.STATUS_FAULT and 'uthori' in m.status_message)
+    assert ros.spin_until(lambda: any('uthori' in s.message for d in diags for s in d.status), 5.0)
+    driver2.stop()
+    recorder.send_signal(2)
+    assert recorder.popen.wait(timeout=20) == 0, recorder.log()
+
+    outputs = {'driver output': driver.log().encode(), 'driver2 output': driver2.log().encode(),
+               'recorder output': recorder.log().encode(), 'parameters': params,
+               'fault message': fault.status_message.encode(),
+               'diagnostics': repr([(s.name, s.message, [(v.key, v.value) for v in s.values])
+                                    for d in diags for s in d.status]).encode()}
+    files = [p for p in (tmp_path / 'roslog').rglob('*') if p.is_file()] + \
+            [p for p in bag.rglob('*') if p.is_file()]
+    assert any(p.suffix == '.mcap' for p in files) and any('roslog' in str(p) for p in files)
+    outputs.update({str(p.relative_to(tmp_path)): p.read_bytes() for p in files})
+    assert b'/rosout' in b''.join(v for k, v in outputs.items() if k.endswith('.mcap'))
+    leaks = [(where, s.decode()) for where, data in outputs.items() for s in secrets if s in data]
+    assert leaks == []
+    total = sum(map(len, outputs.values()))
+    print(f'credentials: 0 of {len(secrets)} secret forms in {len(outputs)} outputs '
+          f'({total:,} bytes: 2 driver logs, {len(files)} ROS log and bag files, '
+          f'{len(names)} parameters, {sum(len(d.status) for d in diags)} diagnostic statuses, the fault)')

@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from ptz_interfaces.msg import PtzCommand, PtzState
 from sensor_msgs.msg import JointState
 
@@ -153,17 +154,39 @@ def test_shutdown_sends_stop(ros, rig):
 
 
 def test_unplugged_port_reports_fault_and_recovers(ros, rig):
+    """Issue 23 item 3: the serial port vanishes (the emulator and its pty gone, like a pulled USB
+    adapter) and comes back, three times: FAULT on ptz/state and ERROR on /diagnostics naming the
+    port, reconnection with backoff once it is back, OK with the new head's position, and the
+    driver process never dies."""
     start_emulator, start_driver, status = rig
     emulator = start_emulator()
-    start_driver(reconnect_min=0.1, reconnect_max=0.3)
+    driver = start_driver(reconnect_min=0.1, reconnect_max=0.3)
     ok_state(ros)
-    emulator.kill()                  # the pty vanishes like a pulled USB adapter
-    fault = ros.wait_for_message(PtzState, '/cam0/ptz/state', 10.0,
-                                 predicate=lambda m: m.status == PtzState.STATUS_FAULT)
-    assert 'ttyPELCO' in fault.status_message
-    start_emulator(name='emulator2', extra=['--pan', '-5'])
-    st = ok_state(ros, predicate=lambda m: abs(m.pan - D(5)) < D(0.05))
-    assert st.status_message == ''
+    to_fault, to_ok = [], []
+    for k in range(3):
+        emulator.kill()                  # the pty vanishes like a pulled USB adapter
+        gone = time.monotonic()
+        fault = ros.wait_for_message(PtzState, '/cam0/ptz/state', 10.0,
+                                     predicate=lambda m: m.status == PtzState.STATUS_FAULT)
+        to_fault.append(time.monotonic() - gone)
+        assert 'ttyPELCO' in fault.status_message
+        diag = ros.wait_for_message(DiagnosticArray, '/diagnostics', 5.0, predicate=lambda m: any(
+            st.level == DiagnosticStatus.ERROR and 'ttyPELCO' in st.message for st in m.status))
+        assert diag.status
+        ros.spin_for(1.0)                # a while unplugged: the driver keeps retrying
+        assert driver.alive()
+        pan = -5.0 - k
+        emulator = start_emulator(name=f'emulator{k + 2}', extra=['--pan', str(pan)])
+        back = time.monotonic()
+        st = ok_state(ros, predicate=lambda m: abs(m.pan - D(-pan)) < D(0.05))
+        to_ok.append(time.monotonic() - back)
+        assert st.status_message == ''
+        ros.wait_for_message(DiagnosticArray, '/diagnostics', 5.0, predicate=lambda m: any(
+            st.level == DiagnosticStatus.OK for st in m.status))
+    assert driver.alive() and max(to_ok) < 5.0
+    print(f'Pelco-D port vanished 3 times: FAULT on ptz/state {min(to_fault):.2f}-{max(to_fault):.2f} s '
+          f'after, ERROR on /diagnostics; back, OK with the new position {min(to_ok):.2f}-'
+          f'{max(to_ok):.2f} s after the port reappeared (reconnect backoff 0.1-0.3 s); driver alive')
 
 
 def test_unanswered_queries_give_stale(ros, rig):

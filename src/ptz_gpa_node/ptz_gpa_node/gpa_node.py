@@ -101,8 +101,10 @@ class GpaNode(Node):
         path = Path(self.cfg.state_file).expanduser()
         got = resume.load(path, self.runtime, self.now(), self.cfg.resume_max_age)
         if isinstance(got, str):
-            (self.get_logger().info if got.startswith('no checkpoint') else
-             self.get_logger().warning)(f'not resumed: {got}; starting fresh')
+            if got.startswith('no checkpoint'):      # the first start: nothing to say more
+                self.get_logger().info(f'not resumed: {got}; starting fresh')
+            else:
+                self.get_logger().warning(f'not resumed: {got}; starting fresh')
             return f'no: {got}'
         self.get_logger().info(f'resumed from {path}: {got.describe()}')
         return f'step {got.step}, {len(got.track_ids)} targets, {got.age:.1f} s old'
@@ -167,8 +169,12 @@ class GpaNode(Node):
         self._log_events()
 
     def _log_events(self) -> None:
+        # One call site per severity: rclpy refuses a call site whose severity changes.
         for level, text in self.runtime.take_events():
-            (self.get_logger().warning if level == 'warn' else self.get_logger().info)(text)
+            if level == 'warn':
+                self.get_logger().warning(text)
+            else:
+                self.get_logger().info(text)
 
     # ---- diagnostics -------------------------------------------------------------------
     def publish_diagnostics(self) -> None:
