@@ -189,6 +189,49 @@ def test_unplugged_port_reports_fault_and_recovers(ros, rig):
           f'{max(to_ok):.2f} s after the port reappeared (reconnect backoff 0.1-0.3 s); driver alive')
 
 
+def test_a_head_hung_upside_down_is_right_with_its_sign_calibration_only(ros, rig):
+    """Issue 23 item 3: per-camera sign calibration, on an emulated head hung upside down (it
+    pans counter-clockwise and tilts down when its counters say right and up). With the upright
+    defaults, a REP 103 command to pan +10 deg (left) and tilt +5 deg (up) makes it look right
+    and down, and ptz/state says the opposite of where it looks; with pan_inverted: false and
+    tilt_inverted: true it looks where it is told, velocity commands turn it the right way, and
+    ptz/state reports where it really looks."""
+    start_emulator, start_driver, status = rig
+    emulator = start_emulator(extra=['--mount', 'inverted'])
+    pub = ros.node.create_publisher(PtzCommand, '/cam0/ptz/cmd', 10)
+    world = lambda: (head(status)['world_pan_deg'], head(status)['world_tilt_deg'])   # noqa: E731
+
+    def aim(driver):
+        ok_state(ros)
+        ros.wait_for_subscribers(pub)
+        pub.publish(cmd(PtzCommand.MODE_ABSOLUTE, pan=D(10.0), tilt=D(5.0)))
+        st = ok_state(ros, predicate=lambda m: abs(m.pan - D(10)) < D(0.2) and abs(m.tilt - D(5)) < D(0.2)
+                      and not m.moving)
+        return st, world()
+
+    wrong = start_driver()                                     # the upright defaults
+    st, looks = aim(wrong)
+    assert looks == pytest.approx((-10.0, -5.0), abs=0.2)      # right and down: mirrored
+    assert wrong.stop() == 0
+    right = start_driver(pan_inverted=False, tilt_inverted=True)
+    st, looks = aim(right)
+    assert looks == pytest.approx((10.0, 5.0), abs=0.2)
+    assert (math.degrees(st.pan), math.degrees(st.tilt)) == pytest.approx(looks, abs=0.2)
+    end = time.monotonic() + 1.0
+    while time.monotonic() < end:                               # +pan rate: counter-clockwise
+        pub.publish(cmd(PtzCommand.MODE_VELOCITY, pan_rate=D(5), tilt_rate=D(-3), duration=0.3))
+        ros.spin_for(0.1)
+    wait_status(status, lambda s: not s['heads']['1']['moving'], 3.0)
+    pan, tilt = world()
+    assert pan > 13.0 and tilt < 3.5
+    st = ok_state(ros, predicate=lambda m: not m.moving)
+    assert (math.degrees(st.pan), math.degrees(st.tilt)) == pytest.approx((pan, tilt), abs=0.3)
+    assert right.stop() == 0 and emulator.alive()
+    print(f'inverted head: upright calibration sent +10/+5 deg to {-10.0:+.1f}/{-5.0:+.1f} deg; '
+          f'pan_inverted false, tilt_inverted true: +10/+5 deg, velocity to {pan:+.1f}/{tilt:+.1f} deg, '
+          f'ptz/state within 0.3 deg of where it looks')
+
+
 def test_unanswered_queries_give_stale(ros, rig):
     start_emulator, start_driver, status = rig
     start_emulator()

@@ -30,6 +30,12 @@ TILT_LIMITS_DEG = tuple(round(math.degrees(v), 9) for v in D.TILT_LIMITS)   # (-
 MAX_SPEED_DEG_S = round(math.degrees(D.MAX_PAN_RATE), 9)                    # 10 deg/s
 
 
+# Where the optical axis points, in REP 103 (pan counter-clockwise from the mount's heading seen
+# from above, tilt up), per degree of the head's own pan and tilt: an upright head pans clockwise;
+# one hung upside down pans counter-clockwise and tilts down when its counter says up.
+MOUNTS = {'upright': (-1.0, 1.0), 'inverted': (1.0, -1.0)}
+
+
 @dataclass(frozen=True)
 class HeadConfig:
     address: int = 1                                 # Pelco-D address 1..255
@@ -43,12 +49,15 @@ class HeadConfig:
     pan_deg: float = 0.0                             # start position
     tilt_deg: float = 0.0
     zoom_raw: int = 0
+    mount: str = 'upright'                           # 'inverted': hung upside down (world_*)
 
     def __post_init__(self):
         pd.frame(self.address, 0, 0, 0, 0)  # validates the address with the codec's message
         for name in ('turbo_deg_s', 'positioning_deg_s', 'zoom_traverse_s'):
             if not getattr(self, name) > 0:
                 raise ValueError(f'head {self.address}: {name} must be > 0')
+        if self.mount not in MOUNTS:
+            raise ValueError(f'head {self.address}: mount must be one of {sorted(MOUNTS)}, got {self.mount!r}')
 
 
 @dataclass(frozen=True)
@@ -154,7 +163,10 @@ class EmulatedHead:
         return math.copysign(self.cfg.positioning_deg_s, axis.target - axis.position)
 
     def status(self) -> dict:
+        pan_sign, tilt_sign = MOUNTS[self.cfg.mount]
         return {'pan_deg': self.pan.position, 'tilt_deg': self.tilt.position,
+                'world_pan_deg': pan_sign * self.pan.position,
+                'world_tilt_deg': tilt_sign * self.tilt.position,
                 'zoom_raw': self.zoom.position,
                 'pan_deg_s': self._deg_s_now(self.pan), 'tilt_deg_s': self._deg_s_now(self.tilt),
                 'zoom_moving': self.zoom.moving, 'moving': self.moving,
@@ -274,7 +286,10 @@ STATUS_FRAME = (
     "tilt_deg are degrees as the head counts them, pan growing clockwise seen from above (the "
     "opposite of REP 103; the driver's pan_inverted: true undoes it) and tilt growing upwards; "
     "pan_deg_s and tilt_deg_s are deg/s; zoom_raw is the lens position, 0 (wide) to 65535 "
-    "(tele). The driver's ptz/state gives the same pose in REP 103 units (rad, magnification).")
+    "(tele). world_pan_deg and world_tilt_deg are where the camera really looks, in REP 103 "
+    "degrees, which depends on --mount: a head hung upside down pans counter-clockwise and "
+    "tilts the other way. The driver's ptz/state gives the pose in REP 103 units (rad, "
+    "magnification); with the right calibration it equals world_pan_deg and world_tilt_deg.")
 
 
 def _pair(text: str, what: str) -> tuple[float, float]:
@@ -313,6 +328,10 @@ def parse_args(argv=None) -> argparse.Namespace:
                    help='deg/s at speed byte 0x3F (default %(default)s)')
     p.add_argument('--pan', type=float, default=0.0, help='start pan, degrees (head frame)')
     p.add_argument('--tilt', type=float, default=0.0, help='start tilt, degrees')
+    p.add_argument('--mount', choices=sorted(MOUNTS), default='upright',
+                   help='upright (default) or inverted: hung upside down, so it pans and tilts '
+                        'the other way in the world (the driver needs pan_inverted: false, '
+                        'tilt_inverted: true)')
     argv = list(sys.argv[1:] if argv is None else argv)
     if '--ros-args' in argv:    # started by a ROS launcher: not ours to parse
         argv = argv[:argv.index('--ros-args')]
@@ -324,7 +343,7 @@ def config_from_args(args: argparse.Namespace) -> EmulatorConfig:
                              tilt_limits_deg=args.tilt_limits,
                              speed_deg_s_points=(min(0.1, args.max_speed), args.max_speed),
                              turbo_deg_s=args.max_speed, positioning_deg_s=args.max_speed,
-                             pan_deg=args.pan, tilt_deg=args.tilt)
+                             pan_deg=args.pan, tilt_deg=args.tilt, mount=args.mount)
                   for a in (args.address or [1]))
     return EmulatorConfig(heads=heads, baudrate=args.baud, echo=args.echo,
                           general_ack=args.general_ack, noise_rate=args.noise,
