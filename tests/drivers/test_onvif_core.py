@@ -144,6 +144,18 @@ def test_not_implemented_is_remembered(camera):
     assert 'not implemented' in str(err.value)
 
 
+def test_capabilities_are_probed_from_the_listed_spaces(camera):
+    """A camera that lists no absolute or relative pan/tilt space can make no such move: the
+    client knows at connect, before any move is tried (the controller then seeks by continuous
+    moves); one that lists them all is taken at its word."""
+    c = client_for(camera(unsupported=('AbsoluteMove', 'RelativeMove')))
+    summary = c.connect()
+    assert {'AbsoluteMove', 'RelativeMove'} <= c.unsupported
+    assert 'no AbsoluteMove (no AbsolutePanTiltPositionSpace listed)' in summary
+    full = client_for(camera())
+    assert 'no AbsoluteMove' not in full.connect() and not full.unsupported
+
+
 def test_authentication_digest_and_text(camera, caplog):
     srv = camera(username='admin', password=PASSWORD)
     caplog.set_level(logging.DEBUG)

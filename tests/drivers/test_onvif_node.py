@@ -146,8 +146,44 @@ def test_not_implemented_and_space_not_supported_are_tolerated(ros, rig):
     pub.publish(cmd(PtzCommand.MODE_VELOCITY, pan_rate=D(-5), duration=0.3))
     ok_state(ros, timeout=5.0, predicate=lambda m: m.pan < D(9.5))
     st = read_status(status)
-    assert st['requests']['RelativeMove'] == 1 and st['requests']['AbsoluteMove'] >= 1
-    assert st['faults'] >= 3           # GetNode, RelativeMove, the first spaced request, the timeout
+    # The camera lists no relative space: the driver knows at connect and never tries RelativeMove.
+    assert st['requests'].get('RelativeMove', 0) == 0 and st['requests']['AbsoluteMove'] >= 1
+    assert st['faults'] >= 2           # GetNode, the first spaced request, the timeout
+
+
+def test_a_camera_without_absolute_moves_is_positioned_by_timed_continuous_moves(ros, rig):
+    """Issue 23 item 3: capability probing. The emulated camera implements neither AbsoluteMove
+    nor RelativeMove and lists none of their spaces; the driver finds that at connect and runs
+    absolute and relative commands as ContinuousMoves towards the target (each with a Timeout no
+    longer than the time to arrive) and a Stop, inside the limits."""
+    start_camera, start_driver, status = rig
+    _, port = start_camera('--unsupported', 'AbsoluteMove,RelativeMove')
+    driver = start_driver(port)
+    ok_state(ros)
+    assert driver.wait_for_log('absolute and relative commands run as continuous moves', 10.0), driver.log()
+    pub = ros.node.create_publisher(PtzCommand, '/cam0/ptz/cmd', 10)
+    ros.wait_for_subscribers(pub)
+    t0 = time.monotonic()
+    pub.publish(cmd(PtzCommand.MODE_ABSOLUTE, pan=D(10.0), tilt=D(5.0), zoom=3.0))
+    ok_state(ros, timeout=15.0, predicate=lambda m: not m.moving and abs(m.pan - D(10)) < D(0.5))
+    took = time.monotonic() - t0
+    st = wait_status(status, lambda s: not s['moving'], 3.0)
+    err = (abs(pan_deg(st) - 10.0), abs(tilt_deg(st) - 5.0))
+    assert max(err) < 0.5, st
+    pub.publish(cmd(PtzCommand.MODE_RELATIVE, pan=D(-4.0), tilt=D(2.0)))
+    ok_state(ros, timeout=15.0, predicate=lambda m: not m.moving and abs(m.pan - D(6)) < D(0.5))
+    st = wait_status(status, lambda s: not s['moving'], 3.0)
+    assert pan_deg(st) == pytest.approx(6.0, abs=0.5) and tilt_deg(st) == pytest.approx(7.0, abs=0.5)
+    pub.publish(cmd(PtzCommand.MODE_ABSOLUTE, pan=D(120.0), tilt=D(0.0)))   # past +30: clamped
+    ok_state(ros, timeout=20.0, predicate=lambda m: not m.moving and m.pan > D(25))
+    st = wait_status(status, lambda s: not s['moving'], 3.0)
+    assert 25.0 < pan_deg(st) <= 30.0
+    req = st['requests']
+    assert req.get('AbsoluteMove', 0) == 0 and req.get('RelativeMove', 0) == 0
+    assert req['ContinuousMove'] >= 3 and req['Stop'] >= 3
+    print(f'continuous-only camera: +10/+5 deg reached in {took:.1f} s within {max(err):.2f} deg by '
+          f'{req["ContinuousMove"]} ContinuousMoves and {req["Stop"]} Stops in all; a target past '
+          f'the limit stopped at {pan_deg(st):.1f} deg (limit 30)')
 
 
 def test_wrong_password_is_a_fault_without_the_password(ros, rig, tmp_path, monkeypatch):

@@ -158,15 +158,23 @@ class OnvifClient:
         try:
             opts = self._ptz.GetConfigurationOptions(ConfigurationToken=cfg.token)
             spaces = getattr(opts, 'Spaces', None)
-            uris = set()
+            uris, listed = set(), set()
             if spaces is not None:
                 for group in ('AbsolutePanTiltPositionSpace', 'ContinuousPanTiltVelocitySpace',
                               'RelativePanTiltTranslationSpace', 'AbsoluteZoomPositionSpace',
                               'ContinuousZoomVelocitySpace', 'RelativeZoomTranslationSpace'):
-                    uris.update(s.URI for s in (getattr(spaces, group, None) or []))
+                    found = [s.URI for s in (getattr(spaces, group, None) or [])]
+                    uris.update(found)
+                    listed.update([group] if found else [])
             if uris and not uris & set(SPACES.values()):
                 self.use_spaces = False
                 notes.append('no generic spaces listed: using the camera defaults')
+            # Capability probing: a camera lists a space for each kind of move it can make.
+            for group, op in (('AbsolutePanTiltPositionSpace', 'AbsoluteMove'),
+                              ('RelativePanTiltTranslationSpace', 'RelativeMove')):
+                if listed and group not in listed:
+                    self.unsupported.add(op)
+                    notes.append(f'no {op} (no {group} listed)')
             timeout = getattr(opts, 'PTZTimeout', None)
             if timeout is not None and timeout.Min is not None and timeout.Max is not None:
                 self.timeout_range = (timeout.Min.total_seconds(), timeout.Max.total_seconds())

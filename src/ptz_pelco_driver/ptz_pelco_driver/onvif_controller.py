@@ -11,6 +11,14 @@ controller and HeadState built from GetStatus.
 * absolute -> AbsoluteMove (rate caps become the generic Speed), relative -> RelativeMove with
   an AbsoluteMove fallback computed from the last reading for cameras that do not implement it.
 * presets n -> presets named "n" on the camera.
+* a camera without AbsoluteMove (``seek_positions``: found at connect when its configuration
+  options list no absolute or relative pan/tilt space, or learned from an ActionNotSupported
+  fault) is positioned by continuous moves: ``Seek`` drives each axis towards its clamped target
+  from the readings, at full rate until it is within ``SEEK_TIME_CONSTANT`` s of it and then in
+  proportion, and gives every ContinuousMove a Timeout no longer than the time it needs to
+  arrive: a timed stop, so the camera stops near the target even if the driver dies. An axis
+  within ``settle_tolerance`` (zoom: 0.05) is done; when all are, a Stop ends the move, and
+  ``SEEK_MARGIN`` s after an estimate of the travel time the move is given up with a Stop.
 """
 from __future__ import annotations
 
@@ -48,6 +56,17 @@ class OnvifControllerConfig:
                              'stops between refreshes')
 
 
+SEEK_TIME_CONSTANT = 0.5    # s: a seeking axis slows down over its last half second of travel
+SEEK_MIN_FRACTION = 0.05    # of the axis's maximum rate: slower than this, a camera may not move
+SEEK_MARGIN = 3.0           # s past the travel-time estimate before a seek is given up
+
+
+@dataclass
+class Seek(Motion):
+    """A position move run as continuous moves: ``targets`` per axis (rad, zoom factor)."""
+    targets: dict = field(default_factory=dict)
+
+
 @dataclass(frozen=True)
 class Op:
     name: str                 # continuous, absolute, relative, stop, goto_preset, set_preset, clear_preset
@@ -72,6 +91,7 @@ class OnvifController(HeadController):
                  limits: HeadLimits, optics: Optics, mount: Mount):
         super().__init__(camera_id, cfg, calibration, limits, optics, mount)
         self.status_note = ''          # e.g. "GetStatus not implemented", shown while STALE
+        self.seek_positions = False    # no AbsoluteMove: position moves as continuous moves
 
     # ---- readings ----------------------------------------------------------------------------
     def on_status(self, x, y, z, moving, now: float) -> None:
@@ -112,9 +132,10 @@ class OnvifController(HeadController):
     def _motion_out(self, m: Motion, now: float) -> Op:
         return self._continuous(m, now)
 
-    def _continuous(self, m: Motion, now: float) -> Op:
+    def _continuous(self, m: Motion, now: float, arrive: float | None = None) -> Op:
         m.last_sent = now
-        timeout = max(0.05, min(m.deadline - now, self.cfg.device_timeout))
+        timeout = max(0.05, min(m.deadline - now, self.cfg.device_timeout,
+                                arrive if arrive is not None else math.inf))
         return Op('continuous', {'vx': self.cal.pan_velocity(m.pan_rate),
                                  'vy': self.cal.tilt_velocity(m.tilt_rate),
                                  'vz': m.zoom_fraction, 'timeout': timeout})
@@ -162,6 +183,8 @@ class OnvifController(HeadController):
         targets, clamped = self._clamp_targets(pan, tilt, zoom)
         if clamped:
             res.notes.append('target clamped to the configured limits')
+        if self.seek_positions:
+            return self._start_seek(targets, now, res)
         self._motion = None
         self._aim(targets, now)
         absolute = Op('absolute', {
@@ -178,3 +201,74 @@ class OnvifController(HeadController):
             'dz': (self.cal.zoom_to_norm(targets['zoom']) - self.cal.zoom_to_norm(fresh['zoom'].value))
             if 'zoom' in targets else None}, fallback=absolute))
         return res
+
+    # ---- position moves by continuous moves (module docstring) ---------------------------------
+    def _start_seek(self, targets: dict, now: float, res: Result) -> Result:
+        missing = self._missing(list(targets), now)
+        if missing:
+            res.error = (f'no fresh {"/".join(missing)} reading: without AbsoluteMove this camera '
+                         'is positioned by continuous moves, which need GetStatus' + self._note())
+            return res
+        lim = self.limits
+        travel = [abs(targets[a] - self.readings[a].value) / r
+                  for a, r in (('pan', lim.max_pan_rate), ('tilt', lim.max_tilt_rate))]
+        if 'zoom' in targets:
+            travel.append(abs(self.cal.zoom_to_norm(targets['zoom'])
+                              - self.cal.zoom_to_norm(self.readings['zoom'].value)) * self.cal.zoom_traverse_s)
+        self._targets.clear()
+        m = Seek(targets=dict(targets), last_command=now,
+                 deadline=now + max(travel) + 2 * SEEK_TIME_CONSTANT + SEEK_MARGIN)
+        self._motion = m
+        res.notes.append('position move by continuous moves (no AbsoluteMove)')
+        res.ops.extend(self._seek_step(m, now, force=True))
+        return res
+
+    def _seek_step(self, m: Seek, now: float, force: bool = False) -> list:
+        """Rates towards the targets from the readings; the ops that tell the camera."""
+        lim = self.limits
+        arrive = []
+        before = m.signature()
+        for axis, top in (('pan', lim.max_pan_rate), ('tilt', lim.max_tilt_rate)):
+            if axis not in m.targets:
+                continue
+            r = self._fresh(axis, now)
+            if r is None:
+                m.halt(axis)
+                continue
+            # From the reading, moved on at the rate asked since (the next reading corrects it).
+            err = m.targets[axis] - (r.value + m.active(axis) * max(0.0, now - r.stamp))
+            if abs(err) <= self.cfg.settle_tolerance:
+                m.halt(axis)
+                del m.targets[axis]
+                continue
+            rate = math.copysign(min(top, max(SEEK_MIN_FRACTION * top, abs(err) / SEEK_TIME_CONSTANT)), err)
+            setattr(m, f'{axis}_rate', round(rate, 4))
+            arrive.append(abs(err) / abs(rate))
+        if 'zoom' in m.targets:
+            r = self._fresh('zoom', now)
+            if r is None or abs(m.targets['zoom'] - r.value) <= 0.05:
+                m.halt('zoom')
+                del m.targets['zoom']
+            else:
+                err = self.cal.zoom_to_norm(m.targets['zoom']) - self.cal.zoom_to_norm(r.value)
+                frac = err * self.cal.zoom_traverse_s / SEEK_TIME_CONSTANT
+                m.zoom_fraction = round(math.copysign(min(1.0, max(SEEK_MIN_FRACTION, abs(frac))), err), 4)
+                arrive.append(abs(err) * self.cal.zoom_traverse_s / abs(m.zoom_fraction))
+        blocked = self._guard(m, now)
+        for axis in blocked:      # as close as the limit guard lets it: done
+            m.targets.pop(axis, None)
+        if not m.targets or not m.any:
+            self.last_event = 'position reached by continuous moves'
+            return [self._stop()]
+        if force or m.signature() != before or now - m.last_sent >= self.cfg.resend_interval:
+            return [self._continuous(m, now, arrive=max(arrive) if arrive else None)]
+        return []
+
+    def tick(self, now: float) -> list:
+        m = self._motion
+        if not isinstance(m, Seek):
+            return super().tick(now)
+        if now >= m.deadline:
+            self.last_event = 'position move by continuous moves given up: target not reached in time'
+            return [self._stop()]
+        return self._seek_step(m, now)

@@ -131,12 +131,25 @@ class OnvifDriverNode(Node):
             self.get_logger().error(message)
         with self._lock:
             self.session.submit(self.controller.on_link(connected))
+        client = self.session.client
+        if connected and client is not None and 'AbsoluteMove' in client.unsupported:
+            self._seek_positions('the camera lists no absolute pan/tilt space')
+
+    def _seek_positions(self, why: str) -> None:
+        with self._lock:
+            if self.controller.seek_positions:
+                return
+            self.controller.seek_positions = True
+        self.get_logger().warning(f'{why}: absolute and relative commands run as continuous moves '
+                                  'with a timed stop (onvif_controller.Seek)')
 
     def _on_status(self, st, stamp: float) -> None:
         with self._lock:
             self.controller.on_status(st.x, st.y, st.z, st.moving, stamp)
 
     def _on_fault(self, op: str, kind: str, message: str) -> None:
+        if op == 'AbsoluteMove' and kind == 'unsupported':
+            self._seek_positions('the camera answered AbsoluteMove with "not supported"')
         if op == 'GetStatus' and kind == 'unsupported':
             with self._lock:
                 self.controller.status_note = 'the camera does not implement GetStatus: position unknown'

@@ -258,6 +258,10 @@ class FakeCamera:
             return f'<tt:{tag}><tt:Min>{lo}</tt:Min><tt:Max>{hi}</tt:Max></tt:{tag}>'
         out = []
         for name, uri in SPACE_URIS.items():
+            # A camera without a kind of move lists none of its spaces (what drivers probe).
+            if (name.startswith('Absolute') and 'AbsoluteMove' in self.cfg.unsupported) or \
+                    (name.startswith('Relative') and 'RelativeMove' in self.cfg.unsupported):
+                continue
             xr = rng('XRange', 0, 1) if 'Zoom' in name and 'Position' in name or 'Speed' in name else rng('XRange', -1, 1)
             yr = rng('YRange', -1, 1) if 'PanTilt' in name and 'Speed' not in name else ''
             out.append(f'<tt:{name}><tt:URI>{uri}</tt:URI>{xr}{yr}</tt:{name}>')
