@@ -269,3 +269,51 @@ def test_credentials_appear_in_no_output_of_an_onvif_run(ros, rig, launch, tmp_p
     print(f'credentials: 0 of {len(secrets)} secret forms in {len(outputs)} outputs '
           f'({total:,} bytes: 2 driver logs, {len(files)} ROS log and bag files, '
           f'{len(names)} parameters, {sum(len(d.status) for d in diags)} diagnostic statuses, the fault)')
+
+
+def test_a_camera_that_hangs_faults_or_talks_garbage_is_reported_and_recovered(ros, rig, tmp_path):
+    """Issue 23 item 3: the camera stops answering, then answers every request with a SOAP
+    fault, then with bytes that are not XML (onvif_emulator --control), each for 4 s with good
+    spells between: ptz/state leaves OK (FAULT while the link is down, STALE while readings
+    fail) and /diagnostics says so; the driver reconnects with backoff, ptz/state is OK again
+    with the camera's position, and the driver never dies."""
+    import json as _json
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    control = tmp_path / 'control.json'
+
+    def mode(m):
+        tmp = tmp_path / 'control.tmp'
+        tmp.write_text(_json.dumps({'mode': m}))
+        tmp.replace(control)
+
+    mode('ok')
+    start_camera, start_driver, status = rig
+    camera, port = start_camera('--control', control)
+    driver = start_driver(port, request_timeout=0.5, reconnect_min=0.2, reconnect_max=1.0)
+    ok_state(ros)
+    states = ros.collect(PtzState, '/cam0/ptz/state')
+    diags = ros.collect(DiagnosticArray, '/diagnostics')
+    figures = {}
+    for m in ('silent', 'fault', 'garbage'):
+        states.clear()
+        diags.clear()
+        mode(m)
+        t0 = time.monotonic()
+        assert ros.spin_until(lambda: any(s.status != PtzState.STATUS_OK for s in states), 10.0), m
+        left_ok = time.monotonic() - t0
+        assert ros.spin_until(lambda: any(st.level >= DiagnosticStatus.WARN for d in diags for st in d.status), 5.0), m
+        ros.spin_until(lambda: False, max(0.0, t0 + 4.0 - time.monotonic()))
+        bad = sorted({s.status for s in states if s.status != PtzState.STATUS_OK})
+        message = next(s.status_message for s in reversed(states) if s.status != PtzState.STATUS_OK)
+        assert driver.alive(), driver.log()[-2000:]
+        mode('ok')
+        t1 = time.monotonic()
+        ok_state(ros, timeout=15.0)
+        figures[m] = (left_ok, [('OK', 'STALE', 'FAULT')[b] for b in bad], time.monotonic() - t1, message)
+    st = read_status(status)
+    assert all(st['modes'].get(m, 0) > 0 for m in ('silent', 'fault', 'garbage')), st['modes']
+    assert driver.alive() and driver.stop() == 0
+    for m, (left, bad, back, message) in figures.items():
+        print(f'ONVIF camera {m}: ptz/state {"/".join(bad)} {left:.2f} s after ("{message[:70]}"), '
+              f'/diagnostics WARN or ERROR; OK again {back:.2f} s after the camera recovered')
+    assert all(back < 10.0 for _, _, back, _ in figures.values())

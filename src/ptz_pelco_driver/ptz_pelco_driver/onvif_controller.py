@@ -104,7 +104,8 @@ class OnvifController(HeadController):
         self.status_note = ''
 
     def _stale_message(self, missing: list[str]) -> str:
-        return self.status_note or super()._stale_message(missing)
+        base = super()._stale_message(missing)
+        return f'{base}: {self.status_note}' if self.status_note else base
 
     def _note(self) -> str:
         return f' ({self.status_note})' if self.status_note else ''

@@ -153,6 +153,9 @@ class OnvifDriverNode(Node):
         if op == 'GetStatus' and kind == 'unsupported':
             with self._lock:
                 self.controller.status_note = 'the camera does not implement GetStatus: position unknown'
+        elif op == 'GetStatus':    # shown while STALE, cleared by the next good reading
+            with self._lock:
+                self.controller.status_note = f'GetStatus failed ({kind}): {message}'
         self._complain(f'{op} failed ({kind}): {message}')
 
     def _complain(self, text: str) -> None:

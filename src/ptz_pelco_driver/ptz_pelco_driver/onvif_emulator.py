@@ -71,6 +71,7 @@ class FakeCameraConfig:
     max_presets: int = 32
     start_x: float = 0.0
     start_y: float = 0.0
+    control_file: str = ''            # JSON {"mode": ...} read at every request (FAULT_MODES)
 
 
 def _local(tag: str) -> str:
@@ -120,6 +121,7 @@ class FakeCamera:
         self._next_token = 1
         self.requests: dict[str, int] = {}
         self.faults = 0
+        self.misbehaved: dict[str, int] = {}   # requests answered per --control mode
         self.auth_failures = 0
         self.last_timeout: float | None = None
         self.lock = threading.Lock()
@@ -143,6 +145,7 @@ class FakeCamera:
                     'z': self.zoom.position, 'vx': self.pan.velocity, 'vy': self.tilt.velocity,
                     'moving': self.moving, 'requests': dict(self.requests), 'faults': self.faults,
                     'auth_failures': self.auth_failures, 'last_timeout': self.last_timeout,
+                    'modes': dict(self.misbehaved),
                     'presets': {t: list(v) for t, v in self.presets.items()}}
 
     # ---- SOAP -------------------------------------------------------------------------------
@@ -395,14 +398,60 @@ class FakeCamera:
         return '<tptz:RemovePresetResponse/>'
 
 
+# How the camera misbehaves, switched at run time through --control FILE ({"mode": "..."}):
+FAULT_MODES = {
+    'ok': 'answers as a camera should',
+    'silent': 'reads each request and answers nothing (a hung camera) until the mode changes',
+    'fault': 'answers every request with a SOAP fault (env:Receiver, ter:HardwareFailure)',
+    'garbage': 'answers every request with HTTP 200 and bytes that are not XML',
+}
+GARBAGE = b'\x00\xffnot xml <<<\x07' * 8
+
+
+class _Control:
+    """The --control file's mode, re-read when the file changes; a bad file means "ok"."""
+
+    def __init__(self, path: str):
+        self.path, self._mtime, self._mode = path, None, 'ok'
+
+    def mode(self) -> str:
+        if not self.path:
+            return 'ok'
+        try:
+            mtime = os.stat(self.path).st_mtime_ns
+            if mtime != self._mtime:
+                self._mtime = mtime
+                with open(self.path) as f:
+                    mode = json.load(f).get('mode', 'ok')
+                self._mode = mode if mode in FAULT_MODES else 'ok'
+        except (OSError, ValueError, AttributeError):
+            self._mode = 'ok'
+        return self._mode
+
+
 class _Handler(BaseHTTPRequestHandler):
     camera: FakeCamera = None
+    control: _Control = None
     protocol_version = 'HTTP/1.1'
 
     def do_POST(self):
         length = int(self.headers.get('Content-Length') or 0)
-        code, text = self.camera.handle(self.rfile.read(length))
-        data = text.encode()
+        body = self.rfile.read(length)
+        mode = self.control.mode()
+        self.camera.misbehaved[mode] = self.camera.misbehaved.get(mode, 0) + 1
+        deadline = time.monotonic() + 60.0
+        while mode == 'silent' and time.monotonic() < deadline:   # the client gave up long ago
+            time.sleep(0.05)
+            mode = self.control.mode()
+        if mode == 'garbage':
+            code, data = 200, GARBAGE
+        elif mode == 'fault':
+            code, text = self.camera._fault(SoapFault('env:Receiver', 'ter:HardwareFailure',
+                                                      'PTZ hardware failure', http=500))
+            data = text.encode()
+        else:
+            code, text = self.camera.handle(body)
+            data = text.encode()
         self.send_response(code)
         self.send_header('Content-Type', 'application/soap+xml; charset=utf-8')
         self.send_header('Content-Length', str(len(data)))
@@ -426,7 +475,8 @@ class FakeCameraServer:
 
     def __init__(self, cfg: FakeCameraConfig, port: int = 0):
         self.camera = FakeCamera(cfg)
-        handler = type('Handler', (_Handler,), {'camera': self.camera})
+        handler = type('Handler', (_Handler,), {'camera': self.camera,
+                                                'control': _Control(cfg.control_file)})
         self.httpd = ThreadingHTTPServer(('127.0.0.1', port), handler)
         self.httpd.daemon_threads = True
         self.httpd.open_connections = set()
@@ -474,6 +524,9 @@ def main(argv=None) -> int:
     p.add_argument('--status-rate', type=float, default=50.0)
     p.add_argument('--pan', type=float, default=0.0, help='start pan, generic x')
     p.add_argument('--tilt', type=float, default=0.0, help='start tilt, generic y')
+    p.add_argument('--control', default='',
+                   help='JSON file {"mode": M} read at every request, to make the camera misbehave: '
+                        + '; '.join(f'{k}: {v}' for k, v in FAULT_MODES.items()))
     argv = list(sys.argv[1:] if argv is None else argv)
     if '--ros-args' in argv:
         argv = argv[:argv.index('--ros-args')]
@@ -483,7 +536,7 @@ def main(argv=None) -> int:
         cfg = FakeCameraConfig(username=cred.username, password=cred.password,
                                unsupported=tuple(s for s in args.unsupported.split(',') if s),
                                reject_spaces=args.reject_spaces, reject_timeout=args.reject_timeout,
-                               start_x=args.pan, start_y=args.tilt)
+                               start_x=args.pan, start_y=args.tilt, control_file=args.control)
         server = FakeCameraServer(cfg, args.port).start()
     except (CredentialsError, ValueError, OSError) as err:
         print(f'onvif_emulator: error: {err}', file=sys.stderr)
