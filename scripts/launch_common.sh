@@ -4,6 +4,7 @@
 #
 #   launch_init LOG_DIR           # env.sh, the log dir, the signal traps
 #   launch_start NAME CMD...      # a child; its stdout+stderr in LOG_DIR/NAME.log
+#   launch_on_death NAME CMD...   # run CMD once whenever child NAME dies by itself
 #   launch_supervise DURATION     # returns the launcher's exit status (see below)
 #
 # LAUNCH_RESPAWN (a launcher's --respawn N, default 0): a child that exits by itself is started
@@ -37,6 +38,7 @@ LAUNCH_NAMES=()
 LAUNCH_PIDS=()
 LAUNCH_CMDS=()        # per child: its command, shell-quoted (printf %q), for a respawn
 LAUNCH_RESPAWNS=()    # per child: how often it was started again
+LAUNCH_ON_DEATH=()    # per child: launch_on_death's command, shell-quoted, or unset
 LAUNCH_LOG_FDS=()     # per child: the launcher's read end of its log ...
 LAUNCH_LOG_PART=()    # ... the unfinished line read so far ...
 LAUNCH_LOG_LAST=()    # ... its last line ...
@@ -146,6 +148,33 @@ _launch_spawn() {   # INDEX
   LAUNCH_PIDS[$i]=$pid
   unset "LAUNCH_STATUS[$i]"
   echo "$name $pid" >> "$LAUNCH_LOG_DIR/pids"
+}
+
+# launch_on_death NAME CMD...: when child NAME dies by itself (not when the launcher stops it),
+# run CMD once, before a respawn or the stop of the others, at most LAUNCH_ON_DEATH_TIMEOUT s
+# (10), its output appended to NAME's log and its outcome on the console. For what the dead
+# process can no longer do itself: a driver's camera that ignores its own deadman gets a Stop.
+launch_on_death() {   # NAME CMD...
+  local name=$1 i
+  shift
+  for i in "${!LAUNCH_NAMES[@]}"; do
+    if [[ "${LAUNCH_NAMES[$i]}" == "$name" ]]; then
+      LAUNCH_ON_DEATH[$i]="$(printf '%q ' "$@")"
+      return 0
+    fi
+  done
+  launch_fail "launch_on_death: no child named $name"
+}
+
+_launch_after_death() {   # INDEX
+  local i=$1 name=${LAUNCH_NAMES[$1]} rc
+  [[ -n "${LAUNCH_ON_DEATH[$i]:-}" ]] || return 0
+  local -a cmd
+  eval "cmd=(${LAUNCH_ON_DEATH[$i]})"
+  echo "$LAUNCH_NAME: $name died: running its after-death command" >&2
+  timeout -s KILL "${LAUNCH_ON_DEATH_TIMEOUT:-10}" env --default-signal=INT,TERM "${cmd[@]}" \
+    >> "$LAUNCH_LOG_DIR/$name.log" 2>&1 < /dev/null {LAUNCH_SLEEP_FD}<&- && rc=0 || rc=$?
+  echo "$LAUNCH_NAME: $name's after-death command $(_launch_describe "$rc")" >&2
 }
 
 # Child INDEX exited by itself: start it again after its backoff if it has restarts left (0),
@@ -334,6 +363,7 @@ launch_supervise() {
     for i in "${!LAUNCH_PIDS[@]}"; do
       if ! _launch_alive "${LAUNCH_PIDS[$i]}"; then
         _launch_reap "$i"
+        _launch_after_death "$i"
         _launch_respawn "$i" && continue
         LAUNCH_DIED=$i
         why=died

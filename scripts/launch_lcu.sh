@@ -27,8 +27,8 @@
 #                      without /gpa/assignments (the default keeps that fallback for an LCU
 #                      that loses its GCU)
 #   --duration S       stop after S seconds (0, the default: run until Ctrl-C)
-#   --respawn N       start a node that died again, up to N times each (backoff 0.5 s doubling,
-#                     at most 5 s); 0, the default: a node that dies stops the launcher
+#   --respawn N        start a node that died again, up to N times each (backoff 0.5 s doubling,
+#                      at most 5 s); 0, the default: a node that dies stops the launcher
 #   --log-dir DIR      one log per node there, and "pids": "launcher PID" (this script) first,
 #                      then "NAME PID" per node (default out/launch/lcu-<cam>-<time>)
 #
@@ -36,7 +36,9 @@
 # every FATAL line are copied here, prefixed with its name. Ctrl-C or SIGTERM (to this script,
 # e.g. kill -INT the launcher pid in "pids") stops the LEA, then the driver (which stops the
 # head); exit status 0 when all stopped cleanly, 1 when a node died (the other is then stopped
-# too) or did not stop cleanly, 2 for bad arguments.
+# too) or did not stop cleanly, 2 for bad arguments. When onvif_driver_node dies by itself,
+# the launcher first runs it once more with stop_and_exit:=true, which sends the camera a Stop
+# (a camera that ignores ContinuousMove's Timeout would otherwise keep moving).
 set -euo pipefail
 LAUNCH_NAME=launch_lcu
 # shellcheck source=launch_common.sh
@@ -90,6 +92,9 @@ if [[ "$driver" == none ]]; then
   echo "$LAUNCH_NAME: camera $camera: lea_node in /$camera, head and video from the network (no driver here); logs in $LAUNCH_LOG_DIR" >&2
 else
   launch_start "${driver}_driver_node" "$driver_exe" "${driver_args[@]}"
+  # A driver that dies cannot stop its camera, and some ONVIF cameras ignore the Timeout of the
+  # ContinuousMove they were given (ipycam 1.3.0): the same node, same parameters, sends one Stop.
+  [[ "$driver" == onvif ]] && launch_on_death onvif_driver_node "$driver_exe" "${driver_args[@]}" -p stop_and_exit:=true
   launch_start lea_node "$lea_exe" "${lea_args[@]}"
   echo "$LAUNCH_NAME: camera $camera: ${driver}_driver_node and lea_node in /$camera; logs in $LAUNCH_LOG_DIR" >&2
 fi

@@ -84,6 +84,72 @@ def test_launch_lcu_drives_the_emulated_pelco_head(ros, launch, log_dir, tmp_pat
     assert set(kids) == {'pelco_driver_node', 'lea_node'}
 
 
+def _onvif_rig(launch, tmp_path, extra=()):
+    """An emulated ONVIF camera that ignores ContinuousMove's Timeout, and a driver file for it."""
+    import re
+    status_file = tmp_path / 'camera.json'
+    cam = launch.cmd([harness.executable('ptz_pelco_driver', 'onvif_emulator'), '--port', '0',
+                      '--status', status_file, '--ignore-timeout', *extra], name='camera')
+    assert cam.wait_for_log('listening on', 15.0), cam.log()
+    port = int(re.search(r'127\.0\.0\.1:(\d+)', cam.log()).group(1))
+    driver_yaml = tmp_path / 'onvif.yaml'
+    driver_yaml.write_text(f'/**:\n  ros__parameters:\n    host: 127.0.0.1\n    port: {port}\n'
+                           f'    poll_rate: 10.0\n    credentials_env: ""\n')
+    return status_file, driver_yaml, port
+
+
+def _drive_then_kill(ros, kill_pid, status_file, rate=math.radians(5.0)):
+    """Velocity commands until the camera moves, then SIGKILL ``kill_pid`` (the driver) mid-move."""
+    from ptz_interfaces.msg import PtzCommand
+    pub = ros.node.create_publisher(PtzCommand, '/cam0/ptz/cmd', 10)
+    ros.wait_for_subscribers(pub, timeout=20.0)
+    deadline = time.monotonic() + 20.0
+    while time.monotonic() < deadline and not (read_status(status_file) or {}).get('moving'):
+        pub.publish(PtzCommand(mode=PtzCommand.MODE_VELOCITY, pan_rate=rate, duration=5.0))
+        ros.spin_for(0.1)
+    assert read_status(status_file)['moving']
+    os.kill(kill_pid, signal.SIGKILL)
+    return time.monotonic()
+
+
+def test_a_camera_that_ignores_the_timeout_is_stopped_when_its_driver_dies(ros, launch, log_dir, tmp_path):
+    """Issue 23 item 8: a camera that ignores ContinuousMove's Timeout (onvif_emulator
+    --ignore-timeout) keeps moving when its driver is SIGKILLed mid-move; under launch_lcu.sh the
+    launcher runs the driver once more with stop_and_exit:=true, which stops it."""
+    # Without the launcher: the camera moves on after the driver is gone.
+    status_file, driver_yaml, _ = _onvif_rig(launch, tmp_path)
+    bare = launch.cmd([harness.executable('ptz_pelco_driver', 'onvif_driver_node'), '--ros-args',
+                       '--params-file', driver_yaml, '-r', '__ns:=/cam0'], name='bare_driver')
+    ros.wait_for_message(PtzState, '/cam0/ptz/state', 30.0, predicate=lambda m: m.status == PtzState.STATUS_OK)
+    _drive_then_kill(ros, bare.popen.pid, status_file)
+    ros.spin_for(3.0)
+    assert read_status(status_file)['moving'], 'the camera stopped by itself: not the case tested'
+    launch.cmd([harness.executable('ptz_pelco_driver', 'onvif_driver_node'), '--ros-args',
+                '--params-file', driver_yaml, '-r', '__ns:=/cam0', '-p', 'stop_and_exit:=true'],
+               name='stopper').popen.wait(timeout=30)
+    wait_status(status_file, lambda s: not s['moving'], 5.0)
+
+    # Under the LCU launcher.
+    lea_yaml = tmp_path / 'lea.yaml'
+    lea_yaml.write_text('/**:\n  ros__parameters:\n    policy: rule\n    standalone: false\n')
+    proc = lt.start(launch, 'launch_lcu.sh', '--driver', 'onvif', '--camera', 'cam0',
+                    '--driver-params', driver_yaml, '--lea-params', lea_yaml, '--sim-detections',
+                    log_dir=log_dir)
+    kids = lt.wait_children(log_dir, ['onvif_driver_node', 'lea_node'], 20.0)
+    ros.wait_for_message(PtzState, '/cam0/ptz/state', 30.0, predicate=lambda m: m.status == PtzState.STATUS_OK)
+    killed = _drive_then_kill(ros, kids['onvif_driver_node'], status_file)
+    st = wait_status(status_file, lambda s: not s['moving'], 15.0)
+    stopped = time.monotonic() - killed
+    assert lt.wait_exit(proc, 30.0) == 1, proc.log()
+    log = proc.log()
+    assert "onvif_driver_node's after-death command exited with status 0" in log, log
+    assert 'stop_and_exit: Stop sent to' in lt.node_log(log_dir, 'onvif_driver_node')
+    assert lt.left_running(log_dir) == []
+    print(f'camera ignoring Timeout: still moving 3 s after its driver was SIGKILLed without the '
+          f'launcher; under launch_lcu.sh stopped {stopped:.2f} s after the SIGKILL (the '
+          f'launcher\'s stop_and_exit run), pan now {st["x"]:.3f} (generic)')
+
+
 def test_launch_gcu_plans_for_the_cameras_given_and_stops_after_its_duration(launch, tmp_path):
     log_dir = tmp_path / 'gcu'
     try:

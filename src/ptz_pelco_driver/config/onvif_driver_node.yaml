@@ -23,6 +23,7 @@
     poll_rate: 5.0            # Hz: GetStatus polling and ptz/state publication
     tick_rate: 20.0           # Hz: deadman, limit guard, ContinuousMove refresh
     diagnostics_rate: 1.0     # Hz: /diagnostics (0 = off)
+    stop_and_exit: false      # true: connect, send one Stop, exit (0 sent, 1 not); launch_lcu.sh runs this after the driver died, for cameras that ignore the ContinuousMove Timeout
     # ---- the head -------------------------------------------------------------------------
     camera_id: ''             # PtzState.camera_id; '' = the namespace name (cam0 for /cam0)
     frame_id: ''              # PtzState header frame; '' = <camera_id>_base

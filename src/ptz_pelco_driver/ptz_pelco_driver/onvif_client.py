@@ -20,6 +20,7 @@ import os
 from dataclasses import dataclass
 
 from .credentials import Credentials
+from .onvif_xml import lenient_transport
 
 GENERIC = 'http://www.onvif.org/ver10/tptz/'
 SPACES = {
@@ -48,6 +49,9 @@ def _quiet_zeep() -> None:
     # zeep.transports logs full SOAP envelopes at DEBUG; with PasswordText they hold the password.
     for name in ('zeep', 'zeep.transports', 'zeep.wsdl', 'zeep.xsd', 'urllib3', 'onvif'):
         logging.getLogger(name).setLevel(logging.WARNING)
+    # A reply value zeep cannot translate (ipycam's UtcTime is no xs:dateTime) is logged with a
+    # traceback and read as None; the driver reads no such field, so nothing is lost.
+    logging.getLogger('zeep.xsd.types.simple').setLevel(logging.CRITICAL)
 
 
 def classify(err: Exception) -> tuple[str, str]:
@@ -114,6 +118,7 @@ class OnvifClient:
         self.timeout_range: tuple[float, float] | None = None
         self.max_presets: int | None = None
         self._ptz = None
+        self._transport = None
         self._presets: dict[str, str] = {}      # name -> token
 
     # ---- connection ------------------------------------------------------------------------
@@ -121,11 +126,11 @@ class OnvifClient:
         """Open the device, pick the PTZ profile, read options; returns a one-line summary."""
         _quiet_zeep()
         import onvif
-        from zeep.transports import Transport
         wsdl = self.wsdl_dir or os.path.join(os.path.dirname(os.path.dirname(onvif.__file__)), 'wsdl')
         if not os.path.isfile(os.path.join(wsdl, 'ptz.wsdl')):
             raise OnvifFault('connect', 'other', f'no ptz.wsdl in wsdl_dir {wsdl}')
-        transport = Transport(timeout=self.timeout, operation_timeout=self.timeout)
+        transport = lenient_transport(timeout=self.timeout, operation_timeout=self.timeout)
+        self._transport = transport
         try:
             cam = onvif.ONVIFCamera(self.host, self.port, self._cred.username, self._cred.password,
                                     wsdl_dir=wsdl, encrypt=self.password_digest, no_cache=True,
@@ -153,6 +158,12 @@ class OnvifClient:
             self._read_options(cfg, notes)
         self.refresh_presets()
         return ', '.join(notes)
+
+    @property
+    def lenient(self) -> set:
+        """Namespace prefixes the camera's replies use without declaring them, mended so far
+        (``onvif_xml``)."""
+        return set(self._transport.mended) if self._transport is not None else set()
 
     def _read_options(self, cfg, notes: list) -> None:
         try:

@@ -17,10 +17,10 @@ from sensor_msgs.msg import JointState
 
 from .credentials import CredentialsError, load_credentials
 from .onvif_calibration import OnvifCalibration
-from .onvif_client import OnvifClient
+from .onvif_client import OnvifClient, OnvifFault, OnvifLinkError
 from .onvif_controller import OnvifController, OnvifControllerConfig
 from .onvif_session import OnvifSession
-from .ros.driver_plumbing import (Refusals, diagnostic_status, log_on_shutdown,
+from .ros.driver_plumbing import (OneShotDone, Refusals, diagnostic_status, log_on_shutdown,
                                   namespace_camera_id, publish_state, require_positive_rates, run)
 from .ros.head_params import MODEL_SPECS, build_model
 from .ros.params import ConfigError, Spec, declare_all
@@ -46,6 +46,9 @@ NODE_SPECS = [
     Spec('poll_rate', 5.0, 'Hz: GetStatus polling and ptz/state publication'),
     Spec('tick_rate', 20.0, 'Hz: deadman, limit-guard and ContinuousMove refresh checks'),
     Spec('diagnostics_rate', 1.0, 'Hz: /diagnostics (0 = off)'),
+    Spec('stop_and_exit', False, 'connect, send one Stop and exit (0: sent, 1: not): what the LCU '
+                                 'launcher runs after the driver died, for cameras that ignore '
+                                 'the ContinuousMove Timeout'),
 ]
 HEAD_SPECS = [
     Spec('camera_id', '', "PtzState.camera_id; '' = the namespace name"),
@@ -78,6 +81,7 @@ class OnvifDriverNode(Node):
         # node in-process with them.
         super().__init__('onvif_driver_node', **node_options)
         self._lock = threading.RLock()
+        self._lenient_logged = False
         conn = declare_all(self, CONNECTION_SPECS)
         rates = declare_all(self, NODE_SPECS)
         v = declare_all(self, HEAD_SPECS)
@@ -92,6 +96,8 @@ class OnvifDriverNode(Node):
             raise ConfigError(str(err)) from None
         for w in warnings:
             self.get_logger().warning(w)
+        if rates['stop_and_exit']:
+            raise OneShotDone(self._stop_once(conn, credentials))
         limits, optics, mount = build_model(v, 'parameter error: ')
         camera_id = v['camera_id'] or namespace_camera_id(self)
         try:
@@ -123,6 +129,21 @@ class OnvifDriverNode(Node):
         self.get_logger().info(f'ONVIF camera {self.endpoint} as {camera_id}, credentials: {credentials}')
         self.session.start()
 
+    def _stop_once(self, conn: dict, credentials) -> int:
+        """stop_and_exit: one Stop, from outside the process that started the move (it died)."""
+        endpoint = f'{conn["host"]}:{conn["port"]}'
+        client = OnvifClient(conn['host'], conn['port'], credentials, conn['wsdl_dir'],
+                             conn['request_timeout'], conn['profile_token'], conn['password_digest'])
+        t0 = time.monotonic()
+        try:
+            client.connect()
+            client.stop()
+        except (OnvifLinkError, OnvifFault) as err:
+            self.get_logger().error(f'stop_and_exit: no Stop reached {endpoint}: {err}')
+            return 1
+        self.get_logger().info(f'stop_and_exit: Stop sent to {endpoint} in {time.monotonic() - t0:.2f} s')
+        return 0
+
     # ---- session side (worker thread) -----------------------------------------------------------
     def _on_link(self, connected: bool, message: str) -> None:
         if connected:
@@ -134,6 +155,17 @@ class OnvifDriverNode(Node):
         client = self.session.client
         if connected and client is not None and 'AbsoluteMove' in client.unsupported:
             self._seek_positions('the camera lists no absolute pan/tilt space')
+        self._check_lenient()
+
+    def _check_lenient(self) -> None:
+        """Once per camera: its replies needed the lenient reading (onvif_xml)."""
+        client = self.session.client
+        if self._lenient_logged or client is None or not client.lenient:
+            return
+        self._lenient_logged = True
+        self.get_logger().warning(
+            f'the camera\'s replies use namespace prefixes they do not declare '
+            f'({", ".join(sorted(client.lenient))}): read through a lenient fallback (onvif_xml)')
 
     def _seek_positions(self, why: str) -> None:
         with self._lock:
@@ -146,6 +178,7 @@ class OnvifDriverNode(Node):
     def _on_status(self, st, stamp: float) -> None:
         with self._lock:
             self.controller.on_status(st.x, st.y, st.z, st.moving, stamp)
+        self._check_lenient()
 
     def _on_fault(self, op: str, kind: str, message: str) -> None:
         if op == 'AbsoluteMove' and kind == 'unsupported':

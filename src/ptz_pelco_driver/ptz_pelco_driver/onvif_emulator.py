@@ -68,6 +68,7 @@ class FakeCameraConfig:
     unsupported: tuple[str, ...] = ()     # operations answered with ter:ActionNotSupported
     reject_spaces: bool = False       # explicit space URIs -> ter:SpaceNotSupported
     reject_timeout: bool = False      # ContinuousMove Timeout -> ter:TimeoutNotSupported
+    ignore_timeout: bool = False      # accept ContinuousMove's Timeout and move on until a Stop
     max_presets: int = 32
     start_x: float = 0.0
     start_y: float = 0.0
@@ -292,6 +293,8 @@ class FakeCamera:
             raise SoapFault('env:Sender', 'ter:TimeoutNotSupported', 'Timeout not supported')
         timeout = parse_duration(timeout_text) if timeout_text else self.cfg.default_timeout
         self.last_timeout = timeout
+        if self.cfg.ignore_timeout:      # as ipycam 1.3.0: the move lasts until a Stop
+            timeout = 3600.0
         vx, vy = self._xy(pt) if pt is not None else (0.0, 0.0)
         vz = float(zm.get('x', '0')) if zm is not None else 0.0
         for v in (vx, vy, vz):
@@ -519,6 +522,8 @@ def main(argv=None) -> int:
     p.add_argument('--unsupported', default='', help='comma-separated operations to answer with ActionNotSupported')
     p.add_argument('--reject-spaces', action='store_true', help='fault requests that name a space URI')
     p.add_argument('--reject-timeout', action='store_true', help='fault ContinuousMove with a Timeout')
+    p.add_argument('--ignore-timeout', action='store_true',
+                   help="accept ContinuousMove's Timeout but move on until a Stop (as some cameras do)")
     p.add_argument('--status', default='',
                    help="write a JSON status file here (ONVIF's generic spaces, see below)")
     p.add_argument('--status-rate', type=float, default=50.0)
@@ -536,6 +541,7 @@ def main(argv=None) -> int:
         cfg = FakeCameraConfig(username=cred.username, password=cred.password,
                                unsupported=tuple(s for s in args.unsupported.split(',') if s),
                                reject_spaces=args.reject_spaces, reject_timeout=args.reject_timeout,
+                               ignore_timeout=args.ignore_timeout,
                                start_x=args.pan, start_y=args.tilt, control_file=args.control)
         server = FakeCameraServer(cfg, args.port).start()
     except (CredentialsError, ValueError, OSError) as err:

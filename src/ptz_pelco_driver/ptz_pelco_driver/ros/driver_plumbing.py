@@ -76,6 +76,14 @@ def log_on_shutdown(node, text: str) -> None:
         print(f'[{node.get_name()}] {text}', file=sys.stderr)
 
 
+class OneShotDone(Exception):
+    """A node that did its one job at construction (``stop_and_exit``) and exits ``rc``."""
+
+    def __init__(self, rc: int):
+        super().__init__(rc)
+        self.rc = rc
+
+
 def run(node_class, name: str, args=None) -> None:
     """The jazzy main() idiom, with a ConfigError reported in one line and exit status 2."""
     # Not rclpy.init / rclpy.spin: their signal handling races the main thread at shutdown
@@ -87,6 +95,9 @@ def run(node_class, name: str, args=None) -> None:
         print(f'{name}: {err}', file=sys.stderr)
         rclpy.try_shutdown()
         sys.exit(2)
+    except OneShotDone as done:
+        rclpy.try_shutdown()
+        sys.exit(done.rc)
     try:
         spin_node(node)
     except (KeyboardInterrupt, ExternalShutdownException):
