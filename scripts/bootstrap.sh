@@ -37,7 +37,7 @@ sha() { sha256sum | cut -c1-16; }
 
 # ---- 1. virtual environment -------------------------------------------------------------
 PY="$(pick_python)"
-want_stamp="$( { echo "$PY $("$PY" -V 2>&1) ros=${ROS_SYSTEM:-wheels}"; cat scripts/requirements.txt;
+want_stamp="$( { echo "$PY $("$PY" -V 2>&1) ros=${ROS_SYSTEM:-wheels}"; cat scripts/requirements.txt scripts/requirements-test-tools.txt;
                  [[ -z "$ROS_SYSTEM" ]] && cat scripts/requirements-ros-wheels.txt; true; } | sha)"
 venv_stamp="$VENV/.ptz-stamp"
 if [[ -n "${PTZ_FORCE:-}" || ! -f "$venv_stamp" || "$(cat "$venv_stamp")" != "$want_stamp" ]]; then
@@ -74,6 +74,13 @@ if [[ -n "${PTZ_FORCE:-}" || ! -f "$venv_stamp" || "$(cat "$venv_stamp")" != "$w
     log "error: pip check failed:"; "$VENV/bin/python" -m pip check >&2; exit 1; }
   "$VENV/bin/python" -c 'import rclpy, numpy, scipy, yaml, torch, cv2, rosbags, serial, onvif, onnxruntime' \
     || { log "error: the venv is missing a dependency (see above)"; exit 1; }
+  # Test tools, without their dependencies, where only the tests that run them look.
+  set +e
+  "$VENV/bin/python" -m pip install -q --disable-pip-version-check --no-deps --target "$VENV/tools" \
+    -r scripts/requirements-test-tools.txt 2>&1 | grep -v "^WARNING: Location" >&2
+  pip_rc=${PIPESTATUS[0]}
+  set -e
+  (( pip_rc == 0 )) || { log "error: pip install of the test tools failed (exit $pip_rc; see above)"; exit 1; }
   if [[ -z "$ROS_SYSTEM" ]]; then
     # The interface wheels' CMake exports carry the wheel builder's manylinux Python prefix;
     # point them at this venv's Python and numpy include directories.

@@ -26,6 +26,7 @@ setup(
             'pelco_emulator = ptz_pelco_driver.pelco_emulator:main',
             'onvif_driver_node = ptz_pelco_driver.onvif_driver_node:main',
             'onvif_emulator = ptz_pelco_driver.onvif_emulator:main',
+            'onvif_speed = ptz_pelco_driver.onvif_speed:main',
         ],
     },
 )

@@ -317,3 +317,22 @@ def test_a_camera_that_hangs_faults_or_talks_garbage_is_reported_and_recovered(r
         print(f'ONVIF camera {m}: ptz/state {"/".join(bad)} {left:.2f} s after ("{message[:70]}"), '
               f'/diagnostics WARN or ERROR; OK again {back:.2f} s after the camera recovered')
     assert all(back < 10.0 for _, _, back, _ in figures.values())
+
+
+def test_onvif_speed_measures_the_speed_at_velocity_1(rig, launch):
+    """The calibration command for cameras whose generic speed space is not the default 10 deg/s:
+    on the emulated camera (10 deg/s at velocity 1 on both axes) it measures about 0.1745 rad/s
+    and prints the two parameter values, and the camera ends where it started."""
+    import json as _json
+    start_camera, _, status = rig
+    _, port = start_camera()
+    proc = launch.cmd([harness.executable('ptz_pelco_driver', 'onvif_speed'), '--host', '127.0.0.1',
+                       '--port', port, '--velocity', '0.5', '--seconds', '1.0'], name='onvif_speed')
+    assert proc.popen.wait(timeout=60) == 0, proc.log()
+    out = _json.loads(proc.log()[proc.log().index('{'):])
+    pan, tilt = out['parameters']['pan_speed_at_1'], out['parameters']['tilt_speed_at_1']
+    assert pan == pytest.approx(D(10.0), rel=0.1) and tilt == pytest.approx(D(10.0), rel=0.1)
+    st = read_status(status)
+    assert abs(pan_deg(st)) < 1.0 and abs(tilt_deg(st)) < 1.0
+    print(f'onvif_speed on the emulator: pan_speed_at_1 {pan:.4f}, tilt_speed_at_1 {tilt:.4f} rad/s '
+          f'(true {D(10.0):.4f})')

@@ -74,7 +74,10 @@ def mend(content: bytes) -> tuple[bytes, set[str]]:
     if m is None:
         return content, set()
     fixed = content[:m.end()] + decl + content[m.end():]
-    if undeclared_prefixes(fixed) != set():     # something else is wrong too: not ours to mend
+    from lxml import etree
+    try:
+        _parse(fixed, recover=False)
+    except (etree.XMLSyntaxError, ValueError):   # something else is wrong too: not ours to mend
         return content, set()
     return fixed, prefixes
 
