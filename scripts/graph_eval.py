@@ -96,13 +96,17 @@ class Monitor:
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
         from sensor_msgs.msg import Image
 
+        from diagnostic_msgs.msg import DiagnosticArray
+        from ptz_common.health import GraphHealth
         from ptz_lab.stream_record import StreamEpisode
         deep = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE)
         latched = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.episode = StreamEpisode()
         self.images: dict = {}
+        self.health = GraphHealth()       # every node's /diagnostics: one verdict for the graph
         self.subs = [node.create_subscription(SimTruth, '/sim/truth', self.episode.add_truth, deep),
+                     node.create_subscription(DiagnosticArray, '/diagnostics', self.add_diagnostics, 100),
                      node.create_subscription(AssignmentArray, '/gpa/assignments',
                                               self.episode.add_assignments, latched)]
         for c in cams:
@@ -111,6 +115,12 @@ class Monitor:
             self.subs.append(node.create_subscription(Image, f'/{c}/image_raw',
                                                       lambda m, c=c: self.images.__setitem__(c, m),
                                                       qos_profile_sensor_data))
+
+    def add_diagnostics(self, msg) -> None:
+        now = time.monotonic()
+        for st in msg.status:
+            level = st.level if isinstance(st.level, int) else int.from_bytes(st.level, 'little')
+            self.health.update(st.name, level, st.message, now)
 
     def save_images(self, folder: Path) -> list[str]:
         import cv2
@@ -198,6 +208,7 @@ def run_graph(suite: str, index: int, out: Path, max_wall: float, pooled: bool) 
         elif 'error' not in row:
             row['error'] = f'no planner decision within {max_wall:g} s'
         row['images'] = mon.save_images(out)
+        row['health'] = mon.health.summary(time.monotonic()).line()
     finally:
         node.destroy_node()
         t_stop = time.monotonic()
@@ -287,6 +298,9 @@ def main() -> int:
             vera = f', VERA {r["metrics"]["VERA"]:.0%}' if 'metrics' in r else ''
             print(f'graph_eval: {suite}:{index}: {r.get("error") or r["end"]}{vera}',
                   file=sys.stderr, flush=True)
+            if 'health' in r:
+                print(f'graph_eval: {suite}:{index}: graph health at the end: {r["health"]}',
+                      file=sys.stderr, flush=True)
             if 'error' in r.get('pictures', {}):
                 print(f'graph_eval: {suite}:{index}: no pictures: {r["pictures"]["error"]}',
                       file=sys.stderr, flush=True)

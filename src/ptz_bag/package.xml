@@ -11,6 +11,8 @@
   <!-- the typestore reads the installed .msg files; record and play import the classes -->
   <exec_depend>ptz_interfaces</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>ptz_common</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>python3-rosbags</exec_depend>
 

@@ -25,6 +25,7 @@ setup(
             'viz_node = ptz_viz.viz_node:main',
             'episode_pictures = ptz_viz.animate:main',
             'foxglove_server = ptz_viz.foxglove_server:main',
+            'health_node = ptz_viz.health_node:main',
         ],
     },
 )

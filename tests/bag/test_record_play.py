@@ -70,8 +70,9 @@ def test_record_live_publishers_then_play_byte_for_byte(ros, launch, tmp_path):
     diag_pub = ros.node.create_publisher(DiagnosticArray, '/diagnostics', BEST_EFFORT)
     image_pub = ros.node.create_publisher(Image, '/cam0/image_raw', RELIABLE)
     pubs = {'/cam0/ptz/state': state_pub, '/diagnostics': diag_pub, '/cam0/image_raw': image_pub}
+    # --no-diagnostics: the bag must hold exactly this test's messages, byte for byte.
     rec = launch('ptz_bag', 'record', name='record',
-                 args=['-o', str(bag), '--topics', *pubs])
+                 args=['-o', str(bag), '--no-diagnostics', '--topics', *pubs])
     for topic, pub in pubs.items():
         assert rec.wait_for_log(f'recording {topic} ', timeout=20.0), rec.log()
         ros.wait_for_subscribers(pub, timeout=15.0)

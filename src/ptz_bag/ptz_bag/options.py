@@ -81,6 +81,10 @@ def record_parser() -> argparse.ArgumentParser:
                         'build before messages drop (default: 100)')
     p.add_argument('--discovery-period', type=_positive, default=0.2, metavar='S',
                    help='how often the graph is checked for new topics (default: 0.2)')
+    p.add_argument('--no-diagnostics', action='store_false', dest='diagnostics',
+                   help="publish no /diagnostics of the recorder's own (by default it reports, at "
+                        '1 Hz, messages written, topic rates, topics waited for and messages '
+                        'lost; a recording of /diagnostics then holds those reports too)')
     return p
 
 

@@ -6,15 +6,23 @@ The node only wires the graph to a ``bag_io.BagWriter``: the type comes from the
 (``get_topic_names_and_types``), the subscription QoS from ``qos.request_for_offers`` over their
 offered profiles (which the bag records), and each message is stored as the raw bytes the
 subscription took (``raw=True``), stamped with the rmw receive time.
+
+/diagnostics at 1 Hz (``ptz_bag_record: bag``): messages written, the rate of each topic, the
+topics asked for that have not appeared (WARN while there are any) and those gone silent, and
+per topic the messages its publisher sent that never arrived (``sequence.SequenceCheck``; WARN
+once there are any); at exit one ``record: sequence check {json}`` line with the same.
 """
 from __future__ import annotations
 
 import functools
+import json
 import signal
 import sys
 import time
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from ptz_common.input_rates import InputRates
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
@@ -22,6 +30,7 @@ from rclpy.signals import SignalHandlerOptions
 from .bag_io import BagError, BagWriter
 from .options import UsageError, check_topic_names, fail, record_parser, split_ros_args
 from .qos import describe, request_for_offers
+from .sequence import SequenceCheck
 from .ros.qos import offered_qos, profile
 from .ros.types import message_class
 from .typestore import TypestoreError, UnknownTypeError, build_typestore, knows, type_hash
@@ -35,7 +44,7 @@ class RecordError(RuntimeError):
 
 class Recorder(Node):
     def __init__(self, writer: BagWriter, topics: list[str], record_all: bool,
-                 depth: int, discovery_period: float):
+                 depth: int, discovery_period: float, diagnostics: bool = True):
         super().__init__('ptz_bag_record')
         self.writer = writer
         self.wanted = list(dict.fromkeys(topics))
@@ -45,8 +54,32 @@ class Recorder(Node):
         self._subs = {}
         self._skipped: set[str] = set()
         self._announced_wait = False
+        self.rates = InputRates(expected=self.wanted)
+        self.sequences: dict[str, SequenceCheck] = {}
         self.discover()
         self.create_timer(discovery_period, self.discover)
+        if diagnostics:
+            self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+            self.create_timer(1.0, self.publish_diagnostics)
+
+    def publish_diagnostics(self) -> None:
+        now = time.monotonic()
+        missing = [n for n in self.wanted if n not in self._subs]
+        st = DiagnosticStatus(name=f'{self.get_name()}: bag', hardware_id='ptz_bag')
+        st.level = DiagnosticStatus.WARN if missing else DiagnosticStatus.OK
+        st.message = (f'{self.writer.message_count} messages on {len(self._subs)} topics'
+                      + (f'; waiting for {", ".join(missing)}' if missing else ''))
+        missed = {t: c.missing for t, c in self.sequences.items() if c.missing}
+        if missed:
+            st.level = DiagnosticStatus.WARN
+            st.message += '; missing: ' + ', '.join(f'{t} {n}' for t, n in sorted(missed.items()))
+        st.values = [KeyValue(key=k, value=str(v)) for k, v in (
+            ('messages', self.writer.message_count), ('topics', len(self._subs)),
+            ('waiting_for', ' '.join(missing) or 'none'), *self.rates.values(now),
+            *((f'missing_{t}', c.missing) for t, c in sorted(self.sequences.items())))]
+        arr = DiagnosticArray(status=[st])
+        arr.header.stamp = self.get_clock().now().to_msg()
+        self.pub_diag.publish(arr)
 
     def discover(self) -> None:
         graph = dict(self.get_topic_names_and_types())
@@ -63,9 +96,11 @@ class Recorder(Node):
             self._announced_wait = True
 
     def _subscribe(self, name: str, types: list[str]) -> None:
-        publishers = list(self.get_publishers_info_by_topic(name))
+        # Not this node's own /diagnostics publisher: its QoS is not what others offer.
+        publishers = [p for p in self.get_publishers_info_by_topic(name)
+                      if (p.node_name, p.node_namespace) != (self.get_name(), self.get_namespace())]
         if not publishers:
-            return  # only subscribers so far: no type or QoS to match yet
+            return  # only subscribers (or this recorder) so far: no type or QoS to match yet
         msgtype = publishers[0].topic_type
         if len(types) > 1:
             self.get_logger().warning(f'{name} has several types {types}; recording {msgtype}')
@@ -113,6 +148,9 @@ class Recorder(Node):
         stamp = info.get('received_timestamp') or time.time_ns()
         self.writer.write(topic, stamp, data)
         self.counts[topic] += 1
+        self.rates.heard(topic, time.monotonic())
+        self.sequences.setdefault(topic, SequenceCheck()).add(
+            info.get('publication_sequence_number'), info.get('source_timestamp'), stamp)
 
 
 def _hidden(name: str) -> bool:
@@ -141,7 +179,7 @@ def main(args=None) -> None:
     deadline = None if opts.duration is None else time.monotonic() + opts.duration
     try:
         node = Recorder(writer, opts.topics, opts.record_all, opts.qos_depth,
-                        opts.discovery_period)
+                        opts.discovery_period, opts.diagnostics)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         while rclpy.ok() and not stop and (deadline is None or time.monotonic() < deadline):
@@ -152,6 +190,7 @@ def main(args=None) -> None:
         error = str(exc)
     finally:
         counts = dict(node.counts) if node is not None else {}
+        sequences = dict(node.sequences) if node is not None else {}
         if node is not None:
             node.destroy_node()
         if error is not None and writer.message_count == 0:
@@ -163,6 +202,11 @@ def main(args=None) -> None:
         fail(PROG, error)
     total = sum(counts.values())
     print(f'{PROG}: wrote {total} messages on {len(counts)} topics to {opts.output}', flush=True)
+    if sequences:
+        # One JSON line: per topic what the publishers' sequence numbers say was not recorded
+        # (scripts/soak.py reads it).
+        print(f'{PROG}: sequence check ' + json.dumps(
+            {t: c.summary() for t, c in sorted(sequences.items())}, sort_keys=True), flush=True)
 
 
 if __name__ == '__main__':

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from ptz_common.input_rates import InputRates
 from ptz_common.ros import MessageError
 from ptz_common.ros.assignment import assignments_to_msg
 from ptz_common.ros.ptz import stamp_to_sec, state_from_msg
@@ -65,6 +66,9 @@ class GpaNode(Node):
         self.last_targets = 0
         self.resumed = self._resume()
         self.save_error = ''
+        self.rates = InputRates(expected=[f'{c}/{t}' for c in cfg.camera_ids
+                                          for t in ('ptz/state', 'detections', 'lea/status')],
+                                stale_after=cfg.stale_timeout)
 
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         # Transient local: a late-joining recorder or viewer gets the decisions so far. The
@@ -120,6 +124,7 @@ class GpaNode(Node):
 
     # ---- inputs ------------------------------------------------------------------------
     def on_state(self, camera: str, msg: PtzState) -> None:
+        self.rates.heard(f'{camera}/ptz/state', time.monotonic())
         now = self.now()
         try:
             head = state_from_msg(msg)
@@ -130,6 +135,7 @@ class GpaNode(Node):
         self._log_events()
 
     def on_detections(self, camera: str, msg: DetectionArray) -> None:
+        self.rates.heard(f'{camera}/detections', time.monotonic())
         now = self.now()
         dets, errors = planner_detections_from_msg(msg)
         self.runtime.on_detections(camera, msg.camera_id, stamp_to_sec(msg.header.stamp), dets,
@@ -137,6 +143,7 @@ class GpaNode(Node):
         self._log_events()
 
     def on_lea(self, camera: str, msg: LeaStatus) -> None:
+        self.rates.heard(f'{camera}/lea/status', time.monotonic())
         now = self.now()
         try:
             report = lea_report_from_msg(msg)
@@ -202,7 +209,8 @@ class GpaNode(Node):
                   ('stale_cameras', ' '.join(stale)),
                   ('decision_ms', f'{rt.decision_seconds * 1e3:.1f}'),
                   ('bad_inputs', rt.bad.total), ('resumed', self.resumed),
-                  *((f'bad_{k}', rt.bad.counts.get(k, 0)) for k in BAD_KINDS)]
+                  *((f'bad_{k}', rt.bad.counts.get(k, 0)) for k in BAD_KINDS),
+                  *self.rates.values(time.monotonic())]
         st.values = [KeyValue(key=k, value=str(v)) for k, v in values]
         arr = DiagnosticArray(status=[st])
         arr.header.stamp = self.get_clock().now().to_msg()

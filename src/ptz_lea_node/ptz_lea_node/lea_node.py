@@ -40,6 +40,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from ptz_common.assignment import AssignmentSet
 from ptz_common.detection import DetectionError
+from ptz_common.input_rates import InputRates
 from ptz_common.ros import MessageError
 from ptz_common.ros.assignment import assignment_from_msg
 from ptz_common.ros.detection import detections_from_msg, detections_to_msg
@@ -116,10 +117,16 @@ class LeaNode(Node):
 
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         sensor = qos_profile_sensor_data
-        inputs = {'image_raw': self.create_subscription(Image, 'image_raw', self.on_image,
+        watched, hint = cfg.detector_input()
+        # Input rates and silent inputs for /diagnostics; the planner's topic is not expected
+        # (a standalone LEA never hears it) but listed once heard.
+        self.rates = InputRates(expected=('ptz/state', watched), stale_after=cfg.input_timeout)
+        counted = self._counted
+        inputs = {'image_raw': self.create_subscription(Image, 'image_raw', counted('image_raw', self.on_image),
                                                         image_qos(cfg.image_qos))}
-        self.create_subscription(PtzState, 'ptz/state', self.on_state, sensor)
-        self.create_subscription(AssignmentArray, '/gpa/assignments', self.on_assignments, reliable)
+        self.create_subscription(PtzState, 'ptz/state', counted('ptz/state', self.on_state), sensor)
+        self.create_subscription(AssignmentArray, '/gpa/assignments',
+                                 counted('/gpa/assignments', self.on_assignments), reliable)
         if cfg.detector_backend == 'sim':
             # Best effort (sensor data): sim_node's writer keeps 100 samples for its reliable
             # readers, and a reliable reader here waited for the repair of a lost sample, in
@@ -127,8 +134,7 @@ class LeaNode(Node):
             pending = QoSProfile(depth=PENDING_FRAMES, reliability=ReliabilityPolicy.BEST_EFFORT,
                                  history=HistoryPolicy.KEEP_LAST)
             inputs['sim/detections'] = self.create_subscription(
-                DetectionArray, 'sim/detections', self.on_sim_detections, pending)
-        watched, hint = cfg.detector_input()
+                DetectionArray, 'sim/detections', counted('sim/detections', self.on_sim_detections), pending)
         self.input_watch = InputWatch(inputs[watched].topic_name, cfg.input_timeout,
                                       time.monotonic(), hint)
         self.pub_dets = self.create_publisher(DetectionArray, 'detections', reliable)
@@ -154,6 +160,12 @@ class LeaNode(Node):
             self.get_logger().error(text + (f' ({self.errors} errors so far)' if self.errors > 1 else ''))
             self.last_error_logged = now
         self.last_error = text
+
+    def _counted(self, name: str, callback):
+        def on_message(msg):
+            self.rates.heard(name, time.monotonic())
+            callback(msg)
+        return on_message
 
     def on_state(self, msg: PtzState) -> None:
         if msg.camera_id and msg.camera_id != self.camera_id:
@@ -325,7 +337,8 @@ class LeaNode(Node):
             ('state', s.state.name), ('mode', rt.mode), ('detector', self.cfg.detector_backend),
             ('input', self.input_watch.topic), ('input_messages', self.input_watch.messages),
             ('policy', self.policy.name), ('target', s.target_id), ('confidence', f'{s.confidence:.3f}'),
-            ('steps', s.steps), ('frames', self.frames), ('errors', self.errors))]
+            ('steps', s.steps), ('frames', self.frames), ('errors', self.errors),
+            *self.rates.values(now))]
         return st
 
 

@@ -4,7 +4,8 @@ controller and HeadState built from GetStatus.
 
 * velocity -> ContinuousMove in the generic velocity space. Its ONVIF Timeout (the camera's own
   deadman) is min(duration left, ``device_timeout``), refreshed every ``resend_interval`` while
-  the move lasts, so a driver that dies still leaves the camera stopped. Our own deadman stops
+  the move lasts, so a driver that dies still leaves the camera stopped, and never longer than the
+  time the axes need to reach a limit at that rate. Our own deadman stops
   the move when the duration ends or no command arrived for ``command_timeout``; the limit guard
   zeroes an axis whose predicted position (last reading + rate x (age + ``limit_lookahead``))
   reaches a limit. Velocity waits for a first GetStatus reading.
@@ -133,9 +134,25 @@ class OnvifController(HeadController):
     def _motion_out(self, m: Motion, now: float) -> Op:
         return self._continuous(m, now)
 
+    def _time_to_limits(self, m: Motion, now: float) -> float:
+        """s until a moving pan or tilt axis reaches its limit at the rate asked (from the
+        reading, moved on at that rate since), less the lookahead. The ContinuousMove's Timeout
+        is never longer: if our ticks stall (a starved process), the camera stops by itself
+        before the limit instead of a whole device_timeout later."""
+        lim, out = self.limits, math.inf
+        for axis, lo, hi in (('pan', lim.pan_min, lim.pan_max), ('tilt', lim.tilt_min, lim.tilt_max)):
+            rate = m.active(axis)
+            r = self._fresh(axis, now)
+            if not rate or r is None:
+                continue
+            at = r.value + rate * max(0.0, now - r.stamp)
+            room = (hi - at) if rate > 0 else (at - lo)
+            out = min(out, max(0.0, room) / abs(rate) - self.cfg.limit_lookahead)
+        return out
+
     def _continuous(self, m: Motion, now: float, arrive: float | None = None) -> Op:
         m.last_sent = now
-        timeout = max(0.05, min(m.deadline - now, self.cfg.device_timeout,
+        timeout = max(0.05, min(m.deadline - now, self.cfg.device_timeout, self._time_to_limits(m, now),
                                 arrive if arrive is not None else math.inf))
         return Op('continuous', {'vx': self.cal.pan_velocity(m.pan_rate),
                                  'vy': self.cal.tilt_velocity(m.tilt_rate),
@@ -217,6 +234,10 @@ class OnvifController(HeadController):
             travel.append(abs(self.cal.zoom_to_norm(targets['zoom'])
                               - self.cal.zoom_to_norm(self.readings['zoom'].value)) * self.cal.zoom_traverse_s)
         self._targets.clear()
+        # Aimed inside the limits by the tolerance: a seek may overshoot by that much.
+        tol = self.cfg.settle_tolerance
+        for axis, lo, hi in (('pan', lim.pan_min, lim.pan_max), ('tilt', lim.tilt_min, lim.tilt_max)):
+            targets[axis] = min(max(targets[axis], lo + tol), hi - tol)
         m = Seek(targets=dict(targets), last_command=now,
                  deadline=now + max(travel) + 2 * SEEK_TIME_CONSTANT + SEEK_MARGIN)
         self._motion = m

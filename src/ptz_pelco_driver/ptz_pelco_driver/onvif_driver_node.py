@@ -10,6 +10,7 @@ import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
+from ptz_common.input_rates import InputRates
 from ptz_common.ros.ptz import command_from_msg
 from ptz_interfaces.msg import PtzCommand, PtzState
 from rclpy.node import Node
@@ -109,6 +110,7 @@ class OnvifDriverNode(Node):
         self.frame_id = v['frame_id'] or f'{camera_id}_base'
         self._last_error = ('', 0.0)
         self.refused = Refusals()      # commands refused, for /diagnostics
+        self.cmd_rates = InputRates()  # ptz/cmd arrivals, for /diagnostics
         self._last_event = ''
 
         def make_client():
@@ -201,6 +203,7 @@ class OnvifDriverNode(Node):
 
     # ---- node side ---------------------------------------------------------------------------
     def _on_command(self, msg: PtzCommand) -> None:
+        self.cmd_rates.heard('ptz/cmd', time.monotonic())
         with self._lock:
             result = self.controller.command(command_from_msg(msg), time.monotonic())
             self.session.submit(result.ops)
@@ -230,7 +233,7 @@ class OnvifDriverNode(Node):
         with self._lock:
             st = self.controller.state(now, 0.0, self.session.connected, self.session.link_message)
         client = self.session.client
-        values = dict(self.session.counts)
+        values = dict(self.session.counts, **{'rate_ptz/cmd': f'{self.cmd_rates.rate("ptz/cmd", now):.1f}'})
         if client is not None:
             values.update(unsupported=','.join(sorted(client.unsupported)), spaces=client.use_spaces)
         arr = DiagnosticArray()

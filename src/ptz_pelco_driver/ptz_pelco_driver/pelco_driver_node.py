@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass, field
 
 from diagnostic_msgs.msg import DiagnosticArray
+from ptz_common.input_rates import InputRates
 from ptz_common.ros.ptz import command_from_msg
 from ptz_interfaces.msg import PtzCommand, PtzState
 from rclpy.node import Node
@@ -122,6 +123,7 @@ class PelcoDriverNode(Node):
         self.cfg = DriverConfig(bus=bus_cfg, **node_v)
         top = declare_all(self, HEAD_SPECS)
         heads_param = self.declare_parameter('heads', Parameter.Type.STRING_ARRAY).value
+        self.cmd_rates = InputRates()   # ptz/cmd arrivals per camera, for /diagnostics
         self.heads: dict[int, Head] = {}
         if not heads_param:
             self._add_head(namespace_camera_id(self), top, '', 'parameter error: ')
@@ -179,6 +181,7 @@ class PelcoDriverNode(Node):
             self.bus.send(o.frame, key=o.key, cancels=o.cancels)
 
     def _on_command(self, head: Head, msg: PtzCommand) -> None:
+        self.cmd_rates.heard(head.controller.camera_id, time.monotonic())
         with self._lock:
             result = head.controller.command(command_from_msg(msg), time.monotonic())
             self._send(result.frames)
@@ -227,9 +230,10 @@ class PelcoDriverNode(Node):
             st = head.controller.state(now, 0.0, self.bus.connected, self.bus.link_message)
             # with the refused commands' count and the last reason, so an operator sees why a
             # head ignored one
+            values = dict(stats, **{'rate_ptz/cmd': f'{self.cmd_rates.rate(head.controller.camera_id, now):.1f}'})
             arr.status.append(diagnostic_status(f'{self.get_name()}: {head.controller.camera_id}',
                                                 f'pelco-d {self.cfg.bus.port} address {address}', st,
-                                                stats, head.refused, now))
+                                                values, head.refused, now))
         self.diag_pub.publish(arr)
 
     def destroy_node(self):

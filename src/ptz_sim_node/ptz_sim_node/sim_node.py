@@ -20,12 +20,13 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rcl_interfaces.msg import ParameterDescriptor
 
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, KeyValue
 from ptz_interfaces.msg import DetectionArray, PtzCommand, PtzState, SimMetrics, SimTruth
 from ptz_interfaces.srv import LoadScenario, ResetSim, SetSimMode, StepSim
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
 from ptz_common.command import CommandError, HeadCommand
+from ptz_common.input_rates import InputRates
 from ptz_common.kinematics import AXIS_VELOCITY
 from ptz_common.params import ParameterError, coerce
 from ptz_common.ros.ptz import command_from_msg, joint_state_to_msg, state_to_msg
@@ -132,6 +133,7 @@ class SimNode(Node):
         self.metrics_pub = self.create_publisher(SimMetrics, '/sim/metrics', self.evaluation)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', self.reliable)
         self.rejected = 0
+        self.rates = InputRates()            # ptz/cmd per camera, for /diagnostics
         self.last_rejected = (-math.inf, '')   # (monotonic time, reason) of the latest
         self.world: World | None = None
         self._install(resolve(self.cfg.scenario), self.cfg.seed)
@@ -198,6 +200,7 @@ class SimNode(Node):
 
     def _on_cmd(self, c: int, msg: PtzCommand) -> None:
         cid = self.world.camera_ids[c]
+        self.rates.heard(f'{cid}/ptz/cmd', time.monotonic())
         try:
             self.world.command(c, command_from_msg(msg))
             self.last_cmd_time[c] = self.world.time
@@ -279,9 +282,14 @@ class SimNode(Node):
         w = self.world
         at, reason = self.last_rejected
         recent = reason if time.monotonic() - at <= REJECT_WARN_HOLD else ''
+        sim = convert.simulator_status(w, self.lockstep, self.rejected, recent)
+        # Commands come only while something drives a head: their rates, listed once heard,
+        # and no "stale" (a head at rest hears nothing, rightly).
+        sim.values += [KeyValue(key=k, value=v) for k, v in self.rates.values(time.monotonic())
+                       if k != 'stale_inputs']
         arr = DiagnosticArray(header=convert.header(self.get_clock().now().to_msg(), ''),
-                              status=[convert.simulator_status(w, self.lockstep, self.rejected, recent)]
-                              + [convert.camera_status(w.head_state(c)) for c in range(w.num_cameras)])
+                              status=[sim] + [convert.camera_status(w.head_state(c))
+                                              for c in range(w.num_cameras)])
         self.diag_pub.publish(arr)
 
     def _on_load(self, req, resp):
