@@ -6,12 +6,14 @@ published (``success_rule_check``) and whether the planner was in the loop."""
 from __future__ import annotations
 
 from ptz_interfaces.msg import AssignmentArray, DetectionArray, LeaStatus, SimMetrics, SimTruth
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from ptz_common.success import DEFAULT_RULE
 
 # Deep enough that the test process never drops a frame of the 10 Hz streams it checks.
 DEEP = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE)
+LATCHED = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def stamp_key(header):
@@ -115,7 +117,10 @@ class EpisodeStreams:
         self.metrics = ros.collect(SimMetrics, '/sim/metrics', DEEP)
         self.dets = {c: ros.collect(DetectionArray, f'/{c}/sim/detections', DEEP) for c in self.cams}
         self.status = {c: ros.collect(LeaStatus, f'/{c}/lea/status', DEEP) for c in self.cams}
-        self.assigns = ros.collect(AssignmentArray, '/gpa/assignments', DEEP)
+        # Transient local, as gpa_node offers it: a decision published before this reader had
+        # matched the planner's writer (across hosts, discovery can take longer than the first
+        # decision: an LEA once reported decision 1, which this had missed) still arrives.
+        self.assigns = ros.collect(AssignmentArray, '/gpa/assignments', LATCHED)
 
     def done(self) -> bool:
         """The simulator counts every target as enhanced: the episode is over."""

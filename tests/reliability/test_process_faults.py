@@ -160,17 +160,19 @@ def test_killed_and_restarted_nodes_leave_a_working_graph(ros, launch, log_dir, 
     respawned = wait_respawned(ros, log_dir, 'gpa_node', first['gpa_node'], 10.0)
     assert ros.spin_until(lambda: targets.since(respawned), 30.0), lt.node_log(log_dir, 'gpa_node')[-3000:]
     resumed = next(s for s, _ in targets.items if s >= respawned)
-    after = next(m for s, m in targets.items if s >= respawned)
     first_step = next(m for s, m in assign.items if s >= respawned).decision_step
-    ids_after = truth_ids(after, truth, resumed)
+    ros.spin_for(3.0)      # the decisions of its first seconds: targets seen again one by one
+    pairs_after = {(g, t) for s, m in targets.items if s >= respawned
+                   for g, t in truth_ids(m, truth, s).items()}       # (global id, truth id)
     log = lt.node_log(log_dir, 'gpa_node')
     assert 'resumed from' in log, log[-3000:]
-    assert first_step == step_before + 1 or first_step > step_before, (first_step, step_before)
-    common = set(ids_before.values()) & set(ids_after.values())
-    assert len(common) >= 2, (ids_before, ids_after)
+    assert first_step > step_before, (first_step, step_before)
     by_truth_before = {t: g for g, t in ids_before.items()}
-    by_truth_after = {t: g for g, t in ids_after.items()}
-    assert all(by_truth_before[t] == by_truth_after[t] for t in common), (ids_before, ids_after)
+    common = set(by_truth_before) & {t for _, t in pairs_after}
+    assert len(common) >= 2, (ids_before, sorted(pairs_after))
+    # Every id the restarted planner gave a target it had before is the old one.
+    assert all(g == by_truth_before[t] for g, t in pairs_after if t in common), (ids_before, sorted(pairs_after))
+    by_truth_after = by_truth_before
     leave = lambda: all(any(not m.message.startswith('[standalone]') for m in status[c].since(resumed))  # noqa: E731
                         for c in CAMS)
     assert ros.spin_until(leave, 10.0), 'the LEAs did not follow the restarted planner'
