@@ -16,7 +16,7 @@ launcher), then the recorder, and checks:
   run) grew by at most 10 % (max over the rest against the first sample after warm-up);
 - ``queues_flat``: no queue grows: each topic's median end-to-end latency over its last 200
   messages is at most twice that of its first 200 plus 20 ms;
-- ``no_node_died``: the launcher stopped cleanly (exit 0).
+- ``no_node_died``: the launcher stopped cleanly (exit 0) and left no node running.
 
 It prints one JSON object (also written to OUT/soak.json) and exits 0 when every check holds,
 1 when one fails, 2 for bad arguments.
@@ -64,13 +64,29 @@ def pids(log_dir: Path) -> dict[str, int]:
 
 
 def stop(proc: subprocess.Popen, timeout: float) -> int:
-    if proc.poll() is None:
-        os.killpg(proc.pid, signal.SIGINT)
+    """SIGINT (Ctrl-C), then SIGTERM, then SIGKILL; the exit status."""
+    for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 20.0), (signal.SIGKILL, 10.0)):
+        if proc.poll() is not None:
+            break
+        os.killpg(proc.pid, sig)
         try:
-            return proc.wait(timeout=timeout)
+            proc.wait(timeout=wait)
         except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
+            continue
     return proc.wait()
+
+
+def kill_leftovers(log_dir: Path) -> list[str]:
+    """Nodes a launcher that had to be killed left running: SIGKILLed, and named."""
+    left = []
+    for name, pid in pids(log_dir).items():
+        if rss_kib(pid) is not None:
+            left.append(name)
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+    return left
 
 
 def memory_check(samples: dict[str, list[tuple[float, int]]], warm_until: float) -> dict:
@@ -113,8 +129,11 @@ def main(argv=None) -> int:
                                  '--topics', *topics(cams), '--qos-depth', '1000'],
                                 start_new_session=True, stdout=rec_log, stderr=subprocess.STDOUT)
     graph_log = open(out / 'launch.log', 'w')
-    graph = subprocess.Popen(['bash', str(ROOT / 'scripts/launch_sim.sh'), '--scenario', args.scenario,
-                              '--log-dir', str(out / 'logs')], start_new_session=True,
+    # env --default-signal: a soak started in the background of a non-interactive shell
+    # ignores SIGINT, and a bash launcher cannot trap a signal ignored at its start.
+    graph = subprocess.Popen(['env', '--default-signal=INT,TERM', 'bash', str(ROOT / 'scripts/launch_sim.sh'),
+                              '--scenario', args.scenario, '--log-dir', str(out / 'logs')],
+                             start_new_session=True,
                              stdout=graph_log, stderr=subprocess.STDOUT)
     init_for_clean_shutdown()
     node = rclpy.create_node('soak')
@@ -153,6 +172,7 @@ def main(argv=None) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
         graph_rc = stop(graph, 60.0)
+        leftovers = kill_leftovers(out / 'logs')
         time.sleep(2.0)             # the last messages reach the recorder (and its repairs)
         record_rc = stop(recorder, 30.0)
         rec_log.close()
@@ -172,11 +192,11 @@ def main(argv=None) -> int:
             and all(s['missing'] == 0 and not s['several_publishers'] for s in seq.values()),
             'memory_flat': bool(memory) and all(v['growth'] <= GROWTH_LIMIT for v in memory.values()),
             'queues_flat': bool(queues) and all(last <= 2 * first + 20.0 for first, last in queues.values()),
-            'no_node_died': graph_rc == 0,
+            'no_node_died': graph_rc == 0 and not leftovers,
         },
         'recorded': sum(s['recorded'] for s in seq.values()),
         'missing': sum(s['missing'] for s in seq.values()),
-        'graph_exit': graph_rc, 'record_exit': record_rc, 'out': str(out),
+        'graph_exit': graph_rc, 'left_running': leftovers, 'record_exit': record_rc, 'out': str(out),
     }
     (out / 'soak.json').write_text(json.dumps(result, indent=1) + '\n')
     print(json.dumps(result, indent=1))
