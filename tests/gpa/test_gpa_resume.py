@@ -8,23 +8,10 @@ import pickle
 import pytest
 
 from ptz_gpa_node import resume
-from ptz_gpa_node.node_config import GpaNodeConfig, load_node_planner
-from ptz_gpa_node.node_runtime import GpaRuntime
+from ptz_gpa_node.node_config import GpaNodeConfig
 
-from gpa.gpa_inputs import CAMERAS, TARGETS, weights
-from gpa.test_gpa_runtime import feed
-
-T0 = 1000.0
-
-
-@pytest.fixture(scope='module')
-def weights_file(tmp_path_factory):
-    return weights(tmp_path_factory.mktemp('gpa') / 'gpa.pt')
-
-
-def runtime(weights_file, **params) -> GpaRuntime:
-    cfg = GpaNodeConfig.from_values({'weights': weights_file, **params})
-    return GpaRuntime(cfg, load_node_planner(cfg), T0)
+from gpa.gpa_inputs import CAMERAS, TARGETS
+from gpa.test_gpa_runtime import T0, feed, runtime, weights_file  # noqa: F401 (weights_file: the fixture)
 
 
 def ids_by_camera(decision) -> dict[str, int]:

@@ -245,14 +245,60 @@ def test_sim_node_refuses_and_counts_bad_commands_and_keeps_heads_in_their_limit
         node.destroy_node()
 
 
-def test_pelco_driver_refuses_and_counts_bad_commands_and_keeps_the_head_in_its_limits(ros, tmp_path):
-    """The driver in-process against the Pelco-D emulator on a pseudo-terminal; the head's
-    position is read off the emulator after every command."""
-    import math
+def flood_into_limits(node, seed, rejected, pose, bounds, phase_s, what):
+    """The driver flood shared by Pelco-D and ONVIF: N malformed PtzCommands interleaved with
+    velocity moves at the top rate (10 deg/s) into one limit after the other, ``phase_s`` s
+    each, so that the limits are hit while the flood goes on; ``pose()`` (pan, tilt in deg) is
+    checked against ``bounds`` (pan_lo, pan_hi, tilt_lo, tilt_hi) after every command and for
+    1 s after, while the moves still running end. Returns the report and the largest |pan|,
+    |tilt| reached."""
     import time
 
     from ptz_common.command import HeadCommand
     from ptz_common.ros.ptz import command_to_msg
+    start = time.monotonic()
+
+    def command():
+        pan, tilt = ((1, 0), (0, 1), (-1, 0), (0, -1), (1, 1))[int((time.monotonic() - start) / phase_s) % 5]
+        return command_to_msg(HeadCommand(mode=0, pan_rate=pan * 1.0, tilt_rate=tilt * 1.0,
+                                          duration=0.5))
+    worst = [0.0, 0.0]
+    pan_lo, pan_hi, tilt_lo, tilt_hi = bounds
+
+    def problem(topic, v):
+        pan, tilt = pose()
+        worst[0], worst[1] = max(worst[0], abs(pan)), max(worst[1], abs(tilt))
+        if not (pan_lo <= pan <= pan_hi and tilt_lo <= tilt <= tilt_hi):
+            return f'{what} at pan {pan:.3f}, tilt {tilt:.3f} deg: outside the limits'
+        return None
+    report = flood(node, {'/cam0/ptz/cmd': command}, N, random.Random(seed), rejected,
+                   check=problem, timers_every=5)
+    end = time.monotonic() + 1.0      # the moves still running end inside the limits too
+    while time.monotonic() < end:
+        tick_timers(node)
+        found = problem('', None)
+        assert found is None, found
+        time.sleep(0.02)
+    print(report.summary(), dict(report.kinds), '|pan|, |tilt| at most (deg):', worst)
+    assert not report.crashes and not report.accepted_nonfinite, report.findings()
+    assert report.must_reject > 500 and report.rejected >= report.must_reject
+    return report, worst
+
+
+def refusals_on_diagnostics(node, diags, refused: int, report) -> None:
+    """The driver's /diagnostics: WARN with the last refusal, and every one counted."""
+    call_strict(node._diagnostics)
+    st = diags.msgs[-1].status[0]
+    values = {kv.key: kv.value for kv in st.values}
+    assert st.level >= DiagnosticStatus.WARN and 'commands refused, last:' in st.message
+    assert int(values['refused_commands']) == refused >= report.rejected
+
+
+def test_pelco_driver_refuses_and_counts_bad_commands_and_keeps_the_head_in_its_limits(ros, tmp_path):
+    """The driver in-process against the Pelco-D emulator on a pseudo-terminal; the head's
+    position is read off the emulator after every command."""
+    import math
+
     from ptz_pelco_driver.pelco_driver_node import PelcoDriverNode
     from ptz_pelco_driver.pelco_emulator import EmulatorConfig, PelcoEmulator
     from ptz_pelco_driver.pty_device import PtyDevice
@@ -267,43 +313,18 @@ def test_pelco_driver_refuses_and_counts_bad_commands_and_keeps_the_head_in_its_
             *(Parameter(k, value=v) for k, v in limits.items())])
         diags = Captured()
         node.diag_pub = diags
-        start = time.monotonic()
 
-        def command():
-            # Velocity moves at the top rate (10 deg/s), into one limit after the other, 3 s
-            # each, so that the limits are hit while the flood goes on.
-            pan, tilt = ((1, 0), (0, 1), (-1, 0), (0, -1), (1, 1))[int((time.monotonic() - start) / 3.0) % 5]
-            return command_to_msg(HeadCommand(mode=0, pan_rate=pan * 1.0, tilt_rate=tilt * 1.0,
-                                              duration=0.5))
         # REP 103 pan +20 deg is the emulated head's -20 (pan_inverted, the default); 0.05 deg
         # of slack for the stop frame's wire time.
-        worst = [0.0, 0.0]
-
-        def head_problem(topic, v):
+        def pose():
             h = device.status()['heads']['1']
-            worst[0], worst[1] = max(worst[0], abs(h['pan_deg'])), max(worst[1], abs(h['tilt_deg']))
-            if not (-20.05 <= h['pan_deg'] <= 20.05 and -10.05 <= h['tilt_deg'] <= 15.05):
-                return f'emulated head at pan {h["pan_deg"]:.3f}, tilt {h["tilt_deg"]:.3f} deg: outside the limits'
-            return None
-        report = flood(node, {'/cam0/ptz/cmd': command}, N, random.Random(6),
-                       lambda: node.heads[1].refused.count, check=head_problem, timers_every=5)
-        end = time.monotonic() + 1.0      # the moves still running end inside the limits too
-        while time.monotonic() < end:
-            tick_timers(node)
-            problem = head_problem('', None)
-            assert problem is None, problem
-            time.sleep(0.02)
-        print(report.summary(), dict(report.kinds), '|pan|, |tilt| at most (deg):', worst)
-        assert not report.crashes and not report.accepted_nonfinite, report.findings()
-        assert report.must_reject > 500 and report.rejected >= report.must_reject
+            return h['pan_deg'], h['tilt_deg']
+        report, worst = flood_into_limits(node, 6, lambda: node.heads[1].refused.count, pose,
+                                          (-20.05, 20.05, -10.05, 15.05), 3.0, 'emulated head')
         # The limits were reached, less the travel limit_lookahead keeps clear of them.
         assert worst[0] > 17.0 and worst[1] > 12.0, worst
 
-        call_strict(node._diagnostics)
-        st = diags.msgs[-1].status[0]
-        values = {kv.key: kv.value for kv in st.values}
-        assert st.level >= DiagnosticStatus.WARN and 'commands refused, last:' in st.message
-        assert int(values['refused_commands']) == node.heads[1].refused.count >= report.rejected
+        refusals_on_diagnostics(node, diags, node.heads[1].refused.count, report)
     finally:
         if node is not None:
             node.destroy_node()
@@ -316,8 +337,6 @@ def test_onvif_driver_refuses_and_counts_bad_commands_and_keeps_the_camera_in_it
     import math
     import time
 
-    from ptz_common.command import HeadCommand
-    from ptz_common.ros.ptz import command_to_msg
     from ptz_pelco_driver.onvif_driver_node import OnvifDriverNode
     from ptz_pelco_driver.onvif_emulator import FakeCameraConfig, FakeCameraServer
     D = math.radians
@@ -335,41 +354,16 @@ def test_onvif_driver_refuses_and_counts_bad_commands_and_keeps_the_camera_in_it
         assert node.session.connected, node.session.link_message
         diags = Captured()
         node.diag_pub = diags
-        start = time.monotonic()
 
-        def command():
-            # Velocity moves at the top rate (10 deg/s), into one limit after the other, 4 s each.
-            pan, tilt = ((1, 0), (0, 1), (-1, 0), (0, -1), (1, 1))[int((time.monotonic() - start) / 4.0) % 5]
-            return command_to_msg(HeadCommand(mode=0, pan_rate=pan * 1.0, tilt_rate=tilt * 1.0,
-                                              duration=0.5))
-        worst = [0.0, 0.0]
-
-        def camera_problem(topic, v):
+        def pose():
             # The generic spaces: x = -1..1 is pan +180..-180 deg, y = -1..1 tilt -90..+90 deg.
             st = camera.camera.status()
-            pan, tilt = -180.0 * st['x'], 90.0 * st['y']
-            worst[0], worst[1] = max(worst[0], abs(pan)), max(worst[1], abs(tilt))
-            if not (-30.05 <= pan <= 30.05 and -10.05 <= tilt <= 20.05):
-                return f'camera at pan {pan:.3f}, tilt {tilt:.3f} deg: outside the limits'
-            return None
-        report = flood(node, {'/cam0/ptz/cmd': command}, N, random.Random(7),
-                       lambda: node.refused.count, check=camera_problem, timers_every=5)
-        end = time.monotonic() + 1.0
-        while time.monotonic() < end:
-            tick_timers(node)
-            problem = camera_problem('', None)
-            assert problem is None, problem
-            time.sleep(0.02)
-        print(report.summary(), dict(report.kinds), '|pan|, |tilt| at most (deg):', worst)
-        assert not report.crashes and not report.accepted_nonfinite, report.findings()
-        assert report.must_reject > 500 and report.rejected >= report.must_reject
+            return -180.0 * st['x'], 90.0 * st['y']
+        report, worst = flood_into_limits(node, 7, lambda: node.refused.count, pose,
+                                          (-30.05, 30.05, -10.05, 20.05), 4.0, 'camera')
         assert worst[0] > 25.0 and worst[1] > 8.0, worst
 
-        call_strict(node._diagnostics)
-        st = diags.msgs[-1].status[0]
-        values = {kv.key: kv.value for kv in st.values}
-        assert st.level >= DiagnosticStatus.WARN and 'commands refused, last:' in st.message
-        assert int(values['refused_commands']) == node.refused.count >= report.rejected
+        refusals_on_diagnostics(node, diags, node.refused.count, report)
     finally:
         if node is not None:
             node.destroy_node()
