@@ -50,10 +50,13 @@ import os
 import shutil
 import signal
 import subprocess
+import sys
 import time
+from pathlib import Path
 
 import pytest
 
+import harness
 from graph import launch_tools as lt
 
 CAMS = ('cam0', 'cam1', 'cam2')
@@ -112,8 +115,13 @@ def remove_namespaces(names) -> None:
 class Network:
     """The test network: a bridge namespace and one namespace ("host") per entry of ``hosts``."""
 
-    def __init__(self, prefix: str, hosts, subnet: str):
+    def __init__(self, prefix: str, hosts, subnet: str, impaired: dict | None = None):
+        """``impaired``: {host: (delay_s, loss)}: that host's link is ``impaired_link.py``'s
+        instead of a veth pair (everything it exchanges, except with the world host, delayed
+        and dropped so, both ways)."""
         self.prefix = prefix
+        self.impaired = dict(impaired or {})
+        self.relays: dict[str, tuple[subprocess.Popen, object]] = {}   # host: (process, its log)
         self.bridge = f'{prefix}bridge'
         self.ns = {h: f'{prefix}{h}' for h in hosts}
         self.addr = {h: f'{subnet}.{i}' for i, h in enumerate(hosts, 1)}
@@ -131,14 +139,62 @@ class Network:
         for host, ns in self.ns.items():
             ip('netns', 'add', ns)
             port = f'v-{host}'   # interface names: at most 15 characters
-            # Made in the bridge namespace with its peer created straight in the host's: neither
-            # end ever exists in the root namespace.
-            ip('-n', b, 'link', 'add', port, 'type', 'veth', 'peer', 'name', 'eth0', 'netns', ns)
+            if host in self.impaired:
+                self._impaired_link(host, port)
+            else:
+                # Made in the bridge namespace with its peer created straight in the host's:
+                # neither end ever exists in the root namespace.
+                ip('-n', b, 'link', 'add', port, 'type', 'veth', 'peer', 'name', 'eth0', 'netns', ns)
             ip('-n', b, 'link', 'set', port, 'master', 'br0', 'up')
             ip('-n', ns, 'link', 'set', 'lo', 'up')
             ip('-n', ns, 'addr', 'add', f'{self.addr[host]}/24', 'dev', 'eth0')
             ip('-n', ns, 'link', 'set', 'eth0', 'up')
             ip('-n', ns, 'route', 'add', '224.0.0.0/4', 'dev', 'eth0')   # multicast (docstring)
+
+    def _impaired_link(self, host: str, port: str) -> None:
+        """Both TAP devices are made by the relay in the bridge namespace; the inner one then
+        moves to the host's and becomes its eth0."""
+        delay_s, loss = self.impaired[host]
+        inner = f'i-{host}'
+        log = open(self.log_path(host), 'w+')
+        proc = subprocess.Popen(
+            ['ip', 'netns', 'exec', self.bridge, sys.executable, str(Path(__file__).with_name('impaired_link.py')),
+             '--inner', inner, '--outer', port, '--delay', str(delay_s), '--loss', str(loss),
+             '--exempt', self.addr['world'] if 'world' in self.addr else ''],
+            stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+        self.relays[host] = (proc, log)
+        deadline = time.monotonic() + 10.0
+        while 'impaired_link: ready' not in self.relay_log(host):
+            if proc.poll() is not None or time.monotonic() > deadline:
+                raise RuntimeError(f'impaired_link for {host} did not start: {self.relay_log(host)}')
+            time.sleep(0.05)
+        ip('-n', self.bridge, 'link', 'set', inner, 'netns', self.ns[host])
+        ip('-n', self.ns[host], 'link', 'set', inner, 'name', 'eth0')
+
+    def log_path(self, host: str) -> Path:
+        return Path('/tmp') / f'{self.prefix}{host}-impaired_link.log'
+
+    def relay_log(self, host: str) -> str:
+        return self.log_path(host).read_text(errors='replace')
+
+    def stop_relays(self) -> dict[str, dict]:
+        """Stop every impaired link's relay; {host: its counts per direction} (those it printed)."""
+        counts = {}
+        for host, (proc, log) in self.relays.items():
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGTERM)
+                try:
+                    proc.wait(timeout=5.0)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    proc.wait()
+            log.close()
+            for line in self.relay_log(host).splitlines():
+                if line.startswith('impaired_link: {'):
+                    counts[host] = json.loads(line.split(': ', 1)[1])
+            self.log_path(host).unlink(missing_ok=True)
+        self.relays = {}
+        return counts
 
     def cut(self, a: str, b: str) -> None:
         """Cut the path between hosts ``a`` and ``b``, both ways: a blackhole route to the other
@@ -189,7 +245,29 @@ class Network:
         return left, {n: netns_pids(n) for n in left if netns_pids(n)}
 
     def teardown(self) -> None:
+        self.stop_relays()
         remove_namespaces(self.names())
+
+
+def start_graph(launch, network: Network, tmp_path, scenario: str, *lcu_args) -> dict:
+    """The graph, each part on its host: sim_node on the world host, one ``launch_lcu.sh --driver
+    none --sim-detections --policy rule LCU_ARGS`` per camera, ``launch_gcu.sh`` on the GCU host.
+    Returns {'world': proc, 'gcu': (proc, log_dir), cam: (proc, log_dir) per camera}; every log
+    dir is in ``network.log_dirs`` (teardown kills a killed launcher's children)."""
+    world = launch.cmd([*network.exec_prefix('world'), harness.executable('ptz_sim_node', 'sim_node'),
+                        *harness.ros_args({'scenario': scenario, 'seed': 0})], name='sim_node')
+    out = {'world': world}
+    for cam in CAMS:
+        d = tmp_path / f'lcu-{cam}'
+        network.log_dirs.append(d)
+        out[cam] = (lt.start(launch, 'launch_lcu.sh', '--driver', 'none', '--camera', cam,
+                             '--sim-detections', '--policy', 'rule', *lcu_args, log_dir=d,
+                             name=f'lcu-{cam}', prefix=network.exec_prefix(cam)), d)
+    d = tmp_path / 'gcu'
+    network.log_dirs.append(d)
+    out['gcu'] = (lt.start(launch, 'launch_gcu.sh', '--cameras', ','.join(CAMS), log_dir=d,
+                           name='gcu', prefix=network.exec_prefix('gcu')), d)
+    return out
 
 
 def _stale_namespaces() -> list[str]:
@@ -224,13 +302,14 @@ def _skip_without_netns(prefix: str) -> None:
 
 
 @pytest.fixture
-def network(launch):
+def network(launch, request):
     """The test network, built; at teardown the processes ``launch`` started are stopped and the
-    namespaces removed, whatever the test did."""
+    namespaces removed, whatever the test did. Parametrised indirectly with {host: (delay_s,
+    loss)}, those hosts get an impaired link (``Network``)."""
     prefix = f'{PREFIX}{os.getpid()}-'
     remove_namespaces(_stale_namespaces())
     _skip_without_netns(prefix)
-    net = Network(prefix, HOSTS, SUBNET)
+    net = Network(prefix, HOSTS, SUBNET, impaired=getattr(request, 'param', None))
     try:
         net.build()
         added = net.added_host_links()

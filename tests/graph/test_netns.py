@@ -15,7 +15,7 @@ import pytest
 
 import harness
 from graph import launch_tools as lt
-from graph.netns import CAMS, HOSTS, SUBNET, network  # noqa: F401 (network: the fixture)
+from graph.netns import CAMS, HOSTS, SUBNET, network, start_graph  # noqa: F401 (network: the fixture)
 
 pytestmark = pytest.mark.slow
 
@@ -32,22 +32,11 @@ def test_lcus_and_gcu_on_separate_hosts_complete_an_episode(ros, launch, network
                            '--timeout', EPISODE_TIMEOUT], name='observer')
     assert observer.wait_for_log('episode_observer: listening', 30.0), observer.log()
 
-    world = launch.cmd([*network.exec_prefix('world'), harness.executable('ptz_sim_node', 'sim_node'),
-                        *harness.ros_args({'scenario': SCENARIO, 'seed': 0})], name='sim_node')
-    lcus = {}
-    for cam in CAMS:
-        d = tmp_path / f'lcu-{cam}'
-        network.log_dirs.append(d)
-        # --no-standalone: the LEA only ever acts on assignments from the GCU's planner, so the
-        # episode can only complete if the hosts reach each other.
-        lcus[cam] = (lt.start(launch, 'launch_lcu.sh', '--driver', 'none', '--camera', cam,
-                              '--sim-detections', '--policy', 'rule', '--no-standalone',
-                              log_dir=d, name=f'lcu-{cam}',
-                              prefix=network.exec_prefix(cam)), d)
-    gcu_dir = tmp_path / 'gcu'
-    network.log_dirs.append(gcu_dir)
-    gcu = lt.start(launch, 'launch_gcu.sh', '--cameras', ','.join(CAMS), log_dir=gcu_dir,
-                   name='gcu', prefix=network.exec_prefix('gcu'))
+    # --no-standalone: the LEA only ever acts on assignments from the GCU's planner, so the
+    # episode can only complete if the hosts reach each other.
+    graph = start_graph(launch, network, tmp_path, SCENARIO, '--no-standalone')
+    world, (gcu, gcu_dir) = graph['world'], graph['gcu']
+    lcus = {cam: graph[cam] for cam in CAMS}
 
     # Every process runs on the host it was started for.
     kids = {cam: lt.wait_children(d, ['lea_node'], 20.0) for cam, (_, d) in lcus.items()}

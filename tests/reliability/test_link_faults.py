@@ -26,7 +26,7 @@ import pytest
 
 import harness
 from graph import launch_tools as lt
-from graph.netns import CAMS, network  # noqa: F401 (network: the fixture)
+from graph.netns import CAMS, network, start_graph  # noqa: F401 (network: the fixture)
 
 pytestmark = pytest.mark.slow
 
@@ -68,19 +68,8 @@ def test_one_lcu_cut_from_the_gcu_ten_times_is_planned_without_and_rejoins(ros, 
                            harness.ROOT / 'tests' / 'reliability' / 'plan_recorder.py',
                            '--cameras', ','.join(CAMS), '--out', plan], name='recorder')
     assert recorder.wait_for_log('plan_recorder: listening', 30.0), recorder.log()
-    launch.cmd([*network.exec_prefix('world'), harness.executable('ptz_sim_node', 'sim_node'),
-                *harness.ros_args({'scenario': SCENARIO, 'seed': 0})], name='sim_node')
-    dirs = {}
-    for cam in CAMS:
-        dirs[cam] = tmp_path / f'lcu-{cam}'
-        network.log_dirs.append(dirs[cam])
-        lt.start(launch, 'launch_lcu.sh', '--driver', 'none', '--camera', cam, '--sim-detections',
-                 '--policy', 'rule', log_dir=dirs[cam], name=f'lcu-{cam}',
-                 prefix=network.exec_prefix(cam))
-    gcu_dir = tmp_path / 'gcu'
-    network.log_dirs.append(gcu_dir)
-    lt.start(launch, 'launch_gcu.sh', '--cameras', ','.join(CAMS), log_dir=gcu_dir, name='gcu',
-             prefix=network.exec_prefix('gcu'))
+    graph = start_graph(launch, network, tmp_path, SCENARIO)
+    dirs = {cam: graph[cam][1] for cam in CAMS}
 
     def logs():
         return '\n'.join([lt.all_logs(d) for d in network.log_dirs] + [recorder.log()[-1500:]])
@@ -125,3 +114,95 @@ def test_one_lcu_cut_from_the_gcu_ten_times_is_planned_without_and_rejoins(ros, 
     assert statistics.median(detect) <= 2.0 and max(detect) <= 5.0, detect
     assert statistics.median(rejoin) <= 5.0 and max(rejoin) <= 10.0, rejoin
     assert standalone_after is not None and 4.0 <= standalone_after <= 6.5
+
+
+# ---- 200 ms delay with 10 % loss ----------------------------------------------------------------
+
+IMPAIRMENT = (0.2, 0.1)       # one-way delay (s) and loss per frame, each direction
+SLOW = 'cam0'                 # the camera that enhances a target in this scenario
+EPISODE_TIMEOUT = 90.0
+
+ECHO = '''import socket, sys
+s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+s.bind(('0.0.0.0', int(sys.argv[1])))
+s.settimeout(30.0)
+print('echo: ready', flush=True)
+while True:
+    data, peer = s.recvfrom(2048)
+    if data == b'end':
+        break
+    s.sendto(data, peer)
+'''
+
+PROBE = '''import json, socket, sys, time
+host, port, n = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+s.setblocking(False)
+sent, rtt = {}, {}
+start = time.monotonic()
+while time.monotonic() < start + n * 0.05 + 1.5:
+    k = len(sent)
+    if k < n and time.monotonic() >= start + k * 0.05:
+        sent[k] = time.monotonic()
+        s.sendto(str(k).encode(), (host, port))
+    try:
+        k = int(s.recv(2048))
+        rtt[k] = time.monotonic() - sent[k]
+    except BlockingIOError:
+        time.sleep(0.002)
+for _ in range(5):
+    s.sendto(b'end', (host, port))
+print(json.dumps(sorted(rtt.values())))
+'''
+
+
+def udp_round_trips(launch, network, a: str, b: str, n: int = 40) -> list[float]:
+    """Round-trip times (s) of ``n`` UDP probes from host ``a`` to an echo on host ``b``, 50 ms
+    apart; a lost probe or reply has none."""
+    echo = launch.cmd([*network.exec_prefix(b), sys.executable, '-c', ECHO, '47999'], name='echo')
+    assert echo.wait_for_log('echo: ready', 10.0), echo.log()
+    probe = launch.cmd([*network.exec_prefix(a), sys.executable, '-c', PROBE,
+                        network.addr[b], '47999', str(n)], name='probe')
+    assert lt.wait_exit(probe, 30.0) == 0, probe.log()
+    echo.stop()
+    return json.loads(probe.log().strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize('network', [{SLOW: IMPAIRMENT}], indirect=True)
+def test_an_episode_completes_with_one_lcu_behind_200ms_delay_and_10pct_loss(ros, launch, network, tmp_path):
+    """cam0's LCU host reaches the others (the GCU among them) over ``graph.impaired_link``:
+    200 ms each way and 10 % of the frames lost each way; its camera (the world host) stays
+    wired to it directly. With --no-standalone cam0 acts only on the planner's assignments, so
+    every one of them crossed that link."""
+    t0 = time.monotonic()
+    verdict_path = tmp_path / 'verdict.json'
+    observer = launch.cmd([*network.exec_prefix('gcu'), sys.executable,
+                           harness.ROOT / 'tests' / 'graph' / 'episode_observer.py',
+                           '--cameras', ','.join(CAMS), '--out', verdict_path,
+                           '--timeout', EPISODE_TIMEOUT], name='observer')
+    assert observer.wait_for_log('episode_observer: listening', 30.0), observer.log()
+    start_graph(launch, network, tmp_path, SCENARIO, '--no-standalone')
+
+    def logs():
+        return '\n'.join([observer.log()[-1500:]] + [lt.all_logs(d) for d in network.log_dirs])
+    assert lt.wait_exit(observer, EPISODE_TIMEOUT + 30.0) is not None, logs()
+    verdict = json.loads(verdict_path.read_text())
+    assert verdict['error'] is None, f'{json.dumps(verdict, indent=1)}\n{logs()}'
+    assert verdict['last_metrics']['num_enhanced'] == verdict['last_metrics']['num_targets']
+    assert f'/{SLOW}/lea_node' in verdict['nodes'], verdict['nodes']
+    assert SLOW in [cam for cam, _ in verdict['confirmed'].values()], verdict['confirmed']
+
+    rtts = udp_round_trips(launch, network, SLOW, 'gcu')
+    counts = network.stop_relays()[SLOW]
+    lost = {way: c['dropped'] / max(1, c['dropped'] + c['delayed']) for way, c in counts.items()}
+    print(f'{SLOW} behind {IMPAIRMENT[0] * 1000:.0f} ms each way and {IMPAIRMENT[1]:.0%} loss each '
+          f'way: episode completed in {verdict["episode_s"]:.1f} s (observer), targets confirmed by '
+          f'{verdict["confirmed"]}; frames dropped {lost["inner_to_outer"]:.1%} out, '
+          f'{lost["outer_to_inner"]:.1%} in (of {counts["inner_to_outer"]["read"]} and '
+          f'{counts["outer_to_inner"]["read"]} frames); UDP probes {SLOW}->gcu: '
+          f'{len(rtts)} of 40 answered, round trip median {statistics.median(rtts):.3f} s; '
+          f'whole test {time.monotonic() - t0:.1f} s')
+    # The link was what it claims: 2 x 200 ms round trips, about 10 % of the frames lost.
+    assert 0.38 <= statistics.median(rtts) <= 0.6, rtts
+    assert all(0.07 <= v <= 0.13 for v in lost.values()), counts
+    assert counts['inner_to_outer']['delayed'] > 1000, counts
