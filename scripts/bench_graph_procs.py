@@ -6,9 +6,10 @@ from __future__ import annotations
 import fcntl
 import os
 import random
-import signal
 import subprocess
 from pathlib import Path
+
+from ptz_common import supervisor
 
 ROOT = Path(__file__).resolve().parents[1]
 LOCK_DIR = Path(os.environ.get('PTZ_DOMAIN_LOCK_DIR', '/tmp/ptz-hrl-domains'))   # tests/harness.py's
@@ -40,20 +41,16 @@ def lease_domain(wanted: int | None):
 # ---- child processes -----------------------------------------------------------------------------
 
 class Children:
-    """Processes this benchmark started, each in its own session (a Ctrl-C at the terminal
-    reaches the benchmark only), stopped one at a time in reverse order: SIGINT, then SIGKILL
-    of its whole process group. A launcher's own children (its pids file) are killed too if
-    they outlive it."""
+    """Processes this benchmark started (``ptz_common.supervisor``: each in its own process
+    group, so a Ctrl-C at the terminal reaches the benchmark only), stopped one at a time in
+    reverse order. A launcher's own children (its pids file) are killed too if they outlive it."""
 
     def __init__(self, log_dir: Path, env: dict):
         self.log_dir, self.env = log_dir, env
         self.procs: list[tuple[str, subprocess.Popen, Path | None]] = []
 
     def start(self, name: str, cmd: list[str], pids_file: Path | None = None) -> subprocess.Popen:
-        log = open(self.log_dir / f'{name}.log', 'w')
-        p = subprocess.Popen(cmd, cwd=ROOT, env=self.env, stdout=log, stderr=subprocess.STDOUT,
-                             stdin=subprocess.DEVNULL, start_new_session=True)
-        log.close()
+        p = supervisor.spawn(cmd, self.log_dir / f'{name}.log', env=self.env, cwd=ROOT)
         self.procs.append((name, p, pids_file))
         return p
 
@@ -66,11 +63,8 @@ class Children:
         for name, p, pids_file in self.procs:
             if pids_file is None:
                 out[name] = p.pid
-            elif pids_file.exists():
-                for line in pids_file.read_text().splitlines():
-                    n, pid = line.split()
-                    if n != 'launcher':   # the launcher itself, not a node
-                        out[n] = int(pid)
+            else:
+                out.update((n, pid) for n, pid in supervisor.recorded(pids_file) if n != 'launcher')
         return out
 
     def stop(self, timeout: float = 20.0) -> dict[str, int | None]:
@@ -78,27 +72,10 @@ class Children:
         own nodes one at a time, up to LAUNCH_STOP_TIMEOUT s each)."""
         status = {}
         for name, p, pids_file in reversed(self.procs):
-            if p.poll() is None:
-                try:
-                    os.killpg(p.pid, signal.SIGINT)
-                except ProcessLookupError:
-                    pass
-                try:
-                    p.wait(timeout=timeout * (3 if pids_file is not None else 1))
-                except subprocess.TimeoutExpired:
-                    pass
-            if p.poll() is None:
-                os.killpg(p.pid, signal.SIGKILL)
-                p.wait()
+            supervisor.stop(p, supervisor.StopPolicy(interrupt_s=timeout * (3 if pids_file is not None else 1)))
             status[name] = p.returncode
-            if pids_file is not None and pids_file.exists():
-                for line in pids_file.read_text().splitlines():
-                    if line.startswith('launcher '):   # the launcher itself, gone already
-                        continue
-                    try:
-                        os.killpg(int(line.split()[1]), signal.SIGKILL)   # the launcher's leftovers
-                    except (ProcessLookupError, PermissionError, ValueError, IndexError):
-                        pass
+            if pids_file is not None:
+                supervisor.kill_recorded(pids_file)   # the launcher's leftovers
         self.procs = []
         return status
 

@@ -61,31 +61,15 @@ def _interrupt(*_):
 
 
 def stop(proc: subprocess.Popen, timeout: float, log_dir: Path | None = None) -> int:
-    """Stop a launcher or the recorder: SIGTERM (a background job ignores SIGINT, and both stop
-    cleanly on SIGTERM), then SIGKILL. A launcher killed so leaves its nodes running (they have
-    process groups of their own): those named in ``log_dir``/pids are killed then."""
-    killed = False
-    if proc.poll() is None:
-        try:
-            os.killpg(proc.pid, signal.SIGTERM)
-            proc.wait(timeout)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            killed = True
-        except ProcessLookupError:
-            pass
-    rc = proc.wait()
-    pids = (log_dir / 'pids') if log_dir else None
-    if killed and pids is not None and pids.is_file():
-        for line in pids.read_text().splitlines():
-            try:
-                pid = int(line.split()[1])
-                # Only our own executables: a pid may have been reused meanwhile.
-                if b'/lib/ptz_' in Path(f'/proc/{pid}/cmdline').read_bytes():
-                    os.kill(pid, signal.SIGKILL)
-            except (OSError, IndexError, ValueError):
-                pass
-    return rc
+    """Stop a launcher or the recorder (``ptz_common.supervisor``: SIGINT, ``timeout`` s, then
+    SIGTERM, then SIGKILL); a launcher that had to be killed leaves its nodes running (they
+    have process groups of their own): those named in ``log_dir``/pids are killed then.
+    Popen's exit code."""
+    from ptz_common import supervisor
+    supervisor.stop(proc, supervisor.StopPolicy(interrupt_s=timeout))
+    if log_dir is not None:
+        supervisor.kill_recorded(log_dir / 'pids')
+    return proc.returncode
 
 
 class Monitor:
@@ -165,16 +149,11 @@ def run_graph(suite: str, index: int, out: Path, max_wall: float, pooled: bool) 
         for t in ('sim/detections', 'detections', 'lea/status', 'ptz/state', 'ptz/cmd')]
     # The launcher's and the recorder's own lines (how each node stopped, what was written) are
     # kept beside the node logs.
-    with open(out / 'launch.log', 'w') as launch_log:
-        graph = subprocess.Popen(['bash', str(ROOT / 'scripts/launch_sim.sh'), '--scenario', spec,
-                                  '--seed', str(index), '--log-dir', str(out / 'logs'),
-                                  *(['--pooled'] if pooled else [])], start_new_session=True,
-                                 stdout=launch_log, stderr=subprocess.STDOUT)
-    with open(out / 'record.log', 'w') as record_log:
-        recorder = subprocess.Popen([str(ROOT / 'install/ptz_bag/lib/ptz_bag/record'), '-o',
-                                     str(out / 'bag'), '--topics', *topics],
-                                    start_new_session=True, stdout=record_log,
-                                    stderr=subprocess.STDOUT)
+    from ptz_common import supervisor
+    graph = supervisor.spawn(['bash', ROOT / 'scripts/launch_sim.sh', '--scenario', spec, '--seed', index,
+                              '--log-dir', out / 'logs', *(['--pooled'] if pooled else [])], out / 'launch.log')
+    recorder = supervisor.spawn([ROOT / 'install/ptz_bag/lib/ptz_bag/record', '-o', out / 'bag',
+                                 '--topics', *topics], out / 'record.log')
     node = rclpy.create_node(f'graph_eval_{suite}_{index}')
     mon = Monitor(node, cams)
     row = {'scenario': f'{suite}:{index}', 'name': scenario.name, 'targets': len(scenario.targets),

@@ -25,13 +25,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import re
-import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
+
+from ptz_common import supervisor
 
 ROOT = Path(__file__).resolve().parents[1]
 GROWTH_LIMIT = 0.10
@@ -53,40 +52,8 @@ def rss_kib(pid: int) -> int | None:
 
 
 def pids(log_dir: Path) -> dict[str, int]:
-    out = {}
-    path = log_dir / 'pids'
-    if path.exists():
-        for line in path.read_text().splitlines():
-            name, pid = line.split()
-            if name != 'launcher':
-                out[name] = int(pid)
-    return out
-
-
-def stop(proc: subprocess.Popen, timeout: float) -> int:
-    """SIGINT (Ctrl-C), then SIGTERM, then SIGKILL; the exit status."""
-    for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 20.0), (signal.SIGKILL, 10.0)):
-        if proc.poll() is not None:
-            break
-        os.killpg(proc.pid, sig)
-        try:
-            proc.wait(timeout=wait)
-        except subprocess.TimeoutExpired:
-            continue
-    return proc.wait()
-
-
-def kill_leftovers(log_dir: Path) -> list[str]:
-    """Nodes a launcher that had to be killed left running: SIGKILLed, and named."""
-    left = []
-    for name, pid in pids(log_dir).items():
-        if rss_kib(pid) is not None:
-            left.append(name)
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except (ProcessLookupError, PermissionError):
-                pass
-    return left
+    """{node: pid} from a launcher's pids file (a name's last line is its current process)."""
+    return {n: pid for n, pid in supervisor.recorded(log_dir / 'pids') if n != 'launcher'}
 
 
 def memory_check(samples: dict[str, list[tuple[float, int]]], warm_until: float) -> dict:
@@ -124,17 +91,10 @@ def main(argv=None) -> int:
     from ptz_sim_node.catalog import resolve
     cams = [c.id for c in resolve(args.scenario).cameras]
 
-    rec_log = open(out / 'record.log', 'w')
-    recorder = subprocess.Popen([str(ROOT / 'install/ptz_bag/lib/ptz_bag/record'), '-o', str(out / 'bag'),
-                                 '--topics', *topics(cams), '--qos-depth', '1000'],
-                                start_new_session=True, stdout=rec_log, stderr=subprocess.STDOUT)
-    graph_log = open(out / 'launch.log', 'w')
-    # env --default-signal: a soak started in the background of a non-interactive shell
-    # ignores SIGINT, and a bash launcher cannot trap a signal ignored at its start.
-    graph = subprocess.Popen(['env', '--default-signal=INT,TERM', 'bash', str(ROOT / 'scripts/launch_sim.sh'),
-                              '--scenario', args.scenario, '--log-dir', str(out / 'logs')],
-                             start_new_session=True,
-                             stdout=graph_log, stderr=subprocess.STDOUT)
+    recorder = supervisor.spawn([ROOT / 'install/ptz_bag/lib/ptz_bag/record', '-o', out / 'bag',
+                                 '--topics', *topics(cams), '--qos-depth', '1000'], out / 'record.log')
+    graph = supervisor.spawn(['bash', ROOT / 'scripts/launch_sim.sh', '--scenario', args.scenario,
+                              '--log-dir', out / 'logs'], out / 'launch.log')
     init_for_clean_shutdown()
     node = rclpy.create_node('soak')
     metrics: list = []
@@ -171,12 +131,11 @@ def main(argv=None) -> int:
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-        graph_rc = stop(graph, 60.0)
-        leftovers = kill_leftovers(out / 'logs')
+        supervisor.stop(graph, supervisor.StopPolicy(interrupt_s=60.0))
+        leftovers = supervisor.kill_recorded(out / 'logs' / 'pids')   # a launcher that was killed
         time.sleep(2.0)             # the last messages reach the recorder (and its repairs)
-        record_rc = stop(recorder, 30.0)
-        rec_log.close()
-        graph_log.close()
+        supervisor.stop(recorder, supervisor.StopPolicy(interrupt_s=30.0))
+        graph_rc, record_rc = graph.returncode, recorder.returncode
     text = (out / 'record.log').read_text()
     m = re.search(r'^record: sequence check (\{.*\})$', text, re.M)
     seq = json.loads(m.group(1)) if m else {}

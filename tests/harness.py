@@ -17,7 +17,7 @@ import signal
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -91,7 +91,6 @@ class Proc:
     name: str
     popen: subprocess.Popen
     log_path: Path
-    _log: object = field(repr=False, default=None)
 
     def alive(self) -> bool:
         return self.popen.poll() is None
@@ -122,31 +121,18 @@ class Proc:
         self.popen.wait(timeout=10)
 
     def stop(self, timeout: float = 5.0) -> int | None:
-        """SIGINT (a Ctrl-C), then SIGTERM, then SIGKILL; returns the exit code."""
-        for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 3.0), (signal.SIGKILL, 5.0)):
-            if not self.alive():
-                break
-            try:
-                os.killpg(self.popen.pid, sig)
-            except ProcessLookupError:
-                break
-            try:
-                self.popen.wait(timeout=wait)
-            except subprocess.TimeoutExpired:
-                continue
-        if self._log:
-            self._log.close()
-            self._log = None
+        """``ptz_common.supervisor.stop``: SIGINT (a Ctrl-C) with ``timeout`` s to exit, then
+        SIGTERM, then SIGKILL, to the process group; returns the exit code (Popen's)."""
+        from ptz_common import supervisor
+        supervisor.stop(self.popen, supervisor.StopPolicy(interrupt_s=timeout))
         return self.popen.poll()
 
 
 def start(cmd: list[str], name: str, log_dir: Path, env: dict) -> Proc:
+    """``ptz_common.supervisor.spawn``: its own process group, output in LOG_DIR/NAME.log."""
+    from ptz_common import supervisor
     log_path = log_dir / f'{name}.log'
-    log = open(log_path, 'w')
-    popen = subprocess.Popen([str(c) for c in cmd], stdout=log, stderr=subprocess.STDOUT,
-                             stdin=subprocess.DEVNULL, env=env, cwd=str(ROOT),
-                             start_new_session=True)
-    return Proc(name=name, popen=popen, log_path=log_path, _log=log)
+    return Proc(name=name, popen=supervisor.spawn(cmd, log_path, env=env, cwd=str(ROOT)), log_path=log_path)
 
 
 def python_tool(script: str) -> list[str]:

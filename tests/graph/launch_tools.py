@@ -4,9 +4,7 @@ child outlives the test even when the launcher itself had to be killed; the inst
 parameter files, and editing their values as a user would."""
 from __future__ import annotations
 
-import os
 import re
-import signal
 import subprocess
 import time
 from pathlib import Path
@@ -49,11 +47,8 @@ def launcher_pid(log_dir: Path) -> int | None:
 
 def alive(pid: int) -> bool:
     """Running (a zombie, exited but not yet reaped by whoever adopted it, is not)."""
-    try:
-        with open(f'/proc/{pid}/stat') as f:
-            return f.read().rsplit(')', 1)[1].split()[0] != 'Z'
-    except (FileNotFoundError, ProcessLookupError, IndexError):
-        return False
+    from ptz_common import supervisor
+    return supervisor.running(pid)
 
 
 def wait_children(log_dir: Path, names, timeout: float) -> dict[str, int]:
@@ -85,23 +80,14 @@ def left_running(log_dir: Path, timeout: float = 5.0) -> list[str]:
 
 
 def kill_leftovers(log_dir: Path) -> None:
-    """Teardown: stop a launcher a failed test left running (SIGINT, as Ctrl-C), then SIGKILL
-    any child still running (each in its own process group)."""
+    """Teardown: stop a launcher a failed test left running (``ptz_common.supervisor.stop``,
+    SIGINT first, as Ctrl-C), then SIGKILL any child still running (each in its own process
+    group)."""
+    from ptz_common import supervisor
     proc = _launchers.pop(Path(log_dir), None)
-    if proc is not None and proc.alive():
-        proc.popen.send_signal(signal.SIGINT)
-        try:
-            proc.popen.wait(timeout=40)
-        except subprocess.TimeoutExpired:
-            pass
-    for pid in children(log_dir).values():
-        if alive(pid):
-            for target in (lambda: os.killpg(pid, signal.SIGKILL), lambda: os.kill(pid, signal.SIGKILL)):
-                try:
-                    target()
-                    break
-                except (ProcessLookupError, PermissionError):
-                    continue
+    if proc is not None:
+        proc.stop(timeout=40.0)
+    supervisor.kill_recorded(Path(log_dir) / 'pids')
 
 
 def node_log(log_dir: Path, name: str) -> str:

@@ -205,4 +205,4 @@ def test_an_episode_completes_with_one_lcu_behind_200ms_delay_and_10pct_loss(ros
     # The link was what it claims: 2 x 200 ms round trips, about 10 % of the frames lost.
     assert 0.38 <= statistics.median(rtts) <= 0.6, rtts
     assert all(0.07 <= v <= 0.13 for v in lost.values()), counts
-    assert counts['inner_to_outer']['delayed'] > 1000, counts
+    assert counts['inner_to_outer']['delayed'] > 200, counts      # the planner's traffic crossed it

@@ -158,7 +158,9 @@ def test_killed_and_restarted_nodes_leave_a_working_graph(ros, launch, log_dir, 
     assert ros.spin_until(alone, STANDALONE_TIMEOUT + 5.0), 'the LEAs did not go on alone'
     went_alone = time.monotonic() - killed
     respawned = wait_respawned(ros, log_dir, 'gpa_node', first['gpa_node'], 10.0)
-    assert ros.spin_until(lambda: targets.since(respawned), 30.0), lt.node_log(log_dir, 'gpa_node')[-3000:]
+    # 60 s: a new Python and PyTorch start in about 4 s, but over 30 s were seen on a machine
+    # running two test suites at once.
+    assert ros.spin_until(lambda: targets.since(respawned), 60.0), lt.node_log(log_dir, 'gpa_node')[-3000:]
     resumed = next(s for s, _ in targets.items if s >= respawned)
     first_step = next(m for s, m in assign.items if s >= respawned).decision_step
     ros.spin_for(3.0)      # the decisions of its first seconds: targets seen again one by one
