@@ -29,6 +29,7 @@ import time
 from pathlib import Path
 
 try:
+    from ptz_common import supervisor
     from ptz_pelco_driver import pelco_d as pd
     from ptz_pelco_driver.serial_bus import BusConfig, PelcoBus
 except ImportError:
@@ -53,11 +54,7 @@ def start_emulator(baud: int, workdir: Path):
 
 
 def stop_emulator(proc) -> None:
-    proc.terminate()
-    try:
-        proc.wait(timeout=5)
-    except subprocess.TimeoutExpired:
-        proc.kill()
+    supervisor.stop(proc, supervisor.StopPolicy(interrupt_s=5.0))
 
 
 def read_arrivals(log: Path, expect: int, timeout: float = 3.0) -> list[tuple[float, str]]:
