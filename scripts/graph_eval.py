@@ -101,10 +101,10 @@ class Monitor:
                                                       qos_profile_sensor_data))
 
     def add_diagnostics(self, msg) -> None:
+        from ptz_common.health import level_value
         now = time.monotonic()
         for st in msg.status:
-            level = st.level if isinstance(st.level, int) else int.from_bytes(st.level, 'little')
-            self.health.update(st.name, level, st.message, now)
+            self.health.update(st.name, level_value(st.level), st.message, now)
 
     def save_images(self, folder: Path) -> list[str]:
         import cv2

@@ -19,8 +19,9 @@ Frames order is kept (one fixed delay). IPv4 frames from or to ``--exempt`` addr
 world host, which plays this host's own camera, wired to it directly on a real site) pass at
 once and are never dropped.
 
-Prints "impaired_link: ready" once both devices exist, and on SIGINT/SIGTERM one JSON line of
-counts per direction ("impaired_link: {...}") before it exits."""
+SIGUSR1 takes the link down (100 % loss: every frame but the exempt ones dropped, counted as
+"cut"), SIGUSR2 brings it back. Prints "impaired_link: ready" once both devices exist, and on
+SIGINT/SIGTERM one JSON line of counts per direction ("impaired_link: {...}") before it exits."""
 from __future__ import annotations
 
 import argparse
@@ -66,7 +67,8 @@ class Link:
         self.rng = random.Random(seed)
         self.queue: list[tuple[float, int, int, bytes]] = []   # (due, order, side, frame)
         self.order = 0
-        self.counts = {side: {'read': 0, 'dropped': 0, 'delayed': 0, 'exempt': 0} for side in (0, 1)}
+        self.down = False           # the link is cut: 100 % loss
+        self.counts = {side: {'read': 0, 'dropped': 0, 'delayed': 0, 'exempt': 0, 'cut': 0} for side in (0, 1)}
 
     def push(self, side: int, frame: bytes, now: float) -> None:
         """A frame read from ``side`` (0 inner, 1 outer): queued for the other side, or dropped."""
@@ -76,6 +78,9 @@ class Link:
         if ends is not None and (ends[0] in self.exempt or ends[1] in self.exempt):
             c['exempt'] += 1
             due = now
+        elif self.down:
+            c['cut'] += 1
+            return
         elif self.rng.random() < self.loss:
             c['dropped'] += 1
             return
@@ -101,6 +106,8 @@ def run(inner: str, outer: str, link: Link) -> dict:
     stop = []
     signal.signal(signal.SIGINT, lambda *_: stop.append(1))
     signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
+    signal.signal(signal.SIGUSR1, lambda *_: setattr(link, 'down', True))
+    signal.signal(signal.SIGUSR2, lambda *_: setattr(link, 'down', False))
     print('impaired_link: ready', flush=True)
     while not stop:
         now = time.monotonic()

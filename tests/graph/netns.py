@@ -196,17 +196,14 @@ class Network:
         self.relays = {}
         return counts
 
-    def cut(self, a: str, b: str) -> None:
-        """Cut the path between hosts ``a`` and ``b``, both ways: a blackhole route to the other
-        in each (the kernel here has no netem qdisc nor tc filter actions; tried). Unicast
-        between them, which carries all DDS user data, is dropped; both still reach every
-        other host, and the discovery multicast still crosses."""
-        ip('-n', self.ns[a], 'route', 'add', 'blackhole', f'{self.addr[b]}/32')
-        ip('-n', self.ns[b], 'route', 'add', 'blackhole', f'{self.addr[a]}/32')
+    def link_down(self, host: str) -> None:
+        """Cut ``host``'s link (it must be an impaired one): 100 % loss both ways, multicast
+        included, for everything but its camera's traffic with the world host. The kernel here
+        has no netem qdisc nor tc filter actions (tried), so the relay does it."""
+        self.relays[host][0].send_signal(signal.SIGUSR1)
 
-    def restore(self, a: str, b: str) -> None:
-        ip('-n', self.ns[a], 'route', 'del', 'blackhole', f'{self.addr[b]}/32')
-        ip('-n', self.ns[b], 'route', 'del', 'blackhole', f'{self.addr[a]}/32')
+    def link_up(self, host: str) -> None:
+        self.relays[host][0].send_signal(signal.SIGUSR2)
 
     def names(self) -> list[str]:
         return [*self.ns.values(), self.bridge]

@@ -10,6 +10,7 @@ import time
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from ptz_common.health import level_value
 
 import harness
 from graph import launch_tools as lt
@@ -27,7 +28,7 @@ def log_dir(tmp_path):
 
 
 def level(st) -> int:
-    return st.level if isinstance(st.level, int) else int.from_bytes(st.level, 'little')
+    return level_value(st.level)
 
 
 def values(st) -> dict:

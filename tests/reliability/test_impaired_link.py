@@ -56,7 +56,19 @@ def test_exempt_addresses_pass_at_once_and_are_never_dropped():
     link.push(1, frame('10.0.0.9', '10.0.0.1'), now=1.0)
     link.push(0, frame('10.0.0.1', '10.0.0.2'), now=1.0)     # loss 1: dropped
     assert [side for side, _ in link.due(1.0)] == [1, 0]
-    assert link.counts[0] == {'read': 2, 'dropped': 1, 'delayed': 0, 'exempt': 1}
+    assert link.counts[0] == {'read': 2, 'dropped': 1, 'delayed': 0, 'exempt': 1, 'cut': 0}
+
+
+def test_a_link_taken_down_drops_everything_but_the_exempt_until_it_is_back():
+    link = Link(0.0, 0.0, exempt=['10.0.0.9'])
+    link.down = True
+    link.push(0, frame('10.0.0.1', '10.0.0.2'), now=0.0)
+    link.push(1, frame('10.0.0.9', '10.0.0.1'), now=0.0)
+    assert [side for side, _ in link.due(0.0)] == [0]
+    assert link.counts[0]['cut'] == 1 and link.counts[1]['exempt'] == 1
+    link.down = False
+    link.push(0, frame('10.0.0.1', '10.0.0.2'), now=1.0)
+    assert [side for side, _ in link.due(1.0)] == [1]
 
 
 @pytest.mark.parametrize('args, text', [

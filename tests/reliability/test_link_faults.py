@@ -1,11 +1,12 @@
 """Issue 23, item 1: the link between one LCU and the GCU is cut and restored, ten times, on the
 multi-host test network (``graph.netns``: world, cam0-2 and gcu hosts, one namespace each).
 
-Each cut blackholes the unicast path between cam1's LCU host and the GCU host, both ways (the
-kernel here has no netem, so neither 100 % loss by tc nor "200 ms delay, 10 % loss" can be made;
-that part of the issue is open). The world host, which plays cam1's camera, still reaches the
-LCU, as a camera wired to its LCU would. Measured per cut, from a recorder on the GCU host
-(``plan_recorder.py``, arrival times on the machine's one monotonic clock):
+cam1's LCU host is joined to the test network by ``graph.impaired_link`` (no delay, no loss),
+and each cut takes that link down: 100 % loss both ways, to and from every host, discovery
+multicast included (the kernel here has no netem, so the relay does it). The world host, which
+plays cam1's camera, still reaches the LCU, as a camera wired to its LCU would. Measured per
+cut, from a recorder on the GCU host (``plan_recorder.py``, arrival times on the machine's one
+monotonic clock):
 
 - *detection*: the planner's first decision without cam1 (its lea/status went silent);
 - whether cam1's target went to another camera in that decision;
@@ -61,7 +62,8 @@ def wait_decision(ros, path, since: float, pred, timeout: float) -> dict | None:
     return found[0] if found else None
 
 
-def test_one_lcu_cut_from_the_gcu_ten_times_is_planned_without_and_rejoins(ros, launch, network, tmp_path):
+@pytest.mark.parametrize('network', [{VICTIM: (0.0, 0.0)}], indirect=True)
+def test_one_lcus_link_cut_ten_times_is_planned_without_and_rejoins(ros, launch, network, tmp_path):
     t0 = time.monotonic()
     plan = tmp_path / 'plan.jsonl'
     recorder = launch.cmd([*network.exec_prefix('gcu'), sys.executable,
@@ -83,7 +85,7 @@ def test_one_lcu_cut_from_the_gcu_ten_times_is_planned_without_and_rejoins(ros, 
         before = decisions(plan, 0.0)[-1]
         target = before['rows'].get(VICTIM, -1)
         cut_wall, cut = time.time(), time.monotonic()
-        network.cut(VICTIM, 'gcu')
+        network.link_down(VICTIM)
         out = wait_decision(ros, plan, cut, lambda r: VICTIM not in r['rows'], 10.0)
         assert out is not None, f'cut {k}: the planner never planned without {VICTIM}\n{logs()}'
         detect.append(out['t'] - cut)
@@ -96,13 +98,15 @@ def test_one_lcu_cut_from_the_gcu_ten_times_is_planned_without_and_rejoins(ros, 
             assert hits, f'{VICTIM} did not go on alone\n{lt.node_log(dirs[VICTIM], "lea_node")[-2000:]}'
             standalone_after = hits[-1] - cut_wall
         restored = time.monotonic()
-        network.restore(VICTIM, 'gcu')
+        network.link_up(VICTIM)
         back = wait_decision(ros, plan, restored, lambda r: VICTIM in r['rows'], 15.0)
         assert back is not None, f'cut {k}: {VICTIM} never rejoined the plan\n{logs()}'
         rejoin.append(back['t'] - restored)
         ros.spin_for(max(0.0, restored + RESTORED_S - time.monotonic()))
 
-    print(f'{CUTS} cuts of the {VICTIM}-gcu path: planned without {VICTIM} after median '
+    counts = network.stop_relays()[VICTIM]
+    print(f'{CUTS} cuts of {VICTIM}\'s link ({counts["inner_to_outer"]["cut"]} frames out and '
+          f'{counts["outer_to_inner"]["cut"]} in dropped by the cuts): planned without {VICTIM} after median '
           f'{statistics.median(detect):.2f} s, max {max(detect):.2f} s (stale_timeout 1.5 s); its '
           f'target on another camera in that decision {handed} of {had_target} times; rejoined the '
           f'plan after median {statistics.median(rejoin):.2f} s, max {max(rejoin):.2f} s; '
@@ -114,6 +118,7 @@ def test_one_lcu_cut_from_the_gcu_ten_times_is_planned_without_and_rejoins(ros, 
     assert statistics.median(detect) <= 2.0 and max(detect) <= 5.0, detect
     assert statistics.median(rejoin) <= 5.0 and max(rejoin) <= 10.0, rejoin
     assert standalone_after is not None and 4.0 <= standalone_after <= 6.5
+    assert counts['inner_to_outer']['cut'] > 0 and counts['outer_to_inner']['cut'] > 0, counts
 
 
 # ---- 200 ms delay with 10 % loss ----------------------------------------------------------------

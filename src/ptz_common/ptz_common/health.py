@@ -21,6 +21,11 @@ OK, WARN, ERROR, STALE = 0, 1, 2, 3
 LEVEL_NAMES = ('OK', 'WARN', 'ERROR', 'STALE')
 
 
+def level_value(level) -> int:
+    """A DiagnosticStatus level as an int: rclpy gives the ``byte`` field as bytes (b'\\x01')."""
+    return int.from_bytes(level, 'little') if isinstance(level, (bytes, bytearray)) else int(level)
+
+
 @dataclass(frozen=True)
 class Entry:
     name: str

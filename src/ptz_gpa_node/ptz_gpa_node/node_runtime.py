@@ -341,7 +341,7 @@ class GpaRuntime:
                 c.detections = ()
             return None
         decision = self.planner.decide(graph, self.step + 1)
-        decision = self._hand_over(inp, decision, now)
+        decision = self._hand_over(inp, decision)
         self.step += 1
         self.last_stamp = inp.stamp
         self.standing = decision
@@ -361,7 +361,7 @@ class GpaRuntime:
             self.tasks[a.camera_id] = task
         return decision
 
-    def _hand_over(self, inp: PlannerInput, decision: Decision, now: float) -> Decision:
+    def _hand_over(self, inp: PlannerInput, decision: Decision) -> Decision:
         """The tasks of cameras that dropped out, to spare cameras (module docstring)."""
         live = set(inp.camera_ids)
         orphans = [t.target_id for cid, t in self.tasks.items() if cid not in live]

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from ptz_common.health import LEVEL_NAMES, OK, GraphHealth
+from ptz_common.health import LEVEL_NAMES, OK, GraphHealth, level_value
 from ptz_common.params import config_from_values, dataclass_defaults
 from ptz_common.ros.spin import init_for_clean_shutdown, spin_node
 from rcl_interfaces.msg import ParameterDescriptor
@@ -38,8 +38,7 @@ class HealthConfig:
 
 def array_to_updates(msg: DiagnosticArray) -> list[tuple[str, int, str]]:
     """(name, level, message) of each status of a DiagnosticArray."""
-    return [(s.name, int.from_bytes(s.level, 'little') if isinstance(s.level, bytes) else int(s.level),
-             s.message) for s in msg.status]
+    return [(s.name, level_value(s.level), s.message) for s in msg.status]
 
 
 def summary_to_array(summary, stamp) -> DiagnosticArray:
