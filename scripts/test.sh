@@ -14,7 +14,8 @@ set -u
 # --no-loadscope-reorder keeps the collection order, in which tests/conftest.py puts the files
 # with slow tests first (xdist would otherwise order files by their number of tests).
 # PTZ_TEST_WORKERS=0: one process (for -s); an -n in the arguments wins (pytest takes the last).
-python -m pytest -n "${PTZ_TEST_WORKERS:-2}" --dist loadfile --no-loadscope-reorder "$@"
+# --durations: the log names the slowest tests (the suite is meant to stay under 15 minutes).
+python -m pytest -n "${PTZ_TEST_WORKERS:-2}" --dist loadfile --no-loadscope-reorder --durations=25 "$@"
 rc=$?
 if [[ $rc -eq 5 ]]; then
   echo "error: pytest collected no tests" >&2
