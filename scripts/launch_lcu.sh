@@ -36,9 +36,10 @@
 # every FATAL line are copied here, prefixed with its name. Ctrl-C or SIGTERM (to this script,
 # e.g. kill -INT the launcher pid in "pids") stops the LEA, then the driver (which stops the
 # head); exit status 0 when all stopped cleanly, 1 when a node died (the other is then stopped
-# too) or did not stop cleanly, 2 for bad arguments. When onvif_driver_node dies by itself,
-# the launcher first runs it once more with stop_and_exit:=true, which sends the camera a Stop
-# (a camera that ignores ContinuousMove's Timeout would otherwise keep moving).
+# too) or did not stop cleanly, 2 for bad arguments. When the driver dies by itself, the
+# launcher first runs it once more with stop_and_exit:=true, which sends the head a Stop (a
+# Pelco-D head, or an ONVIF camera that ignores ContinuousMove's Timeout, would otherwise keep
+# moving).
 set -euo pipefail
 LAUNCH_NAME=launch_lcu
 # shellcheck source=launch_common.sh
@@ -92,9 +93,10 @@ if [[ "$driver" == none ]]; then
   echo "$LAUNCH_NAME: camera $camera: lea_node in /$camera, head and video from the network (no driver here); logs in $LAUNCH_LOG_DIR" >&2
 else
   launch_start "${driver}_driver_node" "$driver_exe" "${driver_args[@]}"
-  # A driver that dies cannot stop its camera, and some ONVIF cameras ignore the Timeout of the
-  # ContinuousMove they were given (ipycam 1.3.0): the same node, same parameters, sends one Stop.
-  [[ "$driver" == onvif ]] && launch_on_death onvif_driver_node "$driver_exe" "${driver_args[@]}" -p stop_and_exit:=true
+  # A driver that dies cannot stop its camera: a Pelco-D head goes on with its last move for
+  # ever, and some ONVIF cameras ignore the Timeout of the ContinuousMove they were given
+  # (ipycam 1.3.0). The same node, same parameters, sends one Stop.
+  launch_on_death "${driver}_driver_node" "$driver_exe" "${driver_args[@]}" -p stop_and_exit:=true
   launch_start lea_node "$lea_exe" "${lea_args[@]}"
   echo "$LAUNCH_NAME: camera $camera: ${driver}_driver_node and lea_node in /$camera; logs in $LAUNCH_LOG_DIR" >&2
 fi

@@ -253,6 +253,22 @@ def test_bad_parameters_exit_with_a_clear_message(launch, rig):
     assert bad.popen.returncode == 2 and 'parameter baudrate: expected int' in bad.log()
 
 
+def test_stop_and_exit_stops_every_head_of_the_bus_and_says_when_it_cannot(rig):
+    """What launch_lcu.sh runs after the driver died: one Stop per head, exit 0; no port: exit 1
+    with one ERROR line naming it."""
+    start_emulator, start_driver, status = rig
+    start_emulator(extra=['--address', '1', '--address', '2'])
+    once = start_driver(namespace=None, heads=['cam0', 'cam1'], stop_and_exit=True, **{'cam1.address': 2})
+    assert once.popen.wait(timeout=30) == 0, once.log()
+    assert 'stop_and_exit: Stop sent to address(es) [1, 2]' in once.log()
+    heads = read_status(status)['heads']
+    assert heads['1']['commands'] >= 2 and heads['2']['commands'] >= 2, heads   # two Stops each
+    missing = start_driver(stop_and_exit=True, port='/nonexistent/ttyUSB9')
+    assert missing.popen.wait(timeout=30) == 1, missing.log()
+    assert 'stop_and_exit: no Stop reached /nonexistent/ttyUSB9' in missing.log()
+    assert 'Traceback' not in missing.log()
+
+
 def test_two_heads_share_one_noisy_echoing_bus(ros, rig):
     start_emulator, start_driver, status = rig
     start_emulator(extra=['--address', '1', '--address', '2', '--echo', '--noise', '0.1'])

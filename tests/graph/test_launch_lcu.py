@@ -98,18 +98,69 @@ def _onvif_rig(launch, tmp_path, extra=()):
     return status_file, driver_yaml, port
 
 
-def _drive_then_kill(ros, kill_pid, status_file, rate=math.radians(5.0)):
-    """Velocity commands until the camera moves, then SIGKILL ``kill_pid`` (the driver) mid-move."""
+def _drive_then_kill(ros, kill_pid, moving, rate=math.radians(5.0)):
+    """Velocity commands until ``moving()``, then SIGKILL ``kill_pid`` (the driver) mid-move."""
     from ptz_interfaces.msg import PtzCommand
     pub = ros.node.create_publisher(PtzCommand, '/cam0/ptz/cmd', 10)
     ros.wait_for_subscribers(pub, timeout=20.0)
     deadline = time.monotonic() + 20.0
-    while time.monotonic() < deadline and not (read_status(status_file) or {}).get('moving'):
+    while time.monotonic() < deadline and not moving():
         pub.publish(PtzCommand(mode=PtzCommand.MODE_VELOCITY, pan_rate=rate, duration=5.0))
         ros.spin_for(0.1)
-    assert read_status(status_file)['moving']
+    assert moving()
     os.kill(kill_pid, signal.SIGKILL)
     return time.monotonic()
+
+
+def _onvif_moving(status_file):
+    return lambda: bool((read_status(status_file) or {}).get('moving'))
+
+
+def _pelco_moving(status_file):
+    return lambda: bool((read_status(status_file) or {}).get('heads', {}).get('1', {}).get('moving'))
+
+
+def test_a_pelco_head_is_stopped_when_its_driver_dies(ros, launch, log_dir, tmp_path):
+    """A Pelco-D head goes on with its last move when its driver dies (the protocol has no
+    deadman): without the launcher it still moves 3 s after the driver's SIGKILL; under
+    launch_lcu.sh the launcher runs the driver once more with stop_and_exit:=true, which sends
+    it a Stop."""
+    link, status_file = tmp_path / 'ttyPELCO', tmp_path / 'emu.json'
+    emu = launch.cmd([harness.executable('ptz_pelco_driver', 'pelco_emulator'), '--link', link,
+                      '--status', status_file, '--baud', '9600'], name='emulator')
+    assert emu.wait_for_log('pelco_emulator: heads', 15.0), emu.log()
+    driver_yaml = tmp_path / 'pelco.yaml'
+    driver_yaml.write_text(edit(example('ptz_pelco_driver', 'lcu_pelco.yaml').read_text(),
+                                port=link, baudrate=9600, poll_rate=10.0))
+    moving = _pelco_moving(status_file)
+    exe = harness.executable('ptz_pelco_driver', 'pelco_driver_node')
+    bare = launch.cmd([exe, '--ros-args', '--params-file', driver_yaml, '-r', '__ns:=/cam0'], name='bare_driver')
+    ros.wait_for_message(PtzState, '/cam0/ptz/state', 30.0, predicate=lambda m: m.status == PtzState.STATUS_OK)
+    _drive_then_kill(ros, bare.popen.pid, moving)
+    ros.spin_for(3.0)
+    assert moving(), 'the head stopped by itself: not the case tested'
+    stopper = launch.cmd([exe, '--ros-args', '--params-file', driver_yaml, '-r', '__ns:=/cam0',
+                          '-p', 'stop_and_exit:=true'], name='stopper')
+    assert stopper.popen.wait(timeout=30) == 0, stopper.log()
+    wait_status(status_file, lambda s: not s['heads']['1']['moving'], 5.0)
+
+    lea_yaml = tmp_path / 'lea.yaml'
+    lea_yaml.write_text('/**:\n  ros__parameters:\n    policy: rule\n    standalone: false\n')
+    proc = lt.start(launch, 'launch_lcu.sh', '--driver', 'pelco', '--camera', 'cam0',
+                    '--driver-params', driver_yaml, '--lea-params', lea_yaml, '--sim-detections',
+                    log_dir=log_dir)
+    kids = lt.wait_children(log_dir, ['pelco_driver_node', 'lea_node'], 20.0)
+    ros.wait_for_message(PtzState, '/cam0/ptz/state', 30.0, predicate=lambda m: m.status == PtzState.STATUS_OK)
+    killed = _drive_then_kill(ros, kids['pelco_driver_node'], moving)
+    wait_status(status_file, lambda s: not s['heads']['1']['moving'], 15.0)
+    stopped = time.monotonic() - killed
+    assert lt.wait_exit(proc, 30.0) == 1, proc.log()
+    assert "pelco_driver_node's after-death command exited with status 0" in proc.log(), proc.log()
+    assert 'stop_and_exit: Stop sent to address(es) [1]' in lt.node_log(log_dir, 'pelco_driver_node')
+    assert lt.left_running(log_dir) == []
+    print(f'Pelco-D head: still moving 3 s after its driver was SIGKILLed without the launcher; '
+          f'under launch_lcu.sh stopped {stopped:.2f} s after the SIGKILL (the launcher\'s '
+          f'stop_and_exit run)')
 
 
 def test_a_camera_that_ignores_the_timeout_is_stopped_when_its_driver_dies(ros, launch, log_dir, tmp_path):
@@ -121,7 +172,7 @@ def test_a_camera_that_ignores_the_timeout_is_stopped_when_its_driver_dies(ros, 
     bare = launch.cmd([harness.executable('ptz_pelco_driver', 'onvif_driver_node'), '--ros-args',
                        '--params-file', driver_yaml, '-r', '__ns:=/cam0'], name='bare_driver')
     ros.wait_for_message(PtzState, '/cam0/ptz/state', 30.0, predicate=lambda m: m.status == PtzState.STATUS_OK)
-    _drive_then_kill(ros, bare.popen.pid, status_file)
+    _drive_then_kill(ros, bare.popen.pid, _onvif_moving(status_file))
     ros.spin_for(3.0)
     assert read_status(status_file)['moving'], 'the camera stopped by itself: not the case tested'
     launch.cmd([harness.executable('ptz_pelco_driver', 'onvif_driver_node'), '--ros-args',
@@ -137,7 +188,7 @@ def test_a_camera_that_ignores_the_timeout_is_stopped_when_its_driver_dies(ros, 
                     log_dir=log_dir)
     kids = lt.wait_children(log_dir, ['onvif_driver_node', 'lea_node'], 20.0)
     ros.wait_for_message(PtzState, '/cam0/ptz/state', 30.0, predicate=lambda m: m.status == PtzState.STATUS_OK)
-    killed = _drive_then_kill(ros, kids['onvif_driver_node'], status_file)
+    killed = _drive_then_kill(ros, kids['onvif_driver_node'], _onvif_moving(status_file))
     st = wait_status(status_file, lambda s: not s['moving'], 15.0)
     stopped = time.monotonic() - killed
     assert lt.wait_exit(proc, 30.0) == 1, proc.log()

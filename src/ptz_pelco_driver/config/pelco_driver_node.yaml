@@ -21,6 +21,7 @@
                               # 2400 baud each poll of one head takes ~6 frame times (0.18 s of wire)
     tick_rate: 50.0           # Hz: deadman and limit-guard checks
     diagnostics_rate: 1.0     # Hz: /diagnostics (0 = off)
+    stop_and_exit: false      # true: open the port, send every head a Stop, exit (0 sent, 1 not); launch_lcu.sh runs this after the driver died (a Pelco-D head keeps its last move)
     # ---- several heads on this bus (leave out for one head in the node's namespace) ---------
     # heads: [cam0, cam1]     # camera ids; topics <id>/ptz/cmd, <id>/ptz/state, <id>/joint_states;
     # cam1.address: 2         # any per-head parameter below can be given per head as <id>.<name>

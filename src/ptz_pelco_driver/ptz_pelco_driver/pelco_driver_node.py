@@ -23,11 +23,12 @@ from sensor_msgs.msg import JointState
 
 from .pelco_calibration import PelcoCalibration
 from .pelco_controller import ControllerConfig, PelcoController
-from .ros.driver_plumbing import (Refusals, diagnostic_status, log_on_shutdown,
+from . import pelco_d as pd
+from .ros.driver_plumbing import (OneShotDone, Refusals, diagnostic_status, log_on_shutdown,
                                   namespace_camera_id, publish_state, require_positive_rates, run)
 from .ros.head_params import MODEL_SPECS, build_model
 from .ros.params import ConfigError, Spec, declare_all
-from .serial_bus import BusConfig, PelcoBus
+from .serial_bus import BusConfig, PelcoBus, open_serial
 
 # The parameters' defaults are the core classes' own: one copy of each (the calibration's are
 # the paper's camera, from ptz_common.defaults).
@@ -47,6 +48,8 @@ NODE_SPECS = [
     Spec('poll_rate', 4.0, 'Hz: position queries (3 per head) and ptz/state publication'),
     Spec('tick_rate', 50.0, 'Hz: deadman and limit-guard checks'),
     Spec('diagnostics_rate', 1.0, 'Hz: /diagnostics publication (0 = off)'),
+    Spec('stop_and_exit', False, 'open the port, send every head a Stop and exit (0: sent, 1: not): '
+         'what the LCU launcher runs after the driver died mid-move (Pelco-D heads have no deadman)'),
 ]
 HEAD_SPECS = [
     Spec('address', CTL.address, 'Pelco-D address of the head, 1..255 (DIP switches / OSD menu)'),
@@ -82,6 +85,7 @@ class DriverConfig:
     poll_rate: float          # Hz
     tick_rate: float          # Hz
     diagnostics_rate: float   # Hz, 0 = off
+    stop_and_exit: bool = False
 
 
 @dataclass
@@ -134,6 +138,8 @@ class PelcoDriverNode(Node):
                 v = declare_all(self, HEAD_SPECS, prefix=f'{cam}.', defaults=top)
                 v['camera_id'] = v['camera_id'] if v['camera_id'] != top['camera_id'] else cam
                 self._add_head(cam, v, f'{cam}/', f'head {cam}: ')
+        if self.cfg.stop_and_exit:
+            raise OneShotDone(self._stop_once())
         self._last_link: tuple[bool, str] | None = None
         self.bus = PelcoBus(self.cfg.bus, on_link=self._on_link)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -145,6 +151,27 @@ class PelcoDriverNode(Node):
         addresses = ', '.join(f'{h.controller.camera_id}@{a}' for a, h in self.heads.items())
         self.get_logger().info(f'Pelco-D on {self.cfg.bus.port} at {self.cfg.bus.baudrate} baud, '
                                f'heads {addresses}')
+
+    def _stop_once(self) -> int:
+        """stop_and_exit: a Stop to every head, from outside the process that started the move
+        (it died, and a Pelco-D head goes on with its last command for ever)."""
+        port = self.cfg.bus.port
+        frames = [pd.stop(address) for address in self.heads]
+        t0 = time.monotonic()
+        try:
+            ser, _ = open_serial(self.cfg.bus)
+            try:
+                for frame in frames * 2:      # twice: a frame lost on a noisy line has a second
+                    ser.write(frame)
+                ser.flush()
+            finally:
+                ser.close()
+        except (OSError, ValueError) as err:      # pyserial's SerialException is an OSError
+            self.get_logger().error(f'stop_and_exit: no Stop reached {port}: {err}')
+            return 1
+        self.get_logger().info(f'stop_and_exit: Stop sent to address(es) {sorted(self.heads)} on {port} '
+                               f'in {time.monotonic() - t0:.2f} s')
+        return 0
 
     def _add_head(self, camera_id: str, v: dict, topic_prefix: str, where: str) -> None:
         controller, frame_id = build_head(camera_id, v, where)

@@ -112,7 +112,7 @@ def _guarded(fn, *args) -> None:
         traceback.print_exc(file=sys.stderr)
 
 
-def _open_serial(cfg: BusConfig):
+def open_serial(cfg: BusConfig):
     import serial
     ser = serial.serial_for_url(cfg.port, baudrate=cfg.baudrate, bytesize=8, parity='N',
                                 stopbits=1, timeout=0, write_timeout=2.0)
@@ -133,7 +133,7 @@ def _open_serial(cfg: BusConfig):
 
 class PelcoBus:
     def __init__(self, cfg: BusConfig, on_link: Callable[[bool, str], None] | None = None,
-                 opener: Callable = _open_serial):
+                 opener: Callable = open_serial):
         self.cfg = cfg
         self._on_link = on_link
         self._opener = opener
