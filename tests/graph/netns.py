@@ -246,6 +246,16 @@ class Network:
         remove_namespaces(self.names())
 
 
+def start_observer(launch, network: Network, verdict_path, timeout: float):
+    """episode_observer.py on the GCU host, listening; it writes its verdict to ``verdict_path``."""
+    observer = launch.cmd([*network.exec_prefix('gcu'), sys.executable,
+                           harness.ROOT / 'tests' / 'graph' / 'episode_observer.py',
+                           '--cameras', ','.join(CAMS), '--out', verdict_path,
+                           '--timeout', timeout], name='observer')
+    assert observer.wait_for_log('episode_observer: listening', 30.0), observer.log()
+    return observer
+
+
 def start_graph(launch, network: Network, tmp_path, scenario: str, *lcu_args) -> dict:
     """The graph, each part on its host: sim_node on the world host, one ``launch_lcu.sh --driver
     none --sim-detections --policy rule LCU_ARGS`` per camera, ``launch_gcu.sh`` on the GCU host.

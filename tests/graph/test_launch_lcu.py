@@ -30,7 +30,9 @@ def log_dir(tmp_path):
     lt.kill_leftovers(d)
 
 
-def test_launch_lcu_drives_the_emulated_pelco_head(ros, launch, log_dir, tmp_path):
+def _pelco_rig(launch, tmp_path):
+    """An emulated Pelco-D head on a pseudo-terminal, and the shipped example's driver file with
+    its port changed to it."""
     link, status_file = tmp_path / 'ttyPELCO', tmp_path / 'emu.json'
     emu = launch.cmd([harness.executable('ptz_pelco_driver', 'pelco_emulator'), '--link', link,
                       '--status', status_file, '--baud', '9600'], name='emulator')
@@ -38,6 +40,11 @@ def test_launch_lcu_drives_the_emulated_pelco_head(ros, launch, log_dir, tmp_pat
     driver_yaml = tmp_path / 'pelco.yaml'
     driver_yaml.write_text(edit(example('ptz_pelco_driver', 'lcu_pelco.yaml').read_text(),
                                 port=link, baudrate=9600, poll_rate=10.0))
+    return status_file, driver_yaml
+
+
+def test_launch_lcu_drives_the_emulated_pelco_head(ros, launch, log_dir, tmp_path):
+    status_file, driver_yaml = _pelco_rig(launch, tmp_path)
     lea_yaml = tmp_path / 'lea.yaml'
     lea_yaml.write_text('/**:\n  ros__parameters:\n    policy: rule\n    standalone: false\n')
 
@@ -125,13 +132,7 @@ def test_a_pelco_head_is_stopped_when_its_driver_dies(ros, launch, log_dir, tmp_
     deadman): without the launcher it still moves 3 s after the driver's SIGKILL; under
     launch_lcu.sh the launcher runs the driver once more with stop_and_exit:=true, which sends
     it a Stop."""
-    link, status_file = tmp_path / 'ttyPELCO', tmp_path / 'emu.json'
-    emu = launch.cmd([harness.executable('ptz_pelco_driver', 'pelco_emulator'), '--link', link,
-                      '--status', status_file, '--baud', '9600'], name='emulator')
-    assert emu.wait_for_log('pelco_emulator: heads', 15.0), emu.log()
-    driver_yaml = tmp_path / 'pelco.yaml'
-    driver_yaml.write_text(edit(example('ptz_pelco_driver', 'lcu_pelco.yaml').read_text(),
-                                port=link, baudrate=9600, poll_rate=10.0))
+    status_file, driver_yaml = _pelco_rig(launch, tmp_path)
     moving = _pelco_moving(status_file)
     exe = harness.executable('ptz_pelco_driver', 'pelco_driver_node')
     bare = launch.cmd([exe, '--ros-args', '--params-file', driver_yaml, '-r', '__ns:=/cam0'], name='bare_driver')

@@ -8,14 +8,12 @@ from __future__ import annotations
 import json
 import signal
 import subprocess
-import sys
 import time
 
 import pytest
 
-import harness
 from graph import launch_tools as lt
-from graph.netns import CAMS, HOSTS, SUBNET, network, start_graph  # noqa: F401 (network: the fixture)
+from graph.netns import CAMS, HOSTS, SUBNET, network, start_graph, start_observer  # noqa: F401 (network: the fixture)
 
 pytestmark = pytest.mark.slow
 
@@ -26,11 +24,7 @@ EPISODE_TIMEOUT = 60.0      # s for the observer to see every target enhanced (s
 def test_lcus_and_gcu_on_separate_hosts_complete_an_episode(ros, launch, network, tmp_path):
     t0 = time.monotonic()
     verdict_path = tmp_path / 'verdict.json'
-    observer = launch.cmd([*network.exec_prefix('gcu'), sys.executable,
-                           harness.ROOT / 'tests' / 'graph' / 'episode_observer.py',
-                           '--cameras', ','.join(CAMS), '--out', verdict_path,
-                           '--timeout', EPISODE_TIMEOUT], name='observer')
-    assert observer.wait_for_log('episode_observer: listening', 30.0), observer.log()
+    observer = start_observer(launch, network, verdict_path, EPISODE_TIMEOUT)
 
     # --no-standalone: the LEA only ever acts on assignments from the GCU's planner, so the
     # episode can only complete if the hosts reach each other.

@@ -6,7 +6,8 @@ test_link_faults.py runs this inside its test network (on the GCU host, with ``i
 where pytest's own process cannot listen. Each line is one message, flushed at once so the test
 reads it while it cuts links:
 
-    {"t": time.monotonic(), "topic": "/gpa/assignments", "step": 7, "rows": {"cam0": 3, ...}}
+    {"t": time.monotonic(), "topic": "/gpa/assignments", "step": 7, "rows": {"cam0": 3, ...},
+     "locked": ["cam0"]}
     {"t": ..., "topic": "/cam1/lea/status", "state": 3, "target": 3, "step": 7, "standalone": false}
 
 CLOCK_MONOTONIC is one clock for every network namespace of the machine, so the times compare
@@ -45,7 +46,8 @@ def main(argv=None) -> int:
 
         ros.node.create_subscription(AssignmentArray, '/gpa/assignments', lambda m: write({
             'topic': '/gpa/assignments', 'step': m.decision_step,
-            'rows': {a.camera_id: a.global_target_id for a in m.assignments}}), DEEP)
+            'rows': {a.camera_id: a.global_target_id for a in m.assignments},
+            'locked': sorted(a.camera_id for a in m.assignments if a.locked)}), DEEP)
         for cam in (c for c in args.cameras.split(',') if c):
             ros.node.create_subscription(LeaStatus, f'/{cam}/lea/status', lambda m, c=cam: write({
                 'topic': f'/{c}/lea/status', 'state': m.state, 'target': m.global_target_id,

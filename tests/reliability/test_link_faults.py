@@ -27,7 +27,7 @@ import pytest
 
 import harness
 from graph import launch_tools as lt
-from graph.netns import CAMS, network, start_graph  # noqa: F401 (network: the fixture)
+from graph.netns import CAMS, network, start_graph, start_observer  # noqa: F401 (network: the fixture)
 
 pytestmark = pytest.mark.slow
 
@@ -79,7 +79,7 @@ def test_one_lcus_link_cut_ten_times_is_planned_without_and_rejoins(ros, launch,
     everyone = lambda r: set(r['rows']) == set(CAMS)       # noqa: E731
     assert wait_decision(ros, plan, 0.0, everyone, 60.0), logs()
 
-    detect, rejoin, handed, had_target = [], [], 0, 0
+    detect, rejoin, handed, had_target, no_spare = [], [], 0, 0, 0
     standalone_after = None
     for k in range(CUTS):
         before = decisions(plan, 0.0)[-1]
@@ -91,7 +91,10 @@ def test_one_lcus_link_cut_ten_times_is_planned_without_and_rejoins(ros, launch,
         detect.append(out['t'] - cut)
         if target >= 0:
             had_target += 1
-            handed += target in out['rows'].values()
+            if target in out['rows'].values():
+                handed += 1
+            elif set(out['locked']) >= set(CAMS) - {VICTIM}:
+                no_spare += 1        # every other camera still on its own task: it waits
         ros.spin_for(max(0.0, cut + (FIRST_CUT_S if k == 0 else CUT_S) - time.monotonic()))
         if k == 0:
             hits = [float(m.group(1)) for m in STANDALONE_LOG.finditer(lt.node_log(dirs[VICTIM], 'lea_node'))]
@@ -108,7 +111,8 @@ def test_one_lcus_link_cut_ten_times_is_planned_without_and_rejoins(ros, launch,
     print(f'{CUTS} cuts of {VICTIM}\'s link ({counts["inner_to_outer"]["cut"]} frames out and '
           f'{counts["outer_to_inner"]["cut"]} in dropped by the cuts): planned without {VICTIM} after median '
           f'{statistics.median(detect):.2f} s, max {max(detect):.2f} s (stale_timeout 1.5 s); its '
-          f'target on another camera in that decision {handed} of {had_target} times; rejoined the '
+          f'target on another camera in that decision {handed} of {had_target} times (no spare '
+          f'camera, every other one locked on its task, {no_spare} times); rejoined the '
           f'plan after median {statistics.median(rejoin):.2f} s, max {max(rejoin):.2f} s; '
           f'{VICTIM}\'s LEA on its own {standalone_after:.2f} s into the first cut '
           f'(standalone_timeout 5 s); whole test {time.monotonic() - t0:.1f} s')
@@ -117,6 +121,7 @@ def test_one_lcus_link_cut_ten_times_is_planned_without_and_rejoins(ros, launch,
     # worst is looser, and the figures above say what was measured.
     assert statistics.median(detect) <= 2.0 and max(detect) <= 5.0, detect
     assert statistics.median(rejoin) <= 5.0 and max(rejoin) <= 10.0, rejoin
+    assert handed + no_spare == had_target and handed >= had_target // 2, (handed, no_spare, had_target)
     assert standalone_after is not None and 4.0 <= standalone_after <= 6.5
     assert counts['inner_to_outer']['cut'] > 0 and counts['outer_to_inner']['cut'] > 0, counts
 
@@ -181,11 +186,7 @@ def test_an_episode_completes_with_one_lcu_behind_200ms_delay_and_10pct_loss(ros
     every one of them crossed that link."""
     t0 = time.monotonic()
     verdict_path = tmp_path / 'verdict.json'
-    observer = launch.cmd([*network.exec_prefix('gcu'), sys.executable,
-                           harness.ROOT / 'tests' / 'graph' / 'episode_observer.py',
-                           '--cameras', ','.join(CAMS), '--out', verdict_path,
-                           '--timeout', EPISODE_TIMEOUT], name='observer')
-    assert observer.wait_for_log('episode_observer: listening', 30.0), observer.log()
+    observer = start_observer(launch, network, verdict_path, EPISODE_TIMEOUT)
     start_graph(launch, network, tmp_path, SCENARIO, '--no-standalone')
 
     def logs():

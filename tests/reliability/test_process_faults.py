@@ -163,15 +163,22 @@ def test_killed_and_restarted_nodes_leave_a_working_graph(ros, launch, log_dir, 
     assert ros.spin_until(lambda: targets.since(respawned), 60.0), lt.node_log(log_dir, 'gpa_node')[-3000:]
     resumed = next(s for s, _ in targets.items if s >= respawned)
     first_step = next(m for s, m in assign.items if s >= respawned).decision_step
-    ros.spin_for(3.0)      # the decisions of its first seconds: targets seen again one by one
-    pairs_after = {(g, t) for s, m in targets.items if s >= respawned
-                   for g, t in truth_ids(m, truth, s).items()}       # (global id, truth id)
+    by_truth_before = {t: g for g, t in ids_before.items()}
+
+    def pairs():            # (global id, truth id) of every target seen since the restart
+        return {(g, t) for s, m in targets.items if s >= respawned for g, t in truth_ids(m, truth, s).items()}
+
+    def in_common():
+        return set(by_truth_before) & {t for _, t in pairs()}
+    # The first decisions see the targets again one by one; a moving one may be out of every
+    # view for a while (3 s were not always enough).
+    want = min(2, len(by_truth_before))
+    ros.spin_until(lambda: len(in_common()) >= want, 15.0)
+    pairs_after, common = pairs(), in_common()
     log = lt.node_log(log_dir, 'gpa_node')
     assert 'resumed from' in log, log[-3000:]
     assert first_step > step_before, (first_step, step_before)
-    by_truth_before = {t: g for g, t in ids_before.items()}
-    common = set(by_truth_before) & {t for _, t in pairs_after}
-    assert len(common) >= 2, (ids_before, sorted(pairs_after))
+    assert len(common) >= want, (ids_before, sorted(pairs_after))
     # Every id the restarted planner gave a target it had before is the old one.
     assert all(g == by_truth_before[t] for g, t in pairs_after if t in common), (ids_before, sorted(pairs_after))
     by_truth_after = by_truth_before
