@@ -5,7 +5,9 @@
 Starts the recorder (ptz_bag's record, on the reliable topics below), then the graph
 (scripts/launch_sim.sh: sim_node, one lea_node per camera, gpa_node), and runs episodes one after
 the other: when the simulator counts every target enhanced, or ``--episode-s`` s after the
-episode began, it calls /sim/reset with the next seed. Every ``--sample-s`` s it reads each
+episode began, it calls /sim/reset with the next seed and then /gpa_node/clear_targets (the
+planner would otherwise take the new episode's targets for the old ones, already enhanced,
+wherever they stand where old ones stood). Every ``--sample-s`` s it reads each
 process's resident memory (VmRSS). After ``--minutes`` it stops the graph (Ctrl-C to the
 launcher), then the recorder, and checks:
 
@@ -88,6 +90,7 @@ def main(argv=None) -> int:
     from ptz_common.ros.spin import init_for_clean_shutdown
     from ptz_interfaces.msg import SimMetrics
     from ptz_interfaces.srv import ResetSim
+    from std_srvs.srv import Trigger
     from ptz_sim_node.catalog import resolve
     cams = [c.id for c in resolve(args.scenario).cameras]
 
@@ -100,12 +103,13 @@ def main(argv=None) -> int:
     metrics: list = []
     node.create_subscription(SimMetrics, '/sim/metrics', metrics.append, 10)
     reset = node.create_client(ResetSim, '/sim/reset')
+    clear = node.create_client(Trigger, '/gpa_node/clear_targets')
     t0 = time.monotonic()
     end = t0 + args.minutes * 60.0
     warm_until = t0 + args.warmup * (end - t0)
     samples: dict[str, list[tuple[float, int]]] = {}
     episodes, seed, episode_start, next_sample = [], 0, t0, t0
-    pending = None
+    pending = pending_clear = None
     try:
         while time.monotonic() < end and graph.poll() is None:
             rclpy.spin_once(node, timeout_sec=0.1)
@@ -118,14 +122,18 @@ def main(argv=None) -> int:
                         samples.setdefault(name, []).append((now, kib))
             m = metrics[-1] if metrics else None
             done = m is not None and m.num_targets > 0 and m.num_enhanced == m.num_targets
-            if pending is None and (done or now - episode_start >= args.episode_s) and reset.service_is_ready():
+            if pending is None and (done or now - episode_start >= args.episode_s) \
+                    and reset.service_is_ready() and clear.service_is_ready():
                 episodes.append({'seed': seed, 'seconds': round(now - episode_start, 1),
                                  'enhanced': f'{m.num_enhanced}/{m.num_targets}' if m else '0/0'})
                 seed += 1
                 metrics.clear()
                 pending = reset.call_async(ResetSim.Request(seed=seed))
             if pending is not None and pending.done():
-                pending, episode_start = None, time.monotonic()
+                if pending_clear is None:
+                    pending_clear = clear.call_async(Trigger.Request())
+                elif pending_clear.done():
+                    pending, pending_clear, episode_start = None, None, time.monotonic()
     except KeyboardInterrupt:
         print('soak: interrupted', file=sys.stderr)
     finally:
@@ -144,6 +152,9 @@ def main(argv=None) -> int:
               if s['latency_ms_first'] is not None}
     result = {
         'minutes': args.minutes, 'scenario': args.scenario, 'episodes': len(episodes),
+        # Not a check (the soak judges the plumbing), but a graph that degrades shows here.
+        'episodes_all_enhanced': sum(e['enhanced'].split('/')[0] == e['enhanced'].split('/')[1] != '0'
+                                     for e in episodes),
         'episode_list': episodes,
         'topics': seq, 'memory': memory,
         'checks': {

@@ -382,3 +382,33 @@ def test_a_camera_sent_back_to_the_target_it_confirmed_holds_it_and_does_not_wor
     leas['cam0'] = lea(LEA_DONE, task['cam0'], 1, T0 + 3.5)   # real work finishing still counts
     feed(rt, T0 + 3.5, leas=leas)
     assert rt.tick(T0 + 3.5).reason == 'cam0 finished'
+
+
+def test_cleared_targets_are_forgotten_and_the_next_frames_decide_with_new_ids(weights_file):
+    """clear_targets (gpa_node's ~/clear_targets, the soak's call after each simulator reset):
+    the same-looking targets at the same places after it are new targets, not the old ones
+    with their enhanced marks; ids count on; the decision waits for frames after the clear."""
+    rt = runtime(weights_file, min_decision_interval=0.5)
+    task, leas = working(rt, done='cam1')
+    assert rt.tick(T0 + 1.0).reason == 'cam1 finished'
+    old_ids = set(rt.planner.tracker.track_ids())
+    assert rt.clear_targets(T0 + 1.2) == len(old_ids) == 3
+    assert rt.planner.tracker.track_ids() == [] and rt.tasks == {}
+    feed(rt, T0 + 1.1, leas=leas, dets=False)      # frames from before the clear: no decision
+    assert rt.tick(T0 + 1.3).decision is None
+    feed(rt, T0 + 1.4, leas=leas)                   # the new scene
+    out = rt.tick(T0 + 1.4)
+    assert out.reason == 'targets cleared'
+    new_ids = {t.id for t in out.decision.targets}
+    assert len(new_ids) == 3 and not new_ids & old_ids and min(new_ids) > max(old_ids)
+    assert not any(t.enhanced for t in out.decision.targets)
+    assert out.decision.assignments.decision_step == 3 and rt.cleared_at is None
+    # Cameras whose clocks run behind the GCU's send frames stamped before the clear: the
+    # decision comes stale_timeout after it.
+    rt.clear_targets(T0 + 2.0)
+    late = T0 + 2.0 + rt.cfg.stale_timeout
+    for c in CAMERAS:
+        assert rt.on_state(c, head(c, late - 0.1), late - 0.1) and rt.on_lea(c, c, idle(late - 0.1), late - 0.1)
+        assert rt.on_detections(c, c, T0 + 1.95, frame(c), [], late - 0.1)
+    assert rt.tick(late - 0.1).decision is None
+    assert rt.tick(late).reason == 'targets cleared'

@@ -11,6 +11,10 @@ Publishes:
                      decision, with their observing and assigned cameras
   /diagnostics       diagnostic_msgs/DiagnosticArray at 1 Hz: WARN after bad input or while a
                      camera is stale, with the bad-input counts per kind
+Serves:
+  ~/clear_targets    std_srvs/Trigger: the scene changed wholesale (a simulator reset, an
+                     operator starting over): forget every target (ids count on) and decide
+                     afresh once every live camera sent a newer frame
 
 With ``state_file`` set, every decision is checkpointed there and a restarted node resumes from
 it (``resume``), so the targets keep their ids across a restart.
@@ -36,6 +40,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from std_srvs.srv import Trigger
 
 from . import resume
 from .node_config import GpaNodeConfig, load_node_planner
@@ -88,6 +93,7 @@ class GpaNode(Node):
         self.pub_assign = self.create_publisher(AssignmentArray, '/gpa/assignments', latched)
         self.pub_targets = self.create_publisher(GlobalTargetArray, '/gpa/targets', reliable)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_service(Trigger, '~/clear_targets', self.on_clear_targets)
         self.create_timer(1.0 / cfg.check_rate, self.on_tick)
         self.create_timer(1.0, self.publish_diagnostics)
         self.get_logger().info(
@@ -152,6 +158,12 @@ class GpaNode(Node):
         else:
             self.runtime.on_lea(camera, msg.camera_id, report, now)
         self._log_events()
+
+    def on_clear_targets(self, _request, response):
+        n = self.runtime.clear_targets(self.now())
+        response.success, response.message = True, f'forgot {n} targets; deciding on the next frames'
+        self.get_logger().info(f'clear_targets: {response.message}')
+        return response
 
     # ---- decisions ---------------------------------------------------------------------
     def on_tick(self) -> None:

@@ -35,7 +35,8 @@ finishes (busy LEAs keep their tasks, paper figure 4).
 **When to decide** (first match, never sooner than ``min_decision_interval`` after the last):
 
 1. no decision yet: once every camera is live, or ``stale_timeout`` after the first accepted
-   message with the cameras live then;
+   message with the cameras live then; after ``clear_targets`` (gpa_node's ``~/clear_targets``
+   service), once every live camera sent a frame stamped after it, or ``stale_timeout`` later;
 2. the set of live cameras changed, or a camera of the standing decision dropped out and is back
    (also when every camera was gone and no decision could be made meanwhile);
 3. some cameras have tasks (*work*): once ``decide_on_finished`` of them (at most all of them)
@@ -160,6 +161,7 @@ class GpaRuntime:
         self.last_reason = ''
         self.last_stamp: float | None = None
         self.decision_seconds = 0.0               # wall time the last decision took (node sets it)
+        self.cleared_at: float | None = None      # clock time of a clear_targets not decided on yet
 
     # ---- bad inputs --------------------------------------------------------------------------
     def reject(self, kind: str, text: str, now: float) -> None:
@@ -304,6 +306,9 @@ class GpaRuntime:
             if now - self.first_heard >= cfg.stale_timeout:
                 return f'first decision, without {sorted(set(self.cameras) - set(live))}'
             return None
+        if self.cleared_at is not None:
+            fresh = all(self.cameras[c].det_stamp > self.cleared_at for c in live)
+            return 'targets cleared' if fresh or now - self.cleared_at >= cfg.stale_timeout else None
         since = now - self.decided_at
         if since < cfg.min_decision_interval:
             return None
@@ -320,6 +325,17 @@ class GpaRuntime:
         if since >= cfg.max_decision_period:
             return f'max_decision_period ({cfg.max_decision_period} s)'
         return None
+
+    def clear_targets(self, now: float) -> int:
+        """The scene changed wholesale (the simulator was reset, an operator starts over): the
+        planner forgets every target (ids count on) and the tasks on them, the frames heard so
+        far are dropped, and a decision is due once every live camera has sent a frame stamped
+        after ``now`` (or ``stale_timeout`` later). How many targets were forgotten."""
+        for c in self.cameras.values():
+            c.detections = ()
+        self.tasks = {}
+        self.cleared_at = now
+        return self.planner.forget_targets()
 
     def planner_input(self, now: float) -> PlannerInput:
         cams = []
@@ -348,6 +364,7 @@ class GpaRuntime:
         self.standing_cameras = inp.camera_ids
         self.dropped = set()
         self.decided_at = now
+        self.cleared_at = None
         self.last_reason = reason
         leas = {c.camera_id: c.lea for c in inp.cameras}
         self.tasks = {}

@@ -67,6 +67,14 @@ class TrackedPlanner:
         self.tracker.reset()
         self._targets, self._inp = [], None
 
+    def forget_targets(self) -> int:
+        """The scene was cleared while running: every target forgotten, ids counting on
+        (``GlobalTracker.forget``). How many tracks there were."""
+        n = len(self.tracker.track_ids())
+        self.tracker.forget()
+        self._targets, self._inp = [], None
+        return n
+
     def observe(self, inp: PlannerInput) -> PlannerGraph:
         """Fuse this input's detections into the tracks and build the joint-state graph."""
         self._targets = self.tracker.update(inp)

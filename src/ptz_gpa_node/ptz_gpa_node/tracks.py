@@ -236,6 +236,14 @@ class GlobalTracker:
         # camera -> (track id, sighting) of each detection of that frame, in detection order
         self._frame_tracks: dict[str, list[tuple[int, Sighting]]] = {}
 
+    def forget(self) -> None:
+        """The scene was cleared (a simulator reset, an operator starting over): every track is
+        dropped, as ``reset`` does, but ids go on counting, so no earlier id (an LEA may still
+        report one) names a new target, and stamps must still not go back."""
+        next_id, stamp, decision, dim = self._next_id, self._stamp, self._decision, self._feature_dim
+        self.reset()
+        self._next_id, self._stamp, self._decision, self._feature_dim = next_id, stamp, decision, dim
+
     @property
     def stamp(self) -> float | None:
         """Stamp of the last accepted input (None after reset)."""
