@@ -24,6 +24,7 @@ import sys
 import time
 
 import pytest
+from ptz_interfaces.msg import LeaStatus
 
 import harness
 from graph import launch_tools as lt
@@ -81,14 +82,20 @@ def test_one_lcus_link_cut_ten_times_is_planned_without_and_rejoins(ros, launch,
 
     detect, rejoin, handed, had_target, no_spare = [], [], 0, 0, 0
     standalone_after = None
+    held = 0
     for k in range(CUTS):
-        before = decisions(plan, 0.0)[-1]
-        target = before['rows'].get(VICTIM, -1)
         cut_wall, cut = time.time(), time.monotonic()
         network.link_down(VICTIM)
         out = wait_decision(ros, plan, cut, lambda r: VICTIM not in r['rows'], 10.0)
         assert out is not None, f'cut {k}: the planner never planned without {VICTIM}\n{logs()}'
         detect.append(out['t'] - cut)
+        # The victim's task: its row in the last decision before that one (the planner may
+        # still have decided with it just after the cut, before it went stale).
+        before = [r for r in decisions(plan, 0.0) if r['t'] < out['t'] and VICTIM in r['rows']][-1]
+        target = before['rows'][VICTIM]
+        lea_before = [r for r in records(plan) if r['topic'] == f'/{VICTIM}/lea/status' and r['t'] < cut]
+        if lea_before and lea_before[-1]['state'] == LeaStatus.STATE_DONE and lea_before[-1]['target'] == target:
+            held, target = held + 1, -1   # a hold on a target it enhanced: no task to hand over
         if target >= 0:
             had_target += 1
             if target in out['rows'].values():
@@ -112,7 +119,8 @@ def test_one_lcus_link_cut_ten_times_is_planned_without_and_rejoins(ros, launch,
           f'{counts["outer_to_inner"]["cut"]} in dropped by the cuts): planned without {VICTIM} after median '
           f'{statistics.median(detect):.2f} s, max {max(detect):.2f} s (stale_timeout 1.5 s); its '
           f'target on another camera in that decision {handed} of {had_target} times (no spare '
-          f'camera, every other one locked on its task, {no_spare} times); rejoined the '
+          f'camera, every other one locked on its task, {no_spare} times; {held} times it held a '
+          f'target it had enhanced, no task); rejoined the '
           f'plan after median {statistics.median(rejoin):.2f} s, max {max(rejoin):.2f} s; '
           f'{VICTIM}\'s LEA on its own {standalone_after:.2f} s into the first cut '
           f'(standalone_timeout 5 s); whole test {time.monotonic() - t0:.1f} s')
