@@ -61,8 +61,11 @@ if [[ -n "${PTZ_FORCE:-}" || ! -f "$venv_stamp" || "$(cat "$venv_stamp")" != "$w
   # One resolver run for everything, so a transitive dependency cannot lift setuptools past 80.
   # A failed install stops here with pip's own error (only the local-index location noise is
   # filtered out); the stamp is not written, so the next run starts over.
+  # --no-compile, then compileall on every core: pip byte-compiles on one core (about 45 s of a
+  # fresh install here, against 21 s on two). Like pip, files that are not Python for this
+  # interpreter (torch ships a 3.12-only test module) are skipped.
   set +e
-  "$VENV/bin/python" -m pip install -q --disable-pip-version-check "${reqs[@]}" 2>&1 \
+  "$VENV/bin/python" -m pip install -q --no-compile --disable-pip-version-check "${reqs[@]}" 2>&1 \
     | grep -v "^WARNING: Location" >&2
   pip_rc=${PIPESTATUS[0]}
   set -e
@@ -70,6 +73,8 @@ if [[ -n "${PTZ_FORCE:-}" || ! -f "$venv_stamp" || "$(cat "$venv_stamp")" != "$w
     log "error: pip install failed (exit $pip_rc); pip's error is above"
     exit 1
   fi
+  "$VENV/bin/python" -m compileall -q -j 0 "$("$VENV/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" \
+    > /dev/null 2>&1 || true
   "$VENV/bin/python" -m pip check >/dev/null 2>&1 || {
     log "error: pip check failed:"; "$VENV/bin/python" -m pip check >&2; exit 1; }
   "$VENV/bin/python" -c 'import rclpy, numpy, scipy, yaml, torch, cv2, rosbags, serial, onvif, onnxruntime' \
