@@ -17,8 +17,8 @@ def base_dict():
 
 def test_dump_then_load_gives_the_same_scenario():
     for name in SIZES:
-        # The last (largest) scenario of each suite; dispatch's takes 15 s to draw (its scenes
-        # camera layouts are redrawn until every target can be placed), one from its middle 0.5 s.
+        # The last (largest) scenario of each suite; dispatch's takes 15 s to draw (its camera
+        # layouts are redrawn until every target can be placed), one from its middle 0.5 s.
         s = generate(name, 3, SIZES[name] // 2 if name == 'dispatch' else SIZES[name] - 1)
         assert load_scenario(dump_scenario(s)) == s
         assert load_scenario(scenario_to_dict(s)) == s
