@@ -127,6 +127,25 @@ def _pelco_moving(status_file):
     return lambda: bool((read_status(status_file) or {}).get('heads', {}).get('1', {}).get('moving'))
 
 
+def _kill_driver_under_launcher(ros, launch, log_dir, tmp_path, driver, driver_yaml, moving, stopped,
+                                status_file):
+    """launch_lcu.sh --driver DRIVER with a rule LEA; the driver SIGKILLed mid-move; returns (the
+    launcher, which must have exited with 1, s from the kill until ``stopped(status)``, that
+    status)."""
+    lea_yaml = tmp_path / 'lea.yaml'
+    lea_yaml.write_text('/**:\n  ros__parameters:\n    policy: rule\n    standalone: false\n')
+    proc = lt.start(launch, 'launch_lcu.sh', '--driver', driver, '--camera', 'cam0',
+                    '--driver-params', driver_yaml, '--lea-params', lea_yaml, '--sim-detections',
+                    log_dir=log_dir)
+    kids = lt.wait_children(log_dir, [f'{driver}_driver_node', 'lea_node'], 20.0)
+    ros.wait_for_message(PtzState, '/cam0/ptz/state', 30.0, predicate=lambda m: m.status == PtzState.STATUS_OK)
+    killed = _drive_then_kill(ros, kids[f'{driver}_driver_node'], moving)
+    st = wait_status(status_file, stopped, 15.0)
+    took = time.monotonic() - killed
+    assert lt.wait_exit(proc, 30.0) == 1, proc.log()
+    return proc, took, st
+
+
 def test_a_pelco_head_is_stopped_when_its_driver_dies(ros, launch, log_dir, tmp_path):
     """A Pelco-D head goes on with its last move when its driver dies (the protocol has no
     deadman): without the launcher it still moves 3 s after the driver's SIGKILL; under
@@ -145,17 +164,8 @@ def test_a_pelco_head_is_stopped_when_its_driver_dies(ros, launch, log_dir, tmp_
     assert stopper.popen.wait(timeout=30) == 0, stopper.log()
     wait_status(status_file, lambda s: not s['heads']['1']['moving'], 5.0)
 
-    lea_yaml = tmp_path / 'lea.yaml'
-    lea_yaml.write_text('/**:\n  ros__parameters:\n    policy: rule\n    standalone: false\n')
-    proc = lt.start(launch, 'launch_lcu.sh', '--driver', 'pelco', '--camera', 'cam0',
-                    '--driver-params', driver_yaml, '--lea-params', lea_yaml, '--sim-detections',
-                    log_dir=log_dir)
-    kids = lt.wait_children(log_dir, ['pelco_driver_node', 'lea_node'], 20.0)
-    ros.wait_for_message(PtzState, '/cam0/ptz/state', 30.0, predicate=lambda m: m.status == PtzState.STATUS_OK)
-    killed = _drive_then_kill(ros, kids['pelco_driver_node'], moving)
-    wait_status(status_file, lambda s: not s['heads']['1']['moving'], 15.0)
-    stopped = time.monotonic() - killed
-    assert lt.wait_exit(proc, 30.0) == 1, proc.log()
+    proc, stopped, _ = _kill_driver_under_launcher(ros, launch, log_dir, tmp_path, 'pelco', driver_yaml,
+                                                   moving, lambda s: not s['heads']['1']['moving'], status_file)
     assert "pelco_driver_node's after-death command exited with status 0" in proc.log(), proc.log()
     assert 'stop_and_exit: Stop sent to address(es) [1]' in lt.node_log(log_dir, 'pelco_driver_node')
     assert lt.left_running(log_dir) == []
@@ -182,17 +192,9 @@ def test_a_camera_that_ignores_the_timeout_is_stopped_when_its_driver_dies(ros, 
     wait_status(status_file, lambda s: not s['moving'], 5.0)
 
     # Under the LCU launcher.
-    lea_yaml = tmp_path / 'lea.yaml'
-    lea_yaml.write_text('/**:\n  ros__parameters:\n    policy: rule\n    standalone: false\n')
-    proc = lt.start(launch, 'launch_lcu.sh', '--driver', 'onvif', '--camera', 'cam0',
-                    '--driver-params', driver_yaml, '--lea-params', lea_yaml, '--sim-detections',
-                    log_dir=log_dir)
-    kids = lt.wait_children(log_dir, ['onvif_driver_node', 'lea_node'], 20.0)
-    ros.wait_for_message(PtzState, '/cam0/ptz/state', 30.0, predicate=lambda m: m.status == PtzState.STATUS_OK)
-    killed = _drive_then_kill(ros, kids['onvif_driver_node'], _onvif_moving(status_file))
-    st = wait_status(status_file, lambda s: not s['moving'], 15.0)
-    stopped = time.monotonic() - killed
-    assert lt.wait_exit(proc, 30.0) == 1, proc.log()
+    proc, stopped, st = _kill_driver_under_launcher(ros, launch, log_dir, tmp_path, 'onvif', driver_yaml,
+                                                    _onvif_moving(status_file), lambda s: not s['moving'],
+                                                    status_file)
     log = proc.log()
     assert "onvif_driver_node's after-death command exited with status 0" in log, log
     assert 'stop_and_exit: Stop sent to' in lt.node_log(log_dir, 'onvif_driver_node')
