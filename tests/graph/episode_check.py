@@ -138,10 +138,11 @@ class EpisodeStreams:
         return end is not None and all(
             any(stamp_key(m.header) >= end for m in self.dets[c]) for c in self.cams)
 
-    def check(self, end):
+    def check(self, end, every_camera_works: bool = True):
         """The episode up to tick ``end``, with gpa_node planning and LEAs whose standalone mode
         is off: every target the simulator counts as enhanced met the success rule, every target
-        was enhanced, and the LEAs only ever worked on the planner's assignments. Raises
+        was enhanced, and the LEAs only ever worked on the planner's assignments (and, with
+        ``every_camera_works``, each of them had a task before the end). Raises
         AssertionError otherwise; returns (success_rule_check's {target: (camera, step)}, the
         /sim/truth messages of the checked window)."""
         # Checked from the planner's first decision on (no head moves before it; the processes
@@ -168,7 +169,8 @@ class EpisodeStreams:
         for s in tasks:
             assert s.global_target_id >= 0 and not s.message.startswith('[standalone]'), s
             assert (s.camera_id, s.global_target_id, s.decision_step) in assigned, s
-        assert {s.camera_id for s in tasks} == set(self.cams), 'a camera never had a task'
+        if every_camera_works:
+            assert {s.camera_id for s in tasks} == set(self.cams), 'a camera never had a task'
         return confirmed, window
 
     def frames_received(self, window) -> dict:

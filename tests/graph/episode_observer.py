@@ -39,7 +39,7 @@ from graph.episode_check import EpisodeStreams  # noqa: E402
 REPAIR_S = 3.5
 
 
-def observe(ros, cams, timeout: float) -> dict:
+def observe(ros, cams, timeout: float, every_camera_works: bool = True) -> dict:
     ep = EpisodeStreams(ros, cams)
     print('episode_observer: listening', flush=True)
     t0 = time.monotonic()
@@ -62,7 +62,7 @@ def observe(ros, cams, timeout: float) -> dict:
         verdict['error'] = f'not every target enhanced within {timeout} s'
     else:
         try:
-            confirmed, window = ep.check(end)
+            confirmed, window = ep.check(end, every_camera_works)
         except AssertionError:
             verdict['error'] = traceback.format_exc(limit=3)
     if verdict['error'] is not None:
@@ -83,11 +83,14 @@ def main(argv=None) -> int:
     ap.add_argument('--cameras', required=True, help='comma-separated camera ids')
     ap.add_argument('--out', required=True, type=Path, help='the verdict (JSON)')
     ap.add_argument('--timeout', type=float, default=50.0, help='s to wait for the episode to end')
+    ap.add_argument('--idle-cameras-ok', action='store_true',
+                    help='do not require every camera to have had a task before the end (a slow '
+                         'camera may get its first one after the others enhanced every target)')
     args = ap.parse_args(argv)
     cams = [c for c in args.cameras.split(',') if c]
     ros = harness.RosHelper(int(os.environ['ROS_DOMAIN_ID']))
     try:
-        verdict = observe(ros, cams, args.timeout)
+        verdict = observe(ros, cams, args.timeout, not args.idle_cameras_ok)
     finally:
         ros.close()
     tmp = args.out.with_name(args.out.name + '.tmp')

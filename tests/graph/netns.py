@@ -246,12 +246,13 @@ class Network:
         remove_namespaces(self.names())
 
 
-def start_observer(launch, network: Network, verdict_path, timeout: float):
-    """episode_observer.py on the GCU host, listening; it writes its verdict to ``verdict_path``."""
+def start_observer(launch, network: Network, verdict_path, timeout: float, *args):
+    """episode_observer.py (ARGS) on the GCU host, listening; it writes its verdict to
+    ``verdict_path``."""
     observer = launch.cmd([*network.exec_prefix('gcu'), sys.executable,
                            harness.ROOT / 'tests' / 'graph' / 'episode_observer.py',
                            '--cameras', ','.join(CAMS), '--out', verdict_path,
-                           '--timeout', timeout], name='observer')
+                           '--timeout', timeout, *args], name='observer')
     assert observer.wait_for_log('episode_observer: listening', 30.0), observer.log()
     return observer
 

@@ -194,8 +194,9 @@ def test_an_episode_completes_with_one_lcu_behind_200ms_delay_and_10pct_loss(ros
     every one of them crossed that link."""
     t0 = time.monotonic()
     verdict_path = tmp_path / 'verdict.json'
-    observer = start_observer(launch, network, verdict_path, EPISODE_TIMEOUT)
-    start_graph(launch, network, tmp_path, SCENARIO, '--no-standalone')
+    # The slow camera may get its first task only after the others enhanced both targets.
+    observer = start_observer(launch, network, verdict_path, EPISODE_TIMEOUT, '--idle-cameras-ok')
+    graph = start_graph(launch, network, tmp_path, SCENARIO, '--no-standalone')
 
     def logs():
         return '\n'.join([observer.log()[-1500:]] + [lt.all_logs(d) for d in network.log_dirs])
@@ -204,14 +205,16 @@ def test_an_episode_completes_with_one_lcu_behind_200ms_delay_and_10pct_loss(ros
     assert verdict['error'] is None, f'{json.dumps(verdict, indent=1)}\n{logs()}'
     assert verdict['last_metrics']['num_enhanced'] == verdict['last_metrics']['num_targets']
     assert f'/{SLOW}/lea_node' in verdict['nodes'], verdict['nodes']
-    assert SLOW in [cam for cam, _ in verdict['confirmed'].values()], verdict['confirmed']
+    # With --no-standalone, a task of cam0's LEA is one of the planner's, over the slow link.
+    tasks = re.findall(r'assignment step (\d+): target (\d+) ->', lt.node_log(graph[SLOW][1], 'lea_node'))
+    assert tasks, lt.node_log(graph[SLOW][1], 'lea_node')[-2000:]
 
     rtts = udp_round_trips(launch, network, SLOW, 'gcu')
     counts = network.stop_relays()[SLOW]
     lost = {way: c['dropped'] / max(1, c['dropped'] + c['delayed']) for way, c in counts.items()}
     print(f'{SLOW} behind {IMPAIRMENT[0] * 1000:.0f} ms each way and {IMPAIRMENT[1]:.0%} loss each '
           f'way: episode completed in {verdict["episode_s"]:.1f} s (observer), targets confirmed by '
-          f'{verdict["confirmed"]}; frames dropped {lost["inner_to_outer"]:.1%} out, '
+          f'{verdict["confirmed"]}, {SLOW} took {len(tasks)} tasks; frames dropped {lost["inner_to_outer"]:.1%} out, '
           f'{lost["outer_to_inner"]:.1%} in (of {counts["inner_to_outer"]["read"]} and '
           f'{counts["outer_to_inner"]["read"]} frames); UDP probes {SLOW}->gcu: '
           f'{len(rtts)} of 40 answered, round trip median {statistics.median(rtts):.3f} s; '
