@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # Train an LEA policy on the simulator (base + complex scenarios mixed, suite seeds 100..999):
-#   scripts/lea_train.sh [--algo dqn|pdqn|dqfd|mpdqn] [--seed 1] [--budget N] [--ship] [train args]
+#   scripts/lea_train.sh [--algo dqn|pdqn|dqfd|mpdqn|menu] [--seed 1] [--budget N] [--ship] [train args]
 #
 # --algo   dqn: double DQN over the (type x duration grid) actions (train_lea);
 #          pdqn: P-DQN, a continuous duration per type (train_lea_pdqn); both on 16 LeaEnv;
 #          dqfd: rule demonstrations + double DQN on the batched env (train_lea_dqfd);
 #          mpdqn: rule demonstrations + MP-DQN on the batched env (train_lea_mpdqn);
-#          the last two take --types paper|compound (default compound) among the train args.
+#          the last two take --types paper|compound (default compound) among the train args;
+#          menu: double DQN choosing an entry of the rule menu per decision (a residual on the
+#          rule: train_lea_dqfd --menu true from scratch, epsilon 1 -> 0.05, no demonstrations).
 # --budget environment decisions (train_*'s --total-timesteps; default 400000 for dqn/pdqn,
 #          2000000 for dqfd/mpdqn)
 # --ship   also copy the best weights to the package's shipped policy (weights/lea.pt); without
@@ -37,7 +39,11 @@ case "$algo" in
   pdqn) exe=train_lea_pdqn; budget=${budget:-400000} ;;
   dqfd) exe=train_lea_dqfd; budget=${budget:-2000000} ;;
   mpdqn) exe=train_lea_mpdqn; budget=${budget:-2000000} ;;
-  *) echo "lea_train: --algo must be dqn, pdqn, dqfd or mpdqn, got '$algo'" >&2; exit 2 ;;
+  menu) exe=train_lea_dqfd; budget=${budget:-1000000}
+        extra=(--menu true --demo-decisions 0 --pretrain-steps 0 --demo-fraction 0
+               --margin-weight 0 --start-e 1.0 --end-e 0.05 --exploration-fraction 0.5
+               --eval-every 200000 --eval-cases 150 "${extra[@]}") ;;
+  *) echo "lea_train: --algo must be dqn, pdqn, dqfd, mpdqn or menu, got '$algo'" >&2; exit 2 ;;
 esac
 # The batched trainers' files are named by variant and seed: lea_<algo>_<types>_s<seed>.
 tag=$algo
@@ -47,6 +53,8 @@ if [[ $algo == dqfd || $algo == mpdqn ]]; then
     [[ ${extra[$i]} == --types ]] && types=${extra[$((i + 1))]:-}
   done
   tag="${algo}_${types}_s$seed"
+elif [[ $algo == menu ]]; then
+  tag="menu_s$seed"
 fi
 bash scripts/bootstrap.sh
 set +u; source scripts/env.sh; set -u
@@ -55,11 +63,13 @@ rm -rf "$run"
 install/ptz_lab/lib/ptz_lab/$exe --seed "$seed" --total-timesteps "$budget" \
   --progress false --out-dir "$run" "${extra[@]}"
 pkg="$ROOT/src/ptz_lea_node"
-cp "$run/lea_$algo.pt" "$pkg/ptz_lea_node/weights/lea_$tag.pt"
+best="$run/lea_$algo.pt"
+[[ $algo == menu ]] && best="$run/lea_dqfd.pt"
+cp "$best" "$pkg/ptz_lea_node/weights/lea_$tag.pt"
 cp "$run/training_log.json" "$pkg/doc/training_log_$tag.json"
 cp "$run/training_curve.png" "$pkg/doc/training_curve_$tag.png"
 if [[ $ship -eq 1 ]]; then
-  cp "$run/lea_$algo.pt" "$pkg/ptz_lea_node/weights/lea.pt"
+  cp "$best" "$pkg/ptz_lea_node/weights/lea.pt"
   echo "lea_train: $tag shipped as weights/lea.pt" >&2
 fi
 echo "lea_train: weights/lea_$tag.pt, doc/training_log_$tag.json and the curve written; next:" \

@@ -60,17 +60,20 @@ def test_train_lea_pdqn_smoke(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize('exe', ['train_lea_dqfd', 'train_lea_mpdqn'])
-def test_batched_trainers_smoke(exe, tmp_path):
+@pytest.mark.parametrize('exe,extra', [('train_lea_dqfd', []), ('train_lea_mpdqn', []),
+                                       ('train_lea_dqfd', ['--menu', 'true'])],
+                         ids=['dqfd', 'mpdqn', 'dqfd_menu'])
+def test_batched_trainers_smoke(exe, extra, tmp_path):
     """Demonstrations, pre-training and RL on the batched env for a few hundred decisions; the
-    weights read inputs v2 over the compound types and load into the node's policy."""
+    weights read inputs v2 over the compound types (or pick rule-menu entries) and load into
+    the node's policy."""
     import numpy as np
     from ptz_lea_node.state import Observation, StateBuilder, Context, input_dim
     out = tmp_path / 'run'
     cmd = [str(executable('ptz_lab', exe)), '--total-timesteps', '600', '--num-envs', '16',
            '--demo-decisions', '400', '--pretrain-steps', '20', '--batch-size', '32',
            '--train-every', '4', '--eval-every', '600', '--eval-cases', '2',
-           '--suite-seeds', '107', '--out-dir', str(out), '--seed', '3', '--progress', 'false']
+           '--suite-seeds', '107', '--out-dir', str(out), '--seed', '3', '--progress', 'false'] + extra
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr[-3000:]
     log = json.loads((out / 'training_log.json').read_text())
@@ -81,6 +84,7 @@ def test_batched_trainers_smoke(exe, tmp_path):
     for weights in (out / f'{name}.pt', out / f'{name}_last.pt'):
         blob = read_weights(weights)
         assert blob['inputs'] == 'v2' and blob['n_inputs'] == input_dim('v2')
+        assert blob['kind'] == ('menu' if extra else 'dqn' if exe == 'train_lea_dqfd' else 'pdqn')
         policy = load_policy(weights, ActionSpace(ActionConfig()))
         s = StateBuilder().build(Observation(True, 0.1, 0.0, 0.01, 0.5, zoom_fraction=0.2),
                                  Context(hfov=0.5, pan_speed=0.3, tilt_speed=0.5, distance=80.0))

@@ -40,7 +40,8 @@ from tqdm import tqdm
 
 from ptz_lea_node.action import ActionConfig, ActionSpace
 from ptz_lea_node.policies import make_policy
-from ptz_lea_node.qnet import QNetwork, QPolicy, save_weights
+from ptz_lea_node.qnet import MenuPolicy, QNetwork, QPolicy, save_menu_weights, save_weights
+from ptz_lea_node.rule_menu import DEFAULT_ENTRY, RuleMenu
 from ptz_lea_node.state import INPUTS, input_dim
 
 from .lea_batch_env import BatchLeaConfig, BatchLeaEnv
@@ -53,7 +54,7 @@ from .train_common import (ReplayBuffer, common_problems, linear_schedule, parse
 
 
 PROG = 'train_lea_dqfd'
-TITLE = 'LEA DQfD ({a.types} actions, inputs {a.inputs})'
+TITLE = 'LEA DQfD ({a.types} actions, inputs {a.inputs}, rule menu {a.menu})'
 
 
 @dataclass
@@ -94,6 +95,10 @@ class Args:
     """rule-controller decisions in the demonstration buffer"""
     demonstrator: str = 'rule_compound'
     """the demonstrations' controller: 'rule' or 'rule_compound' (compound types only)"""
+    menu: bool = False
+    """learn which entry of the rule menu (``ptz_lea_node.rule_menu``) acts, per decision,
+    instead of a grid action: a residual on the rule (compound types; demonstrations: its
+    rule_compound entry)"""
     pretrain_steps: int = 20_000
     """gradient steps on the demonstrations before RL"""
     demo_fraction: float = 0.2
@@ -138,6 +143,8 @@ def problems(args: Args) -> list[str]:
         out.append('--demo-decisions must be >= --batch-size when demonstrations are used')
     if args.train_every < 1 or args.n_step < 1:
         out.append('--train-every and --n-step must be >= 1')
+    if args.menu and (args.types != 'compound' or args.demonstrator != 'rule_compound'):
+        out.append('--menu needs --types compound and --demonstrator rule_compound')
     return out + demonstrator_problems(args)
 
 
@@ -260,8 +267,10 @@ def train(args: Args) -> dict:
                       seed=args.seed)
     val_cases = validation_cases(args.eval_cases, suites)
     dim = input_dim(args.inputs)
-    q = QNetwork(dim, space.n, args.hidden)
-    target = QNetwork(dim, space.n, args.hidden)
+    menu = RuleMenu(space) if args.menu else None
+    n_out = len(menu) if menu else space.n
+    q = QNetwork(dim, n_out, args.hidden)
+    target = QNetwork(dim, n_out, args.hidden)
     target.load_state_dict(q.state_dict())
     opt = torch.optim.Adam(q.parameters(), lr=args.learning_rate)
     demo_rb = ReplayBuffer(max(args.demo_decisions, 1), dim, rng, param_dim=1)
@@ -269,16 +278,36 @@ def train(args: Args) -> dict:
     nstep = NStep(args.n_step, args.gamma, args.num_envs)
 
     def store(buffer, tr) -> None:
+        if menu is not None and tr.params is not None:   # learn the entry, not its grid action
+            tr = dataclasses.replace(tr, action=tr.params[:, 0].astype(np.int64))
         b = nstep.add(tr)
         if b is not None:
             obs, act, ret, nxt, done, disc, _ = b
             buffer.add(obs, nxt, act, ret, done, disc[:, None])
+    def send(ids, choice) -> None:
+        """Grid actions (index per world) or, with the menu, its entries' actions."""
+        if menu is None:
+            env.send(ids, choice)
+            return
+        acts = [space.index(menu.action(int(k), s, h)) for k, (s, h) in zip(choice, env.states(ids))]
+        env.send(ids, acts, params=np.asarray(choice, np.float32)[:, None])
+
+    def save(path, extra: dict) -> None:
+        if menu is None:
+            save_weights(path, q, action_cfg, args.hidden, {**meta, **extra}, inputs=args.inputs)
+        else:
+            save_menu_weights(path, q, action_cfg, menu.names, args.hidden, {**meta, **extra},
+                              inputs=args.inputs)
+
+    def greedy():
+        return QPolicy(q, space, args.inputs) if menu is None else MenuPolicy(q, menu, args.inputs)
     log = {'args': dataclasses.asdict(args), 'algorithm': 'dqfd', 'action_types': args.types,
            'inputs': args.inputs, 'action_durations': list(space.durations), 'losses': [],
            'validation': [], 'wall_s': 0.0, 'phases': {}}
     meta = {'seed': args.seed, 'total_timesteps': args.total_timesteps, 'suites': args.suites,
             'suite_seeds': args.suite_seeds, 'types': args.types, 'inputs': args.inputs,
-            'algorithm': 'DQfD: rule demonstrations, margin pre-training, double DQN (dueling MLP)'}
+            'algorithm': 'DQfD: rule demonstrations, margin pre-training, double DQN (dueling MLP)'
+                         + (' over the rule menu' if menu else '')}
     episodes = Episodes(args.num_envs)
     t0 = time.perf_counter()
     best_key, best_step = None, -1
@@ -311,27 +340,30 @@ def train(args: Args) -> dict:
         nonlocal best_key, best_step
         q.eval()
         tv = time.perf_counter()
-        v = validate(QPolicy(q, space, args.inputs), space, val_cases)
+        v = validate(greedy(), space, val_cases)
         v['validation_wall_s'] = round(time.perf_counter() - tv, 1)
         q.train()
         v.update(step=step, wall_s=round(time.perf_counter() - t0, 1), epsilon=round(eps, 3))
         log['validation'].append(v)
         if best_key is None or validation_key(v) > best_key:
             best_key, best_step = validation_key(v), step
-            save_weights(out / 'lea_dqfd.pt', q, action_cfg, args.hidden,
-                         {**meta, 'validation': v, 'step': step}, inputs=args.inputs)
+            save(out / 'lea_dqfd.pt', {'validation': v, 'step': step})
         tqdm.write(json.dumps(v), file=sys.stderr)
         partial_log(log, episodes, args, Args, PROG, out, TITLE.format(a=args), t0)
 
     # 1. demonstrations: the rule controller drives every camera
     rule = make_policy(args.demonstrator, space)
+    first = menu.names.index(DEFAULT_ENTRY) if menu else 0
     while len(demo_rb) < args.demo_decisions:
         ids, _, tr = env.recv()
         store(demo_rb, tr)
         episodes.add(0, tr)
-        env.send(ids, [space.index(rule.act(s, h)) for s, h in env.states(ids)])
+        if menu is None:
+            env.send(ids, [space.index(rule.act(s, h)) for s, h in env.states(ids)])
+        else:
+            send(ids, np.full(len(ids), first))
     log['phases']['demonstrations'] = {'decisions': env.decisions, 'wall_s': round(time.perf_counter() - t0, 1),
-                                       'rule_success': episodes.recent_success(10 ** 9)}
+                                       'rule_success': episodes.recent_success(10 ** 9) if args.demo_decisions else None}
     # 2. pre-training on the demonstrations alone
     for k in range(args.pretrain_steps):
         td, jm = gradient_step(rl=False)
@@ -355,8 +387,8 @@ def train(args: Args) -> dict:
         with torch.no_grad():
             actions = q(torch.as_tensor(obs)).argmax(1).numpy()
         explore = rng.random(len(ids)) < eps
-        actions = np.where(explore, rng.integers(0, space.n, len(ids)), actions)
-        env.send(ids, actions)
+        actions = np.where(explore, rng.integers(0, n_out, len(ids)), actions)
+        send(ids, actions)
         step = env.decisions - start
         bar.update(len(ids))
         while len(rb) >= args.batch_size and step >= next_train:
@@ -370,8 +402,7 @@ def train(args: Args) -> dict:
             bar.set_postfix(eps=f'{eps:.3f}', val_success=f'{log["validation"][-1]["success_rate"]:.2f}',
                             train_success=f'{episodes.recent_success():.2f}')
     bar.close()
-    save_weights(out / 'lea_dqfd_last.pt', q, action_cfg, args.hidden, {**meta, 'step': step},
-                 inputs=args.inputs)
+    save(out / 'lea_dqfd_last.pt', {'step': step})
     log['gradient_steps'] = grad_steps
     return wrap_up(log, episodes, args, Args, PROG, out, TITLE.format(a=args), t0, step,
                    best_key, best_step, 'lea_dqfd.pt')

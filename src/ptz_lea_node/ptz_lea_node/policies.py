@@ -17,12 +17,12 @@ POLICIES = ('trained', 'rule', 'rule_compound', 'zoom_only', 'noop')
 
 def make_policy(name: str, space: ActionSpace, weights: str | None = None,
                 zoom_time: float = D.ZOOM_TIME) -> Policy:
-    """``weights``: the trained policy's file, DQN or P-DQN by its ``kind`` ('' or None: the
+    """``weights``: the trained policy's file, DQN, P-DQN or rule menu by its ``kind`` ('' or None: the
     weights shipped in the package);
     ``zoom_time``: the rule controller's zoom traverse time (s, not in PtzState)."""
     if name == 'trained':
         from .weights import DEFAULT_WEIGHTS
-        return load_policy(weights or DEFAULT_WEIGHTS, space)
+        return load_policy(weights or DEFAULT_WEIGHTS, space, zoom_time)
     if name == 'rule':
         return RulePolicy(space, zoom_time)
     if name == 'rule_compound':
@@ -36,10 +36,15 @@ def make_policy(name: str, space: ActionSpace, weights: str | None = None,
     raise ValueError(f'unknown policy {name!r}; expected one of {POLICIES}')
 
 
-def load_policy(path, space: ActionSpace | None = None) -> Policy:
-    """The greedy policy of a weights file of either kind (``weights`` documents the format)."""
+def load_policy(path, space: ActionSpace | None = None, zoom_time: float = D.ZOOM_TIME) -> Policy:
+    """The greedy policy of a weights file of any kind (``weights`` documents the format);
+    ``zoom_time`` reaches the rule controllers of a menu file."""
     from .weights import read_weights
-    if read_weights(path)['kind'] == 'pdqn':
+    kind = read_weights(path)['kind']
+    if kind == 'menu':
+        from .qnet import MenuPolicy
+        return MenuPolicy.from_file(path, space, zoom_time)
+    if kind == 'pdqn':
         from .pqnet import PDQNPolicy
         return PDQNPolicy.from_file(path, space)
     from .qnet import QPolicy

@@ -18,7 +18,7 @@ from .policy import Policy
 from .state import LeaState, input_dim
 from .weights import DEFAULT_WEIGHTS, WEIGHTS_DIR, WeightsError, read_weights, save
 
-__all__ = ['QNetwork', 'QPolicy', 'save_weights', 'load_weights', 'WeightsError',
+__all__ = ['QNetwork', 'QPolicy', 'MenuPolicy', 'save_weights', 'save_menu_weights', 'load_weights', 'WeightsError',
            'DEFAULT_WEIGHTS', 'WEIGHTS_DIR']
 
 
@@ -85,3 +85,56 @@ class QPolicy(Policy):
     def act(self, state: LeaState, head: HeadState | None = None) -> LeaAction:
         x = state.network_input(self.space.durations[-1], self.inputs)
         return self.space.action(int(np.argmax(self.q_values(x[None])[0])))
+
+
+def save_menu_weights(path, net: QNetwork, action_cfg: ActionConfig, names, hidden: int,
+                      meta: dict, inputs: str = 'v2') -> None:
+    """A rule-menu selector: ``net`` has one output per entry of ``names`` (``rule_menu.MENU``)."""
+    save(path, {'kind': 'menu', 'state_dict': net.state_dict(), 'durations': list(action_cfg.durations),
+                'reference_hfov': action_cfg.reference_hfov, 'types': 'compound',
+                'menu': list(names), 'inputs': inputs, 'hidden': hidden, 'meta': meta})
+
+
+class MenuPolicy(Policy):
+    """Greedy in the learned Q-values over the rule menu's entries: each decision the entry
+    with the highest value computes the action (``rule_menu``)."""
+    name = 'trained'
+
+    def __init__(self, net: QNetwork, menu, inputs: str = 'v2'):
+        if net.advantage.out_features != len(menu):
+            raise WeightsError(f'Q-network has {net.advantage.out_features} outputs, the rule '
+                               f'menu {len(menu)} entries')
+        self.net, self.menu, self.inputs = net, menu, inputs
+        self.space = menu.space
+        self.last_entry = -1          # the entry chosen last (for logs and tests)
+
+    @staticmethod
+    def from_file(path, space: ActionSpace | None = None, zoom_time: float | None = None) -> 'MenuPolicy':
+        from ptz_common import defaults as D
+
+        from .rule_menu import RuleMenu
+        blob = read_weights(path, 'menu')
+        n = blob['state_dict']['advantage.weight'].shape[0]
+        net = QNetwork(input_dim(blob['inputs']), n, int(blob['hidden']))
+        net.load_state_dict(blob['state_dict'])
+        net.eval()
+        cfg = ActionConfig(durations=tuple(blob['durations']), reference_hfov=blob['reference_hfov'],
+                           types='compound')
+        if space is not None and tuple(space.durations) != tuple(cfg.durations):
+            raise WeightsError(f'{path} was trained with durations {cfg.durations}, the LEA is '
+                               f'configured with {space.durations}')
+        if space is not None:
+            cfg = dataclasses.replace(space.cfg, types='compound')
+        try:
+            menu = RuleMenu(ActionSpace(cfg), D.ZOOM_TIME if zoom_time is None else zoom_time,
+                            tuple(blob['menu']))
+        except ValueError as exc:
+            raise WeightsError(f'{path}: {exc}') from None
+        return MenuPolicy(net, menu, blob['inputs'])
+
+    def act(self, state: LeaState, head: HeadState | None = None) -> LeaAction:
+        x = state.network_input(self.space.durations[-1], self.inputs)
+        with torch.no_grad():
+            q = self.net(torch.as_tensor(x[None], dtype=torch.float32)).numpy()[0]
+        self.last_entry = int(np.argmax(q))
+        return self.menu.action(self.last_entry, state, head)

@@ -2,8 +2,9 @@
 
 A file is a ``torch.save``d dict:
 
-    kind            'dqn'  (``qnet``: Q-network over the type x duration grid) or
-                    'pdqn' (``pqnet``: duration actor + Q-network over all types' durations);
+    kind            'dqn'  (``qnet``: Q-network over the type x duration grid),
+                    'pdqn' (``pqnet``: duration actor + Q-network over all types' durations) or
+                    'menu' (``qnet.MenuPolicy``: Q-network over the entries of ``rule_menu``);
                     files written before kinds existed are 'dqn'
     inputs          which state vector it reads (``state.INPUTS``; files without it: 'v1')
     n_inputs        length of that vector (``state.input_dim``)
@@ -11,7 +12,8 @@ A file is a ``torch.save``d dict:
     hidden          width of the hidden layers
     reference_hfov  the action space's proportional-speed reference (rad)
     state_dict      the Q-network
-    durations       dqn: the duration grid (s); the running LEA must be configured with the same
+    durations       dqn, menu: the duration grid (s); the running LEA must be configured with the same
+    menu            menu: the entries' names, in the network's output order
     duration_range  pdqn: [d_min, d_max] (s); must equal the configured grid's first and last value
     actor_state_dict pdqn: the duration actor
     meta            seed, budget, algorithm, validation (free-form, for people)
@@ -32,7 +34,7 @@ from .state import INPUTS, input_dim
 
 WEIGHTS_DIR = Path(__file__).resolve().parent / 'weights'
 DEFAULT_WEIGHTS = WEIGHTS_DIR / 'lea.pt'     # the shipped policy (either kind)
-KINDS = ('dqn', 'pdqn')
+KINDS = ('dqn', 'pdqn', 'menu')
 
 
 class WeightsError(ValueError):
