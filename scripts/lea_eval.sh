@@ -8,7 +8,7 @@
 #   scripts/lea_eval.sh [--weights PATH] [--out-dir DIR] [--cases 200] [--seed 0] [--jobs 2]
 #                       [eval_lea args, e.g. --variants dqfd=weights/lea_dqfd_compound_s1.pt]
 #
-# --weights: any weights file, dqn or pdqn (default: the package's shipped weights/lea.pt);
+# --weights: any weights file (dqn, pdqn or menu) (default: the package's shipped weights/lea.pt);
 # --out-dir: default src/ptz_lea_node/doc (the shipped tables); evaluate a candidate elsewhere,
 #            e.g. scripts/lea_eval.sh --weights out/lea_train/pdqn-s1/lea_pdqn.pt --out-dir out/eval_pdqn
 set -euo pipefail

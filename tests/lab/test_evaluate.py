@@ -36,6 +36,8 @@ def test_bad_configuration_is_a_clear_error(tmp_path, capsys):
         ev.EvalConfig(methods=('gnn', 'magic')).validate()
     with pytest.raises(ValueError, match='per-count'):
         ev.EvalConfig(per_count=0).validate()
+    with pytest.raises(ValueError, match='lea-weights: no file'):
+        ev.EvalConfig(lea_weights=str(tmp_path / 'none.pt')).validate()
     with pytest.raises(SystemExit) as exc:
         ev.main(['--methods', 'nope', '--json', str(tmp_path / 'x.json')])
     assert exc.value.code == 2

@@ -33,6 +33,8 @@ def _rerun_args(table, tmp_path, method, count, per_count):
             '--methods', method, '--max-steps', str(cfg.max_steps),
             '--max-episode-time', str(cfg.max_episode_time), '--lea-patrol', cfg.lea_patrol,
             '--json', str(tmp_path / 'r.json')]
+    if cfg.lea_weights:
+        args += ['--lea-weights', str(ROOT / cfg.lea_weights)]
     if cfg.seed is not None:
         args += ['--seed', str(cfg.seed)]
     return args

@@ -275,7 +275,7 @@ def main(argv=None) -> int:
     ap.add_argument('--policies', default=','.join(POLICIES), help='comma list of ' + '/'.join(POLICIES))
     ap.add_argument('--kinds', default=','.join(KINDS), help='comma list of ' + '/'.join(KINDS))
     ap.add_argument('--weights', default=None,
-                    help='trained weights, dqn or pdqn (default: the shipped ones)')
+                    help='trained weights of any kind (dqn, pdqn, menu) (default: the shipped ones)')
     ap.add_argument('--variants', default='',
                     help='further trained policies as NAME=PATH,NAME=PATH (rows variant:NAME)')
     ap.add_argument('--jobs', type=int, default=1, help='processes for the episodes (default 1)')

@@ -104,6 +104,8 @@ class EvalConfig:
     jobs: int = 1                        # processes: each (method, training seed) runs in one
     lea_patrol: str = 'off'              # the LEAs' patrol parameter (lea_node's); 'off': the view
                                          # a task left is held, as the shipped tables were measured
+    lea_weights: str = ''                # the LEAs' policy weights (lea_node's policy_weights);
+                                         # '' = the LEA shipped in ptz_lea_node (weights/lea.pt)
 
     def validate(self) -> None:
         problems = []
@@ -120,6 +122,8 @@ class EvalConfig:
             problems.append('a method is listed twice')
         if self.lea_patrol not in ('start', 'off'):
             problems.append(f"lea-patrol must be 'start' or 'off', got {self.lea_patrol!r}")
+        if self.lea_weights and not Path(self.lea_weights).is_file():
+            problems.append(f'lea-weights: no file {self.lea_weights!r}')
         if not self.gpa_seeds:
             problems.append('gpa-seeds must name at least one seed')
         if self.jobs < 1:
@@ -207,7 +211,8 @@ def episode_runner(cfg: EvalConfig, method: str, weights: Path | None, seed: int
     """A function (index, scenario) -> EpisodeRecord for one method (and one weights file and
     training seed)."""
     if method == 'lea_only':
-        runner = LeaOnlyRunner(LeaNodeConfig(patrol=cfg.lea_patrol), features=cfg.features,
+        runner = LeaOnlyRunner(LeaNodeConfig(patrol=cfg.lea_patrol, policy_weights=cfg.lea_weights),
+                               features=cfg.features,
                                max_episode_time=cfg.max_episode_time)
         return lambda i, s: runner.play(s, world_seed=i)
     if method == 'maddpg':
@@ -219,7 +224,8 @@ def episode_runner(cfg: EvalConfig, method: str, weights: Path | None, seed: int
     env = OptionEnv(OptionEnvConfig(suite=cfg.suite, end_when='all_enhanced',
                                     max_steps=cfg.max_steps, max_episode_time=cfg.max_episode_time,
                                     features=cfg.features,
-                                    lea=LeaNodeConfig(standalone=False, patrol=cfg.lea_patrol)))
+                                    lea=LeaNodeConfig(standalone=False, patrol=cfg.lea_patrol,
+                                                      policy_weights=cfg.lea_weights)))
     if method == 'oracle':
         planner = OraclePlanner(env)
     elif method == 'untrained':
@@ -341,7 +347,8 @@ def evaluate(cfg: EvalConfig) -> dict:
               'protocol': {'max_steps': cfg.max_steps, 'max_episode_time_s': cfg.max_episode_time,
                            'per_count': cfg.per_count, 'success_rule': 'observed >= 0.9 on '
                            'consecutive frames of one camera (ptz_common.success)',
-                           'gpa_seeds': list(cfg.gpa_seeds), 'lea_patrol': cfg.lea_patrol},
+                           'gpa_seeds': list(cfg.gpa_seeds), 'lea_patrol': cfg.lea_patrol,
+                           'lea_weights': cfg.lea_weights or 'shipped'},
               'results': {}, 'per_seed': {}, 'episodes': {}, 'wall_s': {}, 'cpu_s': {}}
     for m in cfg.methods:
         mine = [(job, out) for job, out in zip(jobs, done) if job[0] == m]
@@ -387,6 +394,8 @@ def parse_args(argv=None) -> tuple[EvalConfig, argparse.Namespace]:
     ap.add_argument('--max-episode-time', type=float, default=30.0)
     ap.add_argument('--lea-patrol', default='off', choices=('start', 'off'),
                     help="the LEAs' patrol after a task (lea_node's parameter; default off)")
+    ap.add_argument('--lea-weights', default='',
+                    help="the LEAs' policy weights (lea_node's policy_weights; default: the shipped LEA)")
     ap.add_argument('--json', required=True, help='write the results here')
     ap.add_argument('--markdown', help='also write the tables here')
     ap.add_argument('--plots', help='also write bar charts into this folder')
@@ -402,7 +411,8 @@ def parse_args(argv=None) -> tuple[EvalConfig, argparse.Namespace]:
     cfg = EvalConfig(suite=a.suite, seed=a.seed, per_count=a.per_count, counts=counts,
                      methods=tuple(m.strip() for m in a.methods.split(',') if m.strip()),
                      gpa_seeds=seeds, weights_dir=a.weights_dir, max_steps=a.max_steps,
-                     max_episode_time=a.max_episode_time, jobs=a.jobs, lea_patrol=a.lea_patrol)
+                     max_episode_time=a.max_episode_time, jobs=a.jobs, lea_patrol=a.lea_patrol,
+                     lea_weights=a.lea_weights)
     try:
         cfg.validate()
     except ValueError as exc:

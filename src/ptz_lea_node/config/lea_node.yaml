@@ -25,8 +25,9 @@
                                # | rule_compound (the rule, zooming while it centres)
                                # | zoom_only (zoom in/out, never pan or tilt: a baseline) | noop
     policy_weights: ''         # '' = ptz_lea_node/weights/lea.pt inside the package; a dqn
-                               # (duration grid) or pdqn (continuous duration) file, told by its kind
-    durations: [0.2, 0.5, 1.0, 2.0]  # s, the action-duration grid of dqn weights (must match
+                               # (duration grid), pdqn (continuous duration) or menu (picks a
+                               # variant of the rule controller per decision) file, told by its kind
+    durations: [0.2, 0.5, 1.0, 2.0]  # s, the action-duration grid of dqn / menu weights (must match
                                # them); pdqn weights need its first and last value as their range
     success_threshold: 0.9       # success rule: observed confidence a frame must reach (the paper's VERA threshold)
     confirm_frames: 3          # success rule: DONE after this many consecutive decision frames at

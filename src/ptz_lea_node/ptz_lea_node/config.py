@@ -44,7 +44,7 @@ class LeaNodeConfig:
     hog_hit_threshold: float = 0.0     # hog SVM margin
     image_qos: str = 'reliable'        # image_raw subscription: reliable | sensor_data (best effort)
     policy: str = 'trained'            # trained | rule | rule_compound | zoom_only | noop
-    policy_weights: str = ''           # '' = the weights shipped in the package (dqn or pdqn)
+    policy_weights: str = ''           # '' = the weights shipped in the package (any kind: dqn, pdqn, menu)
     durations: list = field(default_factory=lambda: [0.2, 0.5, 1.0, 2.0])  # s, action grid
     success_threshold: float = 0.9       # success rule: observed confidence a frame must reach (VERA threshold)
     confirm_frames: int = 3            # success rule: consecutive frames of the camera at it for DONE
