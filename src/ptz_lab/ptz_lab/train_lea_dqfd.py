@@ -119,6 +119,9 @@ class Args:
     """decisions between validations"""
     eval_cases: int = 100
     """validation cases (in view, seed 50, split over the suites)"""
+    eval_suites: str = ''
+    """suites of the validation cases ('' = the training suites), e.g. 'complex', where
+    policies differ (base in view is solved by every controller)"""
     threads: int = 1
     """torch intra-op threads (the machine is shared)"""
     out_dir: str = 'runs/lea_dqfd'
@@ -143,6 +146,11 @@ def problems(args: Args) -> list[str]:
         out.append('--demo-decisions must be >= --batch-size when demonstrations are used')
     if args.train_every < 1 or args.n_step < 1:
         out.append('--train-every and --n-step must be >= 1')
+    if args.eval_suites:
+        try:
+            parse_suites(args.eval_suites)
+        except ValueError as exc:
+            out.append(f'--eval-suites: {exc}')
     if args.menu and (args.types != 'compound' or args.demonstrator != 'rule_compound'):
         out.append('--menu needs --types compound and --demonstrator rule_compound')
     return out + demonstrator_problems(args)
@@ -265,7 +273,7 @@ def train(args: Args) -> dict:
     suites = parse_suites(args.suites)
     env = BatchLeaEnv(training_scenarios(suites, parse_seeds(args.suite_seeds)), space, env_cfg,
                       seed=args.seed)
-    val_cases = validation_cases(args.eval_cases, suites)
+    val_cases = validation_cases(args.eval_cases, parse_suites(args.eval_suites) if args.eval_suites else suites)
     dim = input_dim(args.inputs)
     menu = RuleMenu(space) if args.menu else None
     n_out = len(menu) if menu else space.n
