@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The LEA acceptance measurement on both suites: trained / rule / rule_compound / zoom_only /
+# The LEA acceptance measurement on both suites: trained / rule / rule_compound / menu_random / zoom_only /
 # no-op (and any --variants NAME=PATH,...) on seeded
 # in-view and out-of-view-with-bearing cases (case seed 0: never used by training, which draws
 # suite seeds 100..999, nor by its validation, seed 50). Writes one JSON per suite:
@@ -34,7 +34,7 @@ mkdir -p "$out_dir"
 for suite in base complex; do
   start=$SECONDS
   install/ptz_lab/lib/ptz_lab/eval_lea --suite "$suite" --seed "$seed" --cases "$cases" \
-    --policies trained,rule,rule_compound,zoom_only,noop --kinds in_view,out_of_view \
+    --policies trained,rule,rule_compound,menu_random,zoom_only,noop --kinds in_view,out_of_view \
     --out "$out_dir/evaluation_$suite.json" "${extra[@]}" > /dev/null
   echo "lea_eval: $suite -> $out_dir/evaluation_$suite.json ($((SECONDS - start)) s)" >&2
 done

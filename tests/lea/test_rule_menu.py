@@ -65,3 +65,15 @@ def test_menu_weights_round_trip_and_refusals(tmp_path):
     with pytest.raises(WeightsError, match='3 outputs, the rule menu 2 entries'):
         load_policy(tmp_path / 'short.pt', ActionSpace(ActionConfig()))
     assert np.isfinite(a.duration)
+
+
+def test_menu_random_is_a_seeded_baseline_over_the_entries():
+    space = ActionSpace(ActionConfig())
+    p = make_policy('menu_random', space)
+    s = state(x=0.11, area=0.02)
+    first = [p.act(s) for _ in range(30)]
+    p.reset()                                  # every task: the same draws
+    assert [p.act(s) for _ in range(30)] == first
+    assert len({(int(a.type), a.duration) for a in first}) >= 4
+    menu_actions = {(int(a.type), a.duration) for a in RuleMenu(space).actions(s)}
+    assert {(int(a.type), a.duration) for a in first} <= menu_actions

@@ -1,7 +1,11 @@
 """Standalone mode picks the lowest-confidence unhandled target and never the same one twice."""
+import math
+
 import numpy as np
+import pytest
 
 from ptz_common.detection import Detection
+from ptz_common.head import HeadState
 from ptz_lea_node.standalone import StandaloneConfig, StandalonePicker
 
 
@@ -17,6 +21,16 @@ def test_picks_lowest_confidence_below_done():
     assert p.pick([det(0.95, 0.9)]) is None
     spec = p.spec_for(dets[1], decision_step=3)
     assert spec.target_id == -1 and spec.bearing == 0.5 and spec.class_name == 'person'
+    assert math.isnan(spec.distance)          # no ground point, no head: no estimate
+
+
+def test_the_distance_is_the_lea_s_own_ground_point_estimate():
+    # No planner, no fused distance: the mount-to-foot distance of the detection's ground point.
+    head = HeadState(pan=0.0, tilt=0.0, zoom=1.0, mount_x=10.0, mount_y=0.0, mount_z=6.0)
+    d = det(0.4, 0.5).with_(ground=(10.0, 80.0, 0.0))
+    spec = StandalonePicker().spec_for(d, head=head)
+    assert spec.distance == pytest.approx(math.hypot(80.0, 6.0))
+    assert math.isnan(StandalonePicker().spec_for(det(0.4, 0.5), head=head).distance)
 
 
 def test_handled_targets_are_skipped_by_direction_and_appearance():

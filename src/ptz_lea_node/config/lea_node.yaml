@@ -23,6 +23,7 @@
     # --- policy and task ----------------------------------------------------------------
     policy: trained            # trained (the shipped weights) | rule (centre, then zoom)
                                # | rule_compound (the rule, zooming while it centres)
+                               # | menu_random (a random rule-menu entry per decision: a baseline)
                                # | zoom_only (zoom in/out, never pan or tilt: a baseline) | noop
     policy_weights: ''         # '' = ptz_lea_node/weights/lea.pt inside the package; a dqn
                                # (duration grid), pdqn (continuous duration) or menu (picks a

@@ -43,7 +43,7 @@ class LeaNodeConfig:
     nms_iou: float = 0.45              # onnx NMS IoU
     hog_hit_threshold: float = 0.0     # hog SVM margin
     image_qos: str = 'reliable'        # image_raw subscription: reliable | sensor_data (best effort)
-    policy: str = 'trained'            # trained | rule | rule_compound | zoom_only | noop
+    policy: str = 'trained'            # trained | rule | rule_compound | menu_random | zoom_only | noop
     policy_weights: str = ''           # '' = the weights shipped in the package (any kind: dqn, pdqn, menu)
     durations: list = field(default_factory=lambda: [0.2, 0.5, 1.0, 2.0])  # s, action grid
     success_threshold: float = 0.9       # success rule: observed confidence a frame must reach (VERA threshold)

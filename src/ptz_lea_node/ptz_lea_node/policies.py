@@ -12,7 +12,7 @@ from ptz_common import defaults as D
 from .action import ActionSpace
 from .policy import CompoundRulePolicy, NoopPolicy, Policy, RulePolicy, ZoomOnlyPolicy
 
-POLICIES = ('trained', 'rule', 'rule_compound', 'zoom_only', 'noop')
+POLICIES = ('trained', 'rule', 'rule_compound', 'menu_random', 'zoom_only', 'noop')
 
 
 def make_policy(name: str, space: ActionSpace, weights: str | None = None,
@@ -29,6 +29,9 @@ def make_policy(name: str, space: ActionSpace, weights: str | None = None,
         if space.cfg.types != 'compound':    # its moves need the compound types
             space = ActionSpace(replace(space.cfg, types='compound'))
         return CompoundRulePolicy(space, zoom_time)
+    if name == 'menu_random':
+        from .rule_menu import RandomMenuPolicy
+        return RandomMenuPolicy(space, zoom_time)
     if name == 'zoom_only':
         return ZoomOnlyPolicy(space, zoom_time)
     if name == 'noop':

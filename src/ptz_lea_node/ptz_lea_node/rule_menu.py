@@ -25,6 +25,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+import numpy as np
+
 from ptz_common import defaults as D
 from ptz_common.head import HeadState
 
@@ -90,3 +92,21 @@ class RuleMenu:
 
     def actions(self, s: LeaState, head: HeadState | None = None) -> list[LeaAction]:
         return [self.action(k, s, head) for k in range(len(self))]
+
+
+class RandomMenuPolicy(Policy):
+    """A uniformly random entry of the menu each decision, the same sequence every task
+    (seeded at ``reset``): the naive baseline of the learned selector, which shows what the
+    menu gives without learning which entry to use when."""
+    name = 'menu_random'
+
+    def __init__(self, space: ActionSpace, zoom_time: float = D.ZOOM_TIME, seed: int = 0):
+        self.menu, self.seed = RuleMenu(space, zoom_time), seed
+        self.space = self.menu.space
+        self.reset()
+
+    def reset(self) -> None:
+        self._rng = np.random.default_rng(self.seed)
+
+    def act(self, state: LeaState, head: HeadState | None = None) -> LeaAction:
+        return self.menu.action(int(self._rng.integers(len(self.menu))), state, head)

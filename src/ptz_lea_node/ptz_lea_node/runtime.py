@@ -315,7 +315,7 @@ class LeaRuntime:
         if state == TaskState.IDLE and self._take_ready(stamp):
             det = self.picker.pick(dets)
             if det is not None:
-                st = self.lea.assign(self.picker.spec_for(det), dets, self.head)
+                st = self.lea.assign(self.picker.spec_for(det, head=self.head), dets, self.head)
                 self._log('info', f'standalone: enhancing the {det.class_name} at confidence '
                                   f'{det.confidence:.2f} -> {st.state.name}')
 

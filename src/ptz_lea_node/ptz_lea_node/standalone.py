@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 from ptz_common.angles import angle_between
 from ptz_common.detection import NO_ID, Detection
+from ptz_common.head import HeadState
 
 from .features import similarity
 from .task import TaskSpec
@@ -59,6 +60,16 @@ class StandalonePicker:
         return min(todo, key=lambda d: d.confidence) if todo else None
 
     @staticmethod
-    def spec_for(det: Detection, decision_step: int = 0) -> TaskSpec:
+    def spec_for(det: Detection, decision_step: int = 0, head: HeadState | None = None) -> TaskSpec:
+        """The task for a picked detection. Without a planner there is no fused distance: the
+        LEA's own estimate is the mount-to-foot distance of the detection's ground point (none
+        for a box cut by the bottom border), which policies reading it (inputs 'v2') were
+        trained with from the planner."""
+        distance = math.nan
+        if det.ground is not None and head is not None:
+            gx, gy, gz = det.ground
+            distance = math.sqrt((gx - head.mount_x) ** 2 + (gy - head.mount_y) ** 2
+                                 + (gz - head.mount_z) ** 2)
         return TaskSpec(target_id=NO_ID, decision_step=decision_step, feature=det.feature,
-                        bearing=det.bearing, elevation=det.elevation, class_name=det.class_name)
+                        bearing=det.bearing, elevation=det.elevation, distance=distance,
+                        class_name=det.class_name)
