@@ -6,7 +6,6 @@ from __future__ import annotations
 import dataclasses
 import importlib.util
 import io
-import itertools
 import json
 import math
 import sys
@@ -22,11 +21,12 @@ from ptz_common.head import HeadState
 from ptz_gpa_node.model import NO_TARGET, GpaNet
 from ptz_gpa_node.observation import (LEA_DONE, LEA_ENHANCING, CameraObservation, GlobalTarget,
                                       LeaReport, PlannerInput)
+from ptz_gpa_node.decoding import optimal_choice
 from ptz_gpa_node.planner import GpaPlanner, save_planner
 from ptz_gpa_node.tracks import GlobalTracker
 from ptz_lab.baselines import (PLANNERS, GreedyPlanner, HungarianKfPlanner, HungarianPlanner,
                                RandomPlanner,
-                               StaticPlanner, hungarian_costs, make_planner, optimal_choice,
+                               StaticPlanner, hungarian_costs, make_planner,
                                untrained_planner)
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -83,52 +83,6 @@ def chosen(decision) -> dict[str, int]:
 
 
 # ---------------------------------------------------------------------- Hungarian
-
-
-def _brute_force(cost, mask):
-    """Least total cost over every one-to-one map of all cameras to feasible targets (C <= T)."""
-    C, T = cost.shape
-    best = math.inf
-    for cols in itertools.permutations(range(T), C):
-        if all(mask[c, k] for c, k in enumerate(cols)):
-            best = min(best, sum(cost[c, k] for c, k in enumerate(cols)))
-    return best
-
-
-def test_optimal_choice_beats_row_greedy_on_a_hand_made_cost():
-    # Row by row, camera 0 would take target 0 (cost 1) and leave camera 1 with 9; the optimum
-    # swaps them (2 + 1 + 1 = 4 < 1 + 9 + 1).
-    cost = np.array([[1.0, 2.0, 9.0], [1.0, 9.0, 9.0], [9.0, 9.0, 1.0]])
-    mask = np.ones((3, 3), dtype=bool)
-    choice = optimal_choice(cost, mask, np.ones(3, dtype=bool))
-    assert choice.tolist() == [1, 0, 2]
-    assert cost[np.arange(3), choice].sum() == _brute_force(cost, mask) == 4.0
-
-
-def test_optimal_choice_matches_brute_force_and_never_takes_infeasible_pairs():
-    rng = np.random.default_rng(3)
-    for _ in range(40):
-        C = int(rng.integers(1, 4))
-        T = int(rng.integers(C, 6))
-        cost = rng.uniform(0, 10, (C, T))
-        mask = rng.uniform(size=(C, T)) < 0.8
-        mask[np.arange(C), rng.permutation(T)[:C]] = True   # some complete feasible matching
-        big = np.where(mask, cost, 1e9)
-        choice = optimal_choice(big, mask, np.ones(C, dtype=bool))
-        assert all(mask[c, k] for c, k in enumerate(choice))
-        assert len(set(choice.tolist())) == C               # one-to-one while T >= C
-        assert np.isclose(cost[np.arange(C), choice].sum(), _brute_force(cost, mask))
-
-
-def test_more_cameras_than_targets_double_up_on_their_cheapest():
-    cost = np.array([[1.0, 5.0], [2.0, 3.0], [4.0, 8.0], [1e9, 1e9]])
-    mask = cost < 1e9
-    choice = optimal_choice(cost, mask, np.ones(4, dtype=bool))
-    # One-to-one part: cameras 0 and 1 (1 + 3); camera 2 doubles up on its cheapest (target 0);
-    # camera 3 has nothing feasible; a camera that is not free is never chosen for.
-    assert choice.tolist() == [0, 1, 0, NO_TARGET]
-    assert optimal_choice(cost, mask, np.array([True, False, True, True])).tolist() == \
-        [0, NO_TARGET, 1, NO_TARGET]
 
 
 def test_hungarian_planner_covers_every_target_and_doubles_up():

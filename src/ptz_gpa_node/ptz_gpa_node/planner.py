@@ -20,6 +20,7 @@ import torch
 from ptz_common.assignment import AssignmentSet
 
 from .assignments import make_assignments
+from .decoding import joint_choice
 from .graph import GraphConfig, PlannerGraph, build_graph
 from .mlp_net import MlpNet, MlpNetConfig
 from .model import NO_TARGET, GpaNet, GpaNetConfig, greedy_choice, probabilities, q_matrices
@@ -32,11 +33,21 @@ from .tracks import GlobalTracker, TrackerConfig
 SHIPPED_WEIGHTS = Path(__file__).resolve().parent / 'weights' / 'gpa.pt'
 
 
+DECODINGS = ('per_camera', 'joint')
+
+
 @dataclass(frozen=True)
 class PlannerConfig:
     graph: GraphConfig = field(default_factory=GraphConfig)        # joint-state layout
     tracker: TrackerConfig = field(default_factory=TrackerConfig)  # detection fusion
     hidden: int = 64                                               # GNN embedding size
+    decode: str = 'per_camera'   # the learned planner's choice: 'per_camera' (the paper's eq. 6,
+                                 # each free camera its argmax) or 'joint' (one assignment of best
+                                 # total Q over the free cameras, ``decoding.joint_choice``)
+
+    def __post_init__(self):
+        if self.decode not in DECODINGS:
+            raise ValueError(f'planner decode {self.decode!r} is not one of {DECODINGS}')
 
     def net_config(self) -> GpaNetConfig:
         return GpaNetConfig.for_graph(self.graph, hidden=self.hidden)
@@ -96,8 +107,9 @@ class GpaPlanner(TrackedPlanner):
 
     def decide(self, graph: PlannerGraph, decision_step: int, epsilon: float = 0.0,
                rng: np.random.Generator | None = None) -> Decision:
-        """Assign every camera on the graph of the last ``observe``: greedy on Q (eq. 6), or a
-        random feasible target with probability ``epsilon`` per camera."""
+        """Assign every camera on the graph of the last ``observe``: greedy on Q per camera
+        (eq. 6) or jointly (``cfg.decode``), or a random feasible target with probability
+        ``epsilon`` per camera."""
         inp, targets = self._inp, self._targets
         if inp is None:
             raise RuntimeError('GpaPlanner.decide: observe() a planner input first')
@@ -108,6 +120,9 @@ class GpaPlanner(TrackedPlanner):
         mask = graph.mask_matrix().numpy()
         explored = False
         choice = choice.clone()
+        if self.cfg.decode == 'joint' and len(targets):
+            free = np.array([not (cam.lea.busy and cam.lea.target_id >= 0) for cam in inp.cameras])
+            choice = torch.as_tensor(joint_choice(q_matrices(q, graph)[0].numpy(), mask, free))
         for c, cam in enumerate(inp.cameras):
             if cam.lea.busy and cam.lea.target_id >= 0:
                 choice[c] = NO_TARGET             # locked: not the planner's choice

@@ -37,10 +37,10 @@ from os import PathLike
 
 import numpy as np
 import torch
-from scipy.optimize import linear_sum_assignment
 
 from ptz_common.angles import wrap_array
 from ptz_gpa_node.assignments import make_assignments
+from ptz_gpa_node.decoding import optimal_choice
 from ptz_gpa_node.graph import GraphConfig, PlannerGraph
 from ptz_gpa_node.model import NO_TARGET, GpaNet
 from ptz_gpa_node.observation import GlobalTarget, PlannerInput
@@ -185,26 +185,6 @@ def hungarian_costs(inp: PlannerInput, targets: list[GlobalTarget], mask: np.nda
              + (cost.confidence_weight * best + cost.enhanced_penalty * enhanced
                 + cost.busy_penalty * n_busy)[None])
     return np.where(mask & np.isfinite(total), total, cost.infeasible)
-
-
-def optimal_choice(cost: np.ndarray, mask: np.ndarray, free: np.ndarray) -> np.ndarray:
-    """[C] target column per camera, NO_TARGET for cameras not free or with no feasible target.
-
-    The free cameras with some feasible target get the one-to-one assignment of least total
-    cost (``linear_sum_assignment``; rectangular: min(C, T) pairs). A camera it leaves without a
-    feasible target (more cameras than targets, or it lost a contested target) doubles up on
-    its cheapest feasible target. Targets left over wait for later decisions."""
-    C = cost.shape[0]
-    choice = np.full(C, NO_TARGET, dtype=np.int64)
-    rows = np.flatnonzero(free & mask.any(axis=1))
-    if len(rows) == 0:
-        return choice
-    r, k = linear_sum_assignment(cost[rows])
-    ok = mask[rows[r], k]
-    choice[rows[r[ok]]] = k[ok]
-    for c in rows[choice[rows] == NO_TARGET]:
-        choice[c] = int(np.argmin(np.where(mask[c], cost[c], np.inf)))
-    return choice
 
 
 class HungarianPlanner(_TrackedPlanner):

@@ -64,7 +64,7 @@ import yaml
 from tqdm import tqdm
 
 from ptz_common.success import DONE_CONFIDENCE
-from ptz_gpa_node.planner import SHIPPED_WEIGHTS
+from ptz_gpa_node.planner import SHIPPED_WEIGHTS, PlannerConfig
 from ptz_lea_node.config import LeaNodeConfig
 from ptz_sim_node.scenario import Scenario, ScenarioError, load_scenario
 from ptz_sim_node.suites import SIZES, generate
@@ -78,10 +78,10 @@ from .metrics import EpisodeRecord, summarise
 from .option_env import OptionEnv, OptionEnvConfig
 from .oracle import OraclePlanner
 
-METHODS = ('gnn', 'mlp', 'coverage_only', 'enhance_reward', 'untrained', 'maddpg', 'hungarian',
+METHODS = ('gnn', 'gnn_joint', 'mlp', 'coverage_only', 'enhance_reward', 'untrained', 'maddpg', 'hungarian',
            'hungarian_kf', 'greedy', 'random', 'lea_only', 'static', 'oracle')
 # 'untrained' reads the gnn's file for its architecture only (baselines.untrained_planner).
-LEARNED = {'gnn': 'gpa_s{}.pt', 'mlp': 'mlp_s{}.pt', 'coverage_only': 'coverage_only_s{}.pt',
+LEARNED = {'gnn': 'gpa_s{}.pt', 'gnn_joint': 'gpa_s{}.pt', 'mlp': 'mlp_s{}.pt', 'coverage_only': 'coverage_only_s{}.pt',
            'enhance_reward': 'enhance_reward_s{}.pt', 'untrained': 'gpa_s{}.pt',
            'maddpg': 'maddpg_s{}.pt'}
 WEIGHTS_DIR = SHIPPED_WEIGHTS.parent                 # the trained planners stay with ptz_gpa_node
@@ -230,6 +230,8 @@ def episode_runner(cfg: EvalConfig, method: str, weights: Path | None, seed: int
         planner = OraclePlanner(env)
     elif method == 'untrained':
         planner = untrained_planner(weights, seed)
+    elif method == 'gnn_joint':                      # the gnn's weights, decoded jointly
+        planner = make_planner('gnn', weights, PlannerConfig(decode='joint'))
     elif method in LEARNED:
         planner = make_planner('gnn', weights)       # gnn, mlp and coverage_only: a DQN planner
     else:

@@ -6,7 +6,7 @@ It knows what no planner can: every target's true position (found or not), which
 bring which target to the success threshold at all (the per-camera ceiling: noise-free, the
 targets frozen at their start, ``ptz_lab.ceiling``), and which targets the success rule
 has already confirmed. Each decision, the free cameras get the one-to-one assignment of least
-total cost (``baselines.optimal_choice``, Hungarian) over the targets still to do that they can
+total cost (``ptz_gpa_node.decoding.optimal_choice``, Hungarian) over the targets still to do that they can
 enhance, the cost being ``baselines.hungarian_costs`` on the true positions and velocities (slew
 to where the target will be, zoom time, range) plus ``margin_cost``: up to ``MARGIN_COST_S`` for
 a pair whose ceiling only just clears the success threshold, plus ``MOTION_COST_S`` per m/s of
