@@ -134,6 +134,16 @@ def test_assigns_every_camera_republishes_and_follows_finished_and_stale_cameras
     assert proc.alive() and 'Traceback' not in proc.log()
 
 
+def test_joint_decoding_gives_each_camera_its_own_target(ros, launch, tmp_path):
+    # decode: joint reaches the planner: three free cameras, three targets, three targets taken.
+    proc, cams = start(launch, ros, tmp_path, decode='joint')
+    assigned = ros.collect(AssignmentArray, '/gpa/assignments')
+    assert cams.run_until(lambda: assigned, 30.0), proc.log()
+    ids = [a.global_target_id for a in assigned[0].assignments]
+    assert len(ids) == 3 and len(set(ids)) == 3, ids
+    assert proc.alive() and 'Traceback' not in proc.log()
+
+
 def test_bad_input_is_a_warning_and_the_node_keeps_deciding(ros, launch, tmp_path):
     proc, cams = start(launch, ros, tmp_path)
     assigned = ros.collect(AssignmentArray, '/gpa/assignments')

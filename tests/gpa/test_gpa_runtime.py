@@ -53,6 +53,10 @@ def test_config_coerces_and_names_bad_parameters():
         GpaNodeConfig.from_values({'camera_ids': ['cam 0']})
     with pytest.raises(ValueError, match='unknown'):
         GpaNodeConfig.from_values({'period': 1.0})
+    assert GpaNodeConfig().planner_config(64).decode == 'per_camera'
+    assert GpaNodeConfig.from_values({'decode': 'joint'}).planner_config(64).decode == 'joint'
+    with pytest.raises(ValueError, match="decode must be one of"):
+        GpaNodeConfig.from_values({'decode': 'greedy'})
 
 
 def test_weights_refused_when_missing_or_mismatched(tmp_path):

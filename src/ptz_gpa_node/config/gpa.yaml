@@ -26,6 +26,9 @@
     neighbour_radius: 0.0      # ... plus every mount within this (m; 0 = none)
     cam_target_k: 0            # > 0: camera-target message edges only to the k nearest feasible targets (dense scenes); 0 = all
     max_coast: 30.0            # s a global target nobody sees is remembered
+    decode: per_camera         # per_camera: each free camera takes its own argmax of Q (the paper's
+                               # eq. 6; two may pick one target) | joint: one assignment of best total
+                               # Q over the free cameras (the Hungarian solver on the learned Q)
 
     # --- restart --------------------------------------------------------------------------------
     state_file: ''             # checkpoint (tracker and decision step) written after every decision and resumed from at start, so a restarted planner keeps the targets' ids; '' = off

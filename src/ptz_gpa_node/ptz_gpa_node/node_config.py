@@ -22,7 +22,7 @@ import torch
 from ptz_common.params import config_from_values, dataclass_defaults
 
 from .graph import GraphConfig
-from .planner import SHIPPED_WEIGHTS, GpaPlanner, PlannerConfig, load_planner
+from .planner import DECODINGS, SHIPPED_WEIGHTS, GpaPlanner, PlannerConfig, load_planner
 from .tracks import TrackerConfig
 
 PACKAGE_WEIGHTS = SHIPPED_WEIGHTS
@@ -51,6 +51,8 @@ class GpaNodeConfig:
     neighbour_radius: float = 0.0      # ... and to all within this (m; 0 = none)
     cam_target_k: int = 0              # > 0: camera-target edges only to the k nearest (0 = all)
     max_coast: float = 30.0            # s an unseen global target is remembered
+    decode: str = 'per_camera'         # 'per_camera': each free camera its own argmax (the paper's
+                                       # eq. 6); 'joint': one assignment of best total Q (decoding.py)
     # --- restart ------------------------------------------------------------------------
     state_file: str = ''               # checkpoint written after every decision and read at start
                                        # (resume.py); '' = off (the launchers set one in their log dir)
@@ -91,6 +93,8 @@ class GpaNodeConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 problems.append(f'{name} must be a finite number >= 0, got {v}')
+        if self.decode not in DECODINGS:
+            problems.append(f'decode must be one of {DECODINGS}, got {self.decode!r}')
         if self.neighbours_k < 0 or self.cam_target_k < 0:
             problems.append('neighbours_k and cam_target_k must be >= 0')
         if math.isfinite(self.min_decision_interval) and math.isfinite(self.max_decision_period) \
@@ -110,7 +114,7 @@ class GpaNodeConfig:
         graph = replace(base.graph, max_range=self.max_range, neighbours_k=self.neighbours_k,
                         neighbour_radius=self.neighbour_radius, cam_target_k=self.cam_target_k)
         tracker = replace(TrackerConfig(), max_coast=self.max_coast)
-        return PlannerConfig(graph=graph, tracker=tracker, hidden=int(hidden))
+        return PlannerConfig(graph=graph, tracker=tracker, hidden=int(hidden), decode=self.decode)
 
 
 def load_node_planner(cfg: GpaNodeConfig) -> GpaPlanner:
