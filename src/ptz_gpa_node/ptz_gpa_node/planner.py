@@ -113,18 +113,18 @@ class GpaPlanner(TrackedPlanner):
         inp, targets = self._inp, self._targets
         if inp is None:
             raise RuntimeError('GpaPlanner.decide: observe() a planner input first')
+        mask = graph.mask_matrix().numpy()
+        locked = np.array([cam.lea.busy and cam.lea.target_id >= 0 for cam in inp.cameras], bool)
         with torch.no_grad():
             q = self.net(graph)
-            choice, _ = greedy_choice(q, graph)
+            if self.cfg.decode == 'joint' and len(targets):
+                choice = torch.as_tensor(joint_choice(q_matrices(q, graph)[0].numpy(), mask, ~locked))
+            else:
+                choice = greedy_choice(q, graph)[0].clone()
             probs = q_matrices(probabilities(q, graph), graph)[0].numpy()
-        mask = graph.mask_matrix().numpy()
         explored = False
-        choice = choice.clone()
-        if self.cfg.decode == 'joint' and len(targets):
-            free = np.array([not (cam.lea.busy and cam.lea.target_id >= 0) for cam in inp.cameras])
-            choice = torch.as_tensor(joint_choice(q_matrices(q, graph)[0].numpy(), mask, free))
         for c, cam in enumerate(inp.cameras):
-            if cam.lea.busy and cam.lea.target_id >= 0:
+            if locked[c]:
                 choice[c] = NO_TARGET             # locked: not the planner's choice
                 continue
             if epsilon > 0 and rng is not None and rng.random() < epsilon:

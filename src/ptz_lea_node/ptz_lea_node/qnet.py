@@ -45,13 +45,25 @@ def save_weights(path, net: QNetwork, action_cfg: ActionConfig, hidden: int, met
                 'inputs': inputs, 'hidden': hidden, 'meta': meta})
 
 
-def load_weights(path) -> tuple[QNetwork, dict]:
-    blob = read_weights(path, 'dqn')
+def load_weights(path, kind: str = 'dqn') -> tuple[QNetwork, dict]:
+    """The Q-network of a 'dqn' or 'menu' file (the same dueling MLP) and the file's dict."""
+    blob = read_weights(path, kind)
     n_actions = blob['state_dict']['advantage.weight'].shape[0]
     net = QNetwork(input_dim(blob['inputs']), n_actions, int(blob['hidden']))
     net.load_state_dict(blob['state_dict'])
     net.eval()
     return net, blob
+
+
+def _action_config(path, blob: dict, space: ActionSpace | None) -> ActionConfig:
+    """The action set a file was trained with, on the LEA's configured space (``space``), whose
+    durations must be the file's."""
+    cfg = ActionConfig(durations=tuple(blob['durations']), reference_hfov=blob['reference_hfov'],
+                       types=blob['types'])
+    if space is not None and tuple(space.durations) != tuple(cfg.durations):
+        raise WeightsError(f'{path} was trained with durations {cfg.durations}, the LEA is '
+                           f'configured with {space.durations}')
+    return cfg if space is None else dataclasses.replace(space.cfg, types=blob['types'])
 
 
 class QPolicy(Policy):
@@ -69,14 +81,7 @@ class QPolicy(Policy):
         """The policy of a weights file; ``space``: the LEA's configured actions, whose
         durations the file must have been trained with (its type set comes from the file)."""
         net, blob = load_weights(path)
-        cfg = ActionConfig(durations=tuple(blob['durations']), reference_hfov=blob['reference_hfov'],
-                           types=blob['types'])
-        if space is not None and tuple(space.durations) != tuple(cfg.durations):
-            raise WeightsError(f'{path} was trained with durations {cfg.durations}, the LEA is '
-                               f'configured with {space.durations}')
-        if space is not None:
-            cfg = dataclasses.replace(space.cfg, types=blob['types'])
-        return QPolicy(net, ActionSpace(cfg), blob['inputs'])
+        return QPolicy(net, ActionSpace(_action_config(path, blob, space)), blob['inputs'])
 
     def q_values(self, x: np.ndarray) -> np.ndarray:
         with torch.no_grad():
@@ -113,18 +118,8 @@ class MenuPolicy(Policy):
         from ptz_common import defaults as D
 
         from .rule_menu import RuleMenu
-        blob = read_weights(path, 'menu')
-        n = blob['state_dict']['advantage.weight'].shape[0]
-        net = QNetwork(input_dim(blob['inputs']), n, int(blob['hidden']))
-        net.load_state_dict(blob['state_dict'])
-        net.eval()
-        cfg = ActionConfig(durations=tuple(blob['durations']), reference_hfov=blob['reference_hfov'],
-                           types='compound')
-        if space is not None and tuple(space.durations) != tuple(cfg.durations):
-            raise WeightsError(f'{path} was trained with durations {cfg.durations}, the LEA is '
-                               f'configured with {space.durations}')
-        if space is not None:
-            cfg = dataclasses.replace(space.cfg, types='compound')
+        net, blob = load_weights(path, 'menu')
+        cfg = _action_config(path, blob, space)
         try:
             menu = RuleMenu(ActionSpace(cfg), D.ZOOM_TIME if zoom_time is None else zoom_time,
                             tuple(blob['menu']))

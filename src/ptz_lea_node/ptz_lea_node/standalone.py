@@ -67,9 +67,7 @@ class StandalonePicker:
         trained with from the planner."""
         distance = math.nan
         if det.ground is not None and head is not None:
-            gx, gy, gz = det.ground
-            distance = math.sqrt((gx - head.mount_x) ** 2 + (gy - head.mount_y) ** 2
-                                 + (gz - head.mount_z) ** 2)
+            distance = math.dist(det.ground, head.mount_position)
         return TaskSpec(target_id=NO_ID, decision_step=decision_step, feature=det.feature,
                         bearing=det.bearing, elevation=det.elevation, distance=distance,
                         class_name=det.class_name)
