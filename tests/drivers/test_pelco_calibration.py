@@ -67,6 +67,24 @@ def test_nonlinear_speed_table_picks_nearest_speed():
     assert abs(achieved - D(-21.0)) <= D(0.62)
 
 
+@pytest.mark.parametrize('points', [(D(0.1), D(10.0)), (D(0.1), D(0.5), D(2.0), D(40.0))])
+def test_at_most_speed_codes_are_the_fastest_not_above_the_rate(points):
+    idx = (1.0, 63.0) if len(points) == 2 else (1.0, 10.0, 32.0, 63.0)
+    cal = PelcoCalibration(speed_index_points=idx, pan_speed_points=points, tilt_speed_points=points,
+                           turbo_pan_speed=points[-1] * 2)
+    table = cal._pan_speed
+    for deg in (0.1, 0.13, 0.5, 0.77, 3.3, 9.99, 10.0, 39.0, 80.0):
+        rate = D(deg)
+        code, turbo, achieved = cal.pan_motion(-rate, at_most=True)
+        assert not turbo and 0 < code <= 63 and 0 < -achieved <= rate + 1e-12
+        if code < 63:           # the next byte up would be too fast
+            assert table(code + 1) > rate
+        tcode, tachieved = cal.tilt_motion(rate, at_most=True)
+        assert tcode == code and tachieved == pytest.approx(-achieved)
+    assert cal.pan_motion(D(0.09), at_most=True) == (0, False, 0.0)   # below the slowest speed
+    assert cal.tilt_motion(-D(0.09), at_most=True) == (0, 0.0)
+
+
 def test_turbo_only_when_enabled_and_closer():
     assert PelcoCalibration().pan_motion(D(30))[1] is False
     cal = PelcoCalibration(turbo_pan_speed=D(30))

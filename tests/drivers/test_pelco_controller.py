@@ -57,9 +57,10 @@ class Loop:
             for r in self.decoder.feed(out):
                 self.ctl.on_reading(r.kind, r.value, self.t)
 
-    def run(self, seconds, dt=0.02, every=None, each=None):
+    def run(self, seconds, dt=0.02, every=None, each=None, tick_every=None):
+        """``tick_every``: the driver's guard runs only this often (a starved driver)."""
         end = self.t + seconds
-        next_each = self.t
+        next_each = next_tick = self.t
         while self.t < end - 1e-9:
             if each is not None and self.t >= next_each - 1e-9:
                 each()
@@ -67,7 +68,9 @@ class Loop:
             if self.t >= self.next_poll - 1e-9:
                 self._poll()
                 self.next_poll += self.poll
-            self.send(self.ctl.tick(self.t))
+            if tick_every is None or self.t >= next_tick - 1e-9:
+                self.send(self.ctl.tick(self.t))
+                next_tick += tick_every or 0.0
             self.t += dt
             self.emu.step(self.t)
             self.max_pan = max(self.max_pan, self.pan)
@@ -108,6 +111,32 @@ def test_limits_hold_under_sustained_velocity(rate):
     assert abs(loop.pan) > D(18.0)          # it did drive up to the limit
     assert loop.tilt > D(13.0)
     assert not loop.head.pan.moving and not loop.head.tilt.moving
+
+
+@pytest.mark.parametrize('approach', [0.5, 0.0])
+def test_a_starved_guard_cannot_let_a_jog_through_when_the_head_slows_near_limits(approach):
+    """Commands and guard ticks come only every 0.44 s (limit_lookahead 0.15 s): at full speed
+    up to the limit a jog overshoots; slowed near it (limit_approach_time 0.5 s) it cannot."""
+    loop = Loop(cfg=ControllerConfig(limit_approach_time=approach, command_timeout=1.0))
+    loop.run(0.2)
+    keep = lambda: loop.command(mode=pt.MODE_VELOCITY, pan_rate=D(-10), tilt_rate=D(10), duration=1.0)
+    loop.run(6.0, every=0.44, each=keep, tick_every=0.44)
+    if approach:
+        assert loop.max_tilt <= LIMITS.tilt_max and loop.min_pan >= LIMITS.pan_min
+        assert loop.tilt > D(14.0) and loop.pan < D(-19.0)    # and it did get close
+    else:
+        assert loop.max_tilt > LIMITS.tilt_max + D(1.0)
+
+
+def test_near_a_limit_the_jog_is_slowed_and_said_so():
+    loop = Loop(head=HeadConfig(tilt_deg=12.0))
+    loop.run(0.2)
+    res = loop.command(mode=pt.MODE_VELOCITY, tilt_rate=D(10), duration=1.0)
+    assert res.notes == ['tilt slowed near the configured limit']
+    # 3 deg of room over limit_lookahead + limit_approach_time (0.65 s): at most 4.6 deg/s
+    assert 0 < loop.ctl._motion.tilt_rate <= D(3.0) / 0.65
+    far = loop.command(mode=pt.MODE_VELOCITY, tilt_rate=D(-10), duration=1.0)
+    assert far.notes == [] and loop.ctl._motion.tilt_rate == pytest.approx(D(-10))
 
 
 def test_at_the_limit_only_the_blocked_direction_is_refused():

@@ -33,6 +33,8 @@
                               # inside its duration (deadman); commanders re-send faster than this
     stale_timeout: 1.0        # s without a position reply -> STATUS_STALE; velocity moves then stop
     limit_lookahead: 0.15     # s of predicted travel kept clear of the limits while jogging
+    limit_approach_time: 0.5  # s: near a limit pan/tilt slow (rate <= room / this), so a guard tick
+                              # late by less than this cannot let a jog through (0 = full speed)
     resend_interval: 1.0      # s: an unchanged motion frame is repeated this often (noisy lines)
     zoom_speed_control: true  # send Pelco "set zoom speed" (0..3) from |zoom_rate|
     # ---- calibration (see ptz_pelco_driver/pelco_calibration.py) ----------------------------

@@ -163,6 +163,14 @@ class HeadController:
             return None
         return r.value + rate * (max(0.0, now - r.stamp) + self.cfg.limit_lookahead)
 
+    def _approach(self, m: Motion, now: float, running: Motion | None = None
+                  ) -> tuple[list[str], list[str]]:
+        """Slow the axes of ``m`` that near a limit (the head runs ``running`` until told
+        otherwise, default ``m``); returns the names of those slowed and of those stopped.
+        Nothing here: a protocol whose moves end by themselves (ONVIF's Timeout) caps their
+        duration instead."""
+        return [], []
+
     def _guard(self, m: Motion, now: float) -> list[str]:
         """Zero the axes of ``m`` whose predicted travel reaches a limit; returns their names."""
         lim = self.limits
@@ -197,11 +205,11 @@ class HeadController:
             self.last_event = f'deadman: no command for {self.cfg.command_timeout:.2f} s while moving'
             return [self._stop()]
         before = m.signature()
-        blocked = self._guard(m, now)
+        blocked = self._approach(m, now)[1] + self._guard(m, now)
         if blocked:
             self.last_event = f'{", ".join(blocked)} stopped at the configured limit'
-            if not m.any:
-                return [self._stop()]
+        if not m.any:
+            return [self._stop()]
         if m.signature() != before or now - m.last_sent >= self.cfg.resend_interval:
             return [self._motion_out(m, now)]
         return []

@@ -122,34 +122,45 @@ class PelcoCalibration:
         return self._tilt_speed.ys[-1]
 
     @staticmethod
-    def _code(table: Table, rate: float) -> tuple[int, float]:
-        """(speed byte 0..63, the rate it gives) nearest to |rate|; 0 when below half the
-        slowest speed."""
+    def _code(table: Table, rate: float, at_most: bool = False) -> tuple[int, float]:
+        """(speed byte 0..63, the rate it gives) nearest to |rate|, or with ``at_most`` the
+        fastest not above it; 0 when below half the slowest speed (``at_most``: below it)."""
         mag = abs(rate)
+        lo, hi = int(math.ceil(table.xs[0])), int(table.xs[-1])
+        if at_most:
+            if mag < table.ys[0]:
+                return 0, 0.0
+            index = min(max(int(math.floor(table.inverse(mag))), lo), hi)
+            # a curved table may put the floor of the inverse one byte too high or too low
+            while index > lo and table(index) > mag:
+                index -= 1
+            while index < hi and table(index + 1) <= mag:
+                index += 1
+            return index, table(index)
         if mag < table.ys[0] / 2.0:
             return 0, 0.0
-        index = int(round(table.inverse(mag)))
-        index = min(max(index, int(math.ceil(table.xs[0]))), int(table.xs[-1]))
+        index = min(max(int(round(table.inverse(mag))), lo), hi)
         # rounding in index space may pick the farther neighbour on a curved table
         best = min((i for i in (index - 1, index, index + 1)
                     if table.xs[0] <= i <= table.xs[-1]), key=lambda i: abs(table(i) - mag))
         return best, table(best)
 
-    def pan_motion(self, rate: float) -> tuple[int, bool, float]:
+    def pan_motion(self, rate: float, at_most: bool = False) -> tuple[int, bool, float]:
         """REP 103 pan rate -> (signed speed byte for ``pelco_d.move``, turbo, achieved REP 103
-        rate)."""
+        rate); ``at_most``: never faster than ``rate`` (and so never turbo)."""
         direction = self.pan_sign * (1 if rate > 0 else -1)
-        index, achieved = self._code(self._pan_speed, rate)
-        if self.turbo_pan_speed > 0 and abs(abs(rate) - self.turbo_pan_speed) < abs(abs(rate) - achieved) \
-                and abs(rate) > self._pan_speed.ys[-1]:
+        index, achieved = self._code(self._pan_speed, rate, at_most)
+        if not at_most and self.turbo_pan_speed > 0 and abs(rate) > self._pan_speed.ys[-1] \
+                and abs(abs(rate) - self.turbo_pan_speed) < abs(abs(rate) - achieved):
             return direction, True, math.copysign(self.turbo_pan_speed, rate)
         if index == 0:
             return 0, False, 0.0
         return direction * index, False, math.copysign(achieved, rate)
 
-    def tilt_motion(self, rate: float) -> tuple[int, float]:
-        """REP 103 tilt rate -> (signed speed byte, achieved REP 103 rate)."""
-        index, achieved = self._code(self._tilt_speed, rate)
+    def tilt_motion(self, rate: float, at_most: bool = False) -> tuple[int, float]:
+        """REP 103 tilt rate -> (signed speed byte, achieved REP 103 rate); ``at_most``: never
+        faster than ``rate``."""
+        index, achieved = self._code(self._tilt_speed, rate, at_most)
         if index == 0:
             return 0, 0.0
         return self.tilt_sign * (1 if rate > 0 else -1) * index, math.copysign(achieved, rate)

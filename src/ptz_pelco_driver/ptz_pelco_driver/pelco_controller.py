@@ -36,6 +36,7 @@ class ControllerConfig:
     command_timeout: float = 0.5        # s without any command while a velocity move runs -> stop
     stale_timeout: float = 1.0          # s without a fresh reading -> STALE (and moves stop)
     limit_lookahead: float = 0.15       # s of predicted travel kept clear of the limits
+    limit_approach_time: float = 0.5    # s: near a limit, pan/tilt slow so that it is this far ahead
     resend_interval: float = 1.0        # s, an unchanged motion frame is repeated this often
     zoom_speed_control: bool = True     # send Pelco "set zoom speed" from |zoom_rate|
     settle_tolerance: float = math.radians(0.2)   # rad: an absolute target counts as reached
@@ -46,8 +47,9 @@ class ControllerConfig:
         for name in ('command_timeout', 'stale_timeout', 'resend_interval'):
             if not getattr(self, name) > 0:
                 raise ValueError(f'{name} must be > 0 s, got {getattr(self, name)}')
-        if self.limit_lookahead < 0:
-            raise ValueError(f'limit_lookahead must be >= 0 s, got {self.limit_lookahead}')
+        for name in ('limit_lookahead', 'limit_approach_time'):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f'{name} must be >= 0 s, got {getattr(self, name)}')
 
 
 @dataclass(frozen=True)
@@ -177,7 +179,10 @@ class PelcoController(HeadController):
         m.zoom_fraction = zoom_fraction if m.zoom_dir else 0.0
         # Without speed control the head zooms at whatever speed it has: assume the fastest.
         m.zoom_speed = zoom_speed if self.cfg.zoom_speed_control else pd.ZOOM_SPEED_MAX
-        blocked = self._guard(m, now)
+        slowed, stopped = self._approach(m, now, prev)
+        if slowed:
+            result.notes.append(f'{", ".join(slowed)} slowed near the configured limit')
+        blocked = stopped + self._guard(m, now)
         if blocked:
             result.notes.append(f'{", ".join(blocked)} at the configured limit')
         if self.cfg.zoom_speed_control and m.zoom_dir and zoom_speed != self._zoom_speed_sent:
@@ -195,6 +200,37 @@ class PelcoController(HeadController):
             m.last_sent = prev.last_sent
         self._motion = m
         return result
+
+    def _approach(self, m: _Motion, now: float, running: _Motion | None = None
+                  ) -> tuple[list[str], list[str]]:
+        # A Pelco-D jog runs until the next frame, so a guard tick that comes late (a starved
+        # driver, a busy bus) lets the head run on. Capping the rate so that the limit stays
+        # limit_lookahead + limit_approach_time ahead at the speed sent makes the head slow down
+        # as it nears a limit, and no tick late by less than that lets it through.
+        t = self.cfg.limit_approach_time
+        slowed, stopped = [], []
+        if t <= 0:
+            return slowed, stopped
+        running = m if running is None else running
+        lim = self.limits
+        for axis, lo, hi in (('pan', lim.pan_min, lim.pan_max), ('tilt', lim.tilt_min, lim.tilt_max)):
+            rate = getattr(m, f'{axis}_rate')
+            r = self._fresh(axis, now)
+            if not m.active(axis) or not rate or r is None:
+                continue      # no reading: the guard stops it
+            # where the head is now, at the rate it has been running since the reading
+            v = getattr(running, f'{axis}_rate') if running.active(axis) else self._rates[axis]
+            here = r.value + v * max(0.0, now - r.stamp)
+            room = hi - here if rate > 0 else here - lo
+            cap = max(room, 0.0) / (self.cfg.limit_lookahead + t)
+            if abs(rate) <= cap:
+                continue
+            if axis == 'pan':
+                m.pan_code, m.turbo, m.pan_rate = self.cal.pan_motion(math.copysign(cap, rate), at_most=True)
+            else:
+                m.tilt_code, m.tilt_rate = self.cal.tilt_motion(math.copysign(cap, rate), at_most=True)
+            (slowed if getattr(m, f'{axis}_rate') else stopped).append(axis)
+        return slowed, stopped
 
     def _move_frame(self, m: _Motion) -> bytes:
         return pd.move(self.address, m.pan_code, m.tilt_code, m.zoom_dir, m.turbo)

@@ -58,6 +58,8 @@ HEAD_SPECS = [
     Spec('command_timeout', CTL.command_timeout, 's: a velocity move stops when no command arrived for this long'),
     Spec('stale_timeout', CTL.stale_timeout, 's without a position reply -> STATUS_STALE (and velocity moves stop)'),
     Spec('limit_lookahead', CTL.limit_lookahead, 's of predicted travel kept clear of the limits'),
+    Spec('limit_approach_time', CTL.limit_approach_time,
+         's: near a limit pan/tilt slow so that it stays this far ahead (0 = full speed up to it)'),
     Spec('resend_interval', CTL.resend_interval, 's: an unchanged motion frame is repeated this often'),
     Spec('zoom_speed_control', CTL.zoom_speed_control, 'send "set zoom speed" (0..3) from |zoom_rate|'),
     Spec('pan_offset', CAL.pan_offset, 'rad: REP 103 pan when the head reports pan 0'),
@@ -76,6 +78,7 @@ CALIBRATION_FIELDS = ('pan_offset', 'tilt_offset', 'pan_inverted', 'tilt_inverte
                       'speed_index_points', 'pan_speed_points', 'tilt_speed_points',
                       'turbo_pan_speed', 'zoom_raw_points', 'zoom_factor_points', 'zoom_traverse_s')
 CONTROLLER_FIELDS = ('address', 'command_timeout', 'stale_timeout', 'limit_lookahead',
+                     'limit_approach_time',
                      'resend_interval', 'zoom_speed_control')
 
 
