@@ -19,12 +19,25 @@ def pytest_configure(config):
         signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
+# Tests that run a whole node graph, several processes with wall-clock bounds (rates, latencies,
+# recovery times): two of them at once on a 2-core machine starve each other's nodes and miss
+# those bounds. They share one xdist group, so scripts/test.sh runs them one after the other on
+# one worker while the other worker runs everything else.
+GRAPH_GROUP = ('reliability/', 'graph/', 'lea/test_lea_node_graph.py')
+
+
 def pytest_collection_modifyitems(config, items):
     # Files with a slow test go first (keeping the order otherwise): the two xdist workers of
-    # scripts/test.sh take whole files, and a long file left to the end runs alone on one
-    # worker while the other idles.
+    # scripts/test.sh take whole files (or the graph group), and a long one left to the end
+    # runs alone on one worker while the other idles.
     slow = {item.path for item in items if item.get_closest_marker('slow')}
     items.sort(key=lambda item: item.path not in slow)
+    root = config.rootpath / 'tests'
+    for item in items:
+        rel = item.path.relative_to(root).as_posix() if item.path.is_relative_to(root) else str(item.path)
+        # --dist loadgroup: one group per file (loadfile's unit, so module fixtures run once),
+        # except the graph group.
+        item.add_marker(pytest.mark.xdist_group('graph' if rel.startswith(GRAPH_GROUP) else rel))
 
 
 @pytest.fixture

@@ -30,6 +30,7 @@ setup(
             'train_lea_mpdqn = ptz_lab.train_lea_mpdqn:main',
             'eval_lea = ptz_lab.eval_lea:main',
             'train_gpa = ptz_lab.train_gpa:main',
+            'train_gpa_imitation = ptz_lab.train_gpa_imitation:main',
             'train_maddpg = ptz_lab.train_maddpg:main',
             'evaluate = ptz_lab.evaluate:main',
         ],

@@ -50,3 +50,36 @@ def joint_choice(value: np.ndarray, mask: np.ndarray, free: np.ndarray) -> np.nd
     mask = np.asarray(mask, dtype=bool)
     cost = np.where(mask, -value, _INFEASIBLE)
     return optimal_choice(cost, mask, free)
+
+
+def joint_choice_with_stay(value: np.ndarray, stay: np.ndarray, mask: np.ndarray,
+                           free: np.ndarray) -> np.ndarray:
+    """One assignment of best total score where each free camera may also stay (NO_TARGET):
+    ``value`` [C, T] the pair scores, ``stay`` [C] each camera's score for staying. Every free
+    camera gets a target or its own stay column, each target at most one camera; a camera that
+    stays although its best feasible target scores above staying (another camera won it)
+    doubles up on that target."""
+    value = np.asarray(value, dtype=np.float64)
+    stay = np.asarray(stay, dtype=np.float64)
+    mask = np.asarray(mask, dtype=bool)
+    C, T = value.shape
+    if mask.shape != (C, T) or stay.shape != (C,) or len(free) != C:
+        raise ValueError(f'joint_choice_with_stay: value {value.shape}, stay {stay.shape}, mask '
+                         f'{mask.shape} and free ({len(free)},) do not fit')
+    choice = np.full(C, NO_TARGET, dtype=np.int64)
+    rows = np.flatnonzero(np.asarray(free, dtype=bool))
+    if len(rows) == 0:
+        return choice
+    n = len(rows)
+    cost = np.full((n, T + n), _INFEASIBLE)
+    cost[:, :T] = np.where(mask[rows] & np.isfinite(value[rows]), -value[rows], _INFEASIBLE)
+    cost[np.arange(n), T + np.arange(n)] = -stay[rows]
+    r, k = linear_sum_assignment(cost)
+    to_target = k < T
+    choice[rows[r[to_target]]] = k[to_target]
+    for c in rows[choice[rows] == NO_TARGET]:
+        if mask[c].any():
+            best = int(np.argmax(np.where(mask[c], value[c], -np.inf)))
+            if value[c, best] > stay[c]:
+                choice[c] = best
+    return choice

@@ -47,6 +47,7 @@ from ptz_common.angles import wrap_array
 from ptz_common.head import STATUS_FAULT
 
 from .observation import GlobalTarget, PlannerInput
+from .pairs import pair_features
 
 INTRA, CAM_TARGET, CAM_CAM, CROSS = range(4)
 EDGE_TYPES = ('intra', 'cam_target', 'cam_cam', 'cross')
@@ -140,6 +141,7 @@ class PlannerGraph(Data):
     - pair_cam [C*T], pair_tgt [C*T]: camera / target index (global in a batch) of each
       camera x target pair, row-major per graph; feasible [C*T] bool
     - cam_ntgt [C]: T of the camera's graph (row length in the flat pair layout)
+    - pair_x [C*T, len(pairs.PAIR_FEATURES)]: each pair's features (``pairs.pair_features``)
     - num_cams [1], num_tgts [1] (-> [B] in a batch); target_ids [T] long; camera_ids tuple
     """
 
@@ -376,5 +378,6 @@ def build_graph(inp: PlannerInput, targets: list[GlobalTarget],
         pair_cam=as_l(np.repeat(np.arange(C), T)), pair_tgt=as_l(np.tile(np.arange(T), C)),
         feasible=torch.from_numpy(np.ascontiguousarray(choosable.reshape(-1))),
         cam_ntgt=as_l(np.full(C, T)),
+        pair_x=torch.from_numpy(pair_features(inp, targets, cfg)),
         num_cams=torch.tensor([C]), num_tgts=torch.tensor([T]),
         target_ids=as_l(ids), camera_ids=inp.camera_ids)

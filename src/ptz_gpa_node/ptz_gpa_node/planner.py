@@ -20,11 +20,12 @@ import torch
 from ptz_common.assignment import AssignmentSet
 
 from .assignments import make_assignments
-from .decoding import joint_choice
+from .decoding import joint_choice, joint_choice_with_stay
 from .graph import GraphConfig, PlannerGraph, build_graph
 from .mlp_net import MlpNet, MlpNetConfig
 from .model import NO_TARGET, GpaNet, GpaNetConfig, greedy_choice, probabilities, q_matrices
 from .observation import GlobalTarget, PlannerInput
+from .pair_net import PairNet, PairNetConfig
 from .tracks import GlobalTracker, TrackerConfig
 
 
@@ -94,7 +95,8 @@ class TrackedPlanner:
 
 
 class GpaPlanner(TrackedPlanner):
-    """The learned planner: ``net`` is the GNN (``GpaNet``) or the table 3 ablation (``MlpNet``)."""
+    """The learned planner: ``net`` is the GNN (``GpaNet``), the table 3 ablation (``MlpNet``)
+    or the pair-head network (``PairNet``, decoded jointly with a stay choice per camera)."""
 
     def __init__(self, net=None, cfg: PlannerConfig = PlannerConfig()):
         super().__init__(cfg)
@@ -116,10 +118,15 @@ class GpaPlanner(TrackedPlanner):
         mask = graph.mask_matrix().numpy()
         locked = np.array([cam.lea.busy and cam.lea.target_id >= 0 for cam in inp.cameras], bool)
         with torch.no_grad():
-            q = self.net(graph)
-            if self.cfg.decode == 'joint' and len(targets):
+            if isinstance(self.net, PairNet):     # pair scores and stay, always decoded jointly
+                q, stay = self.net.values(graph)
+                choice = torch.as_tensor(joint_choice_with_stay(
+                    q_matrices(q, graph)[0].numpy(), stay.numpy(), mask, ~locked))
+            elif self.cfg.decode == 'joint' and len(targets):
+                q = self.net(graph)
                 choice = torch.as_tensor(joint_choice(q_matrices(q, graph)[0].numpy(), mask, ~locked))
             else:
+                q = self.net(graph)
                 choice = greedy_choice(q, graph)[0].clone()
             probs = q_matrices(probabilities(q, graph), graph)[0].numpy()
         explored = False
@@ -142,21 +149,33 @@ class GpaPlanner(TrackedPlanner):
 
 def save_planner(path, planner: GpaPlanner, meta: dict | None = None) -> None:
     """Weights plus the configuration needed to rebuild the net (and what produced them)."""
-    arch = 'mlp' if isinstance(planner.net, MlpNet) else 'gnn'
+    arch = net_arch(planner.net)
     torch.save({'state_dict': planner.net.state_dict(), 'hidden': planner.cfg.hidden,
                 'arch': arch, 'net': vars(planner.net.cfg), 'meta': meta or {}}, path)
 
 
+ARCHS = ('gnn', 'mlp', 'pair')
+
+
+def net_arch(net) -> str:
+    """The architecture name of a planner network (the weights file's 'arch')."""
+    return 'mlp' if isinstance(net, MlpNet) else 'pair' if isinstance(net, PairNet) else 'gnn'
+
+
 def make_net(arch: str, cfg: PlannerConfig, saved: dict | None = None):
-    """A fresh Q network of architecture ``arch`` ('gnn' or 'mlp') for graphs of ``cfg``;
-    ``saved`` (a weights file's 'net' entry) gives the MLP's slot sizes."""
+    """A fresh Q network of architecture ``arch`` (one of ARCHS) for graphs of ``cfg``;
+    ``saved`` (a weights file's 'net' entry) gives the MLP's slot sizes and the pair head's
+    width."""
     if arch == 'gnn':
         return GpaNet(cfg.net_config())
+    if arch == 'pair':
+        width = {'pair_hidden': int(saved['pair_hidden'])} if saved and 'pair_hidden' in saved else {}
+        return PairNet(PairNetConfig.for_graph(cfg.graph, hidden=cfg.hidden, **width))
     if arch == 'mlp':
         saved = saved or {}
         kw = {k: int(saved[k]) for k in ('max_cameras', 'max_targets', 'hidden') if k in saved}
         return MlpNet(MlpNetConfig.for_graph(cfg.graph, **kw))
-    raise ValueError(f'unknown network architecture {arch!r}; choose gnn or mlp')
+    raise ValueError(f'unknown network architecture {arch!r}; choose one of {", ".join(ARCHS)}')
 
 
 def load_planner(path=SHIPPED_WEIGHTS, cfg: PlannerConfig | None = None) -> GpaPlanner:
@@ -173,7 +192,7 @@ def load_planner(path=SHIPPED_WEIGHTS, cfg: PlannerConfig | None = None) -> GpaP
     cfg = cfg or PlannerConfig(hidden=int(blob.get('hidden', 64)))
     saved = blob.get('net', {})
     arch = blob.get('arch', 'gnn')
-    if arch not in ('gnn', 'mlp'):
+    if arch not in ARCHS:
         raise ValueError(f'{path}: unknown network architecture {arch!r}')
     net = make_net(arch, cfg, saved)
     for key in ('hidden', 'cam_dim', 'tgt_dim', 'edge_dim', 'pair_dim'):

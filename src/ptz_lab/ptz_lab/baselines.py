@@ -38,12 +38,12 @@ from os import PathLike
 import numpy as np
 import torch
 
-from ptz_common.angles import wrap_array
 from ptz_gpa_node.assignments import make_assignments
 from ptz_gpa_node.decoding import optimal_choice
 from ptz_gpa_node.graph import GraphConfig, PlannerGraph
 from ptz_gpa_node.model import NO_TARGET, GpaNet
 from ptz_gpa_node.observation import GlobalTarget, PlannerInput
+from ptz_gpa_node.pairs import geometry, slew_seconds, zoom_share
 from ptz_gpa_node.planner import (Decision, GpaPlanner, PlannerConfig, TrackedPlanner, load_planner,
                                   make_net)
 from ptz_lea_node.tracker import LEAD_ITERATIONS, MAX_LEAD
@@ -109,35 +109,6 @@ class _TrackedPlanner(TrackedPlanner):
         raise NotImplementedError
 
 
-def _geometry(inp: PlannerInput, targets: list[GlobalTarget], fallback_range: float,
-              positions: np.ndarray | None = None):
-    """(pan needed [C, T] in each head's pan coordinate, elevation [C, T], ground distance
-    [C, T]) from each mount to each target: to its fused ground point when known (or, per pair,
-    to ``positions`` [C, T, 2]), else along the camera's own sighting ray (NaN where the camera
-    does not see it; such pairs are infeasible anyway) at ``fallback_range``."""
-    C, T = len(inp.cameras), len(targets)
-    heads = [cam.head for cam in inp.cameras]
-    m = np.array([[h.mount_x, h.mount_y, h.mount_z, h.mount_yaw] for h in heads]).reshape(C, 4)
-    known = np.array([t.position_known for t in targets], dtype=bool)
-    pos = np.array([t.position for t in targets], dtype=np.float64).reshape(T, 2)
-    pos = np.broadcast_to(pos[None], (C, T, 2)) if positions is None else positions
-    s_bear = np.full((C, T), np.nan)
-    s_elev = np.full((C, T), np.nan)
-    col = {cam.camera_id: i for i, cam in enumerate(inp.cameras)}
-    for j, t in enumerate(targets):
-        for s in t.sightings:
-            i = col.get(s.camera_id)
-            if i is not None:
-                s_bear[i, j], s_elev[i, j] = s.bearing, s.elevation
-    dx = pos[:, :, 0] - m[:, None, 0]
-    dy = pos[:, :, 1] - m[:, None, 1]
-    ground = np.hypot(dx, dy)
-    bearing = np.where(known[None], np.arctan2(dy, dx), s_bear)
-    elevation = np.where(known[None], np.arctan2(-m[:, 2:3], ground), s_elev)
-    ground = np.where(known[None], ground, fallback_range)
-    return wrap_array(bearing - m[:, 3:4]), elevation, ground
-
-
 def busy_targets(inp: PlannerInput, targets: list[GlobalTarget]) -> np.ndarray:
     """[T] bool: the targets some busy LEA already works on (already taken)."""
     col = {t.id: j for j, t in enumerate(targets)}
@@ -158,24 +129,17 @@ def hungarian_costs(inp: PlannerInput, targets: list[GlobalTarget], mask: np.nda
     target by the time that camera's slew would reach it, not where it is now: the LEA's own
     lead rule (``ptz_lea_node.tracker``: ``LEAD_ITERATIONS`` fixed-point steps, at most
     ``MAX_LEAD`` s ahead)."""
-    heads = [cam.head for cam in inp.cameras]
-    C, T = len(heads), len(targets)
-    hv = np.array([[h.pan, h.tilt, h.zoom, h.zoom_min, h.zoom_max, h.max_pan_rate,
-                    h.max_tilt_rate] for h in heads], dtype=np.float64).reshape(C, 7)
-    pan, tilt, zoom, zmin, zmax, pan_rate, tilt_rate = (v[:, None] for v in hv.T)
+    C, T = len(inp.cameras), len(targets)
     pos = np.array([t.position for t in targets], dtype=np.float64).reshape(T, 2)
     vel = np.array([t.velocity for t in targets], dtype=np.float64).reshape(T, 2)
     positions, arrive = None, np.zeros((C, T))
     for _ in range(LEAD_ITERATIONS if lead else 1):
         if lead:
             positions = pos[None] + vel[None] * np.minimum(arrive, MAX_LEAD)[..., None]
-        need_pan, elevation, ground = _geometry(inp, targets, graph.fallback_range, positions)
-        with np.errstate(invalid='ignore'):     # NaN rays of unsighted position-unknown pairs
-            slew = np.maximum(np.abs(need_pan - pan) / pan_rate, np.abs(elevation - tilt) / tilt_rate)
+        need_pan, elevation, ground = geometry(inp, targets, graph.fallback_range, positions)
+        slew = slew_seconds(inp, need_pan, elevation)
         arrive = np.nan_to_num(slew)
-    with np.errstate(invalid='ignore'):
-        z_need = np.clip(ground / cost.metres_per_zoom, zmin, zmax)
-        zoom_s = cost.zoom_time * np.abs(np.log(z_need / zoom)) / np.log(zmax / zmin)
+    zoom_s = cost.zoom_time * zoom_share(inp, ground, cost.metres_per_zoom)
     best = np.array([t.best_confidence for t in targets], dtype=np.float64)
     enhanced = np.array([t.enhanced for t in targets], dtype=np.float64)
     ids = np.array([t.id for t in targets], dtype=np.int64)
@@ -216,7 +180,7 @@ class GreedyPlanner(_TrackedPlanner):
     name = 'greedy'
 
     def _choose(self, inp, targets, mask, free):
-        _, _, dist = _geometry(inp, targets, self.cfg.graph.fallback_range)
+        _, _, dist = geometry(inp, targets, self.cfg.graph.fallback_range)
         claimed = busy_targets(inp, targets)
         choice = np.full(len(inp.cameras), NO_TARGET, dtype=np.int64)
         for c in np.flatnonzero(free):
