@@ -109,3 +109,46 @@ def test_a_planner_decoding_jointly_takes_the_joint_optimum_of_its_own_q():
         greedy = np.where(mask, qm, -np.inf).argmax(axis=1)
         doubled += len(set(greedy.tolist())) < len(greedy)
     assert doubled >= 1        # the per-camera argmax doubled up somewhere: the test can fail
+
+
+def test_joint_choice_with_stay_stays_doubles_up_and_assigns_one_to_one():
+    from ptz_gpa_node.decoding import joint_choice_with_stay
+    free = np.ones(3, dtype=bool)
+    mask = np.ones((3, 2), dtype=bool)
+    q = np.array([[5.0, 1.0], [4.0, 3.5], [4.5, 0.0]])
+    # Staying scores below every target: one-to-one (0 -> 0, 1 -> 1), camera 2 loses target 0
+    # and doubles up on it (4.5 > its stay score).
+    assert joint_choice_with_stay(q, np.full(3, -9.0), mask, free).tolist() == [0, 1, 0]
+    # Camera 2 scores staying above its targets: it stays.
+    assert joint_choice_with_stay(q, np.array([-9.0, -9.0, 6.0]), mask, free).tolist() == [0, 1, NO_TARGET]
+    # Staying is worth more to camera 1 than target 1, so camera 2 stays too unless it beats it.
+    assert joint_choice_with_stay(q, np.array([-9.0, 9.0, 4.6]), mask, free).tolist() == [0, NO_TARGET, NO_TARGET]
+    # Not free: never chosen for; nothing feasible: stays.
+    mask[2] = False
+    assert joint_choice_with_stay(q, np.full(3, -9.0), mask, np.array([False, True, True])).tolist() == \
+        [NO_TARGET, 0, NO_TARGET]
+    with pytest.raises(ValueError, match='do not fit'):
+        joint_choice_with_stay(q, np.zeros(2), mask, free)
+
+
+def test_joint_choice_with_stay_is_the_brute_force_optimum():
+    from ptz_gpa_node.decoding import joint_choice_with_stay
+    rng = np.random.default_rng(5)
+    for _ in range(40):
+        C, T = int(rng.integers(1, 4)), int(rng.integers(0, 4))
+        q, stay = rng.normal(size=(C, T)), rng.normal(size=C)
+        mask = rng.uniform(size=(C, T)) < 0.7
+        choice = joint_choice_with_stay(q, stay, mask, np.ones(C, dtype=bool))
+        best = -math.inf
+        for cols in itertools.product(range(-1, T), repeat=C):   # -1: stay
+            taken = [k for k in cols if k >= 0]
+            if len(taken) == len(set(taken)) and all(k < 0 or mask[c, k] for c, k in enumerate(cols)):
+                best = max(best, sum(stay[c] if k < 0 else q[c, k] for c, k in enumerate(cols)))
+        # The one-to-one part is optimal: of the cameras on one target, one holds it and the
+        # others double up, which only ever replaces a lower stay score.
+        total = float(stay.sum())
+        for k in set(choice.tolist()) - {NO_TARGET}:
+            on = [c for c in range(C) if choice[c] == k]
+            assert all(mask[c, k] and q[c, k] > stay[c] for c in on[1:] + on[:1] if len(on) > 1)
+            total += max(q[c, k] - stay[c] for c in on)
+        assert np.isclose(total, best)

@@ -17,7 +17,7 @@ from gpa.scenes import random_scene
 
 MODEL_FIELDS = ('edge_index', 'edge_attr', 'cam_x', 'tgt_x', 'cam_node', 'tgt_node', 'cam_graph',
                 'tgt_graph', 'pair_cam', 'pair_tgt', 'feasible', 'cam_ntgt', 'num_cams',
-                'num_tgts', 'batch', 'ptr')
+                'num_tgts', 'pair_x', 'batch', 'ptr')
 
 
 def graphs(n=12):

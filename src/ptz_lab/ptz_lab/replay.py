@@ -23,6 +23,7 @@ _OFFSET = {
     'pair_cam': 'cams', 'pair_tgt': 'tgts',
     'cam_x': None, 'tgt_x': None, 'node_type': None, 'edge_attr': None, 'edge_type': None,
     'feasible': None, 'cam_ntgt': None, 'num_cams': None, 'num_tgts': None, 'target_ids': None,
+    'pair_x': None,
 }
 
 

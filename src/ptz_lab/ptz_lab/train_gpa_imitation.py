@@ -32,7 +32,6 @@ from pathlib import Path
 import numpy as np
 import torch
 import torch.nn.functional as F
-from torch_geometric.data import Batch
 
 from ptz_gpa_node.assignments import make_assignments
 from ptz_gpa_node.model import NO_TARGET
@@ -43,6 +42,7 @@ from ptz_sim_node.suites import SIZES, generate
 from .baselines import make_planner
 from .curves import plot_training_curve
 from .option_env import OptionEnv, OptionEnvConfig
+from .replay import collate
 from .train_common import parse_dataclass_args, seed_everything
 from .track_oracle import TrackOracle
 
@@ -184,7 +184,7 @@ def rollout(args_json: str, state: dict | None, job: tuple) -> dict:
 def imitation_loss(net, samples: list) -> torch.Tensor:
     """Mean cross-entropy, over the free cameras of ``samples`` [(graph, label, free)], of the
     oracle's column among each camera's feasible targets and its stay score."""
-    g = Batch.from_data_list([s[0] for s in samples])
+    g = collate([s[0] for s in samples])
     label = torch.cat([s[1] for s in samples])
     free = torch.cat([s[2] for s in samples])
     q, stay = net.values(g)
