@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # Train the GPA (DQN on the graph joint state, paper table 1) with the shipped LEA in the loop:
-#   scripts/gpa_train.sh [--seed 1] [--variant gnn|mlp|coverage_only|enhance_reward] [--ship] [train_gpa args]
+#   scripts/gpa_train.sh [--seed 1] [--variant gnn|mlp|coverage_only|enhance_reward|pair] [--ship] [trainer args]
 #
 # --variant picks the evaluation's learned planners (issue 11): gnn (default, the paper's), mlp
 # (table 3: --arch mlp) or coverage_only (table 4: --coverage-weight 1.0); the ablations train
 # exactly as gnn otherwise; enhance_reward goes beyond the paper: the reward adds a bonus per
 # target the success rule confirms (--enhance-bonus 1.0) and episodes end as in the evaluation
-# (--end-when all_enhanced --max-episode-time 30). Their files are named <variant>_s<seed>
-# (weights/mlp_s1.pt, doc/mlp_log_s1.json, doc/mlp_curve_s1.png); gnn keeps the names below.
+# (--end-when all_enhanced --max-episode-time 30). pair (issue 22) is the pair-head network
+# trained by DAgger imitation of the oracle's choices among the tracks (train_gpa_imitation, its
+# own arguments). Their files are named <variant>_s<seed> (weights/mlp_s1.pt,
+# doc/mlp_log_s1.json, doc/mlp_curve_s1.png); gnn keeps the names below.
 #
 # The run lives in out/gpa_train/s<seed>/; its weights go to weights/gpa_s<seed>.pt and its log
 # and curve to src/ptz_gpa_node/doc/training_log_s<seed>.json and training_curve_s<seed>.png.
@@ -30,8 +32,13 @@ while [[ $# -gt 0 ]]; do
   esac
 done
 [[ "$seed" =~ ^[0-9]+$ ]] || { echo "gpa_train: --seed must be a non-negative integer, got '$seed'" >&2; exit 2; }
+trainer=train_gpa
+produced=gpa.pt
 case "$variant" in
   gnn) flags=(); weights="gpa_s$seed.pt"; log="training_log_s$seed.json"; curve="training_curve_s$seed.png" ;;
+  pair) flags=(); trainer=train_gpa_imitation; produced=pair.pt
+    weights="pair_s$seed.pt"; log="pair_log_s$seed.json"; curve="pair_curve_s$seed.png"
+    [[ $ship -eq 0 ]] || { echo "gpa_train: --ship is for the gnn variant (gpa_node's default weights)" >&2; exit 2; } ;;
   mlp|coverage_only|enhance_reward)
     case "$variant" in
       mlp) flags=(--arch mlp) ;;
@@ -40,17 +47,17 @@ case "$variant" in
     esac
     weights="${variant}_s$seed.pt"; log="${variant}_log_s$seed.json"; curve="${variant}_curve_s$seed.png"
     [[ $ship -eq 0 ]] || { echo "gpa_train: --ship is for the gnn variant (gpa_node's default weights)" >&2; exit 2; } ;;
-  *) echo "gpa_train: --variant must be gnn, mlp, coverage_only or enhance_reward, got '$variant'" >&2; exit 2 ;;
+  *) echo "gpa_train: --variant must be gnn, mlp, coverage_only, enhance_reward or pair, got '$variant'" >&2; exit 2 ;;
 esac
 bash scripts/bootstrap.sh
 set +u; source scripts/env.sh; set -u
 export OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"
 run="$ROOT/out/gpa_train/${variant}_s$seed"
 rm -rf "$run"
-install/ptz_lab/lib/ptz_lab/train_gpa --seed "$seed" --out-dir "$run" "${flags[@]}" "${extra[@]}"
+install/ptz_lab/lib/ptz_lab/$trainer --seed "$seed" --out-dir "$run" "${flags[@]}" "${extra[@]}"
 pkg="$ROOT/src/ptz_gpa_node"
 mkdir -p "$pkg/ptz_gpa_node/weights" "$pkg/doc"
-cp "$run/gpa.pt" "$pkg/ptz_gpa_node/weights/$weights"
+cp "$run/$produced" "$pkg/ptz_gpa_node/weights/$weights"
 cp "$run/log.json" "$pkg/doc/$log"
 cp "$run/curve.png" "$pkg/doc/$curve"
 if [[ $ship -eq 1 ]]; then

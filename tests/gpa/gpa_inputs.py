@@ -26,6 +26,19 @@ def weights(path) -> str:
     return str(path)
 
 
+def pair_weights(path, stay_bias: float = -1e3) -> str:
+    """A freshly initialised pair-head planner's weights at ``path``; its stay score is
+    ``stay_bias`` (very low: every free camera takes a target)."""
+    import torch
+    from ptz_gpa_node.planner import PlannerConfig, make_net
+    torch.manual_seed(0)
+    net = make_net('pair', PlannerConfig())
+    with torch.no_grad():
+        net.stay_mlp[-1].bias.fill_(stay_bias)
+    save_planner(path, GpaPlanner(net), meta={'test': 'fresh pair'})
+    return str(path)
+
+
 def head(cid: str, stamp: float) -> HeadState:
     x, y = CAMERAS[cid]
     return HeadState(mount_x=x, mount_y=y, mount_z=6.0, mount_yaw=math.pi / 2, camera_id=cid,

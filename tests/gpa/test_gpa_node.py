@@ -16,7 +16,7 @@ from ptz_common.ros.ptz import sec_to_stamp, state_to_msg
 from ptz_gpa_node.observation import LEA_DONE, LEA_ENHANCING, LeaReport
 from ptz_gpa_node.ros.convert import lea_report_to_msg
 
-from gpa.gpa_inputs import CAMERAS, TARGETS, detection, frame, head, weights
+from gpa.gpa_inputs import CAMERAS, TARGETS, detection, frame, head, pair_weights, weights
 
 
 class Cameras:
@@ -137,6 +137,17 @@ def test_assigns_every_camera_republishes_and_follows_finished_and_stale_cameras
 def test_joint_decoding_gives_each_camera_its_own_target(ros, launch, tmp_path):
     # decode: joint reaches the planner: three free cameras, three targets, three targets taken.
     proc, cams = start(launch, ros, tmp_path, decode='joint')
+    assigned = ros.collect(AssignmentArray, '/gpa/assignments')
+    assert cams.run_until(lambda: assigned, 30.0), proc.log()
+    ids = [a.global_target_id for a in assigned[0].assignments]
+    assert len(ids) == 3 and len(set(ids)) == 3, ids
+    assert proc.alive() and 'Traceback' not in proc.log()
+
+
+def test_pair_head_weights_run_in_the_node_each_camera_its_own_target(ros, launch, tmp_path):
+    # A pair-head weights file (arch 'pair') is decoded jointly with a stay choice whatever
+    # `decode` says; its stay score set very low, each of the three cameras takes a target.
+    proc, cams = start(launch, ros, tmp_path, weights=pair_weights(tmp_path / 'pair.pt'))
     assigned = ros.collect(AssignmentArray, '/gpa/assignments')
     assert cams.run_until(lambda: assigned, 30.0), proc.log()
     ids = [a.global_target_id for a in assigned[0].assignments]

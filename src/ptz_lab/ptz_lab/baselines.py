@@ -45,7 +45,7 @@ from ptz_gpa_node.model import NO_TARGET, GpaNet
 from ptz_gpa_node.observation import GlobalTarget, PlannerInput
 from ptz_gpa_node.pairs import geometry, slew_seconds, zoom_share
 from ptz_gpa_node.planner import (Decision, GpaPlanner, PlannerConfig, TrackedPlanner, load_planner,
-                                  make_net)
+                                  make_net, net_arch)
 from ptz_lea_node.tracker import LEAD_ITERATIONS, MAX_LEAD
 
 PLANNERS = ('gnn', 'hungarian', 'hungarian_kf', 'greedy', 'random', 'static')
@@ -237,7 +237,7 @@ def untrained_planner(weights: str | PathLike, seed: int, cfg: PlannerConfig | N
     initialised from ``torch.manual_seed(seed)`` instead of loaded: the same mask and decoding
     as the trained planner, none of its learning."""
     trained = load_planner(weights, cfg)          # checks the file and gives the architecture
-    arch = 'mlp' if type(trained.net).__name__ == 'MlpNet' else 'gnn'
+    arch = net_arch(trained.net)
     saved = torch.load(weights, map_location='cpu', weights_only=True).get('net', {})
     torch.manual_seed(seed)
     net = make_net(arch, trained.cfg, saved)

@@ -33,6 +33,7 @@ an episode, a cell or a table can be re-run and compared exactly.
   heads itself (no LEA, ``flat_env.py``);
 - ``untrained``: the gnn's network freshly initialised from each ``--gpa-seeds`` seed, with
   its mask and decoding (``baselines.untrained_planner``): what training adds;
+  ``untrained_pair`` the same for ``gnn_pair``'s network;
 - ``hungarian``, ``hungarian_kf`` (the classical scheduler: Kalman-predicted positions, a
   slew-plus-zoom time cost), ``greedy``, ``random``, ``static``: ``baselines.py``;
 - ``lea_only``: no planner, standalone LEAs (``lea_only.py``);
@@ -81,11 +82,12 @@ from .metrics import EpisodeRecord, summarise
 from .option_env import OptionEnv, OptionEnvConfig
 from .oracle import OraclePlanner
 
-METHODS = ('gnn', 'gnn_joint', 'gnn_pair', 'mlp', 'coverage_only', 'enhance_reward', 'untrained', 'maddpg', 'hungarian',
+METHODS = ('gnn', 'gnn_joint', 'gnn_pair', 'mlp', 'coverage_only', 'enhance_reward', 'untrained', 'untrained_pair', 'maddpg', 'hungarian',
            'hungarian_kf', 'greedy', 'random', 'lea_only', 'static', 'oracle')
 # 'untrained' reads the gnn's file for its architecture only (baselines.untrained_planner).
 LEARNED = {'gnn': 'gpa_s{}.pt', 'gnn_joint': 'gpa_s{}.pt', 'gnn_pair': 'pair_s{}.pt', 'mlp': 'mlp_s{}.pt', 'coverage_only': 'coverage_only_s{}.pt',
            'enhance_reward': 'enhance_reward_s{}.pt', 'untrained': 'gpa_s{}.pt',
+           'untrained_pair': 'pair_s{}.pt',
            'maddpg': 'maddpg_s{}.pt'}
 WEIGHTS_DIR = SHIPPED_WEIGHTS.parent                 # the trained planners stay with ptz_gpa_node
 SUITES_DIR = Path(__file__).resolve().parent / 'suites'
@@ -231,7 +233,7 @@ def episode_runner(cfg: EvalConfig, method: str, weights: Path | None, seed: int
                                                       policy_weights=cfg.lea_weights)))
     if method == 'oracle':
         planner = OraclePlanner(env)
-    elif method == 'untrained':
+    elif method in ('untrained', 'untrained_pair'):
         planner = untrained_planner(weights, seed)
     elif method == 'gnn_joint':                      # the gnn's weights, decoded jointly
         planner = make_planner('gnn', weights, PlannerConfig(decode='joint'))

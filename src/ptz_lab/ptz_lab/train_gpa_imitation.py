@@ -22,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import multiprocessing as mp
+import pickle
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -141,6 +142,7 @@ def rollout(args_json: str, state: dict | None, job: tuple) -> dict:
     decisions (when beta is not None) and the episode's figures."""
     suite, scenario, world_seed, beta, coin = job
     a = json.loads(args_json)
+    state = pickle.loads(state) if state is not None else None
     torch.set_num_threads(1)
     env = _env(args_json)
     if state is None:
@@ -175,7 +177,9 @@ def rollout(args_json: str, state: dict | None, job: tuple) -> dict:
         obs, _, terminated, truncated, info = env.step(assignments)
         done = terminated or truncated
     rec = env.record()
-    return {'samples': samples, 'suite': suite, 'targets': rec.num_targets,
+    # Plain pickle: multiprocessing's pickler would send every tensor as a shared-memory file
+    # descriptor, and thousands of them exhaust the descriptors ("received 0 items of ancdata").
+    return {'samples': pickle.dumps(samples), 'suite': suite, 'targets': rec.num_targets,
             'enhanced': rec.enhanced_count(), 'steps': step}
 
 
@@ -245,7 +249,8 @@ def train(args: Args) -> dict:
             scenes[key] = s
 
     def run(state, jobs):
-        return list(pool.map(rollout, [args_json] * len(jobs), [state] * len(jobs), jobs))
+        blob = pickle.dumps(state) if state is not None else None
+        return list(pool.map(rollout, [args_json] * len(jobs), [blob] * len(jobs), jobs))
 
     val_keys = [(s, VALIDATION_SUITE_SEED, i) for s in names for i in range(min(args.val_episodes, SIZES[s]))]
     scenarios(val_keys)
@@ -264,7 +269,7 @@ def train(args: Args) -> dict:
         state = {k: v.detach().clone() for k, v in net.state_dict().items()}
         results = run(state, jobs)
         for res in results:
-            data.extend(res.pop('samples'))
+            data.extend(pickle.loads(res.pop('samples')))
         loss = fit(net, optimizer, data, args, rng)
         state = {k: v.detach().clone() for k, v in net.state_dict().items()}
         val = _vera(run(state, val_jobs), names) if val_jobs else {}
