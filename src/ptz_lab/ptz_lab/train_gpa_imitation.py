@@ -306,7 +306,7 @@ def plot_curve(log: dict, path: Path) -> None:
     plot_training_curve({'episodes': rows, 'validation': []}, path,
                         (('loss', 'imitation loss (cross-entropy)', 'loss'),
                          ('vera', 'validation VERA, mean over suites (%)', 'vera')),
-                        f'pair planner, DAgger, seed {log["args"]["seed"]}, {log["wall_s"]:.0f} s wall', window=1)
+                        f'pair planner, DAgger, seed {log["args"]["seed"]}, {log["wall_s"]:.0f} s wall (x: DAgger round)', window=1)
 
 
 def main(argv=None) -> int:
