@@ -24,6 +24,8 @@ def pytest_configure(config):
 # those bounds. They share one xdist group, so scripts/test.sh runs them one after the other on
 # one worker while the other worker runs everything else.
 GRAPH_GROUP = ('reliability/', 'graph/', 'lea/test_lea_node_graph.py')
+# ... but not these: shell-level launcher tests with plain commands for children, no node graph.
+NOT_GRAPH = ('graph/test_launch_common.py', 'graph/test_launcher_args.py')
 
 
 def pytest_collection_modifyitems(config, items):
@@ -37,7 +39,8 @@ def pytest_collection_modifyitems(config, items):
         rel = item.path.relative_to(root).as_posix() if item.path.is_relative_to(root) else str(item.path)
         # --dist loadgroup: one group per file (loadfile's unit, so module fixtures run once),
         # except the graph group.
-        item.add_marker(pytest.mark.xdist_group('graph' if rel.startswith(GRAPH_GROUP) else rel))
+        graph = rel.startswith(GRAPH_GROUP) and not rel.startswith(NOT_GRAPH)
+        item.add_marker(pytest.mark.xdist_group('graph' if graph else rel))
 
 
 @pytest.fixture
