@@ -76,6 +76,11 @@ def test_pair_net_shapes_on_a_batch_of_sizes():
     assert torch.allclose(q[0:12][graphs[1].feasible], q1[graphs[1].feasible], atol=1e-5)
     assert torch.allclose(stay[1:4], stay1, atol=1e-5)
     assert torch.equal(net(b), q)
+    # The factored first layer is the MLP on each pair's concatenation.
+    with torch.no_grad():
+        cam, tgt = net.embed(b)
+        q_cat = net.pair_mlp(torch.cat([cam[b.pair_cam], tgt[b.pair_tgt], b.pair_x], -1)).squeeze(-1)
+    assert torch.allclose(q[b.feasible], q_cat[b.feasible], atol=1e-5)
 
 
 def test_pair_weights_round_trip_and_a_planner_decides_jointly_with_stay(tmp_path):

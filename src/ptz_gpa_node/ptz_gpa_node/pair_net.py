@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from .graph import GraphConfig, target_features
@@ -45,8 +46,12 @@ class PairNet(GpaNet):
 
     def values(self, g) -> tuple[torch.Tensor, torch.Tensor]:
         cam, tgt = self.embed(g)
-        x = torch.cat([cam[g.pair_cam], tgt[g.pair_tgt], g.pair_x], dim=-1)
-        q = self.pair_mlp(x).squeeze(-1).masked_fill(~g.feasible, float('-inf'))
+        # The first layer on [h_d || h_t || p] is W_d h_d + W_t h_t + W_p p + b: the embedding
+        # parts are computed once per camera and per target, not once per pair (C x T of them).
+        first, h = self.pair_mlp[0], self.cfg.hidden
+        w_cam, w_tgt, w_pair = first.weight.split([h, h, self.cfg.pair_dim], dim=1)
+        z = (cam @ w_cam.T)[g.pair_cam] + (tgt @ w_tgt.T)[g.pair_tgt] + F.linear(g.pair_x, w_pair, first.bias)
+        q = self.pair_mlp[1:](z).squeeze(-1).masked_fill(~g.feasible, float('-inf'))
         return q, self.stay_mlp(cam).squeeze(-1)
 
     def forward(self, g) -> torch.Tensor:
