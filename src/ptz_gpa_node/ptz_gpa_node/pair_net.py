@@ -48,10 +48,14 @@ class PairNet(GpaNet):
         cam, tgt = self.embed(g)
         # The first layer on [h_d || h_t || p] is W_d h_d + W_t h_t + W_p p + b: the embedding
         # parts are computed once per camera and per target, not once per pair (C x T of them).
+        # Infeasible pairs are never chosen: only the feasible ones are scored.
         first, h = self.pair_mlp[0], self.cfg.hidden
         w_cam, w_tgt, w_pair = first.weight.split([h, h, self.cfg.pair_dim], dim=1)
-        z = (cam @ w_cam.T)[g.pair_cam] + (tgt @ w_tgt.T)[g.pair_tgt] + F.linear(g.pair_x, w_pair, first.bias)
-        q = self.pair_mlp[1:](z).squeeze(-1).masked_fill(~g.feasible, float('-inf'))
+        idx = g.feasible.nonzero().squeeze(-1)
+        z = ((cam @ w_cam.T)[g.pair_cam[idx]] + (tgt @ w_tgt.T)[g.pair_tgt[idx]]
+             + F.linear(g.pair_x[idx], w_pair, first.bias))
+        q = cam.new_full(g.feasible.shape, float('-inf'))
+        q = q.index_put((idx,), self.pair_mlp[1:](z).squeeze(-1))
         return q, self.stay_mlp(cam).squeeze(-1)
 
     def forward(self, g) -> torch.Tensor:
