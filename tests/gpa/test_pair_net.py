@@ -8,7 +8,7 @@ import pytest
 import torch
 from torch_geometric.data import Batch
 
-from gpa.scenes import DEG, head, planner_input, random_scene, sighting
+from gpa.scenes import head, planner_input, random_scene, sighting
 from ptz_common import defaults
 from ptz_gpa_node.graph import GraphConfig, build_graph
 from ptz_gpa_node.model import NO_TARGET, q_matrices

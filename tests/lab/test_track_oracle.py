@@ -86,7 +86,7 @@ def test_oracle_labels_on_tracks_beat_hungarian_on_dispatch():
 
 @pytest.mark.slow
 def test_train_gpa_imitation_tiny_run_writes_a_loadable_pair_planner(tmp_path):
-    from ptz_lab.train_gpa_imitation import imitation_loss, main
+    from ptz_lab.train_gpa_imitation import main
 
     out = tmp_path / 'run'
     assert main(['--rounds', '2', '--episodes-per-round', '3', '--val-episodes', '1',

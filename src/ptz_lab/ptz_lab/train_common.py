@@ -65,6 +65,15 @@ def parse_dataclass_args(cls, argv, prog: str, description: str, check) -> objec
     return args
 
 
+def command_line(args, prog: str) -> str:
+    """The command that reproduces a run: ``prog`` and every flag that differs from its
+    dataclass's default (the seed always)."""
+    defaults = type(args)()
+    flags = [f'--{k.replace("_", "-")} {v}' for k, v in dataclasses.asdict(args).items()
+             if v != getattr(defaults, k) or k == 'seed']
+    return f'{prog} ' + ' '.join(flags)
+
+
 def common_problems(args) -> list[str]:
     """Checks both trainers' shared fields."""
     problems = []

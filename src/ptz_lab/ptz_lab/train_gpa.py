@@ -34,6 +34,7 @@ from .curves import plot_training_curve
 from .episode import play
 from .option_env import END_WHEN, OptionEnv, OptionEnvConfig
 from .replay import ReplayMemory
+from . import train_common
 from .train_common import linear_schedule, parse_dataclass_args, seed_everything
 
 
@@ -229,10 +230,7 @@ def choosing_max_q(q, g):
 
 
 def command_line(args: Args) -> str:
-    defaults = Args()
-    flags = [f'--{k.replace("_", "-")} {v}' for k, v in dataclasses.asdict(args).items()
-             if v != getattr(defaults, k) or k == 'seed']
-    return 'train_gpa ' + ' '.join(flags)
+    return train_common.command_line(args, 'train_gpa')
 
 
 def plot_curve(log: dict, path: Path) -> None:

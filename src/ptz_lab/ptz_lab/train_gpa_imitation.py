@@ -44,6 +44,7 @@ from .baselines import make_planner
 from .curves import plot_training_curve
 from .option_env import OptionEnv, OptionEnvConfig
 from .replay import collate
+from . import train_common
 from .train_common import parse_dataclass_args, seed_everything
 from .track_oracle import TrackOracle
 
@@ -294,10 +295,7 @@ def train(args: Args) -> dict:
 
 
 def command_line(args: Args) -> str:
-    defaults = Args()
-    flags = [f'--{k.replace("_", "-")} {v}' for k, v in dataclasses.asdict(args).items()
-             if v != getattr(defaults, k) or k == 'seed']
-    return 'train_gpa_imitation ' + ' '.join(flags)
+    return train_common.command_line(args, 'train_gpa_imitation')
 
 
 def plot_curve(log: dict, path: Path) -> None:

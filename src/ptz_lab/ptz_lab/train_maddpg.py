@@ -43,6 +43,7 @@ from .curves import plot_training_curve
 from .flat_env import FlatEnv, FlatEnvConfig
 from .maddpg import Maddpg, MaddpgConfig, MaddpgController, ReplayBuffer, play, save_actors
 from .metrics import summarise
+from . import train_common
 from .train_common import parse_dataclass_args, seed_everything
 
 VALIDATION_SUITE_SEED = 50     # as train_gpa: never trained on, never evaluated on
@@ -202,10 +203,7 @@ def validate(controller: MaddpgController, env: FlatEnv, count: int) -> dict:
 
 
 def command_line(args: Args) -> str:
-    defaults = Args()
-    flags = [f'--{k.replace("_", "-")} {v}' for k, v in dataclasses.asdict(args).items()
-             if v != getattr(defaults, k) or k == 'seed']
-    return 'train_maddpg ' + ' '.join(flags)
+    return train_common.command_line(args, 'train_maddpg')
 
 
 def plot_curve(log: dict, path: Path) -> None:
