@@ -17,9 +17,6 @@ set -u
 # otherwise order them by their number of tests).
 # PTZ_TEST_WORKERS=0: one process (for -s); an -n in the arguments wins (pytest takes the last).
 # --durations: the log names the slowest tests (the suite is meant to stay under 15 minutes).
-# One torch/OpenMP thread per process: a torch test on one worker would otherwise take both
-# cores from the node graph the other worker runs (and a node's own torch, gpa_node's, too).
-export OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"
 python -m pytest -n "${PTZ_TEST_WORKERS:-2}" --dist loadgroup --no-loadscope-reorder --durations=25 "$@"
 rc=$?
 if [[ $rc -eq 5 ]]; then
