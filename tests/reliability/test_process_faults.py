@@ -171,9 +171,10 @@ def test_killed_and_restarted_nodes_leave_a_working_graph(ros, launch, log_dir, 
     def in_common():
         return set(by_truth_before) & {t for _, t in pairs()}
     # The first decisions see the targets again one by one; a moving one may be out of every
-    # view for a while (3 s were not always enough).
+    # view for a while (3 s were not always enough, nor, twice in fresh-clone runs, 15 s: the
+    # cameras were zoomed in on other targets). The wait ends as soon as two are seen again.
     want = min(2, len(by_truth_before))
-    ros.spin_until(lambda: len(in_common()) >= want, 15.0)
+    ros.spin_until(lambda: len(in_common()) >= want, 30.0)
     pairs_after, common = pairs(), in_common()
     log = lt.node_log(log_dir, 'gpa_node')
     assert 'resumed from' in log, log[-3000:]
