@@ -6,8 +6,8 @@ gzipped multi-document YAML per suite, src/ptz_lab/ptz_lab/suites/<suite>.yaml.g
     source scripts/env.sh && python scripts/make_eval_suites.py [--suites dispatch] [--jobs 2]
 
 With ``--seed S --out DIR`` it writes another seed's suite to DIR/<suite>_s<S>.yaml.gz instead
-(e.g. training seeds' dispatch scenes, which take about 30 s each to generate, kept for the
-planner trainer's ``--scenes``).
+(e.g. a training or validation seed's scenes, to keep or to look at: dispatch scenes take
+seconds each to generate).
 
 `evaluate` without --seed reads these files, so a table can be reproduced even after the
 generator changes; tests/lab/test_evaluate.py checks that they still equal the generator's

@@ -47,6 +47,12 @@ def aim_from(cam: CameraObservation, target: GlobalTarget) -> tuple[float, float
     return math.nan, math.nan
 
 
+def locked(inp: PlannerInput) -> list[bool]:
+    """Per camera: its LEA is busy on a planner task, so ``make_assignments`` repeats that task
+    locked and the camera is not the planner's to choose for."""
+    return [cam.lea.busy and cam.lea.target_id >= 0 for cam in inp.cameras]
+
+
 def _rows(inp: PlannerInput, n_targets: int, probabilities) -> dict[str, tuple[float, ...]]:
     """Each camera's probability row as a tuple, columns in the order of ``targets``."""
     if probabilities is None:

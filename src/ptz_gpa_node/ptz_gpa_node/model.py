@@ -33,10 +33,10 @@ class GpaNetConfig:
     tgt_dim: int = len(target_features(GraphConfig()))  # raw target features, default classes
     edge_dim: int = len(EDGE_FEATURES)                 # edge attributes (graph.py)
 
-    @staticmethod
-    def for_graph(cfg: GraphConfig, **kw) -> 'GpaNetConfig':
+    @classmethod
+    def for_graph(cls, cfg: GraphConfig, **kw) -> 'GpaNetConfig':
         """The input sizes that graphs built with ``cfg`` have (its class list sets tgt_dim)."""
-        return GpaNetConfig(tgt_dim=len(target_features(cfg)), **kw)
+        return cls(tgt_dim=len(target_features(cfg)), **kw)
 
 
 class GpaNet(nn.Module):

@@ -17,7 +17,6 @@ from dataclasses import dataclass
 import torch
 import torch.nn.functional as F
 
-from .graph import GraphConfig, target_features
 from .layers import mlp
 from .model import GpaNet, GpaNetConfig
 from .pairs import PAIR_FEATURES
@@ -27,10 +26,6 @@ from .pairs import PAIR_FEATURES
 class PairNetConfig(GpaNetConfig):
     pair_dim: int = len(PAIR_FEATURES)    # raw pair features (pairs.py)
     pair_hidden: int = 128                # width of the pair and stay MLPs
-
-    @staticmethod
-    def for_graph(cfg: GraphConfig, **kw) -> 'PairNetConfig':
-        return PairNetConfig(tgt_dim=len(target_features(cfg)), **kw)
 
 
 class PairNet(GpaNet):

@@ -116,7 +116,7 @@ def pair_features(inp: PlannerInput, targets: list[GlobalTarget], cfg) -> np.nda
     out[..., f['reach']] = np.log(np.maximum(ground, 1.0) / (METRES_PER_ZOOM * zmax)) / math.log(10.0)
     out[..., f['zoom_max']] = np.log(zmax) / math.log(30.0)
     # Angle between the optical axis and the ray to the target, from their pan/tilt offsets.
-    d_pan, d_tilt = wrap_array(need_pan - pan), elevation - tilt
+    d_pan = wrap_array(need_pan - pan)
     with np.errstate(invalid='ignore'):
         cos = (np.cos(tilt) * np.cos(elevation) * np.cos(d_pan) + np.sin(tilt) * np.sin(elevation))
         out[..., f['rel_angle']] = np.arccos(np.clip(cos, -1.0, 1.0)) / math.pi

@@ -19,7 +19,7 @@ import torch
 
 from ptz_common.assignment import AssignmentSet
 
-from .assignments import make_assignments
+from .assignments import locked as locked_cameras, make_assignments
 from .decoding import joint_choice, joint_choice_with_stay
 from .graph import GraphConfig, PlannerGraph, build_graph
 from .mlp_net import MlpNet, MlpNetConfig
@@ -116,7 +116,7 @@ class GpaPlanner(TrackedPlanner):
         if inp is None:
             raise RuntimeError('GpaPlanner.decide: observe() a planner input first')
         mask = graph.mask_matrix().numpy()
-        locked = np.array([cam.lea.busy and cam.lea.target_id >= 0 for cam in inp.cameras], bool)
+        locked = np.array(locked_cameras(inp), dtype=bool)
         with torch.no_grad():
             if isinstance(self.net, PairNet):     # pair scores and stay, always decoded jointly
                 q, stay = self.net.values(graph)

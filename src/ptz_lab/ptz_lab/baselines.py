@@ -38,7 +38,7 @@ from os import PathLike
 import numpy as np
 import torch
 
-from ptz_gpa_node.assignments import make_assignments
+from ptz_gpa_node.assignments import locked, make_assignments
 from ptz_gpa_node.decoding import optimal_choice
 from ptz_gpa_node.graph import GraphConfig, PlannerGraph
 from ptz_gpa_node.model import NO_TARGET, GpaNet
@@ -90,8 +90,7 @@ class _TrackedPlanner(TrackedPlanner):
         if inp is None:
             raise RuntimeError(f'{type(self).__name__}.decide: observe() a planner input first')
         mask = graph.mask_matrix().numpy()
-        free = np.array([not (cam.lea.busy and cam.lea.target_id >= 0) for cam in inp.cameras],
-                        dtype=bool)
+        free = ~np.array(locked(inp), dtype=bool)
         choice = np.full(len(inp.cameras), NO_TARGET, dtype=np.int64)
         if len(targets):
             choice = self._choose(inp, targets, mask, free)

@@ -69,6 +69,23 @@ def margin_cost(ceilings: np.ndarray) -> np.ndarray:
     return MARGIN_COST_S * np.clip(short, 0.0, 1.0)
 
 
+def gave_up(lea, enhanced: bool) -> bool:
+    """The LEA's report ``lea`` says it gave up on its target: FAILED or LOST, or DONE on a
+    target the success rule has not confirmed (it enhanced something else in its place, a
+    neighbour in the same direction, as good as giving up)."""
+    return lea.state in (LEA_FAILED, LEA_LOST) or (lea.state == LEA_DONE and not enhanced)
+
+
+def double_up(choice: np.ndarray, free: np.ndarray, cost: np.ndarray, pools) -> None:
+    """In place: each free camera left without a target takes its cheapest in the first of
+    ``pools`` ([C, T] masks, in order of preference) that has one for it."""
+    for c in np.flatnonzero(free & (choice == NO_TARGET)):
+        for pool in pools:
+            if pool[c].any():
+                choice[c] = int(np.argmin(np.where(pool[c], cost[c], np.inf)))
+                break
+
+
 class OraclePlanner:
     """Planner-shaped (``reset`` / ``observe`` / ``decide``) but bound to an ``OptionEnv`` whose
     World it reads (module docstring)."""
@@ -116,10 +133,7 @@ class OraclePlanner:
         col = {t.id: j for j, t in enumerate(targets)}
         for c, cam in enumerate(inp.cameras):
             j = col.get(cam.lea.target_id)
-            # DONE on a target the success rule has not confirmed: the LEA enhanced something
-            # else in its place (a neighbour in the same direction), as good as giving up.
-            if j is not None and (cam.lea.state in (LEA_FAILED, LEA_LOST)
-                                  or (cam.lea.state == LEA_DONE and not targets[j].enhanced)):
+            if j is not None and gave_up(cam.lea, targets[j].enhanced):
                 self._gave_up.add((c, j))
         reach = self._reach.copy()
         for c, j in self._gave_up:
@@ -135,11 +149,7 @@ class OraclePlanner:
         choice = optimal_choice(cost, mask, free)
         # ... then cameras left over double up on what is still to do, or anything reachable
         # (a pair given up on only as the last resort).
-        for c in np.flatnonzero(free & (choice == NO_TARGET)):
-            for pool in (reach[c] & todo, self._reach[c] & todo, reach[c]):
-                if pool.any():
-                    choice[c] = int(np.argmin(np.where(pool, cost[c], np.inf)))
-                    break
+        double_up(choice, free, cost, (reach & todo[None], self._reach & todo[None], reach))
         ids = {cam.camera_id: (targets[int(k)].id if k != NO_TARGET else NO_TARGET)
                for cam, k in zip(inp.cameras, choice.tolist())}
         return Decision(assignments=make_assignments(inp, targets, ids, decision_step),

@@ -23,14 +23,15 @@ import dataclasses
 
 import numpy as np
 
+from ptz_gpa_node.assignments import locked
 from ptz_gpa_node.decoding import optimal_choice
 from ptz_gpa_node.graph import GraphConfig
 from ptz_gpa_node.model import NO_TARGET
-from ptz_gpa_node.observation import LEA_DONE, LEA_FAILED, LEA_LOST, GlobalTarget, PlannerInput
+from ptz_gpa_node.observation import GlobalTarget, PlannerInput
 from ptz_common.success import DONE_CONFIDENCE
 
 from .baselines import HungarianCost, hungarian_costs
-from .oracle import MOTION_COST_S, margin_cost, pair_ceilings
+from .oracle import MOTION_COST_S, double_up, gave_up, margin_cost, pair_ceilings
 
 
 class TrackOracle:
@@ -87,7 +88,7 @@ class TrackOracle:
         w = self.env.world
         C, T = len(inp.cameras), len(targets)
         choice = np.full(C, NO_TARGET, dtype=np.int64)
-        free = np.array([not (cam.lea.busy and cam.lea.target_id >= 0) for cam in inp.cameras])
+        free = ~np.array(locked(inp), dtype=bool)
         if T == 0 or not free.any():
             return choice
         j_of = self.match(inp, targets)
@@ -98,7 +99,7 @@ class TrackOracle:
             if k is None or j_of[k] < 0:
                 continue
             j = int(j_of[k])
-            if cam.lea.state in (LEA_FAILED, LEA_LOST) or (cam.lea.state == LEA_DONE and not enhanced[j]):
+            if gave_up(cam.lea, bool(enhanced[j])):
                 self._gave_up.add((c, j))
         matched = j_of >= 0
         jj = np.where(matched, j_of, 0)
@@ -120,10 +121,6 @@ class TrackOracle:
         speed = np.hypot(w.vel[jj, 0], w.vel[jj, 1])
         cost = np.where(reach_all, cost + self._margin[:, jj] + MOTION_COST_S * speed[None], cost)
         choice = optimal_choice(cost, reach & todo[None] & ~taken[None], free)
-        for c in np.flatnonzero(free & (choice == NO_TARGET)):
-            for pool in (reach[c] & todo, reach_all[c] & todo, reach[c]):
-                if pool.any():
-                    choice[c] = int(np.argmin(np.where(pool, cost[c], np.inf)))
-                    break
+        double_up(choice, free, cost, (reach & todo[None], reach_all & todo[None], reach))
         choice[~free] = NO_TARGET
         return choice

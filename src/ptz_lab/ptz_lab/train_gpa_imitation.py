@@ -34,7 +34,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from ptz_gpa_node.assignments import make_assignments
+from ptz_gpa_node.assignments import locked, make_assignments
 from ptz_gpa_node.model import NO_TARGET
 from ptz_gpa_node.planner import GpaPlanner, PlannerConfig, make_net, save_planner
 from ptz_lea_node.config import LeaNodeConfig
@@ -168,7 +168,7 @@ def rollout(args_json: str, state: dict | None, job: tuple) -> dict:
         if oracle is not None:
             inp, targets = planner._inp, planner._targets
             label = oracle.choose(inp, targets, graph.mask_matrix().numpy())
-            free = np.array([not (c.lea.busy and c.lea.target_id >= 0) for c in inp.cameras])
+            free = ~np.array(locked(inp), dtype=bool)
             if free.any() and len(targets):
                 samples.append((graph, torch.from_numpy(label), torch.from_numpy(free)))
             if rng.random() < beta:
