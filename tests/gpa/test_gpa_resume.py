@@ -6,11 +6,16 @@ import math
 import pickle
 
 import pytest
+from rclpy.parameter import Parameter
 
+from ptz_common.ros.detection import detections_to_msg
+from ptz_common.ros.ptz import sec_to_stamp, state_to_msg
 from ptz_gpa_node import resume
+from ptz_gpa_node.observation import LeaReport
+from ptz_gpa_node.ros.convert import lea_report_to_msg
 from ptz_gpa_node.node_config import GpaNodeConfig
 
-from gpa.gpa_inputs import CAMERAS, TARGETS
+from gpa.gpa_inputs import CAMERAS, TARGETS, frame, head
 from gpa.test_gpa_runtime import T0, feed, runtime, weights_file  # noqa: F401 (weights_file: the fixture)
 
 
@@ -103,3 +108,40 @@ def test_resume_parameters_are_validated():
     with pytest.raises(ValueError, match='resume_max_age must be a finite number > 0'):
         GpaNodeConfig.from_values({'resume_max_age': 0.0})
     assert GpaNodeConfig().state_file == '' and set(CAMERAS) == set(GpaNodeConfig().camera_ids)
+
+
+def test_gpa_node_saves_each_decision_before_it_publishes_it(ros, weights_file, tmp_path):
+    """Killed between publishing decision N and saving it, a node would come back at N - 1 and
+    send a second decision N, which the LEAs holding the first ignore. Seen in the graph test
+    (tests/reliability/test_process_faults.py): step 5 published twice."""
+    from ptz_gpa_node.gpa_node import GpaNode
+    path = tmp_path / 'gpa_state.pkl'
+    node = GpaNode(context=ros.context, parameter_overrides=[
+        Parameter('weights', value=weights_file), Parameter('camera_ids', value=list(CAMERAS)),
+        Parameter('state_file', value=str(path))])
+    saved_at_publish = []
+
+    class Checking:
+        class Ignored:
+            def publish(self, msg):
+                pass
+
+        def publish(self, msg):
+            with open(path, 'rb') as f:
+                saved_at_publish.append((msg.decision_step, pickle.load(f)['step']))
+    try:
+        node.pub_assign, node.pub_targets = Checking(), Checking.Ignored()
+        for step in range(2):
+            now = node.now()
+            for c in CAMERAS:
+                node.on_state(c, state_to_msg(head(c, now)))
+                msg = detections_to_msg(frame(c), c, 640, 360)
+                msg.header.stamp = sec_to_stamp(now)
+                node.on_detections(c, msg)
+                node.on_lea(c, lea_report_to_msg(LeaReport(stamp=now), c))
+            node.runtime.decided_at = -1e9      # no min_decision_interval wait
+            node.runtime.standing_cameras = ()  # the live set "changed": decide now
+            node.on_tick()
+        assert saved_at_publish == [(1, 1), (2, 2)]
+    finally:
+        node.destroy_node()

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import signal
 import time
 
@@ -62,20 +63,30 @@ def rows(msg: AssignmentArray) -> dict[str, int]:
 
 
 def truth_ids(targets: GlobalTargetArray, truth: Timed, at: float) -> dict[int, int]:
-    """{global id: truth id} of the targets with a position, each matched to the nearest truth
-    target (within 10 m) of the last /sim/truth before ``at``."""
+    """{global id: truth id} of the targets that a camera sees in this decision, each matched to
+    the nearest truth target of the last /sim/truth before ``at`` when that one is within 10 m
+    and the next nearest 5 m further. A coasting track (seen by none) is left out: its
+    predicted position can drift metres a second (a velocity fitted to a few noisy foot
+    points) and would be matched to whichever target it drifted near."""
     last = [m for s, m in truth.items if s <= at]
-    if not last:
+    if not last or len(last[-1].targets) < 2:
         return {}
     out = {}
     for g in targets.targets:
-        if not g.position_known:
+        if not (g.position_known and g.observing_cameras):
             continue
-        near = min(last[-1].targets, key=lambda t: math.hypot(t.position.x - g.position.x,
-                                                              t.position.y - g.position.y))
-        if math.hypot(near.position.x - g.position.x, near.position.y - g.position.y) < 10.0:
-            out[g.id] = near.id
+        (d1, near), (d2, _) = sorted(
+            ((math.hypot(t.position.x - g.position.x, t.position.y - g.position.y), t.id)
+             for t in last[-1].targets))[:2]
+        if d1 < 10.0 and d2 > d1 + 5.0:
+            out[g.id] = near
     return out
+
+
+def seen(targets: Timed, truth: Timed, since: float, until: float = math.inf) -> set[tuple[int, int]]:
+    """(global id, truth id) of every target seen (``truth_ids``) in the decisions between."""
+    return {(g, t) for s, m in targets.items if since <= s <= until
+            for g, t in truth_ids(m, truth, s).items()}
 
 
 def kill(log_dir, name: str) -> tuple[int, float]:
@@ -147,11 +158,12 @@ def test_killed_and_restarted_nodes_leave_a_working_graph(ros, launch, log_dir, 
     assert planned_without <= 3.0 and reassigned <= 3.0 and stopped <= 2.0 and rejoined <= 15.0
 
     # ---- 2. the planner dies and comes back --------------------------------------------------
-    ros.spin_for(1.0)
-    t_last, last_targets = targets.items[-1]
-    ids_before = truth_ids(last_targets, truth, t_last)
+    ros.spin_until(lambda: seen(targets, truth, time.monotonic() - 5.0), 10.0)
+    pairs_before = seen(targets, truth, time.monotonic() - 5.0)
     step_before = assign.items[-1][1].decision_step
-    assert ids_before, 'no target had a position before the planner was killed'
+    twice = {t for _, t in pairs_before if sum(1 for _, u in pairs_before if u == t) > 1}
+    by_truth_before = {t: g for g, t in pairs_before if t not in twice}    # one id each
+    assert by_truth_before, f'no target seen under one id before the planner was killed: {sorted(pairs_before)}'
     _, killed = kill(log_dir, 'gpa_node')
     alone = lambda: all(any(m.message.startswith('[standalone]') for m in status[c].since(killed))  # noqa: E731
                         for c in CAMS)
@@ -163,34 +175,32 @@ def test_killed_and_restarted_nodes_leave_a_working_graph(ros, launch, log_dir, 
     assert ros.spin_until(lambda: targets.since(respawned), 60.0), lt.node_log(log_dir, 'gpa_node')[-3000:]
     resumed = next(s for s, _ in targets.items if s >= respawned)
     first_step = next(m for s, m in assign.items if s >= respawned).decision_step
-    by_truth_before = {t: g for g, t in ids_before.items()}
-
-    def pairs():            # (global id, truth id) of every target seen since the restart
-        return {(g, t) for s, m in targets.items if s >= respawned for g, t in truth_ids(m, truth, s).items()}
+    log = lt.node_log(log_dir, 'gpa_node')
+    restored = re.search(r'resumed from .*\(ids ([0-9, ]*)\)', log)
+    assert restored, log[-3000:]
+    assert set(by_truth_before.values()) <= {int(i) for i in restored.group(1).split(',') if i.strip()}, \
+        (restored.group(0), sorted(pairs_before))
+    assert first_step > step_before, (first_step, step_before)
 
     def in_common():
-        return set(by_truth_before) & {t for _, t in pairs()}
-    # The first decisions see the targets again one by one; a moving one may be out of every
-    # view for a while (3 s were not always enough, nor, twice in fresh-clone runs, 15 s: the
-    # cameras were zoomed in on other targets). The wait ends as soon as two are seen again.
-    want = min(2, len(by_truth_before))
-    ros.spin_until(lambda: len(in_common()) >= want, 30.0)
-    pairs_after, common = pairs(), in_common()
-    log = lt.node_log(log_dir, 'gpa_node')
-    assert 'resumed from' in log, log[-3000:]
-    assert first_step > step_before, (first_step, step_before)
-    assert len(common) >= want, (ids_before, sorted(pairs_after))
-    # Every id the restarted planner gave a target it had before is the old one.
-    assert all(g == by_truth_before[t] for g, t in pairs_after if t in common), (ids_before, sorted(pairs_after))
-    by_truth_after = by_truth_before
+        return set(by_truth_before) & {t for _, t in seen(targets, truth, respawned)}
+    # The cameras see the targets again one by one. A moving one may stay out of every view for
+    # a while: the cameras zoom in on the others, and one sent to its coasting track looks where
+    # the track drifted to. The wait ends as soon as every target seen before is seen again.
+    ros.spin_until(lambda: in_common() == set(by_truth_before), 30.0)
+    pairs_after, common = seen(targets, truth, respawned), in_common()
+    assert common, ('none of the targets seen before was seen again', sorted(pairs_before), sorted(pairs_after))
+    # Every target seen before and again has its old id, and only that.
+    assert all(g == by_truth_before[t] for g, t in pairs_after if t in common), \
+        (sorted(pairs_before), sorted(pairs_after))
     leave = lambda: all(any(not m.message.startswith('[standalone]') for m in status[c].since(resumed))  # noqa: E731
                         for c in CAMS)
     assert ros.spin_until(leave, 10.0), 'the LEAs did not follow the restarted planner'
     figures.append(f'gpa_node SIGKILLed: every LEA alone {went_alone:.2f} s after '
                    f'(standalone_timeout {STANDALONE_TIMEOUT} s); respawned, first decision '
                    f'{resumed - respawned:.2f} s after its restart, step {first_step} after '
-                   f'{step_before}, each of the {len(common)} targets seen before and after (truth) '
-                   f'under its old id {sorted(by_truth_after[t] for t in common)}')
+                   f'{step_before}; {len(common)} of the {len(by_truth_before)} targets seen before seen '
+                   f'again (truth), each under its old id {sorted(by_truth_before[t] for t in common)}')
 
     # ---- 3. the simulator dies and comes back --------------------------------------------------
     step_before = assign.items[-1][1].decision_step

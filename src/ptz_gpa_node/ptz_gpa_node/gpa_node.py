@@ -172,13 +172,16 @@ class GpaNode(Node):
         if out.decision is not None:
             d = out.decision
             self.runtime.decision_seconds = time.perf_counter() - t0
+            # Checkpoint first: killed between the two, a node that had already published
+            # decision N but saved N - 1 would come back and send a second, different N,
+            # which the LEAs holding N ignore.
+            if self.cfg.state_file:
+                self._checkpoint()
             self.pub_assign.publish(assignments_to_msg(d.assignments))
             self.pub_targets.publish(global_targets_to_msg(d.targets, d.assignments,
                                                            d.assignments.stamp))
             self.decisions += 1
             self.last_targets = len(d.targets)
-            if self.cfg.state_file:
-                self._checkpoint()
             rows = ', '.join(f'{a.camera_id}->{a.target_id}{" (locked)" if a.locked else ""}'
                              for a in d.assignments.assignments)
             self.get_logger().info(f'decision {d.assignments.decision_step} ({out.reason}): '
