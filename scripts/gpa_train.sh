@@ -13,9 +13,10 @@
 #
 # The run lives in out/gpa_train/s<seed>/; its weights go to weights/gpa_s<seed>.pt and its log
 # and curve to src/ptz_gpa_node/doc/training_log_s<seed>.json and training_curve_s<seed>.png.
-# --ship also copies the weights to weights/gpa.pt, which gpa_node and evaluation load by default.
-# The shipped weights are seed 3 (best greedy validation VERA of the three); seeds 1-3 are all
-# shipped as weights/gpa_s<seed>.pt for the mean +- std over seeds.
+# --ship (gnn or pair) also copies the weights to weights/gpa.pt, which gpa_node loads by default.
+# The default is pair seed 2 (best validation VERA of the three pair seeds, issue 22); the
+# paper's DQN was the default before (gnn seed 3, best greedy validation VERA of its three) and
+# stays as weights/gpa_s3.pt. Every seed is shipped as <variant>_s<seed>.pt for the mean +- std.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
@@ -37,8 +38,7 @@ produced=gpa.pt
 case "$variant" in
   gnn) flags=(); weights="gpa_s$seed.pt"; log="training_log_s$seed.json"; curve="training_curve_s$seed.png" ;;
   pair) flags=(); trainer=train_gpa_imitation; produced=pair.pt
-    weights="pair_s$seed.pt"; log="pair_log_s$seed.json"; curve="pair_curve_s$seed.png"
-    [[ $ship -eq 0 ]] || { echo "gpa_train: --ship is for the gnn variant (gpa_node's default weights)" >&2; exit 2; } ;;
+    weights="pair_s$seed.pt"; log="pair_log_s$seed.json"; curve="pair_curve_s$seed.png" ;;
   mlp|coverage_only|enhance_reward)
     case "$variant" in
       mlp) flags=(--arch mlp) ;;
@@ -46,7 +46,7 @@ case "$variant" in
       enhance_reward) flags=(--enhance-bonus 1.0 --end-when all_enhanced --max-episode-time 30) ;;
     esac
     weights="${variant}_s$seed.pt"; log="${variant}_log_s$seed.json"; curve="${variant}_curve_s$seed.png"
-    [[ $ship -eq 0 ]] || { echo "gpa_train: --ship is for the gnn variant (gpa_node's default weights)" >&2; exit 2; } ;;
+    [[ $ship -eq 0 ]] || { echo "gpa_train: --ship is for the gnn and pair variants (gpa_node's default weights)" >&2; exit 2; } ;;
   *) echo "gpa_train: --variant must be gnn, mlp, coverage_only, enhance_reward or pair, got '$variant'" >&2; exit 2 ;;
 esac
 bash scripts/bootstrap.sh
@@ -61,7 +61,7 @@ cp "$run/$produced" "$pkg/ptz_gpa_node/weights/$weights"
 cp "$run/log.json" "$pkg/doc/$log"
 cp "$run/curve.png" "$pkg/doc/$curve"
 if [[ $ship -eq 1 ]]; then
-  cp "$run/gpa.pt" "$pkg/ptz_gpa_node/weights/gpa.pt"
+  cp "$run/$produced" "$pkg/ptz_gpa_node/weights/gpa.pt"
   echo "gpa_train: seed $seed shipped as weights/gpa.pt" >&2
 fi
 echo "gpa_train: weights/$weights, doc/$log and doc/$curve written" >&2

@@ -58,7 +58,9 @@ DEEP = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE)
 PARAMS = {
     'sim.yaml': {'lockstep': True, 'image_width': 320, 'image_height': 180},
     'lea.yaml': {'status_rate': 0.1, 'policy': 'trained'},
-    'gpa.yaml': {'use_sim_time': True, 'stale_timeout': 15.0, 'stamp_tolerance': 5.0},
+    # gpa_s3.pt: the paper's DQN, the package default when the shipped bag was recorded.
+    'gpa.yaml': {'use_sim_time': True, 'stale_timeout': 15.0, 'stamp_tolerance': 5.0,
+                 'weights': 'gpa_s3.pt'},
 }
 
 

@@ -4,6 +4,7 @@ trigger (a working LEA finished), re-sends the standing decision, plans without 
 and counts bad input by kind without ever stopping."""
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -79,6 +80,20 @@ def test_weights_refused_when_missing_or_mismatched(tmp_path):
     torch.save(blob, tmp_path / 'shape.pt')
     with pytest.raises(ValueError, match='do not fit the network'):
         load_node_planner(GpaNodeConfig(weights=str(tmp_path / 'shape.pt')))
+
+
+def test_a_bare_weights_name_is_one_of_the_package_weights(tmp_path):
+    """gpa_s3.pt: the paper's DQN, shipped beside the default (the pair planner)."""
+    assert GpaNodeConfig(weights='gpa_s3.pt').weights_path == PACKAGE_WEIGHTS.parent / 'gpa_s3.pt'
+    assert GpaNodeConfig(weights='./gpa_s3.pt').weights_path == Path('./gpa_s3.pt')
+    assert GpaNodeConfig(weights=str(tmp_path / 'w.pt')).weights_path == tmp_path / 'w.pt'
+    if PACKAGE_WEIGHTS.is_file():
+        from ptz_gpa_node.pair_net import PairNet
+        assert isinstance(load_node_planner(GpaNodeConfig()).net, PairNet)   # the default
+        assert not isinstance(load_node_planner(GpaNodeConfig(weights='gpa_s3.pt')).net, PairNet)
+    with pytest.raises(ValueError, match=r"none\.pt does not exist \(a bare file name is one of the "
+                                         r"package's weights: .*gpa\.pt.*write \./none\.pt"):
+        load_node_planner(GpaNodeConfig(weights='none.pt'))
 
 
 @pytest.fixture(scope='module')

@@ -4,7 +4,7 @@
 /**:
   ros__parameters:
     camera_ids: [cam0, cam1, cam2]  # cameras planned; each one's /<id>/ptz/state, /<id>/detections, /<id>/lea/status
-    weights: ''                # '' = ptz_gpa_node/weights/gpa.pt inside the package (train_gpa writes it)
+    weights: ''                # '' = the package's weights/gpa.pt (the pair planner, seed 2); a bare file name = one of the package's shipped weights (gpa_s3.pt: the paper's DQN); else a path
     feature_dim: 128           # appearance feature length of the detections (lea_node feature_dim); 0 = the first heard
 
     # --- when to decide (paper figure 4) ----------------------------------------------------

@@ -32,7 +32,9 @@ _CAMERA_ID = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')   # one ROS namespace token
 @dataclass(frozen=True)
 class GpaNodeConfig:
     camera_ids: list = field(default_factory=lambda: ['cam0', 'cam1', 'cam2'])  # /<id>/... topics
-    weights: str = ''                  # '' = ptz_gpa_node/weights/gpa.pt inside the package
+    # '' = the package's weights/gpa.pt; a bare file name (no folder) = one of the package's
+    # shipped weights (gpa_s3.pt: the paper's DQN; pair_s1.pt ...); else a path.
+    weights: str = ''
     feature_dim: int = 128             # appearance feature length; 0 = the first one heard
     # --- when to decide (paper figure 4) ------------------------------------------------
     decide_on_finished: int = 1        # decide once this many working LEAs finished
@@ -107,7 +109,10 @@ class GpaNodeConfig:
     # ---- the core's configs ------------------------------------------------------------
     @property
     def weights_path(self) -> Path:
-        return Path(self.weights).expanduser() if self.weights else PACKAGE_WEIGHTS
+        if not self.weights:
+            return PACKAGE_WEIGHTS
+        path = Path(self.weights).expanduser()
+        return PACKAGE_WEIGHTS.parent / path if path.name == self.weights else path
 
     def planner_config(self, hidden: int) -> PlannerConfig:
         base = PlannerConfig()
@@ -123,7 +128,13 @@ def load_node_planner(cfg: GpaNodeConfig) -> GpaPlanner:
     path = cfg.weights_path
     where = 'the package weights' if not cfg.weights else 'weights'
     if not path.is_file():
-        hint = ' (train them with train_gpa, or set the weights parameter)' if not cfg.weights else ''
+        if not cfg.weights:
+            hint = ' (train them with train_gpa, or set the weights parameter)'
+        elif path.parent == PACKAGE_WEIGHTS.parent:
+            shipped = ', '.join(sorted(p.name for p in path.parent.glob('*.pt'))) or 'none'
+            hint = f' (a bare file name is one of the package\'s weights: {shipped}; write ./{cfg.weights} for a file here)'
+        else:
+            hint = ''
         raise ValueError(f'{where} {path} does not exist{hint}')
     try:
         blob = torch.load(path, map_location='cpu', weights_only=True)
