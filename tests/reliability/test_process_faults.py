@@ -1,13 +1,17 @@
 """Issue 23, item 2: the simulated graph (scripts/launch_sim.sh, one process per node) keeps
-working while its processes die and come back. One launch with ``--respawn``, one fault after
-the other:
+working while its processes die and come back. One launch with ``--respawn`` on the demo scene
+(three static targets), one fault after the other:
 
 1. an ``lea_node`` is SIGKILLed mid-task: the planner decides without its camera, its head stops
    (sim_node's deadman, as a driver's), the target goes to another camera; respawned, the camera
    rejoins the plan;
 2. ``gpa_node`` is SIGKILLed: the LEAs go on alone at their standalone timeout; respawned, it
    resumes from its checkpoint (``ptz_gpa_node.resume``): the next decision step, and every
-   target seen before under the id it had (checked against the simulator's truth);
+   target seen before under the id it had (checked against the simulator's truth). The targets
+   are static because a moving one, unseen while the planner is down (up to 20 s on a loaded
+   machine), coasts on a velocity fitted to a few noisy foot points, drifts tens of metres off,
+   and may come back under a new id when re-identification by look fails: a limit of the
+   tracker, which a restart only makes longer, seen in complex_example (README, known limits);
 3. ``sim_node`` is SIGKILLed and respawned: the LEAs and the planner, not restarted, get its
    topics again and the planner decides over every camera.
 
@@ -109,7 +113,7 @@ def test_killed_and_restarted_nodes_leave_a_working_graph(ros, launch, log_dir, 
     truth = Timed(ros, SimTruth, '/sim/truth', qos_profile_sensor_data)
     status = {c: Timed(ros, LeaStatus, f'/{c}/lea/status') for c in CAMS}
     heads = {c: Timed(ros, PtzState, f'/{c}/ptz/state', qos_profile_sensor_data) for c in CAMS}
-    proc = lt.start(launch, 'launch_sim.sh', '--scenario', 'complex_example', '--policy', 'rule',
+    proc = lt.start(launch, 'launch_sim.sh', '--scenario', 'demo', '--policy', 'rule',
                     '--standalone', '--respawn', '2', '--lea-params', lea_params,
                     log_dir=log_dir, prefix=('env', f'LAUNCH_RESPAWN_DELAY_MS={int(RESPAWN_DELAY * 1000)}'))
     first = lt.wait_children(log_dir, ['sim_node', 'gpa_node', *(f'lea_node_{c}' for c in CAMS)], 20.0)
