@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Train the GPA (DQN on the graph joint state, paper table 1) with the shipped LEA in the loop:
-#   scripts/gpa_train.sh [--seed 1] [--variant gnn|mlp|coverage_only|enhance_reward|pair] [--ship] [trainer args]
+#   scripts/gpa_train.sh [--seed 1] [--variant gnn|mlp|coverage_only|enhance_reward|pair|residual] [--ship] [trainer args]
 #
 # --variant picks the evaluation's learned planners (issue 11): gnn (default, the paper's), mlp
 # (table 3: --arch mlp) or coverage_only (table 4: --coverage-weight 1.0); the ablations train
@@ -8,12 +8,13 @@
 # target the success rule confirms (--enhance-bonus 1.0) and episodes end as in the evaluation
 # (--end-when all_enhanced --max-episode-time 30). pair (issue 22) is the pair-head network
 # trained by DAgger imitation of the oracle's choices among the tracks (train_gpa_imitation, its
-# own arguments). Their files are named <variant>_s<seed> (weights/mlp_s1.pt,
+# own arguments); residual is pair with --prior (its scores a residual on the Hungarian cost).
+# Their files are named <variant>_s<seed> (weights/mlp_s1.pt,
 # doc/mlp_log_s1.json, doc/mlp_curve_s1.png); gnn keeps the names below.
 #
 # The run lives in out/gpa_train/s<seed>/; its weights go to weights/gpa_s<seed>.pt and its log
 # and curve to src/ptz_gpa_node/doc/training_log_s<seed>.json and training_curve_s<seed>.png.
-# --ship (gnn or pair) also copies the weights to weights/gpa.pt, which gpa_node loads by default.
+# --ship (gnn, pair or residual) also copies the weights to weights/gpa.pt, which gpa_node loads by default.
 # The default is pair seed 2 (best validation VERA of the three pair seeds, issue 22); the
 # paper's DQN was the default before (gnn seed 3, best greedy validation VERA of its three) and
 # stays as weights/gpa_s3.pt. Every seed is shipped as <variant>_s<seed>.pt for the mean +- std.
@@ -39,6 +40,8 @@ case "$variant" in
   gnn) flags=(); weights="gpa_s$seed.pt"; log="training_log_s$seed.json"; curve="training_curve_s$seed.png" ;;
   pair) flags=(); trainer=train_gpa_imitation; produced=pair.pt
     weights="pair_s$seed.pt"; log="pair_log_s$seed.json"; curve="pair_curve_s$seed.png" ;;
+  residual) flags=(--prior true); trainer=train_gpa_imitation; produced=pair.pt
+    weights="residual_s$seed.pt"; log="residual_log_s$seed.json"; curve="residual_curve_s$seed.png" ;;
   mlp|coverage_only|enhance_reward)
     case "$variant" in
       mlp) flags=(--arch mlp) ;;
@@ -46,8 +49,8 @@ case "$variant" in
       enhance_reward) flags=(--enhance-bonus 1.0 --end-when all_enhanced --max-episode-time 30) ;;
     esac
     weights="${variant}_s$seed.pt"; log="${variant}_log_s$seed.json"; curve="${variant}_curve_s$seed.png"
-    [[ $ship -eq 0 ]] || { echo "gpa_train: --ship is for the gnn and pair variants (gpa_node's default weights)" >&2; exit 2; } ;;
-  *) echo "gpa_train: --variant must be gnn, mlp, coverage_only, enhance_reward or pair, got '$variant'" >&2; exit 2 ;;
+    [[ $ship -eq 0 ]] || { echo "gpa_train: --ship is for the gnn, pair and residual variants (gpa_node's default weights)" >&2; exit 2; } ;;
+  *) echo "gpa_train: --variant must be gnn, mlp, coverage_only, enhance_reward, pair or residual, got '$variant'" >&2; exit 2 ;;
 esac
 bash scripts/bootstrap.sh
 set +u; source scripts/env.sh; set -u

@@ -114,3 +114,37 @@ def test_pair_weights_round_trip_and_a_planner_decides_jointly_with_stay(tmp_pat
         planner.net.stay_mlp[-1].bias.fill_(-1e4)
     chosen = planner.decide(g, 3).choice.tolist()
     assert all(k != NO_TARGET for c, k in enumerate(chosen) if mask[c].any())
+
+
+def test_the_prior_is_the_hungarian_cost_and_an_untrained_prior_net_decides_as_hungarian():
+    """pair_net's prior: -T x score = ptz_lab.baselines.HungarianCost on every feasible pair of
+    a free camera, and with its heads at zero the planner's decoding picks Hungarian's
+    assignment (the scenes' targets are given, so the decoding is called as GpaPlanner calls it)."""
+    from ptz_gpa_node.assignments import locked
+    from ptz_gpa_node.decoding import joint_choice_with_stay, optimal_choice
+    from ptz_lab.baselines import hungarian_costs
+    cfg = PlannerConfig()
+    torch.manual_seed(0)
+    net = make_net('pair', cfg, {'prior': True})
+    plain = make_net('pair', cfg)
+    checked = same = 0
+    for seed in range(12):
+        inp, targets = random_scene(4, 6, seed=seed, unknown=0.3)
+        g = build_graph(inp, targets, cfg.graph)
+        mask = g.mask_matrix().numpy()
+        free = ~np.array(locked(inp), dtype=bool)
+        with torch.no_grad():
+            q, stay = net.values(g)
+        q = q_matrices(q, g)[0].numpy()
+        cost = hungarian_costs(inp, targets, mask, graph=cfg.graph)
+        rows = mask & free[:, None] & (cost < 1e8)
+        assert np.allclose(-q[rows] * net.cfg.prior_temperature, cost[rows], rtol=1e-5, atol=1e-4)
+        assert torch.allclose(stay, torch.full_like(stay, -70.0 / net.cfg.prior_temperature))
+        checked += int(rows.sum())
+        got = joint_choice_with_stay(q, stay.numpy(), mask, free)   # GpaPlanner's decoding
+        want = optimal_choice(cost, mask, free)
+        want[~free] = NO_TARGET
+        same += int(np.array_equal(got, want))
+        with torch.no_grad():                 # without the prior the same init is not Hungarian
+            assert not rows.any() or not np.allclose(q_matrices(plain.values(g)[0], g)[0].numpy()[rows], q[rows])
+    assert checked > 50 and same == 12, (checked, same)

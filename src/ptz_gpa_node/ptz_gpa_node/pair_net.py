@@ -9,6 +9,16 @@ The inner product of the paper's head (eq. 5) cannot express "this lens cannot r
 or "that slew takes 12 s": both are pair quantities, not a property of either node. The planner
 decodes these scores jointly with ``decoding.joint_choice_with_stay``: one assignment of best
 total score in which a camera may also stay.
+
+With ``prior`` the scores are a residual on the Hungarian baseline's cost ("learn the weights,
+keep the solver"):
+
+    Q(d, t) = -w . p_dt / T + MLP_pair(...)          w: PRIOR_WEIGHTS, T: prior_temperature
+    Q(d, -) = -STAY_COST / T + MLP_stay(h_d)
+
+w . p_dt is ``ptz_lab.baselines.HungarianCost`` in seconds for a free camera (a test keeps
+them equal), and both MLPs' last layers start at zero, so an untrained network decides as the
+Hungarian baseline does and learning only has to find where to differ from it.
 """
 from __future__ import annotations
 
@@ -19,13 +29,23 @@ import torch.nn.functional as F
 
 from .layers import mlp
 from .model import GpaNet, GpaNetConfig
-from .pairs import PAIR_FEATURES
+from .pairs import PAIR_FEATURES, SLEW_SCALE
+
+# HungarianCost's default weights in the units of the pair features (GraphConfig's default
+# count_scale 4 for "others"): seconds of slew and zoom, range, confidence, done, busy LEAs.
+PRIOR_WEIGHTS = {'slew_s': SLEW_SCALE, 'zoom_s': 3.5, 'range': 3.0, 'best_confidence': 5.0,
+                 'enhanced': 60.0, 'others': 10.0 * 4.0}
+# s: staying costs more than any target not yet done (their costs stay below ~50 s) and about
+# what a done one costs, so the prior stays only where there is nothing left to enhance.
+STAY_COST = 70.0
 
 
 @dataclass(frozen=True)
 class PairNetConfig(GpaNetConfig):
     pair_dim: int = len(PAIR_FEATURES)    # raw pair features (pairs.py)
     pair_hidden: int = 128                # width of the pair and stay MLPs
+    prior: bool = False                   # scores are a residual on the Hungarian cost
+    prior_temperature: float = 2.0        # s of Hungarian cost per unit of score
 
 
 class PairNet(GpaNet):
@@ -37,6 +57,14 @@ class PairNet(GpaNet):
         h, ph = cfg.hidden, cfg.pair_hidden
         self.pair_mlp = mlp([2 * h + cfg.pair_dim, ph, ph, 1])
         self.stay_mlp = mlp([h, ph, 1])
+        if cfg.prior:
+            w = torch.zeros(cfg.pair_dim)
+            for name, v in PRIOR_WEIGHTS.items():
+                w[PAIR_FEATURES.index(name)] = v
+            self.register_buffer('prior_w', w / cfg.prior_temperature)
+            for head in (self.pair_mlp, self.stay_mlp):
+                torch.nn.init.zeros_(head[-1].weight)
+                torch.nn.init.zeros_(head[-1].bias)
 
     def values(self, g) -> tuple[torch.Tensor, torch.Tensor]:
         cam, tgt = self.embed(g)
@@ -48,9 +76,13 @@ class PairNet(GpaNet):
         idx = g.feasible.nonzero().squeeze(-1)
         z = ((cam @ w_cam.T)[g.pair_cam[idx]] + (tgt @ w_tgt.T)[g.pair_tgt[idx]]
              + F.linear(g.pair_x[idx], w_pair, first.bias))
+        score = self.pair_mlp[1:](z).squeeze(-1)
+        stay = self.stay_mlp(cam).squeeze(-1)
+        if self.cfg.prior:
+            score = score - g.pair_x[idx] @ self.prior_w
+            stay = stay - STAY_COST / self.cfg.prior_temperature
         q = cam.new_full(g.feasible.shape, float('-inf'))
-        q = q.index_put((idx,), self.pair_mlp[1:](z).squeeze(-1))
-        return q, self.stay_mlp(cam).squeeze(-1)
+        return q.index_put((idx,), score), stay
 
     def forward(self, g) -> torch.Tensor:
         return self.values(g)[0]

@@ -169,8 +169,10 @@ def make_net(arch: str, cfg: PlannerConfig, saved: dict | None = None):
     if arch == 'gnn':
         return GpaNet(cfg.net_config())
     if arch == 'pair':
-        width = {'pair_hidden': int(saved['pair_hidden'])} if saved and 'pair_hidden' in saved else {}
-        return PairNet(PairNetConfig.for_graph(cfg.graph, hidden=cfg.hidden, **width))
+        saved = saved or {}
+        kw = {k: t(saved[k]) for k, t in (('pair_hidden', int), ('prior', bool),
+                                           ('prior_temperature', float)) if k in saved}
+        return PairNet(PairNetConfig.for_graph(cfg.graph, hidden=cfg.hidden, **kw))
     if arch == 'mlp':
         saved = saved or {}
         kw = {k: int(saved[k]) for k in ('max_cameras', 'max_targets', 'hidden') if k in saved}

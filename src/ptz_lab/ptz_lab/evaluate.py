@@ -28,7 +28,9 @@ an episode, a cell or a table can be re-run and compared exactly.
   ``<weights-dir>/{gpa,mlp,coverage_only,enhance_reward}_s<seed>.pt`` for each ``--gpa-seeds``;
 - ``gnn_pair`` (issue 22): the pair-head network (``ptz_gpa_node.pair_net``) trained by DAgger
   imitation (``train_gpa_imitation``), decoded jointly with a stay choice,
-  ``<weights-dir>/pair_s<seed>.pt``;
+  ``<weights-dir>/pair_s<seed>.pt``; ``gnn_residual`` the same network scoring a residual on
+  the Hungarian cost (``PairNetConfig.prior``; untrained it decides as ``hungarian``),
+  ``<weights-dir>/residual_s<seed>.pt``;
 - ``maddpg`` (table 2): the flat multi-agent actor-critic, ``maddpg_s<seed>.pt``, driving the
   heads itself (no LEA, ``flat_env.py``);
 - ``untrained``: the gnn's network freshly initialised from each ``--gpa-seeds`` seed, with
@@ -82,10 +84,10 @@ from .metrics import EpisodeRecord, summarise
 from .option_env import OptionEnv, OptionEnvConfig
 from .oracle import OraclePlanner
 
-METHODS = ('gnn', 'gnn_joint', 'gnn_pair', 'mlp', 'coverage_only', 'enhance_reward', 'untrained', 'untrained_pair', 'maddpg', 'hungarian',
+METHODS = ('gnn', 'gnn_joint', 'gnn_pair', 'gnn_residual', 'mlp', 'coverage_only', 'enhance_reward', 'untrained', 'untrained_pair', 'maddpg', 'hungarian',
            'hungarian_kf', 'greedy', 'random', 'lea_only', 'static', 'oracle')
 # 'untrained' reads the gnn's file for its architecture only (baselines.untrained_planner).
-LEARNED = {'gnn': 'gpa_s{}.pt', 'gnn_joint': 'gpa_s{}.pt', 'gnn_pair': 'pair_s{}.pt', 'mlp': 'mlp_s{}.pt', 'coverage_only': 'coverage_only_s{}.pt',
+LEARNED = {'gnn': 'gpa_s{}.pt', 'gnn_joint': 'gpa_s{}.pt', 'gnn_pair': 'pair_s{}.pt', 'gnn_residual': 'residual_s{}.pt', 'mlp': 'mlp_s{}.pt', 'coverage_only': 'coverage_only_s{}.pt',
            'enhance_reward': 'enhance_reward_s{}.pt', 'untrained': 'gpa_s{}.pt',
            'untrained_pair': 'pair_s{}.pt',
            'maddpg': 'maddpg_s{}.pt'}

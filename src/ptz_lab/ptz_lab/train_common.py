@@ -43,6 +43,17 @@ def field_docs(cls) -> dict[str, str]:
     return docs
 
 
+def _boolean(text: str) -> bool:
+    """A flag's true/false word (argparse turns the ValueError into a usage error naming it)."""
+    words = {'1': True, 'true': True, 'yes': True, '0': False, 'false': False, 'no': False}
+    if text.lower() not in words:
+        raise ValueError(text)
+    return words[text.lower()]
+
+
+_boolean.__name__ = 'true/false'
+
+
 def parse_dataclass_args(cls, argv, prog: str, description: str, check) -> object:
     """One flag per field (``--total-timesteps``), typed by the field, help from its docstring;
     ``check(args) -> [problem, ...]`` refuses bad combinations with argparse's exit code 2."""
@@ -53,8 +64,7 @@ def parse_dataclass_args(cls, argv, prog: str, description: str, check) -> objec
         kind = f.type if isinstance(f.type, str) else f.type.__name__
         helptext = f'{docs.get(f.name, "")} (default {f.default})'
         if kind == 'bool':
-            ap.add_argument(flag, type=lambda s: s.lower() in ('1', 'true', 'yes'),
-                            default=f.default, help=helptext)
+            ap.add_argument(flag, type=_boolean, default=f.default, help=helptext)
         else:
             ap.add_argument(flag, type={'int': int, 'float': float, 'str': str}[kind],
                             default=f.default, help=helptext)

@@ -75,6 +75,9 @@ class Args:
     """GNN embedding size"""
     pair_hidden: int = 128
     """width of the pair and stay MLPs"""
+    prior: bool = False
+    """score pairs as a residual on the Hungarian cost (pair_net's prior): untrained, the
+    network decides as the Hungarian baseline; training learns where to differ"""
     max_steps: int = 100
     """planner steps per episode at most (the evaluation's for dispatch and scale)"""
     max_episode_time: float = 30.0
@@ -150,7 +153,7 @@ def rollout(args_json: str, state: dict | None, job: tuple) -> dict:
         planner = make_planner('hungarian')
     else:
         cfg = PlannerConfig(hidden=a['hidden'])
-        planner = GpaPlanner(make_net('pair', cfg, {'pair_hidden': a['pair_hidden']}), cfg)
+        planner = GpaPlanner(make_net('pair', cfg, {'pair_hidden': a['pair_hidden'], 'prior': a.get('prior', False)}), cfg)
         planner.net.load_state_dict(state)
         planner.net.eval()
     oracle = TrackOracle(env) if beta is not None else None
@@ -235,7 +238,7 @@ def train(args: Args) -> dict:
     weights = weights / weights.sum()
     args_json = json.dumps(dataclasses.asdict(args), sort_keys=True)
     cfg = PlannerConfig(hidden=args.hidden)
-    planner = GpaPlanner(make_net('pair', cfg, {'pair_hidden': args.pair_hidden}), cfg)
+    planner = GpaPlanner(make_net('pair', cfg, {'pair_hidden': args.pair_hidden, 'prior': args.prior}), cfg)
     net = planner.net
     optimizer = torch.optim.Adam(net.parameters(), lr=args.learning_rate)
     pool = ProcessPoolExecutor(args.jobs, mp_context=mp.get_context('fork'))
