@@ -27,14 +27,17 @@ from dataclasses import dataclass
 import torch
 import torch.nn.functional as F
 
+from ptz_common.defaults import ZOOM_TIME
+
+from .graph import GraphConfig
 from .layers import mlp
 from .model import GpaNet, GpaNetConfig
 from .pairs import PAIR_FEATURES, SLEW_SCALE
 
 # HungarianCost's default weights in the units of the pair features (GraphConfig's default
-# count_scale 4 for "others"): seconds of slew and zoom, range, confidence, done, busy LEAs.
-PRIOR_WEIGHTS = {'slew_s': SLEW_SCALE, 'zoom_s': 3.5, 'range': 3.0, 'best_confidence': 5.0,
-                 'enhanced': 60.0, 'others': 10.0 * 4.0}
+# count_scale for "others"): seconds of slew and zoom, range, confidence, done, busy LEAs.
+PRIOR_WEIGHTS = {'slew_s': SLEW_SCALE, 'zoom_s': ZOOM_TIME, 'range': 3.0, 'best_confidence': 5.0,
+                 'enhanced': 60.0, 'others': 10.0 * GraphConfig().count_scale}
 # s: staying costs more than any target not yet done (their costs stay below ~50 s) and about
 # what a done one costs, so the prior stays only where there is nothing left to enhance.
 STAY_COST = 70.0

@@ -140,6 +140,12 @@ def _env(args_json: str) -> OptionEnv:
                                                        policy_weights=a['lea_weights'])))
 
 
+def learner(a: dict) -> GpaPlanner:
+    """A fresh learner for the Args ``a`` (as a dict: the roll-out processes get them as JSON)."""
+    cfg = PlannerConfig(hidden=a['hidden'])
+    return GpaPlanner(make_net('pair', cfg, {'pair_hidden': a['pair_hidden'], 'prior': a['prior']}), cfg)
+
+
 def rollout(args_json: str, state: dict | None, job: tuple) -> dict:
     """One episode: ``job`` = (suite, scenario, world seed, beta, coin seed); ``state``
     the learner's weights (None: hungarian, for the validation reference). Returns the labelled
@@ -152,8 +158,7 @@ def rollout(args_json: str, state: dict | None, job: tuple) -> dict:
     if state is None:
         planner = make_planner('hungarian')
     else:
-        cfg = PlannerConfig(hidden=a['hidden'])
-        planner = GpaPlanner(make_net('pair', cfg, {'pair_hidden': a['pair_hidden'], 'prior': a.get('prior', False)}), cfg)
+        planner = learner(a)
         planner.net.load_state_dict(state)
         planner.net.eval()
     oracle = TrackOracle(env) if beta is not None else None
@@ -237,8 +242,7 @@ def train(args: Args) -> dict:
     names, weights = list(mix), np.array(list(mix.values()))
     weights = weights / weights.sum()
     args_json = json.dumps(dataclasses.asdict(args), sort_keys=True)
-    cfg = PlannerConfig(hidden=args.hidden)
-    planner = GpaPlanner(make_net('pair', cfg, {'pair_hidden': args.pair_hidden, 'prior': args.prior}), cfg)
+    planner = learner(dataclasses.asdict(args))
     net = planner.net
     optimizer = torch.optim.Adam(net.parameters(), lr=args.learning_rate)
     pool = ProcessPoolExecutor(args.jobs, mp_context=mp.get_context('fork'))
