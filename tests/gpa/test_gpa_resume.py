@@ -4,6 +4,7 @@ a checkpoint that is stale, from the future, for other cameras or not a checkpoi
 with the reason and changes nothing."""
 import math
 import pickle
+from types import SimpleNamespace
 
 import pytest
 from rclpy.parameter import Parameter
@@ -121,16 +122,12 @@ def test_gpa_node_saves_each_decision_before_it_publishes_it(ros, weights_file, 
         Parameter('state_file', value=str(path))])
     saved_at_publish = []
 
-    class Checking:
-        class Ignored:
-            def publish(self, msg):
-                pass
-
-        def publish(self, msg):
-            with open(path, 'rb') as f:
-                saved_at_publish.append((msg.decision_step, pickle.load(f)['step']))
+    def check(msg):                 # the publisher of /gpa/assignments: what the file holds now
+        with open(path, 'rb') as f:
+            saved_at_publish.append((msg.decision_step, pickle.load(f)['step']))
     try:
-        node.pub_assign, node.pub_targets = Checking(), Checking.Ignored()
+        node.pub_assign = SimpleNamespace(publish=check)
+        node.pub_targets = SimpleNamespace(publish=lambda msg: None)
         for step in range(2):
             now = node.now()
             for c in CAMERAS:
