@@ -31,6 +31,7 @@ setup(
             'eval_lea = ptz_lab.eval_lea:main',
             'train_gpa = ptz_lab.train_gpa:main',
             'train_gpa_imitation = ptz_lab.train_gpa_imitation:main',
+            'train_gpa_finetune = ptz_lab.train_gpa_finetune:main',
             'train_maddpg = ptz_lab.train_maddpg:main',
             'evaluate = ptz_lab.evaluate:main',
         ],

@@ -90,13 +90,13 @@ def test_train_gpa_imitation_tiny_run_writes_a_loadable_pair_planner(tmp_path):
 
     out = tmp_path / 'run'
     assert main(['--rounds', '2', '--episodes-per-round', '3', '--val-episodes', '1',
-                 '--epochs', '2', '--suites', 'base:1,dispatch:1', '--jobs', '1', '--threads', '1',
+                 '--epochs', '2', '--suites', 'base:1,complex:1', '--jobs', '1', '--threads', '1',
                  '--max-steps', '8', '--prior', 'true', '--out-dir', str(out)]) == 0
     log = json.loads((out / 'log.json').read_text())
     assert [r['round'] for r in log['rounds']] == [0, 1]
     assert log['rounds'][0]['beta'] == 1.0 and log['rounds'][1]['beta'] == 0.5
     assert log['rounds'][1]['decisions'] > log['rounds'][0]['decisions'] > 0
-    assert set(log['hungarian_validation_vera']) == {'base', 'dispatch'}
+    assert set(log['hungarian_validation_vera']) == {'base', 'complex'}
     assert (out / 'curve.png').stat().st_size > 0 and 'train_gpa_imitation' in log['command']
     planner = load_planner(out / 'pair.pt')
     assert isinstance(planner.net, PairNet) and planner.net.cfg.prior    # the residual variant

@@ -30,7 +30,10 @@ an episode, a cell or a table can be re-run and compared exactly.
   imitation (``train_gpa_imitation``), decoded jointly with a stay choice,
   ``<weights-dir>/pair_s<seed>.pt``; ``gnn_residual`` the same network scoring a residual on
   the Hungarian cost (``PairNetConfig.prior``; untrained it decides as ``hungarian``),
-  ``<weights-dir>/residual_s<seed>.pt``;
+  ``<weights-dir>/residual_s<seed>.pt``; ``gnn_finetune`` that residual network fine-tuned on
+  the episode score (``train_gpa_finetune``), ``<weights-dir>/finetune_s<seed>.pt``, and
+  ``gnn_rl`` the same fine-tuning from an untrained residual network (no imitation),
+  ``<weights-dir>/rl_only_s<seed>.pt``;
 - ``maddpg`` (table 2): the flat multi-agent actor-critic, ``maddpg_s<seed>.pt``, driving the
   heads itself (no LEA, ``flat_env.py``);
 - ``untrained``: the gnn's network freshly initialised from each ``--gpa-seeds`` seed, with
@@ -84,10 +87,13 @@ from .metrics import EpisodeRecord, summarise
 from .option_env import OptionEnv, OptionEnvConfig
 from .oracle import OraclePlanner
 
-METHODS = ('gnn', 'gnn_joint', 'gnn_pair', 'gnn_residual', 'mlp', 'coverage_only', 'enhance_reward', 'untrained', 'untrained_pair', 'maddpg', 'hungarian',
+METHODS = ('gnn', 'gnn_joint', 'gnn_pair', 'gnn_residual', 'gnn_finetune', 'gnn_rl', 'mlp', 'coverage_only', 'enhance_reward', 'untrained', 'untrained_pair', 'maddpg', 'hungarian',
            'hungarian_kf', 'greedy', 'random', 'lea_only', 'static', 'oracle')
+# The fine-tuned planners ship one training seed so far (issue 22): asked for by name only.
+DEFAULT_METHODS = tuple(m for m in METHODS if m not in ('gnn_finetune', 'gnn_rl'))
 # 'untrained' reads the gnn's file for its architecture only (baselines.untrained_planner).
-LEARNED = {'gnn': 'gpa_s{}.pt', 'gnn_joint': 'gpa_s{}.pt', 'gnn_pair': 'pair_s{}.pt', 'gnn_residual': 'residual_s{}.pt', 'mlp': 'mlp_s{}.pt', 'coverage_only': 'coverage_only_s{}.pt',
+LEARNED = {'gnn': 'gpa_s{}.pt', 'gnn_joint': 'gpa_s{}.pt', 'gnn_pair': 'pair_s{}.pt', 'gnn_residual': 'residual_s{}.pt',
+           'gnn_finetune': 'finetune_s{}.pt', 'gnn_rl': 'rl_only_s{}.pt', 'mlp': 'mlp_s{}.pt', 'coverage_only': 'coverage_only_s{}.pt',
            'enhance_reward': 'enhance_reward_s{}.pt', 'untrained': 'gpa_s{}.pt',
            'untrained_pair': 'pair_s{}.pt',
            'maddpg': 'maddpg_s{}.pt'}
@@ -394,7 +400,8 @@ def parse_args(argv=None) -> tuple[EvalConfig, argparse.Namespace]:
     ap.add_argument('--per-count', type=int, default=50, help='scenarios per target count')
     ap.add_argument('--counts', default='', help='comma-separated target counts to evaluate '
                     '(default: every count of the suite)')
-    ap.add_argument('--methods', default=','.join(METHODS), help='comma-separated, from: ' + ','.join(METHODS))
+    ap.add_argument('--methods', default=','.join(DEFAULT_METHODS), help='comma-separated, from: '
+                    + ','.join(METHODS) + ' (default: all but ' + ','.join(sorted(set(METHODS) - set(DEFAULT_METHODS))) + ')')
     ap.add_argument('--gpa-seeds', default='1,2,3', help='training seeds of the learned methods')
     ap.add_argument('--weights-dir', default=str(WEIGHTS_DIR))
     ap.add_argument('--max-steps', type=int, default=10)

@@ -11,7 +11,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-LABELS = {'gnn': 'GNN (ours)', 'gnn_joint': 'GNN, decoded jointly', 'gnn_pair': 'GNN pair head, imitation', 'gnn_residual': 'GNN residual on Hungarian, imitation', 'mlp': 'MLP', 'coverage_only': 'GNN, coverage-only reward',
+LABELS = {'gnn': 'GNN (ours)', 'gnn_joint': 'GNN, decoded jointly', 'gnn_pair': 'GNN pair head, imitation', 'gnn_residual': 'GNN residual on Hungarian, imitation',
+          'gnn_finetune': 'GNN residual, imitation + fine-tuning', 'gnn_rl': 'GNN residual, fine-tuning only', 'mlp': 'MLP', 'coverage_only': 'GNN, coverage-only reward',
           'enhance_reward': 'GNN, + enhancement bonus', 'untrained': 'GNN, untrained', 'untrained_pair': 'GNN pair head, untrained',
           'maddpg': 'MADDPG', 'hungarian': 'Hungarian', 'hungarian_kf': 'Hungarian on Kalman predictions',
           'greedy': 'Greedy nearest',
