@@ -117,7 +117,7 @@ def test_pair_weights_round_trip_and_a_planner_decides_jointly_with_stay(tmp_pat
 
 
 def test_the_prior_is_the_hungarian_cost_and_an_untrained_prior_net_decides_as_hungarian():
-    """pair_net's prior: -T x score = ptz_lab.baselines.HungarianCost on every feasible pair of
+    """pair_net's prior: -T x score = pairs.HungarianCost (hungarian_costs) on every feasible pair of
     a free camera, and with its heads at zero the planner's decoding picks Hungarian's
     assignment (the scenes' targets are given, so the decoding is called as GpaPlanner calls it)."""
     from ptz_gpa_node.assignments import locked

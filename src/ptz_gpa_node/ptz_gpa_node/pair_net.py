@@ -16,7 +16,7 @@ keep the solver"):
     Q(d, t) = -w . p_dt / T + MLP_pair(...)          w: PRIOR_WEIGHTS, T: prior_temperature
     Q(d, -) = -STAY_COST / T + MLP_stay(h_d)
 
-w . p_dt is ``ptz_lab.baselines.HungarianCost`` in seconds for a free camera (a test keeps
+w . p_dt is ``pairs.HungarianCost`` in seconds for a free camera (a test keeps
 them equal), and both MLPs' last layers start at zero, so an untrained network decides as the
 Hungarian baseline does and learning only has to find where to differ from it.
 """
@@ -27,17 +27,17 @@ from dataclasses import dataclass
 import torch
 import torch.nn.functional as F
 
-from ptz_common.defaults import ZOOM_TIME
-
 from .graph import GraphConfig
 from .layers import mlp
 from .model import GpaNet, GpaNetConfig
-from .pairs import PAIR_FEATURES, SLEW_SCALE
+from .pairs import PAIR_FEATURES, SLEW_SCALE, HungarianCost
 
 # HungarianCost's default weights in the units of the pair features (GraphConfig's default
 # count_scale for "others"): seconds of slew and zoom, range, confidence, done, busy LEAs.
-PRIOR_WEIGHTS = {'slew_s': SLEW_SCALE, 'zoom_s': ZOOM_TIME, 'range': 3.0, 'best_confidence': 5.0,
-                 'enhanced': 60.0, 'others': 10.0 * GraphConfig().count_scale}
+_COST = HungarianCost()
+PRIOR_WEIGHTS = {'slew_s': SLEW_SCALE, 'zoom_s': _COST.zoom_time, 'range': _COST.range_weight,
+                 'best_confidence': _COST.confidence_weight, 'enhanced': _COST.enhanced_penalty,
+                 'others': _COST.busy_penalty * GraphConfig().count_scale}
 # s: staying costs more than any target not yet done (their costs stay below ~50 s) and about
 # what a done one costs, so the prior stays only where there is nothing left to enhance.
 STAY_COST = 70.0

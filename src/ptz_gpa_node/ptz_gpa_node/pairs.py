@@ -27,15 +27,19 @@ row-major layout (``PlannerGraph.pair_x``):
     mine         this camera's LEA works on this target now
     others       other busy LEAs on this target / count_scale
 
-``geometry`` is also the Hungarian baseline's (``ptz_lab.baselines``): both see the same pairs.
+``geometry`` is also the Hungarian baseline's (``ptz_lab.baselines``): both see the same pairs,
+and ``HungarianCost``, the baseline's hand-made cost, lives here because the residual planner's
+prior (``pair_net``) is that cost in these features' units.
 """
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from ptz_common.angles import wrap_array
+from ptz_common.defaults import ZOOM_TIME
 
 from .observation import GlobalTarget, PlannerInput
 
@@ -43,7 +47,36 @@ PAIR_FEATURES = ('slew_s', 'zoom_s', 'range', 'reach', 'zoom_max', 'rel_angle', 
                  'sighted', 'sight_conf', 'sight_size', 'known', 'speed', 'radial',
                  'angular_rate', 'age', 'enhanced', 'best_confidence', 'mine', 'others')
 SLEW_SCALE = 10.0            # s; slew times are divided by it
-METRES_PER_ZOOM = 10.0       # m per unit of magnification a task wants (HungarianCost's default)
+METRES_PER_ZOOM = 10.0       # m per unit of magnification a task wants
+
+
+@dataclass(frozen=True)
+class HungarianCost:
+    """The hand-made cost of sending camera c to target t, in seconds of work (lower is
+    better); weights chosen by reasoning about the task, not tuned on the evaluation:
+
+        cost = max(pan travel / max_pan_rate, tilt travel / max_tilt_rate)   (slew time, s)
+             + zoom_time * |log(z_need / zoom)| / log(zoom_max / zoom_min)    (zoom travel, s)
+             + range_weight * distance / max_range      (far = small in the image, lower
+                                                         confidence at any zoom)
+             + confidence_weight * best_confidence      (low best confidence = more to gain)
+             + enhanced_penalty * enhanced              (done targets only when nothing else)
+             + busy_penalty * busy LEAs already on it   (one camera per target first)
+
+    Pan travel is measured in the head's pan coordinate (it cannot wrap through its stops);
+    z_need = clip(distance / metres_per_zoom, zoom_min, zoom_max) is the zoom that keeps a
+    target's image size about constant with distance. Infeasible pairs cost ``infeasible`` and
+    are never chosen."""
+    zoom_time: float = ZOOM_TIME        # s, zoom_min -> zoom_max
+    metres_per_zoom: float = METRES_PER_ZOOM   # m per unit of magnification that the task wants
+    range_weight: float = 3.0           # s-equivalent of a target at max_range
+    confidence_weight: float = 5.0      # s-equivalent of best confidence 1 vs 0
+    # Larger than the longest slew (a 350 deg pan at 10 deg/s is 35 s) plus the zoom, range,
+    # confidence and one busy_penalty, so a not-yet-enhanced feasible target is preferred to an
+    # enhanced one unless two or more busy LEAs already work on it.
+    enhanced_penalty: float = 60.0
+    busy_penalty: float = 10.0          # s-equivalent per busy LEA already working on it
+    infeasible: float = 1e9
 
 
 def geometry(inp: PlannerInput, targets: list[GlobalTarget], fallback_range: float,

@@ -32,7 +32,6 @@ message is sent at all, so it lives in the evaluation, not here.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from os import PathLike
 
 import numpy as np
@@ -43,41 +42,12 @@ from ptz_gpa_node.decoding import optimal_choice
 from ptz_gpa_node.graph import GraphConfig, PlannerGraph
 from ptz_gpa_node.model import NO_TARGET, GpaNet
 from ptz_gpa_node.observation import GlobalTarget, PlannerInput
-from ptz_gpa_node.pairs import geometry, slew_seconds, zoom_share
+from ptz_gpa_node.pairs import HungarianCost, geometry, slew_seconds, zoom_share
 from ptz_gpa_node.planner import (Decision, GpaPlanner, PlannerConfig, TrackedPlanner, load_planner,
                                   make_net, net_arch)
 from ptz_lea_node.tracker import LEAD_ITERATIONS, MAX_LEAD
 
 PLANNERS = ('gnn', 'hungarian', 'hungarian_kf', 'greedy', 'random', 'static')
-
-
-@dataclass(frozen=True)
-class HungarianCost:
-    """The hand-made cost of sending camera c to target t, in seconds of work (lower is
-    better); weights chosen by reasoning about the task, not tuned on the evaluation:
-
-        cost = max(pan travel / max_pan_rate, tilt travel / max_tilt_rate)   (slew time, s)
-             + zoom_time * |log(z_need / zoom)| / log(zoom_max / zoom_min)    (zoom travel, s)
-             + range_weight * distance / max_range      (far = small in the image, lower
-                                                         confidence at any zoom)
-             + confidence_weight * best_confidence      (low best confidence = more to gain)
-             + enhanced_penalty * enhanced              (done targets only when nothing else)
-             + busy_penalty * busy LEAs already on it   (one camera per target first)
-
-    Pan travel is measured in the head's pan coordinate (it cannot wrap through its stops);
-    z_need = clip(distance / metres_per_zoom, zoom_min, zoom_max) is the zoom that keeps a
-    target's image size about constant with distance. Infeasible pairs cost ``infeasible`` and
-    are never chosen."""
-    zoom_time: float = 3.5              # s, zoom_min -> zoom_max (ptz_common.defaults.ZOOM_TIME)
-    metres_per_zoom: float = 10.0       # m per unit of magnification that the task wants
-    range_weight: float = 3.0           # s-equivalent of a target at max_range
-    confidence_weight: float = 5.0      # s-equivalent of best confidence 1 vs 0
-    # Larger than the longest slew (a 350 deg pan at 10 deg/s is 35 s) plus the zoom, range,
-    # confidence and one busy_penalty, so a not-yet-enhanced feasible target is preferred to an
-    # enhanced one unless two or more busy LEAs already work on it.
-    enhanced_penalty: float = 60.0
-    busy_penalty: float = 10.0          # s-equivalent per busy LEA already working on it
-    infeasible: float = 1e9
 
 
 class _TrackedPlanner(TrackedPlanner):
