@@ -57,7 +57,7 @@ from .baselines import make_planner
 from .curves import plot_training_curve
 from . import train_common
 from .train_common import parse_dataclass_args, seed_everything
-from .train_gpa_imitation import _env, fit, learner, parse_suites
+from .train_gpa_imitation import _env, _vera as suite_vera, fit, learner, parse_suites
 
 VALIDATION_SUITE_SEED = 50
 
@@ -234,11 +234,8 @@ def episode(args_json: str, blob: bytes | None, job: tuple) -> dict:
 # ---- training ----------------------------------------------------------------------------
 
 def _vera(results: list) -> dict:
-    out = {}
-    for s in sorted({r['suite'] for r in results}):
-        rs = [r for r in results if r['suite'] == s]
-        out[s] = round(100.0 * sum(r['enhanced'] for r in rs) / max(1, sum(r['targets'] for r in rs)), 2)
-    return out
+    """VERA % per suite of ``results``, for every suite among them."""
+    return suite_vera(results, sorted({r['suite'] for r in results}))
 
 
 def train(args: Args) -> dict:
