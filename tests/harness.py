@@ -192,13 +192,19 @@ class RosHelper:
         if not self.spin_until(lambda: publisher.get_subscription_count() >= count, timeout):
             raise AssertionError(f'{publisher.topic_name}: no subscriber within {timeout} s')
 
-    def call(self, srv_type, name: str, request, timeout: float = 10.0):
+    def call(self, srv_type, name: str, request, timeout: float = 10.0, idempotent: bool = False):
+        """``idempotent``: a request unanswered after half the timeout is sent once more. Right
+        after discovery Fast DDS can drop a first response: the server's response writer has
+        not matched the new client's reader yet ("failed to send response (timeout)" in the
+        server's log; seen once on a loaded machine). Only for requests that may run twice."""
         client = self.node.create_client(srv_type, name)
         try:
             if not client.wait_for_service(timeout_sec=timeout):
                 raise AssertionError(f'service {name} not available within {timeout} s')
             future = client.call_async(request)
-            if not self.spin_until(future.done, timeout):
+            if idempotent and not self.spin_until(future.done, timeout / 2):
+                future = client.call_async(request)
+            if not self.spin_until(future.done, timeout / 2 if idempotent else timeout):
                 raise AssertionError(f'service {name} did not answer within {timeout} s')
             return future.result()
         finally:

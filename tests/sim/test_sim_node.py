@@ -36,7 +36,8 @@ class Sim:
         # lock-step nothing is published again by itself: repeat the (idempotent) reset until the
         # whole publication has arrived.
         for _ in range(10):
-            assert self.ros.call(ResetSim, '/sim/reset', ResetSim.Request(seed=seed), timeout=20.0).success
+            assert self.ros.call(ResetSim, '/sim/reset', ResetSim.Request(seed=seed), timeout=20.0,
+                                 idempotent=True).success
             if self._complete(0, timeout=2.0):
                 return
         raise AssertionError('the publication after /sim/reset never arrived complete')
