@@ -51,13 +51,13 @@ from ptz_gpa_node.assignments import locked, make_assignments
 from ptz_gpa_node.decoding import joint_choice_with_stay
 from ptz_gpa_node.model import NO_TARGET, q_matrices
 from ptz_gpa_node.planner import SHIPPED_WEIGHTS, load_planner, save_planner
-from ptz_sim_node.suites import SIZES, generate
+from ptz_sim_node.suites import SIZES
 
 from .baselines import make_planner
 from .curves import plot_training_curve
 from . import train_common
 from .train_common import parse_dataclass_args, seed_everything
-from .train_gpa_imitation import _env, _vera as suite_vera, fit, learner, parse_suites
+from .train_gpa_imitation import _env, _vera as suite_vera, fit, generate_missing, learner, parse_suites
 
 VALIDATION_SUITE_SEED = 50
 
@@ -253,18 +253,13 @@ def train(args: Args) -> dict:
     t0 = time.perf_counter()
     scenes: dict[tuple, object] = {}
 
-    def scenarios(keys) -> None:
-        todo = sorted(set(keys) - set(scenes))
-        for key, s in zip(todo, pool.map(generate, *zip(*todo)) if todo else ()):
-            scenes[key] = s
-
     def run(jobs, with_net=True):
         net.eval()
         blob = pickle.dumps(planner) if with_net else None
         return list(pool.map(episode, [args_json] * len(jobs), [blob] * len(jobs), jobs))
 
     val_keys = [(s, VALIDATION_SUITE_SEED, i) for s, i in parse_ranges(args.val_suites)]
-    scenarios(val_keys)
+    generate_missing(pool, scenes, val_keys)
     val_jobs = [(k[0], scenes[k], 1000 + k[2], None) for k in val_keys]
 
     def validate() -> tuple[dict, float]:
@@ -284,7 +279,7 @@ def train(args: Args) -> dict:
     for it in range(args.iterations):
         draws = rng.choice(len(names), size=args.scenes_per_iter, p=weights)
         keys = [(names[k], args.suite_seed, int(rng.integers(SIZES[names[k]]))) for k in draws]
-        scenarios(keys)
+        generate_missing(pool, scenes, keys)
         world = [int(rng.integers(2 ** 31)) for _ in keys]
         jobs = [(k[0], scenes[k], w, None if s == 0 else int(rng.integers(2 ** 31)))
                 for k, w in zip(keys, world) for s in range(args.samples + 1)]

@@ -234,6 +234,14 @@ def _vera(results: list, suites) -> dict:
     return out
 
 
+def generate_missing(pool, scenes: dict, keys) -> None:
+    """Into ``scenes``, the (suite, seed, index) of ``keys`` not made yet, generated in ``pool``
+    (dispatch scenes take seconds each)."""
+    todo = sorted(set(keys) - set(scenes))
+    for key, scene in zip(todo, pool.map(generate, *zip(*todo)) if todo else ()):
+        scenes[key] = scene
+
+
 def train(args: Args) -> dict:
     rng = seed_everything(args.seed, args.threads)
     out = Path(args.out_dir)
@@ -249,19 +257,12 @@ def train(args: Args) -> dict:
     t0 = time.perf_counter()
     scenes: dict[tuple, object] = {}
 
-    def scenarios(keys) -> None:
-        """Generate the (suite, seed, index) not made yet, in the pool (dispatch scenes take
-        seconds each)."""
-        todo = sorted(set(keys) - set(scenes))
-        for key, s in zip(todo, pool.map(generate, *zip(*todo)) if todo else ()):
-            scenes[key] = s
-
     def run(state, jobs):
         blob = pickle.dumps(state) if state is not None else None
         return list(pool.map(rollout, [args_json] * len(jobs), [blob] * len(jobs), jobs))
 
     val_keys = [(s, VALIDATION_SUITE_SEED, i) for s in names for i in range(min(args.val_episodes, SIZES[s]))]
-    scenarios(val_keys)
+    generate_missing(pool, scenes, val_keys)
     val_jobs = [(k[0], scenes[k], 1000 + k[2], None, 0) for k in val_keys]
 
     reference = _vera(run(None, val_jobs), names) if val_jobs else {}
@@ -271,7 +272,7 @@ def train(args: Args) -> dict:
         beta = args.beta_decay ** r
         draws = rng.choice(len(names), size=args.episodes_per_round, p=weights)
         keys = [(names[k], args.suite_seed, int(rng.integers(SIZES[names[k]]))) for k in draws]
-        scenarios(keys)
+        generate_missing(pool, scenes, keys)
         jobs = [(k[0], scenes[k], int(rng.integers(2 ** 31)), beta, int(rng.integers(2 ** 31)))
                 for k in keys]
         state = {k: v.detach().clone() for k, v in net.state_dict().items()}
